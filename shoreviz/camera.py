@@ -1,0 +1,202 @@
+"""Camera model: pinhole + Brown distortion (OpenCV's 5-coefficient model).
+
+DJI writes the calibration as ``DewarpData = "date;fx,fy,cx,cy,k1,k2,p1,p2,k3"`` with
+fx, fy in pixels and cx, cy the principal point's offsets from the image centre.
+
+Documented choice (tested): the image centre is ``(W/2, H/2)`` in OpenCV pixel
+coordinates (pixel (0, 0)'s centre at (0, 0)), so the camera matrix is
+``[[fx, 0, W/2 + cx], [0, fy, H/2 + cy], [0, 0, 1]]``. DJI does not document whether it
+means W/2 or (W-1)/2: the difference is half a pixel (~0.008 deg on a 20 MP camera).
+
+``DewarpFlag = 1`` means the JPEG is already undistorted: the camera then keeps its
+pinhole parameters but ``image_is_undistorted`` tells the edge step not to undistort.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from .errors import CameraError
+
+DIST_NAMES = ("k1", "k2", "p1", "p2", "k3")
+
+
+@dataclass(frozen=True)
+class Camera:
+    width_px: int
+    height_px: int
+    fx_px: float
+    fy_px: float
+    cx_px: float = 0.0  # principal point offset from the image centre
+    cy_px: float = 0.0
+    k1: float = 0.0
+    k2: float = 0.0
+    p1: float = 0.0
+    p2: float = 0.0
+    k3: float = 0.0
+    image_is_undistorted: bool = False  # DewarpFlag = 1
+
+    def __post_init__(self):
+        if self.width_px <= 0 or self.height_px <= 0:
+            raise CameraError(f"camera: image size must be positive, not {self.width_px}x{self.height_px}")
+        if not (self.fx_px > 0 and self.fy_px > 0):
+            raise CameraError(f"camera: focal lengths must be positive pixels, not fx={self.fx_px}, fy={self.fy_px}")
+
+    @property
+    def principal_point_px(self) -> tuple[float, float]:
+        return self.width_px / 2.0 + self.cx_px, self.height_px / 2.0 + self.cy_px
+
+    @property
+    def matrix(self) -> np.ndarray:
+        u0, v0 = self.principal_point_px
+        return np.array([[self.fx_px, 0.0, u0], [0.0, self.fy_px, v0], [0.0, 0.0, 1.0]])
+
+    @property
+    def dist_coeffs(self) -> np.ndarray:
+        return np.array([self.k1, self.k2, self.p1, self.p2, self.k3])
+
+    @property
+    def has_distortion(self) -> bool:
+        return bool(np.any(self.dist_coeffs != 0.0))
+
+    @property
+    def focal_px(self) -> float:
+        return 0.5 * (self.fx_px + self.fy_px)
+
+    @property
+    def r_nom_rad(self) -> float:
+        """Angular resolution at the image centre: eq. 19, which reduces to atan(1/f_px)."""
+        return math.atan(1.0 / self.focal_px)
+
+    @property
+    def r_nom_deg(self) -> float:
+        return math.degrees(self.r_nom_rad)
+
+    def undistorted(self) -> "Camera":
+        """The pinhole camera of the undistorted image (same matrix, no distortion)."""
+        return replace(self, k1=0.0, k2=0.0, p1=0.0, p2=0.0, k3=0.0, image_is_undistorted=True)
+
+    # -- projection -------------------------------------------------------------------
+    def pixel_from_normalized(self, x, y, distort: bool = True):
+        """Pixels (u, v) of normalised vision-frame coordinates (x right, y down)."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        if distort and self.has_distortion:
+            x, y = self.distort_normalized(x, y)
+        u0, v0 = self.principal_point_px
+        return u0 + self.fx_px * x, v0 + self.fy_px * y
+
+    def distort_normalized(self, x, y):
+        """Brown model (OpenCV's): only valid inside the field of view, see :meth:`fov_bounds`."""
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
+        xd = x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x)
+        yd = y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y
+        return xd, yd
+
+    def normalized_from_pixel(self, u, v, undistort: bool = True):
+        """Normalised undistorted coordinates of (distorted) pixels."""
+        import cv2
+
+        u = np.asarray(u, dtype=np.float64)
+        v = np.asarray(v, dtype=np.float64)
+        pts = np.stack([u.ravel(), v.ravel()], axis=-1).reshape(-1, 1, 2)
+        dist = self.dist_coeffs if (undistort and self.has_distortion) else np.zeros(5)
+        crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 100, 1e-14)
+        out = cv2.undistortPoints(pts, self.matrix, dist, R=np.eye(3), P=np.eye(3),
+                                  criteria=crit).reshape(-1, 2)
+        return out[:, 0].reshape(u.shape), out[:, 1].reshape(u.shape)
+
+    def fov_bounds(self, margin_px: float = 2.0) -> tuple[float, float, float, float]:
+        """(xmin, xmax, ymin, ymax) of the normalised undistorted field of view.
+
+        Points outside this box are culled *before* distortion: applied far outside the
+        field of view the Brown polynomial folds back and lands points inside the image.
+        """
+        w, h, m = self.width_px, self.height_px, margin_px
+        n = 64
+        t = np.linspace(0.0, 1.0, n)
+        us = np.concatenate([-m + t * (w + 2 * m), np.full(n, w + m), -m + t * (w + 2 * m), np.full(n, -m)])
+        vs = np.concatenate([np.full(n, -m), -m + t * (h + 2 * m), np.full(n, h + m), -m + t * (h + 2 * m)])
+        x, y = self.normalized_from_pixel(us, vs, undistort=not self.image_is_undistorted)
+        return float(x.min()), float(x.max()), float(y.min()), float(y.max())
+
+
+def parse_dewarp_data(text: str, source: str = "DewarpData") -> dict[str, float]:
+    """Parse DJI ``DewarpData`` ("date;fx,fy,cx,cy,k1,k2,p1,p2,k3") into a dict."""
+    body = text.split(";", 1)[1] if ";" in text else text
+    parts = [p.strip() for p in body.split(",") if p.strip()]
+    names = ("fx_px", "fy_px", "cx_px", "cy_px") + DIST_NAMES
+    if len(parts) != len(names):
+        raise CameraError(f"{source}: DewarpData must hold 9 numbers (fx,fy,cx,cy,k1,k2,p1,p2,k3), got {len(parts)}: {text!r}")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise CameraError(f"{source}: DewarpData holds a value that is not a number: {text!r}") from None
+    return dict(zip(names, values))
+
+
+_FILE_KEYS = {
+    "width_px": ("width_px", "width", "w"),
+    "height_px": ("height_px", "height", "h"),
+    "fx_px": ("fx_px", "fx"),
+    "fy_px": ("fy_px", "fy"),
+    "cx_px": ("cx_px", "cx"),
+    "cy_px": ("cy_px", "cy"),
+    **{k: (k,) for k in DIST_NAMES},
+    "image_is_undistorted": ("image_is_undistorted", "undistorted"),
+}
+
+
+def read_camera_file(path: str | Path) -> dict:
+    """Read a camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 (and optionally
+    width/height), or a text file holding a DJI DewarpData string.
+
+    Returns the keyword arguments of :class:`Camera` it provides.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as e:
+        raise CameraError(f"{p}: cannot read camera file ({e.__class__.__name__})") from None
+    text = text.strip()
+    if not text.startswith("{"):
+        return parse_dewarp_data(text, source=str(p))
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise CameraError(f"{p}: camera file is not valid JSON ({e.msg} at line {e.lineno})") from None
+    if not isinstance(data, dict):
+        raise CameraError(f"{p}: camera file must hold a JSON object")
+    if "dewarp_data" in data:
+        out = parse_dewarp_data(str(data["dewarp_data"]), source=str(p))
+    else:
+        out = {}
+    for key, aliases in _FILE_KEYS.items():
+        for a in aliases:
+            if a in data:
+                try:
+                    out[key] = bool(data[a]) if key == "image_is_undistorted" else float(data[a])
+                except (TypeError, ValueError):
+                    raise CameraError(f"{p}: camera value {a!r} is not a number: {data[a]!r}") from None
+                break
+    for key in ("width_px", "height_px"):
+        if key in out:
+            out[key] = int(out[key])
+    missing = [k for k in ("fx_px", "fy_px") if k not in out]
+    if missing:
+        raise CameraError(f"{p}: camera file lacks {', '.join(k[:2] for k in missing)}")
+    return out
+
+
+# The paper's camera (DJI Phantom 4 RTK, FC6310R), NOTES section 2.
+FC6310R = Camera(
+    width_px=5472, height_px=3648, fx_px=3670.0, fy_px=3663.45, cx_px=-2.89, cy_px=-0.88,
+    k1=-0.262391, k2=0.111511, p1=0.000859802, p2=-0.000259255, k3=-0.0396721,
+)
+FC6310R_DEWARP = "2018-01-01;3670.0,3663.45,-2.89,-0.88,-0.262391,0.111511,0.000859802,-0.000259255,-0.0396721"

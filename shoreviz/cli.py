@@ -1,0 +1,237 @@
+"""The ``shoreviz`` command line: thin wrappers over the library functions."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import tempfile
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .errors import InputError, ShorevizError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Correct a drone camera's yaw, pitch and roll by matching an ENC shoreline to the photo's edges.")
+
+err_console = Console(stderr=True)
+
+
+def _fail(message: str, code: int = 2):
+    err_console.print(f"[bold red]shoreviz: error:[/] {message}", highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def _features(value: Optional[str]):
+    if value is None:
+        return None
+    names = tuple(v.strip() for v in value.split(",") if v.strip())
+    if not names:
+        raise InputError("--features needs at least one name")
+    return names
+
+
+def _write_json(path: str, data: dict):
+    text = json.dumps(data, indent=2, allow_nan=False)
+    if path == "-":
+        sys.stdout.write(text + "\n")
+        return
+    from .simulate import atomic_write_bytes
+
+    atomic_write_bytes(path, (text + "\n").encode())
+
+
+def _angle_table(result, console: Console, truth=None):
+    t = Table(title=f"{Path(result.setup.photo).name}: status [bold]{result.status}[/]")
+    t.add_column("angle")
+    t.add_column("initial (deg)", justify="right")
+    t.add_column("corrected (deg)", justify="right")
+    t.add_column("correction (deg)", justify="right")
+    if truth is not None:
+        t.add_column("true (deg)", justify="right")
+        t.add_column("error (deg)", justify="right")
+    corr, dlt = result.corrected_deg, result.correction_deg
+    for i, name in enumerate(("yaw", "pitch", "roll")):
+        row = [name, f"{result.setup.initial_deg[i]:.4f}",
+               f"{corr[i]:.4f}" if corr else "-", f"{dlt[i]:+.4f}" if dlt else "-"]
+        if truth is not None:
+            from .frames import wrap_deg
+
+            row += [f"{truth[i]:.4f}", f"{float(wrap_deg(corr[i] - truth[i])):+.4f}" if corr else "-"]
+        t.add_row(*row)
+    console.print(t)
+    if result.iterations:
+        last = result.iterations[-1]
+        console.print(f"{len(result.iterations)} iterations (sigma {result.iterations[0].sigma_deg:g} -> "
+                      f"{last.sigma_deg:.4g} deg, radius {last.radius_px:.2f} px); last: {last.n_found} of "
+                      f"{last.n_seeking} chart points found, mean d_min {last.d_min_mean_px:.2f} px; "
+                      f"{result.timings_s.get('total', float('nan')):.2f} s", highlight=False)
+    for w in result.warnings:
+        console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
+
+
+@app.command()
+def correct(
+    photo: Path = typer.Argument(..., help="Drone photo (JPEG with DJI XMP, or give the values below)."),
+    chart: Path = typer.Option(..., "--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons."),
+    shore_height: Optional[float] = typer.Option(None, "--shore-height", help="Ellipsoidal height (m) of the charted shoreline."),
+    geoid_height: Optional[float] = typer.Option(None, "--geoid-height", help="Geoid height (m) at the site; shoreline = geoid + water level."),
+    water_level: float = typer.Option(0.0, "--water-level", help="Water level above the geoid (m), with --geoid-height."),
+    json_out: Optional[str] = typer.Option(None, "--json", help="Write the result as JSON to PATH, or '-' for stdout."),
+    features: Optional[str] = typer.Option(None, "--features", help="Comma-separated shoreline features: S-57 COALNE,SLCONS (default) or LNDARE (land border without cell edges); layer names for other files."),
+    method: str = typer.Option("robust", "--method", help="robust (default) or paper (the literal Algorithm 1)."),
+    sigma_max: float = typer.Option(3.0, "--sigma-max", help="Largest expected angle error (deg): the first search level."),
+    radius_factor: float = typer.Option(0.75, "--radius-factor", help="Neighbourhood radius l = factor * sigma / r_nom (eq. 17)."),
+    keep_best: int = typer.Option(4, "--keep-best", help="Candidates kept per level (robust method)."),
+    frame: str = typer.Option("geodetic", "--frame", help="Local level frame: geodetic (ellipsoid normal) or geocentric (the paper's eq. 3-5)."),
+    lat: Optional[float] = typer.Option(None, "--lat", help="Camera latitude (deg), overrides the metadata."),
+    lon: Optional[float] = typer.Option(None, "--lon", help="Camera longitude (deg)."),
+    alt: Optional[float] = typer.Option(None, "--alt", help="Camera ellipsoidal height (m)."),
+    yaw: Optional[float] = typer.Option(None, "--yaw", help="Yaw (deg): azimuth of image-up."),
+    pitch: Optional[float] = typer.Option(None, "--pitch", help="Pitch (deg), paper convention: 0 = nadir (DJI gimbal pitch + 90)."),
+    roll: Optional[float] = typer.Option(None, "--roll", help="Roll (deg), > 0 = right side down."),
+    camera: Optional[Path] = typer.Option(None, "--camera", help="Camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 [width, height], or a DewarpData string."),
+    blur_sigma: float = typer.Option(1.0, "--blur-sigma", help="Gaussian blur sigma (px) before Canny."),
+    canny_low: float = typer.Option(150.0, "--canny-low"),
+    canny_high: float = typer.Option(225.0, "--canny-high"),
+    sobel_aperture: int = typer.Option(3, "--sobel-aperture", help="Sobel kernel size used by Canny (3, 5 or 7)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No table."),
+):
+    """Correct one photo's yaw, pitch and roll against a chart."""
+    from .edges import EdgeParams
+    from .pipeline import CorrectParams, Overrides, correct as run
+    from .search import SearchParams
+
+    try:
+        params = CorrectParams(
+            shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
+            features=_features(features), frame=frame,
+            search=SearchParams(method=method, sigma_max_deg=sigma_max, radius_factor=radius_factor,
+                                keep_best=keep_best),
+            edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
+                             sobel_aperture=sobel_aperture),
+        )
+    except ValueError as e:
+        _fail(str(e))
+    params.resolved_shore_height_m()
+    ov = Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
+                   camera_file=str(camera) if camera else None)
+    result = run(photo, chart, params, ov)
+    if json_out:
+        _write_json(json_out, result.as_dict())
+    if not quiet:
+        _angle_table(result, err_console if json_out == "-" else Console())
+    raise typer.Exit(result.exit_code)
+
+
+@app.command()
+def simulate(
+    out: Path = typer.Argument(..., help="JPEG to write (a <name>.truth.json is written beside it)."),
+    chart: Optional[Path] = typer.Option(None, "--chart", help="S-57 cell to render (LNDARE land, SLCONS structures); default: the built-in demo harbour."),
+    lat: Optional[float] = typer.Option(None, "--lat", help="Camera latitude (deg); default: the demo harbour."),
+    lon: Optional[float] = typer.Option(None, "--lon", help="Camera longitude (deg)."),
+    height: float = typer.Option(100.0, "--height", help="Height of the camera above the shoreline (m)."),
+    shore_height: Optional[float] = typer.Option(None, "--shore-height", help="Ellipsoidal height of the shoreline (m); default 29.27 for the demo, 0 for a chart."),
+    yaw: float = typer.Option(0.0, "--yaw"),
+    pitch: float = typer.Option(0.0, "--pitch", help="Paper convention: 0 = nadir."),
+    roll: float = typer.Option(0.0, "--roll"),
+    ins_error: str = typer.Option("1.0,-0.5,0.5", "--ins-error", help="Yaw,pitch,roll errors (deg) added to the angles written in the XMP."),
+    dewarped: bool = typer.Option(False, "--dewarped", help="Write an already undistorted photo (DewarpFlag = 1)."),
+    clutter: bool = typer.Option(True, "--clutter/--no-clutter"),
+    seed: int = typer.Option(0, "--seed"),
+):
+    """Render a synthetic DJI photo of a chart with known true angles."""
+    from .simulate import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, RenderParams, demo_scene, scene_from_chart, simulate_photo
+
+    try:
+        err = tuple(float(x) for x in ins_error.split(","))
+        if len(err) != 3:
+            raise ValueError
+    except ValueError:
+        _fail(f"--ins-error must be three numbers 'yaw,pitch,roll', not {ins_error!r}")
+    if chart is None:
+        lat = DEMO_ORIGIN[0] if lat is None else lat
+        lon = DEMO_ORIGIN[1] if lon is None else lon
+        sh = DEMO_GEOID_HEIGHT_M if shore_height is None else shore_height
+        scene, _ = demo_scene(shore_height_m=sh)
+    else:
+        if lat is None or lon is None:
+            _fail("--lat and --lon are required with --chart")
+        sh = 0.0 if shore_height is None else shore_height
+        d = 0.02
+        scene = scene_from_chart(chart, (lon - d, lat - d, lon + d, lat + d), sh)
+    truth = Pose(lat, lon, sh + height, yaw, pitch, roll)
+    sp = simulate_photo(out, scene, truth, err, dewarp_flag=int(dewarped),
+                        params=RenderParams(clutter=clutter), seed=seed)
+    truth_path = out.with_suffix(".truth.json")
+    _write_json(str(truth_path), sp.as_dict())
+    Console().print(f"wrote {out} and {truth_path}")
+
+
+@app.command()
+def demo(
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder to keep the generated chart and photo (default: a temporary folder)."),
+    seed: int = typer.Option(7, "--seed", help="Random seed of the scene's clutter and INS errors."),
+):
+    """Generate a harbour chart and a photo of it, correct the photo, print true vs corrected angles."""
+    import numpy as np
+
+    from .pipeline import CorrectParams, correct as run
+    from .simulate import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
+
+    console = Console()
+    tmp = None
+    if out is None:
+        tmp = tempfile.TemporaryDirectory(prefix="shoreviz-demo-")
+        folder = Path(tmp.name)
+    else:
+        folder = out
+        folder.mkdir(parents=True, exist_ok=True)
+    try:
+        rng = np.random.default_rng(seed)
+        scene, chart = demo_scene()
+        chart_path = folder / "demo_harbour.geojson"
+        write_geojson(chart_path, chart)
+        truth = Pose(DEMO_ORIGIN[0], DEMO_ORIGIN[1], DEMO_GEOID_HEIGHT_M + 100.0,
+                     float(rng.uniform(0, 360)), float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3)))
+        err = (float(rng.uniform(-2, 2)), float(rng.uniform(-1, 1)), float(rng.uniform(-1, 1)))
+        photo = folder / "demo_photo.jpg"
+        console.print(f"rendering a 5472 x 3648 photo of a generated harbour (chart {chart_path.name}), "
+                      f"INS errors yaw {err[0]:+.3f}, pitch {err[1]:+.3f}, roll {err[2]:+.3f} deg ...")
+        simulate_photo(photo, scene, truth, err, seed=seed)
+        console.print(f"shoreviz correct {photo.name} --chart {chart_path.name} --geoid-height {DEMO_GEOID_HEIGHT_M}")
+        result = run(photo, chart_path, CorrectParams(geoid_height_m=DEMO_GEOID_HEIGHT_M))
+        _angle_table(result, console, truth=truth.angles())
+        if out is not None:
+            _write_json(str(folder / "demo_photo.json"), result.as_dict())
+            console.print(f"kept the chart, photo and result in {folder}")
+        code = result.exit_code
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    raise typer.Exit(code)
+
+
+def main():
+    """Console-script entry point: user errors become one line and exit code 2."""
+    try:
+        app()
+    except ShorevizError as e:
+        if isinstance(e, InputError):
+            _fail_plain(str(e), 2)
+        _fail_plain(str(e), 3)
+    except KeyboardInterrupt:
+        _fail_plain("interrupted", 130)
+
+
+def _fail_plain(message: str, code: int):
+    err_console.print(f"[bold red]shoreviz: error:[/] {message}", highlight=False, soft_wrap=True)
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()

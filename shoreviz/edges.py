@@ -1,0 +1,131 @@
+"""Photo preparation (Algorithm 1, initialisation): decode, undistort, edges, distance field.
+
+Paper defaults: grey, Gaussian blur sigma = 1, Canny with hysteresis (150, 225) and 3x3
+Sobel kernels. A distance transform of the edge map then answers every nearest-edge
+query (the paper's d_min) in O(1).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from .camera import Camera
+from .errors import PhotoError
+
+OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
+
+
+@dataclass(frozen=True)
+class EdgeParams:
+    blur_sigma_px: float = 1.0
+    canny_low: float = 150.0
+    canny_high: float = 225.0
+    sobel_aperture: int = 3
+    l2_gradient: bool = False
+
+    def __post_init__(self):
+        if self.sobel_aperture not in (3, 5, 7):
+            raise ValueError("sobel_aperture must be 3, 5 or 7")
+        if not (0 <= self.canny_low <= self.canny_high):
+            raise ValueError("Canny thresholds must satisfy 0 <= low <= high")
+        if self.blur_sigma_px < 0:
+            raise ValueError("blur sigma must be >= 0")
+
+
+@dataclass(frozen=True, eq=False)
+class EdgeMap:
+    edges: np.ndarray  # uint8 (H, W), 255 on edge pixels (undistorted image)
+    distance_px: np.ndarray  # float32 (H, W): distance to the nearest edge; OUTSIDE off-image
+    valid: np.ndarray  # bool (H, W): pixel has image content
+    image: np.ndarray | None = None  # undistorted photo (BGR or grey), kept for display
+    timings_s: dict = field(default_factory=dict)
+
+    @property
+    def n_edges(self) -> int:
+        return int(np.count_nonzero(self.edges))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.edges.shape
+
+
+def decode_photo(path: str | Path, color: bool = False) -> np.ndarray:
+    """Decode a photo; PhotoError naming the file if it is not a readable image."""
+    p = Path(path)
+    try:
+        data = np.fromfile(str(p), dtype=np.uint8)
+    except OSError as e:
+        raise PhotoError(f"{p}: cannot read photo ({e.strerror or e.__class__.__name__})") from None
+    flag = cv2.IMREAD_COLOR if color else cv2.IMREAD_GRAYSCALE
+    img = cv2.imdecode(data, flag | cv2.IMREAD_IGNORE_ORIENTATION) if data.size else None
+    if img is None:
+        raise PhotoError(f"{p}: not a readable image (corrupt or unsupported JPEG)")
+    return img
+
+
+def undistort_image(img: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """Undistorted image with the same camera matrix, and its validity mask."""
+    h, w = img.shape[:2]
+    if camera.image_is_undistorted or not camera.has_distortion:
+        return img, np.ones((h, w), dtype=bool)
+    k = camera.matrix
+    map1, map2 = cv2.initUndistortRectifyMap(k, camera.dist_coeffs, None, k, (w, h), cv2.CV_16SC2)
+    out = cv2.remap(img, map1, map2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    ones = np.full((h, w), 255, dtype=np.uint8)
+    valid = cv2.remap(ones, map1, map2, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    return out, valid > 0
+
+
+def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
+    """Gaussian blur then Canny (uint8, 255 on edges)."""
+    if grey.ndim == 3:
+        grey = cv2.cvtColor(grey, cv2.COLOR_BGR2GRAY)
+    if params.blur_sigma_px > 0:
+        grey = cv2.GaussianBlur(grey, (0, 0), params.blur_sigma_px)
+    return cv2.Canny(grey, params.canny_low, params.canny_high,
+                     apertureSize=params.sobel_aperture, L2gradient=params.l2_gradient)
+
+
+def distance_field(edges: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
+    """Euclidean distance (px) from each pixel to the nearest edge pixel; OUTSIDE off-image."""
+    src = np.where(edges > 0, 0, 255).astype(np.uint8)
+    if not np.any(src == 0):
+        d = np.full(edges.shape, np.float32(np.hypot(*edges.shape)), dtype=np.float32)
+    else:
+        d = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    if valid is not None and not valid.all():
+        d[~valid] = OUTSIDE
+    return d
+
+
+def prepare_photo(path: str | Path, camera: Camera, params: EdgeParams = EdgeParams(),
+                  keep_image: bool = False) -> EdgeMap:
+    """Decode, undistort, detect edges and build the distance field of one photo."""
+    t = {}
+    t0 = time.perf_counter()
+    img = decode_photo(path, color=keep_image)
+    t["decode"] = time.perf_counter() - t0
+    h, w = img.shape[:2]
+    if (w, h) != (camera.width_px, camera.height_px):
+        raise PhotoError(f"{path}: image is {w}x{h} but the camera is calibrated for "
+                         f"{camera.width_px}x{camera.height_px}")
+    t0 = time.perf_counter()
+    und, valid = undistort_image(img, camera)
+    t["undistort"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    edges = detect_edges(und, params)
+    if not valid.all():
+        # the border of the no-data region is not an edge of the scene
+        inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+        edges[~inner] = 0
+        valid = inner
+    t["edges"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    dist = distance_field(edges, valid)
+    t["distance_field"] = time.perf_counter() - t0
+    return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=und if keep_image else None, timings_s=t)

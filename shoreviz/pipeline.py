@@ -1,0 +1,398 @@
+"""``correct``: one photo, one chart, corrected yaw, pitch and roll.
+
+The steps run one way: metadata -> camera -> chart -> frames -> projection -> edges ->
+search -> result. Observers (a progress bar, a recorder, a test's list) get each step's
+results; this module never imports a UI library.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+import shapely
+
+from . import __version__
+from .camera import Camera, parse_dewarp_data, read_camera_file
+from .chart import Shoreline, chart_bounds, read_land, read_shoreline
+from .edges import EdgeMap, EdgeParams, prepare_photo
+from .errors import ChartError, InputError, MetadataError
+from .frames import FRAMES, LocalFrame, camera_from_enu_batch, dji_from_paper, paper_from_dji, wrap_deg
+from .metadata import PhotoMetadata, read_metadata
+from .projection import ShorePoints, densify, ground_sample_distance_m, lines_to_enu
+from .search import Iteration, SearchParams, search, sigma_levels_deg
+from .structures import STRUCTURE_MODELS, StructureWidth, model_structures
+
+STATUSES = ("ok", "degenerate", "no_shoreline", "failed")
+MIN_POINTS_IN_VIEW = 20
+
+
+@dataclass(frozen=True)
+class Overrides:
+    """Values given on the command line; they win over the photo's metadata.
+
+    Angles use the paper's convention (pitch 0 = nadir); see README.
+    """
+
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    alt_m: float | None = None
+    yaw_deg: float | None = None
+    pitch_deg: float | None = None
+    roll_deg: float | None = None
+    camera_file: str | None = None
+
+
+@dataclass(frozen=True)
+class CorrectParams:
+    shore_height_m: float | None = None  # ellipsoidal height of the charted shoreline
+    geoid_height_m: float | None = None  # or: geoid height ...
+    water_level_m: float = 0.0  # ... plus the water level above the geoid
+    features: tuple[str, ...] | None = None  # None: the chart's default shoreline
+    frame: str = "geodetic"
+    search: SearchParams = field(default_factory=SearchParams)
+    edges: EdgeParams = field(default_factory=EdgeParams)
+    structures: str = "two-sided"  # line-charted piers: "two-sided" or "centre" (see structures.py)
+    keep_image: bool = False  # keep the undistorted photo in the result (for display)
+
+    def __post_init__(self):
+        if self.frame not in FRAMES:
+            raise InputError(f"--frame must be one of {', '.join(FRAMES)}, not {self.frame!r}")
+        if self.structures not in STRUCTURE_MODELS:
+            raise InputError(f"--structures must be one of {', '.join(STRUCTURE_MODELS)}, not {self.structures!r}")
+
+    def resolved_shore_height_m(self) -> float:
+        if self.shore_height_m is not None and self.geoid_height_m is not None:
+            raise InputError("give either --shore-height or --geoid-height, not both")
+        if self.shore_height_m is not None:
+            return float(self.shore_height_m)
+        if self.geoid_height_m is not None:
+            return float(self.geoid_height_m) + float(self.water_level_m)
+        raise InputError(
+            "the shoreline's ellipsoidal height is required: give --shore-height M, or "
+            "--geoid-height M [--water-level M] (1 m of error scales the projected line by ~1% at 100 m)")
+
+
+@dataclass(frozen=True)
+class Warning_:
+    code: str
+    message: str
+
+    def as_dict(self) -> dict:
+        return {"code": self.code, "message": self.message}
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything the search needs, resolved from the inputs."""
+
+    photo: str
+    chart: str
+    metadata: PhotoMetadata
+    camera: Camera
+    frame: LocalFrame
+    initial_deg: tuple[float, float, float]
+    shore_height_m: float
+    shoreline: Shoreline
+    points: ShorePoints
+    n_in_view: int
+    footprint_lonlat: np.ndarray  # (M, 2) ground polygon at the initial angles
+    structures: tuple[StructureWidth, ...]
+    warnings: tuple[Warning_, ...]
+    timings_s: dict
+
+
+@dataclass(frozen=True, eq=False)
+class CorrectionResult:
+    setup: Setup
+    status: str
+    iterations: tuple[Iteration, ...]
+    corrected_deg: tuple[float, float, float] | None
+    warnings: tuple[Warning_, ...]
+    timings_s: dict
+    edge_map: EdgeMap | None = None
+    params: CorrectParams | None = None
+
+    @property
+    def correction_deg(self) -> tuple[float, float, float] | None:
+        if self.corrected_deg is None:
+            return None
+        return _difference(self.corrected_deg, self.setup.initial_deg)
+
+    @property
+    def exit_code(self) -> int:
+        return 0 if self.status in ("ok", "degenerate") else 3
+
+    def as_dict(self) -> dict:
+        s = self.setup
+        out = {
+            "photo": s.photo,
+            "chart": s.chart,
+            "status": self.status,
+            "initial": _angles(s.initial_deg),
+            "corrected": _angles(self.corrected_deg),
+            "correction": _angles(self.correction_deg),
+            "corrected_gimbal": _angles(dji_from_paper(*self.corrected_deg) if self.corrected_deg else None),
+            "iterations": [it.as_dict() for it in self.iterations],
+            "warnings": [w.as_dict() for w in self.warnings],
+            "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
+            "position": {"lat_deg": s.frame.lat_deg, "lon_deg": s.frame.lon_deg, "alt_m": s.frame.h_m},
+            "shore_height_m": s.shore_height_m,
+            "camera": {"width_px": s.camera.width_px, "height_px": s.camera.height_px,
+                       "fx_px": s.camera.fx_px, "fy_px": s.camera.fy_px, "cx_px": s.camera.cx_px,
+                       "cy_px": s.camera.cy_px, "r_nom_deg": s.camera.r_nom_deg,
+                       "image_is_undistorted": s.camera.image_is_undistorted},
+            "shoreline": {"features": list(s.shoreline.requested), "n_lines": len(s.shoreline.features),
+                          "n_points": len(s.points), "n_in_view": s.n_in_view,
+                          "spacing_m": s.points.spacing_m, "structure_model": self.params.structures
+                          if self.params else None},
+            "structures": [w.as_dict() for w in s.structures],
+            "method": self.params.search.method if self.params else None,
+            "version": __version__,
+        }
+        return out
+
+
+def _angles(a):
+    if a is None:
+        return None
+    return {"yaw_deg": float(a[0]), "pitch_deg": float(a[1]), "roll_deg": float(a[2])}
+
+
+def _difference(a, b):
+    return (float(wrap_deg(a[0] - b[0])), float(a[1] - b[1]), float(a[2] - b[2]))
+
+
+# --------------------------------------------------------------------------- set-up
+def resolve_pose(meta: PhotoMetadata, ov: Overrides) -> tuple[tuple[float, float, float],
+                                                              tuple[float, float, float], list[Warning_]]:
+    """((lat, lon, alt), (yaw, pitch, roll) in the paper's convention, warnings)."""
+    name = meta.path
+    warnings: list[Warning_] = []
+
+    def need(value, field_name, flag):
+        if value is None:
+            raise MetadataError(f"{name}: no {field_name} in the photo's metadata; give it with {flag}")
+        return float(value)
+
+    lat = ov.lat_deg if ov.lat_deg is not None else meta.lat_deg
+    lon = ov.lon_deg if ov.lon_deg is not None else meta.lon_deg
+    alt = ov.alt_m if ov.alt_m is not None else meta.alt_m
+    lat, lon, alt = need(lat, "latitude (GpsLatitude)", "--lat"), need(lon, "longitude (GpsLongtitude)", "--lon"), \
+        need(alt, "altitude (AbsoluteAltitude)", "--alt")
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise MetadataError(f"{name}: position out of range (lat {lat}, lon {lon})")
+    gy, gp, gr = meta.gimbal_yaw_deg, meta.gimbal_pitch_deg, meta.gimbal_roll_deg
+    if None not in (gy, gp, gr):
+        yaw, pitch, roll, flipped = paper_from_dji(gy, gp, gr)
+        if flipped:
+            warnings.append(Warning_("gimbal_flipped", f"gimbal roll {gr:+.2f} deg reported with the yaw turned "
+                                     f"half round; normalised to yaw {yaw:.2f}, pitch {pitch:.2f}, roll {roll:.2f}"))
+    else:
+        yaw = pitch = roll = None
+    yaw = ov.yaw_deg if ov.yaw_deg is not None else yaw
+    pitch = ov.pitch_deg if ov.pitch_deg is not None else pitch
+    roll = ov.roll_deg if ov.roll_deg is not None else roll
+    yaw = need(yaw, "yaw (GimbalYawDegree)", "--yaw")
+    pitch = need(pitch, "pitch (GimbalPitchDegree)", "--pitch (paper convention: 0 = nadir)")
+    roll = need(roll, "roll (GimbalRollDegree)", "--roll")
+    if meta.rtk_flag is not None and meta.rtk_flag != 50 and ov.lat_deg is None:
+        warnings.append(Warning_("no_rtk_fix", f"RtkFlag = {meta.rtk_flag} (50 = fixed): the position may be "
+                                 "metres off, which no angle correction can absorb"))
+    return (lat, lon, alt), (float(wrap_deg(yaw)), pitch, roll), warnings
+
+
+def resolve_camera(meta: PhotoMetadata, ov: Overrides) -> Camera:
+    name = meta.path
+    kw: dict = {}
+    if meta.dewarp_data:
+        kw.update(parse_dewarp_data(meta.dewarp_data, source=f"{name}: DewarpData"))
+    elif meta.calibrated_focal_length_px:
+        f = meta.calibrated_focal_length_px
+        kw.update(fx_px=f, fy_px=f)
+        if meta.width_px and meta.calibrated_optical_center_x_px is not None:
+            kw["cx_px"] = meta.calibrated_optical_center_x_px - meta.width_px / 2.0
+        if meta.height_px and meta.calibrated_optical_center_y_px is not None:
+            kw["cy_px"] = meta.calibrated_optical_center_y_px - meta.height_px / 2.0
+    if ov.camera_file:
+        kw.update(read_camera_file(ov.camera_file))
+    if "fx_px" not in kw:
+        raise MetadataError(f"{name}: no camera calibration (DewarpData) in the photo's metadata; "
+                            "give one with --camera FILE (JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3)")
+    kw.setdefault("width_px", meta.width_px)
+    kw.setdefault("height_px", meta.height_px)
+    if kw["width_px"] is None or kw["height_px"] is None:
+        raise MetadataError(f"{name}: image size unknown; give width and height in the --camera file")
+    if meta.width_px and (kw["width_px"], kw["height_px"]) != (meta.width_px, meta.height_px):
+        raise MetadataError(f"{name}: image is {meta.width_px}x{meta.height_px} but the camera file is for "
+                            f"{kw['width_px']}x{kw['height_px']}")
+    if meta.dewarp_flag == 1:
+        kw["image_is_undistorted"] = True
+    return Camera(**kw)
+
+
+def footprint_enu(camera: Camera, angles_deg, dz_m: float, margin_deg: float = 0.0,
+                  max_range_m: float = 2000.0) -> np.ndarray:
+    """Ground points (M, 2) where rays through the image border meet the plane z = dz_m.
+
+    With ``margin_deg`` the rays of every pose within +-margin of each angle are taken,
+    so the result bounds what the search can bring into view.
+    """
+    w, h = camera.width_px, camera.height_px
+    t = np.linspace(0, 1, 9)
+    us = np.concatenate([t * w, np.full(9, w), (1 - t) * w, np.zeros(9)])
+    vs = np.concatenate([np.zeros(9), t * h, np.full(9, h), (1 - t) * h])
+    x, y = camera.normalized_from_pixel(us, vs, undistort=not camera.image_is_undistorted)
+    rays_cam = np.stack([x, -y, np.ones_like(x)], axis=0)  # camera frame (right, up, axis)
+    offs = np.array([-1.0, 0.0, 1.0]) * margin_deg if margin_deg > 0 else np.array([0.0])
+    grid = np.stack(np.meshgrid(offs, offs, offs, indexing="ij"), -1).reshape(-1, 3) + np.asarray(angles_deg)
+    rs = camera_from_enu_batch(*np.radians(grid).T)
+    pts = []
+    for r in rs:
+        d = r.T @ rays_cam  # ENU directions
+        dz = d[2]
+        s = np.where(dz < -1e-9, dz_m / np.where(dz < -1e-9, dz, -1.0), np.inf)
+        horiz = np.hypot(d[0], d[1])
+        s = np.minimum(s, max_range_m / np.maximum(horiz, 1e-9))
+        pts.append((d[:2] * s).T)
+    return np.vstack(pts)
+
+
+def prepare(photo: str | Path, chart: str | Path, params: CorrectParams = CorrectParams(),
+            overrides: Overrides = Overrides()) -> Setup:
+    """Metadata, camera, heights, chart and shoreline points: everything but the photo's pixels."""
+    timings = {}
+    t0 = time.perf_counter()
+    meta = read_metadata(photo)
+    camera = resolve_camera(meta, overrides)
+    (lat, lon, alt), initial, warnings = resolve_pose(meta, overrides)
+    shore_h = params.resolved_shore_height_m()
+    if alt <= shore_h + 1.0:
+        raise MetadataError(f"{photo}: camera altitude {alt:.2f} m is not above the shoreline height "
+                            f"{shore_h:.2f} m; check AbsoluteAltitude (barometric on non-RTK models) or give --alt")
+    frame = LocalFrame(lat, lon, alt, params.frame)
+    timings["metadata"] = time.perf_counter() - t0
+    dz = shore_h - alt
+    t0 = time.perf_counter()
+    reach_deg = 2.0 * params.search.sigma_max_deg
+    region = footprint_enu(camera, initial, dz, margin_deg=reach_deg)
+    lo, hi = region.min(axis=0) - 10.0, region.max(axis=0) + 10.0
+    corners = np.array([[lo[0], lo[1], dz], [hi[0], lo[1], dz], [hi[0], hi[1], dz], [lo[0], hi[1], dz]])
+    clat, clon, _ = frame.geodetic_from_enu(corners)
+    bbox = (float(clon.min()), float(clat.min()), float(clon.max()), float(clat.max()))
+    cb = chart_bounds(chart)
+    if bbox[2] < cb[0] or bbox[0] > cb[2] or bbox[3] < cb[1] or bbox[1] > cb[3]:
+        raise ChartError(f"{photo}: the photo ({lat:.6f}, {lon:.6f}) lies outside the chart {Path(chart).name} "
+                         f"(lon {cb[0]:.4f}..{cb[2]:.4f}, lat {cb[1]:.4f}..{cb[3]:.4f})")
+    shoreline = read_shoreline(chart, features=params.features, bbox=bbox)
+    timings["chart"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    lines = lines_to_enu(shoreline.lines, frame, shore_h)
+    widths: list = []
+    unc = None
+    if params.structures != "centre" and shoreline.features:
+        rings = [r for poly in read_land(chart, bbox=bbox) for r in (poly.exterior, *poly.interiors)]
+        borders = [shapely.LineString(e[:, :2]) for e in lines_to_enu(rings, frame, shore_h)]
+        lines, unc, widths = model_structures(shoreline.features, lines, borders, params.structures)
+    points = densify(lines, ground_sample_distance_m(camera, dz), unc)
+    if len(points):
+        inside = ((points.enu_m[:, 0] >= lo[0]) & (points.enu_m[:, 0] <= hi[0])
+                  & (points.enu_m[:, 1] >= lo[1]) & (points.enu_m[:, 1] <= hi[1]))
+        points = points.subset(inside)
+    from .search import project_angles
+
+    u, v = project_angles(points.enu_m, *initial, camera.undistorted())
+    n_in_view = int(np.count_nonzero((u >= 0) & (u < camera.width_px) & (v >= 0) & (v < camera.height_px)))
+    fp = footprint_enu(camera, initial, dz)
+    fp_lat, fp_lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
+    timings["projection"] = time.perf_counter() - t0
+    return Setup(photo=str(photo), chart=str(chart), metadata=meta, camera=camera, frame=frame,
+                 initial_deg=initial, shore_height_m=shore_h, shoreline=shoreline, points=points,
+                 n_in_view=n_in_view, footprint_lonlat=np.column_stack([fp_lon, fp_lat]),
+                 structures=tuple(widths),
+                 warnings=tuple(warnings), timings_s=timings)
+
+
+# --------------------------------------------------------------------------- run
+def _notify(observers, method: str, *args):
+    for ob in observers:
+        f = getattr(ob, method, None)
+        if f is not None:
+            f(*args)
+
+
+def correct(photo: str | Path, chart: str | Path, params: CorrectParams = CorrectParams(),
+            overrides: Overrides = Overrides(), observers: Sequence[object] = ()) -> CorrectionResult:
+    """Correct one photo's angles against one chart.
+
+    Observers may define ``on_setup(setup)``, ``on_edges(edge_map, setup)``,
+    ``on_iteration(iteration, setup)`` and ``on_result(result)``.
+    """
+    t_start = time.perf_counter()
+    setup = prepare(photo, chart, params, overrides)
+    _notify(observers, "on_setup", setup)
+    timings = dict(setup.timings_s)
+    warnings = list(setup.warnings)
+    if setup.n_in_view < MIN_POINTS_IN_VIEW:
+        warnings.append(Warning_("no_shoreline", f"no charted shoreline in view ({setup.n_in_view} chart points "
+                                 f"in the photo at the initial angles; features {', '.join(setup.shoreline.requested)})"))
+        timings["total"] = time.perf_counter() - t_start
+        result = CorrectionResult(setup, "no_shoreline", (), None, tuple(warnings), timings, None, params)
+        _notify(observers, "on_result", result)
+        return result
+    edge_map = prepare_photo(photo, setup.camera, params.edges, keep_image=params.keep_image)
+    timings.update(edge_map.timings_s)
+    _notify(observers, "on_edges", edge_map, setup)
+    t0 = time.perf_counter()
+    iterations = []
+    pinhole = setup.camera.undistorted()
+    gsd = setup.points.spacing_m
+    unc_px = None if setup.points.uncertainty_m is None else setup.points.uncertainty_m / gsd
+    for it in search(setup.points.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
+                     uncertainty_px=unc_px):
+        iterations.append(it)
+        _notify(observers, "on_iteration", it, setup)
+    timings["search"] = time.perf_counter() - t0
+    last = iterations[-1]
+    corrected = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
+    status, more = _assess(setup, edge_map, iterations, params)
+    warnings.extend(more)
+    timings["total"] = time.perf_counter() - t_start
+    result = CorrectionResult(setup, status, tuple(iterations), corrected if status != "failed" else None,
+                              tuple(warnings), timings, edge_map, params)
+    _notify(observers, "on_result", result)
+    return result
+
+
+def _assess(setup: Setup, edge_map: EdgeMap, its: list[Iteration], params: CorrectParams):
+    """Status and warnings from the search's trace."""
+    warnings = []
+    last = its[-1]
+    if edge_map.n_edges == 0:
+        return "failed", [Warning_("no_edges", "no edges detected in the photo (Canny thresholds "
+                                   f"{params.edges.canny_low:g}/{params.edges.canny_high:g})")]
+    frac = last.n_found / last.n_seeking if last.n_seeking else 0.0
+    if last.n_seeking < MIN_POINTS_IN_VIEW:
+        return "failed", [Warning_("no_shoreline", f"the best pose puts only {last.n_seeking} chart points in view")]
+    # match quality at a radius where edge position noise does not matter (~8 px)
+    ref = min(its, key=lambda it: abs(it.radius_px - 8.0))
+    ref_frac = ref.n_found / ref.n_seeking if ref.n_seeking else 0.0
+    if ref_frac < 0.15:
+        return "failed", [Warning_("low_match", f"only {100 * ref_frac:.0f}% of the chart points in view have an "
+                                   f"edge within {ref.radius_px:.0f} px at sigma {ref.sigma_deg:.3g} deg")]
+    if ref_frac < 0.5:
+        warnings.append(Warning_("low_match", f"only {100 * ref_frac:.0f}% of the chart points in view have an edge "
+                                 f"within {ref.radius_px:.0f} px: check the chart, heights and photo"))
+    if last.n_seeking < 200:
+        warnings.append(Warning_("few_points", f"only {last.n_seeking} chart points in view"))
+    reach = sum(sigma_levels_deg(params.search.sigma_max_deg, setup.camera.r_nom_deg))
+    corr = _difference((last.yaw_deg, last.pitch_deg, last.roll_deg), setup.initial_deg)
+    for name, c in zip(("yaw", "pitch", "roll"), corr):
+        if abs(c) > 0.95 * reach:
+            warnings.append(Warning_("search_limit", f"the {name} correction {c:+.2f} deg is at the edge of the "
+                                     f"search range (+-{reach:.2f} deg): the error may be larger; raise --sigma-max"))
+    return "ok", warnings

@@ -1,0 +1,135 @@
+"""Shoreline points and their perspective projection (paper section 2.2.2).
+
+The chart's shoreline nodes are put in the camera's local level frame at the shoreline's
+ellipsoidal height, densified at no more than one ground pixel (the paper's Bresenham
+step), and projected. Points behind the camera or outside the field of view are dropped
+*before* any lens distortion is applied (the Brown polynomial folds far-away points back
+into the image).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import Camera
+from .frames import LocalFrame
+
+
+@dataclass(frozen=True, eq=False)
+class ShorePoints:
+    """Densified shoreline in the local level frame of the camera (metres, ENU)."""
+
+    enu_m: np.ndarray  # (N, 3) float64
+    line_id: np.ndarray  # (N,) int32: index of the source line, for drawing polylines
+    spacing_m: float
+    uncertainty_m: np.ndarray | None = None  # (N,) position uncertainty (modelled structure sides)
+
+    def __len__(self) -> int:
+        return int(self.enu_m.shape[0])
+
+    def subset(self, mask_or_index) -> "ShorePoints":
+        unc = None if self.uncertainty_m is None else self.uncertainty_m[mask_or_index]
+        return ShorePoints(self.enu_m[mask_or_index], self.line_id[mask_or_index], self.spacing_m, unc)
+
+
+def lines_to_enu(lines_lonlat, frame: LocalFrame, height_m: float) -> list[np.ndarray]:
+    """Each (lon, lat) line as an (M, 3) array of local coordinates at ``height_m``."""
+    out = []
+    for line in lines_lonlat:
+        xy = np.asarray(line.coords if hasattr(line, "coords") else line, dtype=float)[:, :2]
+        if len(xy) < 2:
+            continue
+        out.append(frame.enu_from_geodetic(xy[:, 1], xy[:, 0], height_m))
+    return out
+
+
+def densify(lines_enu: list[np.ndarray], step_m: float, uncertainty_m=None) -> ShorePoints:
+    """Points along each polyline at a spacing of at most ``step_m`` (both ends kept).
+
+    ``uncertainty_m``: optional position uncertainty of each polyline, copied to its points.
+    """
+    if step_m <= 0:
+        raise ValueError("step_m must be positive")
+    pts, ids = [], []
+    for i, line in enumerate(lines_enu):
+        seg = np.diff(line, axis=0)
+        length = np.linalg.norm(seg, axis=1)
+        n = np.maximum(1, np.ceil(length / step_m).astype(int))
+        # parameter t in [0, 1) for each new point of each segment, then the last node
+        seg_idx = np.repeat(np.arange(len(seg)), n)
+        t = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+        p = line[seg_idx] + seg[seg_idx] * t[:, None]
+        p = np.vstack([p, line[-1:]])
+        pts.append(p)
+        ids.append(np.full(len(p), i, dtype=np.int32))
+    if not pts:
+        return ShorePoints(np.zeros((0, 3)), np.zeros(0, dtype=np.int32), step_m, np.zeros(0))
+    ids = np.concatenate(ids)
+    unc = np.asarray(uncertainty_m, dtype=float)[ids] if uncertainty_m is not None else np.zeros(len(ids))
+    return ShorePoints(np.vstack(pts), ids, step_m, unc)
+
+
+def ground_sample_distance_m(camera: Camera, height_above_shore_m: float) -> float:
+    """Ground size of one pixel at nadir (the densification step)."""
+    return abs(height_above_shore_m) / camera.focal_px
+
+
+def camera_coords(points_enu: np.ndarray, camera_from_enu: np.ndarray) -> np.ndarray:
+    """Camera coordinates: (3, N) for one rotation, (K, 3, N) for a stack of rotations."""
+    p = np.asarray(points_enu)
+    return np.matmul(camera_from_enu, p.T)
+
+
+@dataclass(frozen=True, eq=False)
+class Projected:
+    u_px: np.ndarray
+    v_px: np.ndarray
+    valid: np.ndarray  # in front of the camera and inside the field of view
+
+
+def project(points_enu: np.ndarray, camera_from_enu: np.ndarray, camera: Camera,
+            distort: bool = False, margin_px: float = 0.0) -> Projected:
+    """Project local points to pixels of one rotation.
+
+    ``distort=False`` gives pixels of the undistorted (pinhole) image, which is what the
+    edge map is computed on. ``distort=True`` gives pixels of the original photo: points
+    outside the field of view are culled first, then the Brown model is applied.
+    """
+    c = camera_coords(points_enu, camera_from_enu)
+    c3 = c[2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = c[0] / c3  # vision frame: x right
+        y = -c[1] / c3  # y down (the camera frame's image-up axis points up)
+    front = c3 > 1e-6
+    if distort and camera.has_distortion and not camera.image_is_undistorted:
+        xmin, xmax, ymin, ymax = camera.fov_bounds(margin_px=max(margin_px, 2.0))
+        infov = front & (x >= xmin) & (x <= xmax) & (y >= ymin) & (y <= ymax)
+        x = np.where(infov, x, 0.0)
+        y = np.where(infov, y, 0.0)
+        u, v = camera.pixel_from_normalized(x, y, distort=True)
+    else:
+        infov = front
+        x = np.where(front, x, 0.0)
+        y = np.where(front, y, 0.0)
+        u, v = camera.pixel_from_normalized(x, y, distort=False)
+    m = margin_px
+    inside = infov & (u >= -m) & (u <= camera.width_px - 1 + m) & (v >= -m) & (v <= camera.height_px - 1 + m)
+    u = np.where(infov, u, np.nan)
+    v = np.where(infov, v, np.nan)
+    return Projected(u, v, inside)
+
+
+def polylines_px(proj: Projected, line_id: np.ndarray, max_gap: int = 1) -> list[np.ndarray]:
+    """Split projected points into drawable (M, 2) strips at invalid points and line breaks."""
+    ok = proj.valid
+    strips = []
+    if not np.any(ok):
+        return strips
+    idx = np.flatnonzero(ok)
+    breaks = np.flatnonzero((np.diff(idx) > max_gap) | (np.diff(line_id[idx]) != 0)) + 1
+    for part in np.split(idx, breaks):
+        if len(part) >= 2:
+            strips.append(np.stack([proj.u_px[part], proj.v_px[part]], axis=-1).astype(np.float32))
+    return strips

@@ -1,0 +1,84 @@
+"""Match score of a projected chart line against the photo's edges (paper eq. 20).
+
+For each chart point the nearest edge distance d_min is read from the distance field;
+``d = min(d_min, l)`` and ``S = sum d^2``. Points that fall outside the photo have no
+d_min. The paper drops them (cost 0), which rewards poses that push the chart line out
+of the frame; giving them the worst cost l^2 rewards poses that pull more line into the
+frame onto clutter. The default gives them a *neutral* cost: the expected truncated
+cost of a random image position, ``E[min(d, l)^2]`` over the photo.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+OUT_OF_FRAME = ("neutral", "drop", "max")
+
+
+def lookup_distance(distance_px: np.ndarray, u_px: np.ndarray, v_px: np.ndarray) -> np.ndarray:
+    """d_min at each (u, v) (nearest pixel); NaN where the point is outside the photo."""
+    h, w = distance_px.shape
+    u = np.asarray(u_px)
+    v = np.asarray(v_px)
+    with np.errstate(invalid="ignore"):
+        ui = np.rint(u)
+        vi = np.rint(v)
+        inside = (ui >= 0) & (ui <= w - 1) & (vi >= 0) & (vi <= h - 1)
+    ui = np.where(inside, ui, 0).astype(np.intp)
+    vi = np.where(inside, vi, 0).astype(np.intp)
+    d = distance_px[vi, ui]
+    d = np.where(inside & (d >= 0), d, np.nan).astype(np.float32)
+    return d
+
+
+def neutral_cost(distance_px: np.ndarray, radius_px: float, stride: int = 4) -> float:
+    """Expected truncated cost E[min(d, l)^2] of a random position in the photo."""
+    d = distance_px[::stride, ::stride]
+    d = d[d >= 0]
+    if d.size == 0:
+        return float(radius_px) ** 2
+    return float(np.mean(np.minimum(d, radius_px, dtype=np.float64) ** 2))
+
+
+def out_of_frame_cost(mode: str, distance_px: np.ndarray, radius_px: float) -> float:
+    if mode == "neutral":
+        return neutral_cost(distance_px, radius_px)
+    if mode == "drop":
+        return 0.0
+    if mode == "max":
+        return float(radius_px) ** 2
+    raise ValueError(f"out_of_frame must be one of {OUT_OF_FRAME}, not {mode!r}")
+
+
+def scores(d: np.ndarray, radius_px: float, out_cost: float) -> np.ndarray:
+    """S for each row of d (K, N): sum of min(d, l)^2, out-of-frame points cost ``out_cost``."""
+    capped = np.minimum(d, np.float32(radius_px))
+    sq = np.where(np.isnan(d), np.float32(out_cost), capped * capped)
+    return sq.sum(axis=-1, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class MatchStats:
+    score: float
+    n_points: int
+    n_seeking: int  # chart points inside the photo
+    n_found: int  # of which an edge lies within the radius l
+    d_min_mean_px: float  # mean and std of d_min over found points
+    d_min_std_px: float
+
+
+def match_stats(d: np.ndarray, radius_px: float, out_cost: float) -> MatchStats:
+    """Statistics of one candidate (d: (N,) distances, NaN out of frame)."""
+    seeking = ~np.isnan(d)
+    found = seeking & (d < radius_px)
+    df = d[found].astype(np.float64)
+    return MatchStats(
+        score=float(scores(d[None, :], radius_px, out_cost)[0]),
+        n_points=int(d.size),
+        n_seeking=int(seeking.sum()),
+        n_found=int(found.sum()),
+        d_min_mean_px=float(df.mean()) if df.size else float("nan"),
+        d_min_std_px=float(df.std()) if df.size else float("nan"),
+    )

@@ -1,0 +1,207 @@
+"""Coarse-to-fine brute-force search over angle corrections (Algorithm 1 of Naus et al.).
+
+At level i the corrections run from -sigma_i to +sigma_i in steps of sigma_i / 2 for each
+of yaw, pitch and roll (5^3 = 125 combinations); the neighbourhood radius is
+``l_i = radius_factor * sigma_i / r_nom`` px; sigma halves from ``sigma_max`` while
+``sigma_i >= r_nom``.
+
+``method="paper"`` is the literal algorithm: one best candidate per level, points
+outside the photo dropped. ``method="robust"`` (the default) changes two things that
+measurement on cluttered scenes needed: out-of-frame points get a neutral cost and each
+level keeps the ``keep_best`` best candidates (each expanded at the next level).
+It also thins the chart points at coarse levels, where the radius is tens of pixels.
+
+:func:`search` is a generator of frozen :class:`Iteration` results; observers (a
+recorder, a progress bar, a test) consume it. Nothing here imports a UI library.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Iterator
+
+import numpy as np
+
+from .camera import Camera
+from .edges import EdgeMap
+from .frames import camera_from_enu_batch
+from .score import OUT_OF_FRAME, lookup_distance, match_stats, out_of_frame_cost, scores
+
+METHODS = ("robust", "paper")
+
+
+@dataclass(frozen=True)
+class SearchParams:
+    method: str = "robust"
+    sigma_max_deg: float = 3.0
+    radius_factor: float = 0.75
+    keep_best: int = 4
+    out_of_frame: str | None = None  # None: "neutral" for robust, "drop" for paper
+    thin_coarse: bool = True  # robust only: thin chart points where the radius is large
+    points_per_radius: float = 8.0  # thinning: keep about this many points per radius length
+    max_points: int = 8000  # thinning: at most about this many points per candidate
+    min_certain_fraction: float = 0.3  # see search(): uncertain points at fine levels
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, not {self.method!r}")
+        if not self.sigma_max_deg > 0:
+            raise ValueError("sigma_max_deg must be positive")
+        if not self.radius_factor > 0:
+            raise ValueError("radius_factor must be positive")
+        if self.keep_best < 1:
+            raise ValueError("keep_best must be >= 1")
+        if self.out_of_frame is not None and self.out_of_frame not in OUT_OF_FRAME:
+            raise ValueError(f"out_of_frame must be one of {OUT_OF_FRAME}")
+
+    @property
+    def out_of_frame_mode(self) -> str:
+        if self.out_of_frame is not None:
+            return self.out_of_frame
+        return "neutral" if self.method == "robust" else "drop"
+
+    @property
+    def n_keep(self) -> int:
+        return 1 if self.method == "paper" else self.keep_best
+
+
+def sigma_levels_deg(sigma_max_deg: float, r_nom_deg: float) -> list[float]:
+    """sigma_0 = sigma_max, halved while sigma >= r_nom (eq. 17-18)."""
+    levels = []
+    s = float(sigma_max_deg)
+    while s >= r_nom_deg:
+        levels.append(s)
+        s /= 2.0
+    return levels
+
+
+@dataclass(frozen=True, eq=False)
+class Iteration:
+    """One level of the search: its best candidate and the statistics the paper plots."""
+
+    index: int  # 1-based, as in the paper's figures
+    sigma_deg: float
+    radius_px: float
+    yaw_deg: float
+    pitch_deg: float
+    roll_deg: float
+    score: float
+    d_min_mean_px: float
+    d_min_std_px: float
+    n_points: int
+    n_seeking: int
+    n_found: int
+    out_cost: float  # cost given to each out-of-frame point at this level
+    candidates: np.ndarray = field(repr=False)  # (K, 4): yaw, pitch, roll, score of every candidate
+    line_u_px: np.ndarray = field(repr=False)  # best candidate's projection (N,), NaN off-frame
+    line_v_px: np.ndarray = field(repr=False)
+    found: np.ndarray = field(repr=False)  # (N,) bool: an edge within the radius
+
+    def as_dict(self) -> dict:
+        return {
+            "index": self.index, "sigma_deg": self.sigma_deg, "radius_px": self.radius_px,
+            "yaw_deg": self.yaw_deg, "pitch_deg": self.pitch_deg, "roll_deg": self.roll_deg,
+            "score": self.score, "d_min_mean_px": _finite_or_none(self.d_min_mean_px),
+            "d_min_std_px": _finite_or_none(self.d_min_std_px),
+            "n_seeking": self.n_seeking, "n_found": self.n_found, "n_candidates": int(len(self.candidates)),
+        }
+
+
+def _finite_or_none(x: float):
+    return float(x) if math.isfinite(x) else None
+
+
+def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera):
+    """Undistorted pixel coordinates (K, N) for K angle triples."""
+    r = camera_from_enu_batch(angles_rad[:, 0], angles_rad[:, 1], angles_rad[:, 2]).astype(np.float32)
+    c = np.matmul(r, points32.T)  # (K, 3, N)
+    c3 = c[:, 2]
+    u0, v0 = camera.principal_point_px
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(c3 > 1e-6, 1.0 / c3, np.nan).astype(np.float32)
+        u = np.float32(u0) + np.float32(camera.fx_px) * c[:, 0] * inv
+        v = np.float32(v0) - np.float32(camera.fy_px) * c[:, 1] * inv
+    return u, v
+
+
+def project_angles(points_enu: np.ndarray, yaw_deg: float, pitch_deg: float, roll_deg: float,
+                   camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """Undistorted pixels (N,) of local points for one pose (NaN behind the camera)."""
+    a = np.radians(np.array([[yaw_deg, pitch_deg, roll_deg]]))
+    u, v = _pixels(np.asarray(points_enu, dtype=np.float32), a, camera)
+    return u[0], v[0]
+
+
+def score_angles(points32: np.ndarray, angles_deg: np.ndarray, camera: Camera, distance_px: np.ndarray,
+                 radius_px: float, out_cost: float, chunk: int = 0) -> np.ndarray:
+    """S of every angle triple (K, 3) in degrees, in vectorised chunks."""
+    k = len(angles_deg)
+    n = max(1, len(points32))
+    if chunk <= 0:
+        chunk = max(1, int(4_000_000 // n))
+    out = np.empty(k)
+    rad = np.radians(angles_deg)
+    for s in range(0, k, chunk):
+        u, v = _pixels(points32, rad[s:s + chunk], camera)
+        d = lookup_distance(distance_px, u, v)
+        out[s:s + chunk] = scores(d, radius_px, out_cost)
+    return out
+
+
+_STEPS = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
+_OFFSETS = np.stack(np.meshgrid(_STEPS, _STEPS, _STEPS, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
+           initial_deg: tuple[float, float, float], params: SearchParams = SearchParams(),
+           uncertainty_px: np.ndarray | None = None) -> Iterator[Iteration]:
+    """Run the coarse-to-fine search, yielding one :class:`Iteration` per level.
+
+    ``points_enu``: densified shoreline (N, 3) in the camera's local level frame;
+    ``camera``: the pinhole camera of the undistorted edge map.
+    ``uncertainty_px``: optional position uncertainty of each point (e.g. the modelled
+    sides of a pier of nominal width). With the robust method a point takes part in a
+    level only if its uncertainty is below the level's radius, unless fewer than
+    ``min_certain_fraction`` of the points would remain (a scene of piers only).
+    """
+    pts = np.asarray(points_enu, dtype=np.float32)
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise ValueError("points_enu must be (N, 3)")
+    dist = edge_map.distance_px
+    r_nom_deg = camera.r_nom_deg
+    init = np.asarray(initial_deg, dtype=float)
+    parents = init[None, :]
+    mode = params.out_of_frame_mode
+    for i, sigma in enumerate(sigma_levels_deg(params.sigma_max_deg, r_nom_deg), start=1):
+        radius = params.radius_factor * sigma / r_nom_deg
+        out_cost = out_of_frame_cost(mode, dist, radius)
+        cand = (parents[:, None, :] + sigma * _OFFSETS[None, :, :]).reshape(-1, 3)
+        if len(parents) > 1:
+            lattice = np.rint((cand - init) / (sigma / 2.0)).astype(np.int64)
+            _, first = np.unique(lattice, axis=0, return_index=True)
+            cand = cand[np.sort(first)]
+        level_pts = pts
+        if params.method == "robust" and uncertainty_px is not None and len(pts):
+            certain = uncertainty_px <= radius
+            if certain.mean() >= params.min_certain_fraction:
+                level_pts = pts[certain]
+        if params.method == "robust" and params.thin_coarse and len(level_pts):
+            stride = max(1, int(radius / params.points_per_radius),
+                         int(math.ceil(len(level_pts) / params.max_points)))
+            level_pts = level_pts[::stride]
+        s = score_angles(level_pts, cand, camera, dist, radius, out_cost)
+        order = np.argsort(s, kind="stable")
+        parents = cand[order[: params.n_keep]]
+        best = parents[0]
+        u, v = project_angles(pts, *best, camera)
+        d = lookup_distance(dist, u, v)
+        st = match_stats(d, radius, out_cost)
+        yield Iteration(
+            index=i, sigma_deg=sigma, radius_px=radius,
+            yaw_deg=float(best[0]), pitch_deg=float(best[1]), roll_deg=float(best[2]),
+            score=st.score, d_min_mean_px=st.d_min_mean_px, d_min_std_px=st.d_min_std_px,
+            n_points=st.n_points, n_seeking=st.n_seeking, n_found=st.n_found, out_cost=out_cost,
+            candidates=np.column_stack([cand, s]), line_u_px=u, line_v_px=v,
+            found=~np.isnan(d) & (d < radius),
+        )

@@ -1,0 +1,557 @@
+"""Synthetic drone photos of a charted harbour, with ground truth.
+
+The renderer draws land, water and structures of a scene in the camera's undistorted
+(pinhole) geometry on a canvas that covers the whole field of view, then warps it
+through the Brown distortion to the photo's pixels, adds the clutter real harbours have
+(buildings, containers, moored ships, sun glint, sensor noise, JPEG compression), and
+writes a JPEG with DJI XMP carrying INS-perturbed angles. Scenes come from a real S-57
+cell (LNDARE land polygons, SLCONS structures) or from :func:`demo_scene`, a small
+harbour (quays, piers, a breakwater) generated here so the demo needs no data.
+
+Simplification (documented): everything is drawn on the plane of the shoreline height,
+so buildings and ships have no relief displacement.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import shapely
+from shapely.geometry import LineString, MultiPolygon, Polygon, box
+from shapely.ops import unary_union
+
+from .camera import FC6310R, Camera
+from .frames import LocalFrame, camera_from_enu, dji_from_paper
+from .metadata import insert_xmp
+from .structures import DEFAULT_WIDTH_M, NOMINAL_WIDTH_M
+
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Camera position (WGS84, ellipsoidal height) and attitude (paper convention)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    yaw_deg: float
+    pitch_deg: float
+    roll_deg: float
+
+    def angles(self) -> tuple[float, float, float]:
+        return self.yaw_deg, self.pitch_deg, self.roll_deg
+
+    def with_angles(self, yaw_deg, pitch_deg, roll_deg) -> "Pose":
+        return replace(self, yaw_deg=float(yaw_deg), pitch_deg=float(pitch_deg), roll_deg=float(roll_deg))
+
+
+@dataclass(frozen=True)
+class Structure:
+    """A shore structure: a line drawn at ``width_m`` or a polygon (lon/lat)."""
+
+    geometry: object
+    width_m: float = 0.0
+    kind: str = "pier"
+
+
+@dataclass(frozen=True)
+class Scene:
+    land: tuple  # shapely Polygons, lon/lat
+    structures: tuple = ()
+    shore_height_m: float = 0.0  # ellipsoidal height of the water line
+    name: str = "scene"
+
+
+@dataclass(frozen=True)
+class RenderParams:
+    clutter: bool = True
+    noise_sigma: float = 4.0
+    jpeg_quality: int = 92
+    land_grey: tuple = (150, 185)  # range of land brightness
+    water_grey: tuple = (45, 75)
+    max_ground_range_m: float = 600.0
+
+
+@dataclass(frozen=True)
+class SimulatedPhoto:
+    path: str
+    truth: Pose
+    reported: Pose
+    camera: Camera
+    shore_height_m: float
+    dewarp_flag: int
+
+    def as_dict(self) -> dict:
+        t, r = self.truth, self.reported
+        return {
+            "photo": self.path, "shore_height_m": self.shore_height_m, "dewarp_flag": self.dewarp_flag,
+            "truth": {"lat_deg": t.lat_deg, "lon_deg": t.lon_deg, "alt_m": t.alt_m, "yaw_deg": t.yaw_deg,
+                      "pitch_deg": t.pitch_deg, "roll_deg": t.roll_deg},
+            "reported": {"yaw_deg": r.yaw_deg, "pitch_deg": r.pitch_deg, "roll_deg": r.roll_deg},
+        }
+
+
+# --------------------------------------------------------------------------- geometry
+def _to_enu(geom, frame: LocalFrame, height_m: float):
+    """A lon/lat shapely geometry in local metres (x East, y North) at ``height_m``."""
+
+    def f(coords):
+        e = frame.enu_from_geodetic(coords[:, 1], coords[:, 0], height_m)
+        return e[:, :2]
+
+    return shapely.transform(geom, f)
+
+
+def _canvas(camera: Camera, margin_px: int = 8):
+    """Pinhole canvas covering the distorted photo's field of view: (size, offset)."""
+    if camera.has_distortion and not camera.image_is_undistorted:
+        xmin, xmax, ymin, ymax = camera.fov_bounds(margin_px=4.0)
+    else:
+        w, h = camera.width_px, camera.height_px
+        (u0, v0) = camera.principal_point_px
+        xmin, xmax = (-1 - u0) / camera.fx_px, (w - u0) / camera.fx_px
+        ymin, ymax = (-1 - v0) / camera.fy_px, (h - v0) / camera.fy_px
+    u0, v0 = camera.principal_point_px
+    umin = u0 + camera.fx_px * xmin - margin_px
+    vmin = v0 + camera.fy_px * ymin - margin_px
+    umax = u0 + camera.fx_px * xmax + margin_px
+    vmax = v0 + camera.fy_px * ymax + margin_px
+    ox, oy = math.floor(umin), math.floor(vmin)
+    size = (int(math.ceil(umax) - ox + 1), int(math.ceil(vmax) - oy + 1))
+    return size, (ox, oy)
+
+
+class _Painter:
+    """Draws ground-plane (ENU metre) polygons onto the pinhole canvas."""
+
+    SHIFT = 3
+
+    def __init__(self, camera: Camera, r_cam: np.ndarray, dz_m: float, size, offset):
+        self.camera, self.r, self.dz = camera, r_cam, dz_m
+        self.size, self.offset = size, offset
+        self.img = np.zeros((size[1], size[0], 3), np.uint8)
+
+    def px(self, xy: np.ndarray) -> np.ndarray:
+        p = np.column_stack([xy[:, 0], xy[:, 1], np.full(len(xy), self.dz)])
+        c = self.r @ p.T
+        u0, v0 = self.camera.principal_point_px
+        u = u0 + self.camera.fx_px * c[0] / c[2] - self.offset[0]
+        v = v0 - self.camera.fy_px * c[1] / c[2] - self.offset[1]
+        return np.column_stack([u, v])
+
+    def fill(self, geom, color, img=None):
+        img = self.img if img is None else img
+        polys = []
+        for g in getattr(geom, "geoms", [geom]):
+            if g.is_empty or not isinstance(g, Polygon):
+                continue
+            for ring in [g.exterior, *g.interiors]:
+                xy = np.asarray(ring.coords)[:, :2]
+                polys.append(np.round(self.px(xy) * (1 << self.SHIFT)).astype(np.int32))
+        if polys:
+            cv2.fillPoly(img, polys, color, lineType=cv2.LINE_AA, shift=self.SHIFT)
+
+
+def _noise_field(shape, scale_px: int, rng: np.random.Generator) -> np.ndarray:
+    """Smooth random field in [-1, 1] of the given (h, w) shape."""
+    h, w = shape
+    sh, sw = max(2, h // scale_px), max(2, w // scale_px)
+    small = rng.standard_normal((sh, sw)).astype(np.float32)
+    big = cv2.resize(small, (w, h), interpolation=cv2.INTER_CUBIC)
+    return np.clip(big / 2.5, -1, 1)
+
+
+def _ship(center, length, width, heading_rad):
+    l2, w2 = length / 2, width / 2
+    pts = np.array([[-l2, -w2], [l2 - width, -w2], [l2, 0], [l2 - width, w2], [-l2, w2]])
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    rot = pts @ np.array([[c, s], [-s, c]])
+    return Polygon(rot + np.asarray(center))
+
+
+def _rect(center, a, b, heading_rad):
+    pts = np.array([[-a / 2, -b / 2], [a / 2, -b / 2], [a / 2, b / 2], [-a / 2, b / 2]])
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    return Polygon(pts @ np.array([[c, s], [-s, c]]) + np.asarray(center))
+
+
+def _random_points_in(geom, n, rng):
+    if geom.is_empty or geom.area <= 0:
+        return []
+    minx, miny, maxx, maxy = geom.bounds
+    out = []
+    tries = 0
+    prepared = shapely.prepared.prep(geom)
+    while len(out) < n and tries < n * 30:
+        tries += 1
+        p = shapely.Point(rng.uniform(minx, maxx), rng.uniform(miny, maxy))
+        if prepared.contains(p):
+            out.append((p.x, p.y))
+    return out
+
+
+# --------------------------------------------------------------------------- rendering
+def render(scene: Scene, camera: Camera, pose: Pose, params: RenderParams = RenderParams(),
+           rng: np.random.Generator | None = None) -> np.ndarray:
+    """Render the scene as seen by ``camera`` at ``pose``: a BGR image of the photo's size."""
+    rng = np.random.default_rng(0) if rng is None else rng
+    frame = LocalFrame(pose.lat_deg, pose.lon_deg, pose.alt_m)
+    dz = scene.shore_height_m - pose.alt_m
+    if dz >= 0:
+        raise ValueError("camera must be above the shoreline")
+    r = camera_from_enu(*pose.angles())
+    size, offset = _canvas(camera)
+    painter = _Painter(camera, r, dz, size, offset)
+    # ground region seen by the canvas (clip geometry to it, in metres)
+    rng_m = min(params.max_ground_range_m, abs(dz) * 6)
+    region = box(-rng_m, -rng_m, rng_m, rng_m)
+    land = unary_union([_to_enu(g, frame, scene.shore_height_m) for g in scene.land]).intersection(region)
+    structs = []
+    for s in scene.structures:
+        g = _to_enu(s.geometry, frame, scene.shore_height_m)
+        if isinstance(g, (LineString,)) or g.geom_type == "MultiLineString":
+            g = g.buffer(max(s.width_m, 0.3) / 2, cap_style="flat", join_style="mitre")
+        g = g.intersection(region)
+        if not g.is_empty:
+            structs.append((g, s.kind))
+    h, w = size[1], size[0]
+    # water base
+    wg = rng.uniform(*params.water_grey)
+    water = np.empty((h, w, 3), np.float32)
+    tint = np.array([1.15, 1.0, 0.75], np.float32) * wg  # BGR: bluish
+    water[:] = tint
+    if params.clutter:
+        water += (_noise_field((h, w), 400, rng) * 10)[..., None]
+    painter.img[:] = np.clip(water, 0, 255).astype(np.uint8)
+    del water
+    # land mask and texture
+    mask = np.zeros((h, w), np.uint8)
+    painter.fill(land, 255, img=mask)
+    lg = rng.uniform(*params.land_grey)
+    land_img = np.empty((h, w, 3), np.float32)
+    land_img[:] = np.array([0.85, 1.0, 1.05], np.float32) * lg
+    if params.clutter:
+        land_img += (_noise_field((h, w), 300, rng) * 18)[..., None]
+    a = (mask.astype(np.float32) / 255.0)[..., None]
+    painter.img[:] = np.clip(painter.img * (1 - a) + land_img * a, 0, 255).astype(np.uint8)
+    del land_img, a, mask
+    for g, kind in structs:
+        grey = rng.uniform(140, 200)
+        painter.fill(g, (grey * 0.95, grey, grey))
+    if params.clutter:
+        axis = r[2]
+        centre = axis[:2] * (dz / axis[2]) if axis[2] < -1e-6 else np.zeros(2)
+        half = 0.9 * abs(dz)
+        view = box(centre[0] - half, centre[1] - half, centre[0] + half, centre[1] + half)
+        _clutter(painter, land, structs, rng, region, view)
+    out = _warp_to_photo(painter.img, camera, offset)
+    if params.clutter:
+        out = cv2.GaussianBlur(out, (0, 0), 0.6)
+    if params.noise_sigma > 0:
+        noise = np.empty(out.shape, np.int16)
+        cv2.randn(noise, 0, params.noise_sigma)
+        out = np.clip(out.astype(np.int16) + noise, 0, 255).astype(np.uint8)
+    return out
+
+
+def _clutter(painter: _Painter, land, structs, rng: np.random.Generator, region, view):
+    """Buildings, roads and containers on land, moored and free ships and sun glint on water
+    (placed inside ``view``, the ground area around the photo's centre)."""
+    solid = unary_union([land] + [g for g, _ in structs])
+    inland = land.buffer(-4.0).intersection(view)
+    # roads: long darker strips
+    for x, y in _random_points_in(inland, int(rng.integers(1, 4)), rng):
+        road = _rect((x, y), rng.uniform(60, 200), rng.uniform(5, 9), rng.uniform(0, math.pi))
+        road = road.intersection(land.buffer(-3.0))
+        grey = rng.uniform(70, 110)
+        painter.fill(road, (grey, grey, grey))
+    # buildings
+    for x, y in _random_points_in(inland, int(rng.integers(8, 20)), rng):
+        b = _rect((x, y), rng.uniform(8, 30), rng.uniform(6, 20), rng.uniform(0, math.pi))
+        b = b.intersection(land.buffer(-1.0))
+        grey = rng.uniform(60, 230)
+        painter.fill(b, (grey, grey * rng.uniform(0.9, 1.1), grey * rng.uniform(0.85, 1.1)))
+        # roof ridge
+        painter.fill(b.buffer(-1.5), (grey * 0.8, grey * 0.8, grey * 0.8))
+    # container rows
+    for x, y in _random_points_in(inland, int(rng.integers(1, 4)), rng):
+        head = rng.uniform(0, math.pi)
+        c, s = math.cos(head), math.sin(head)
+        for k in range(int(rng.integers(3, 9))):
+            cx, cy = x + k * 2.7 * -s, y + k * 2.7 * c
+            b = _rect((cx, cy), 6.1, 2.4, head)
+            if land.buffer(-1.0).contains(b):
+                col = [int(v) for v in rng.integers(30, 230, 3)]
+                painter.fill(b, col)
+    # ships: some moored near the shore, some free
+    water = region.difference(solid)
+    shore = solid.boundary.intersection(view)
+    n_moored = int(rng.integers(1, 4)) if not shore.is_empty else 0
+    for _ in range(n_moored):
+        t = rng.uniform(0, shore.length)
+        p = shore.interpolate(t)
+        q = shore.interpolate(min(shore.length, t + 1.0))
+        head = math.atan2(q.y - p.y, q.x - p.x)
+        length, width = rng.uniform(8, 30), rng.uniform(3, 7)
+        gap = rng.uniform(2.0, 6.0) + width / 2
+        for side in (1, -1):
+            cx = p.x + side * gap * -math.sin(head)
+            cy = p.y + side * gap * math.cos(head)
+            ship = _ship((cx, cy), length, width, head)
+            if water.buffer(-0.5).contains(ship):
+                grey = rng.uniform(170, 250)
+                painter.fill(ship, (grey, grey, grey))
+                painter.fill(ship.buffer(-width * 0.3), (grey * 0.6, grey * 0.6, grey * 0.65))
+                break
+    for x, y in _random_points_in(water.buffer(-10).intersection(view), int(rng.integers(0, 3)), rng):
+        ship = _ship((x, y), rng.uniform(6, 20), rng.uniform(2.5, 5), rng.uniform(0, 2 * math.pi))
+        if water.contains(ship):
+            grey = rng.uniform(150, 250)
+            painter.fill(ship, (grey, grey, grey))
+    # sun glint: a patch of bright specks on the water
+    for x, y in _random_points_in(water.buffer(-3).intersection(view), 1, rng):
+        for _ in range(int(rng.integers(40, 160))):
+            dx, dy = rng.normal(0, 8, 2)
+            r = rng.uniform(0.08, 0.5)
+            spot = shapely.Point(x + dx, y + dy).buffer(r, quad_segs=4)
+            if water.contains(spot):
+                painter.fill(spot, (255, 255, 255))
+
+
+def _warp_to_photo(canvas: np.ndarray, camera: Camera, offset, grid_px: int = 16) -> np.ndarray:
+    """Resample the pinhole canvas to the (distorted) photo's pixels."""
+    w, h = camera.width_px, camera.height_px
+    if not camera.has_distortion or camera.image_is_undistorted:
+        ox, oy = offset
+        return np.ascontiguousarray(canvas[-oy:-oy + h, -ox:-ox + w])
+    gu = np.arange(0, w + grid_px, grid_px, dtype=np.float64)
+    gv = np.arange(0, h + grid_px, grid_px, dtype=np.float64)
+    uu, vv = np.meshgrid(gu, gv)
+    x, y = camera.normalized_from_pixel(uu, vv, undistort=True)
+    u0, v0 = camera.principal_point_px
+    cu = (u0 + camera.fx_px * x - offset[0]).astype(np.float32)
+    cv = (v0 + camera.fy_px * y - offset[1]).astype(np.float32)
+    fu, fv = np.meshgrid(np.arange(w, dtype=np.float32) / grid_px, np.arange(h, dtype=np.float32) / grid_px)
+    map_x = cv2.remap(cu, fu, fv, cv2.INTER_LINEAR)
+    map_y = cv2.remap(cv, fu, fv, cv2.INTER_LINEAR)
+    return cv2.remap(canvas, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
+# --------------------------------------------------------------------------- writing
+def dji_tags(camera: Camera, reported: Pose, shore_height_m: float, dewarp_flag: int = 0) -> dict[str, str]:
+    gy, gp, gr = dji_from_paper(*reported.angles())
+    return {
+        "GpsLatitude": f"{reported.lat_deg:+.9f}",
+        "GpsLongtitude": f"{reported.lon_deg:+.9f}",
+        "AbsoluteAltitude": f"{reported.alt_m:+.3f}",
+        "RelativeAltitude": f"{reported.alt_m - shore_height_m:+.3f}",
+        "GimbalYawDegree": f"{gy:+.4f}",
+        "GimbalPitchDegree": f"{gp:+.4f}",
+        "GimbalRollDegree": f"{gr:+.4f}",
+        "FlightYawDegree": f"{gy:+.4f}",
+        "FlightPitchDegree": "+0.00",
+        "FlightRollDegree": "+0.00",
+        "RtkFlag": "50",
+        "RtkStdLon": "0.01", "RtkStdLat": "0.01", "RtkStdHgt": "0.02",
+        "DewarpData": (f"2024-01-01;{camera.fx_px},{camera.fy_px},{camera.cx_px},{camera.cy_px},"
+                       f"{camera.k1},{camera.k2},{camera.p1},{camera.p2},{camera.k3}"),
+        "DewarpFlag": str(int(dewarp_flag)),
+        "CalibratedFocalLength": f"{camera.focal_px:.3f}",
+        "CalibratedOpticalCenterX": f"{camera.principal_point_px[0]:.3f}",
+        "CalibratedOpticalCenterY": f"{camera.principal_point_px[1]:.3f}",
+    }
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` via a temporary file in the same folder and a rename."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_photo(path, image: np.ndarray, camera: Camera, reported: Pose, shore_height_m: float,
+                dewarp_flag: int = 0, quality: int = 92) -> None:
+    ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    if not ok:
+        raise RuntimeError("JPEG encoding failed")
+    data = insert_xmp(buf.tobytes(), dji_tags(camera, reported, shore_height_m, dewarp_flag),
+                      make="DJI", model="FC6310R")
+    atomic_write_bytes(path, data)
+
+
+def simulate_photo(path, scene: Scene, truth: Pose, ins_error_deg=(0.0, 0.0, 0.0),
+                   camera: Camera = FC6310R, dewarp_flag: int = 0, params: RenderParams = RenderParams(),
+                   seed: int = 0) -> SimulatedPhoto:
+    """Render ``scene`` at the true pose and write a DJI JPEG whose angles carry INS errors."""
+    rng = np.random.default_rng(seed)
+    cam = camera.undistorted() if dewarp_flag else camera
+    img = render(scene, cam, truth, params, rng)
+    reported = truth.with_angles(*(np.asarray(truth.angles()) + np.asarray(ins_error_deg)))
+    write_photo(path, img, camera, reported, scene.shore_height_m, dewarp_flag, params.jpeg_quality)
+    return SimulatedPhoto(str(path), truth, reported, camera, scene.shore_height_m, dewarp_flag)
+
+
+# --------------------------------------------------------------------------- scenes
+DEMO_ORIGIN = (54.5336, 18.5468)  # a made-up harbour off Gdynia (the paper's site)
+DEMO_GEOID_HEIGHT_M = 29.27
+
+
+def demo_scene(lat_deg: float = DEMO_ORIGIN[0], lon_deg: float = DEMO_ORIGIN[1],
+               shore_height_m: float = DEMO_GEOID_HEIGHT_M) -> tuple[Scene, list]:
+    """A small harbour: quays with corners, two piers and a bent breakwater.
+
+    Returns the scene (for rendering) and the charted shoreline as a list of
+    (geometry lon/lat, properties) pairs: the land border (coastline and quay faces),
+    the piers as lines (as ENCs chart them) and the breakwater outline.
+    """
+    frame = LocalFrame(lat_deg, lon_deg, shore_height_m)
+    land_xy = [(-300, -300), (-300, 40), (-120, 40), (-95, 22), (-60, 25), (-40, 5), (-10, 8),
+               (-10, -30), (25, -30), (25, -12), (60, -12), (75, -40), (110, -48), (140, -35),
+               (300, -60), (300, -300)]
+    piers = [[(-70, 24), (-70, 75)], [(40, -12), (40, 30), (55, 45)]]
+    breakwater = [(-40, 130), (60, 120), (150, 70)]
+
+    def lonlat(xy):
+        xy = np.asarray(xy, dtype=float)
+        lat, lon, _ = frame.geodetic_from_enu(np.column_stack([xy, np.zeros(len(xy))]))
+        return np.column_stack([lon, lat])
+
+    land = Polygon(lonlat(land_xy))
+    bw_poly = LineString(breakwater).buffer(4.0, cap_style="round", join_style="mitre")
+    bw_lonlat = Polygon(lonlat(np.asarray(bw_poly.exterior.coords)))
+    scene = Scene(
+        land=(land,),
+        structures=tuple(Structure(LineString(lonlat(p)), 3.4, "pier") for p in piers)
+        + (Structure(bw_lonlat, 0.0, "breakwater"),),
+        shore_height_m=shore_height_m, name="demo harbour",
+    )
+    border = LineString(lonlat(land_xy[1:-1]))
+    chart = [(border, {"kind": "coastline"})]
+    chart += [(LineString(lonlat(p)), {"kind": "pier", "CATSLC": 4}) for p in piers]
+    chart += [(LineString(bw_lonlat.exterior.coords), {"kind": "breakwater"})]
+    return scene, chart
+
+
+def write_geojson(path, features) -> None:
+    """Write (geometry, properties) pairs as a GeoJSON FeatureCollection (atomically)."""
+    fc = {"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": props, "geometry": shapely.geometry.mapping(g)} for g, props in features]}
+    atomic_write_bytes(path, json.dumps(fc).encode())
+
+
+def scene_from_chart(chart_path, bbox, shore_height_m: float, width_spread: float = 0.3,
+                     seed: int = 0) -> Scene:
+    """A renderable scene from an S-57 cell: LNDARE polygons and SLCONS structures in ``bbox``.
+
+    SLCONS lines lying on the land border (quay faces) are part of the land; others
+    (piers, jetties, breakwaters) are drawn with a width drawn uniformly within
+    +-``width_spread`` of the nominal width of their CATSLC (real piers are not nominal).
+    """
+    rng = np.random.default_rng(seed)
+    from .chart import read_land, read_structures
+
+    land = read_land(chart_path, bbox=bbox)
+    land_u = unary_union(land) if land else Polygon()
+    border = land_u.boundary
+    structs = []
+    for f in read_structures(chart_path, bbox=bbox):
+        g = f.geometry
+        if f.from_polygon:
+            structs.append(Structure(Polygon(g.coords) if g.is_ring else g.buffer(1e-5), 0.0, "structure"))
+            continue
+        # on the land border? (tolerance ~1 m in degrees)
+        near = g.intersection(border.buffer(1e-5)).length / max(g.length, 1e-12) if not border.is_empty else 0.0
+        if near > 0.5:
+            continue
+        cat = f.attributes.get("CATSLC")
+        try:
+            cat = int(cat)
+        except (TypeError, ValueError):
+            cat = None
+        w = NOMINAL_WIDTH_M.get(cat, DEFAULT_WIDTH_M) * rng.uniform(1 - width_spread, 1 + width_spread)
+        structs.append(Structure(g, float(w), f"CATSLC={cat}"))
+    return Scene(land=tuple(land), structures=tuple(structs), shore_height_m=shore_height_m,
+                 name=Path(chart_path).name)
+
+
+def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), tilt_max_deg: float = 5.0,
+               shore_height_m: float = 0.0, camera: Camera = FC6310R, min_spread: float = 0.12,
+               max_tries: int = 400) -> list[Pose]:
+    """True poses over an S-57 cell whose view holds a well-spread, non-straight shoreline.
+
+    Candidates are drawn above random points of the charted coastline (COALNE) inside
+    the cell's coverage, with random yaw, tilt and height; a view is kept when the chart
+    points in the photo spread over at least ``min_spread`` of the image height in their
+    weakest direction (a straight shore does not: that case is the shape check's, not
+    the correction's) and land covers 10-90% of the footprint.
+    """
+    from .chart import read_coverage, read_land, read_shoreline
+    from .projection import densify, lines_to_enu, project
+
+    rng = np.random.default_rng(seed)
+    sh = read_shoreline(chart_path)
+    coverage = read_coverage(chart_path)
+    coast = [f.geometry for f in sh.features if f.feature == "COALNE"] or list(sh.lines)
+    tree = shapely.STRtree(list(sh.lines))
+    lengths = np.array([g.length for g in coast])
+    land_tree = None
+    poses: list[Pose] = []
+    for _ in range(max_tries):
+        if len(poses) >= n:
+            break
+        g = coast[int(rng.choice(len(coast), p=lengths / lengths.sum()))]
+        p = g.interpolate(rng.uniform(0, g.length))
+        if coverage is not None and not coverage.buffer(-0.002).contains(p):
+            continue
+        hgt = rng.uniform(*height_range_m)
+        pose = Pose(p.y + rng.normal(0, 15.0) / 111_000.0, p.x + rng.normal(0, 15.0) / 80_000.0,
+                    shore_height_m + hgt, rng.uniform(-180, 180), rng.uniform(-tilt_max_deg, tilt_max_deg),
+                    rng.uniform(-tilt_max_deg, tilt_max_deg))
+        frame = LocalFrame(pose.lat_deg, pose.lon_deg, pose.alt_m)
+        d = 2.0 * hgt / 111_000.0
+        near = box(pose.lon_deg - 2 * d, pose.lat_deg - d, pose.lon_deg + 2 * d, pose.lat_deg + d)
+        lines = [sh.lines[i].intersection(near) for i in tree.query(near)]
+        lines = [ln for g2 in lines for ln in getattr(g2, "geoms", [g2]) if ln.geom_type == "LineString"]
+        pts = densify(lines_to_enu(lines, frame, shore_height_m), 0.5)
+        if len(pts) < 50:
+            continue
+        pr = project(pts.enu_m, camera_from_enu(*pose.angles()), camera.undistorted())
+        uv = np.column_stack([pr.u_px[pr.valid], pr.v_px[pr.valid]])
+        if len(uv) < 200:
+            continue
+        ev = np.linalg.eigvalsh(np.cov(uv.T))
+        if math.sqrt(max(ev[0], 0.0)) < min_spread * camera.height_px:
+            continue
+        fp = _view_polygon(camera, pose, shore_height_m, frame)
+        land = read_land(chart_path, bbox=fp.bounds)
+        if not land:
+            continue
+        frac = unary_union(land).intersection(fp).area / fp.area
+        if not 0.1 <= frac <= 0.9:
+            continue
+        poses.append(pose)
+    return poses
+
+
+def _view_polygon(camera: Camera, pose: Pose, shore_height_m: float, frame: LocalFrame):
+    """The photo's ground footprint as a lon/lat polygon."""
+    from .pipeline import footprint_enu
+
+    dz = shore_height_m - pose.alt_m
+    fp = footprint_enu(camera, pose.angles(), dz)
+    lat, lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
+    return Polygon(np.column_stack([lon, lat])).buffer(0)
