@@ -87,6 +87,7 @@ def correct(
     sigma_max: float = typer.Option(3.0, "--sigma-max", help="Largest expected angle error (deg): the first search level."),
     radius_factor: float = typer.Option(0.75, "--radius-factor", help="Neighbourhood radius l = factor * sigma / r_nom (eq. 17)."),
     keep_best: int = typer.Option(4, "--keep-best", help="Candidates kept per level (robust method)."),
+    structures: str = typer.Option("two-sided", "--structures", help="Line-charted piers and breakwaters off the land border: two-sided (their two sides at a nominal or HORWID width) or centre (the charted line, as the paper)."),
     frame: str = typer.Option("geodetic", "--frame", help="Local level frame: geodetic (ellipsoid normal) or geocentric (the paper's eq. 3-5)."),
     lat: Optional[float] = typer.Option(None, "--lat", help="Camera latitude (deg), overrides the metadata."),
     lon: Optional[float] = typer.Option(None, "--lon", help="Camera longitude (deg)."),
@@ -94,7 +95,7 @@ def correct(
     yaw: Optional[float] = typer.Option(None, "--yaw", help="Yaw (deg): azimuth of image-up."),
     pitch: Optional[float] = typer.Option(None, "--pitch", help="Pitch (deg), paper convention: 0 = nadir (DJI gimbal pitch + 90)."),
     roll: Optional[float] = typer.Option(None, "--roll", help="Roll (deg), > 0 = right side down."),
-    camera: Optional[Path] = typer.Option(None, "--camera", help="Camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 [width, height], or a DewarpData string."),
+    camera: Optional[Path] = typer.Option(None, "--camera", help="Camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 (and width, height), or a DewarpData string."),
     blur_sigma: float = typer.Option(1.0, "--blur-sigma", help="Gaussian blur sigma (px) before Canny."),
     canny_low: float = typer.Option(150.0, "--canny-low"),
     canny_high: float = typer.Option(225.0, "--canny-high"),
@@ -109,7 +110,7 @@ def correct(
     try:
         params = CorrectParams(
             shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
-            features=_features(features), frame=frame,
+            features=_features(features), frame=frame, structures=structures,
             search=SearchParams(method=method, sigma_max_deg=sigma_max, radius_factor=radius_factor,
                                 keep_best=keep_best),
             edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,

@@ -174,18 +174,20 @@ def resolve_pose(meta: PhotoMetadata, ov: Overrides) -> tuple[tuple[float, float
     name = meta.path
     warnings: list[Warning_] = []
 
+    missing: list[tuple[str, str]] = []
+
     def need(value, field_name, flag):
         if value is None:
-            raise MetadataError(f"{name}: no {field_name} in the photo's metadata; give it with {flag}")
+            missing.append((field_name, flag))
+            return float("nan")
         return float(value)
 
     lat = ov.lat_deg if ov.lat_deg is not None else meta.lat_deg
     lon = ov.lon_deg if ov.lon_deg is not None else meta.lon_deg
     alt = ov.alt_m if ov.alt_m is not None else meta.alt_m
-    lat, lon, alt = need(lat, "latitude (GpsLatitude)", "--lat"), need(lon, "longitude (GpsLongtitude)", "--lon"), \
-        need(alt, "altitude (AbsoluteAltitude)", "--alt")
-    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
-        raise MetadataError(f"{name}: position out of range (lat {lat}, lon {lon})")
+    lat = need(lat, "latitude (GpsLatitude)", "--lat")
+    lon = need(lon, "longitude (GpsLongtitude)", "--lon")
+    alt = need(alt, "altitude (AbsoluteAltitude)", "--alt")
     gy, gp, gr = meta.gimbal_yaw_deg, meta.gimbal_pitch_deg, meta.gimbal_roll_deg
     if None not in (gy, gp, gr):
         yaw, pitch, roll, flipped = paper_from_dji(gy, gp, gr)
@@ -200,6 +202,11 @@ def resolve_pose(meta: PhotoMetadata, ov: Overrides) -> tuple[tuple[float, float
     yaw = need(yaw, "yaw (GimbalYawDegree)", "--yaw")
     pitch = need(pitch, "pitch (GimbalPitchDegree)", "--pitch (paper convention: 0 = nadir)")
     roll = need(roll, "roll (GimbalRollDegree)", "--roll")
+    if missing:
+        raise MetadataError(f"{name}: no {', '.join(m[0] for m in missing)} in the photo's metadata; "
+                            f"give {' '.join(m[1] for m in missing)}")
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise MetadataError(f"{name}: position out of range (lat {lat}, lon {lon})")
     if meta.rtk_flag is not None and meta.rtk_flag != 50 and ov.lat_deg is None:
         warnings.append(Warning_("no_rtk_fix", f"RtkFlag = {meta.rtk_flag} (50 = fixed): the position may be "
                                  "metres off, which no angle correction can absorb"))
@@ -268,8 +275,8 @@ def prepare(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     timings = {}
     t0 = time.perf_counter()
     meta = read_metadata(photo)
-    camera = resolve_camera(meta, overrides)
     (lat, lon, alt), initial, warnings = resolve_pose(meta, overrides)
+    camera = resolve_camera(meta, overrides)
     shore_h = params.resolved_shore_height_m()
     if alt <= shore_h + 1.0:
         raise MetadataError(f"{photo}: camera altitude {alt:.2f} m is not above the shoreline height "

@@ -1,0 +1,110 @@
+"""End to end on simulated photos with known truth over the two real shared charts.
+
+Photos: 5472 x 3648 (the paper's camera, distorted), 80-120 m above the shoreline, clutter
+on (buildings, containers, ships, sun glint, noise), INS errors up to 2 deg yaw and 1 deg
+pitch/roll; one photo already undistorted (DewarpFlag = 1).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from shoreviz.frames import wrap_deg
+from shoreviz.metadata import read_metadata
+from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.simulate import (DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, pick_views, scene_from_chart,
+                               simulate_photo, write_geojson)
+
+from conftest import MD, WA, need
+
+N_PER_CHART = 10
+TOL_DEG = 0.05
+
+
+def _errors(result, truth):
+    c = np.array(result.corrected_deg)
+    e = c - np.array(truth.angles())
+    e[0] = wrap_deg(e[0])
+    return e
+
+
+@pytest.fixture(scope="module")
+def simulated(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sim")
+    rng = np.random.default_rng(2021)
+    cases = []
+    for chart, seed in ((need(MD), 101), (need(WA), 202)):
+        for i, pose in enumerate(pick_views(chart, N_PER_CHART, seed=seed)):
+            d = 0.01
+            scene = scene_from_chart(chart, (pose.lon_deg - 2 * d, pose.lat_deg - d, pose.lon_deg + 2 * d,
+                                             pose.lat_deg + d), 0.0, seed=seed + i)
+            err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
+            path = out / f"{chart.stem}_{i}.jpg"
+            sp = simulate_photo(path, scene, pose, err, dewarp_flag=int(i == 0 and chart == WA), seed=seed + i)
+            cases.append((sp, chart))
+    scene, lines = demo_scene()
+    demo_chart = out / "demo.geojson"
+    write_geojson(demo_chart, lines)
+    truth = Pose(DEMO_ORIGIN[0], DEMO_ORIGIN[1], DEMO_GEOID_HEIGHT_M + 95.0, 140.0, 2.0, -1.0)
+    cases.append((simulate_photo(out / "demo.jpg", scene, truth, (-1.7, 0.8, -0.9), seed=5), demo_chart))
+    return cases
+
+
+def test_enough_scenes(simulated):
+    assert len(simulated) >= 21
+    assert sum(sp.dewarp_flag for sp, _ in simulated) == 1
+    assert read_metadata(simulated[N_PER_CHART][0].path).dewarp_flag == 1
+
+
+def test_recovered_within_005_deg(simulated):
+    rows = []
+    for sp, chart in simulated:
+        r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m))
+        assert r.status == "ok", (sp.path, r.warnings)
+        e = _errors(r, sp.truth)
+        initial = np.array(r.setup.initial_deg)
+        assert np.allclose(initial, sp.reported.angles(), atol=1e-3)  # read back from the XMP
+        rows.append(np.abs(e))
+    rows = np.array(rows)
+    good = np.all(rows < TOL_DEG, axis=1)
+    print("max abs errors (yaw, pitch, roll):", rows.max(axis=0), "rate", good.mean())
+    assert good.mean() >= 0.95, rows
+
+
+def test_paper_method_runs_literally(simulated):
+    sp, chart = simulated[-1]
+    r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m,
+                                              search=__import__("shoreviz.search").search.SearchParams(method="paper")))
+    assert len(r.iterations) == 8
+    assert all(len(it.candidates) == 125 for it in r.iterations)
+    assert all(it.out_cost == 0.0 for it in r.iterations)
+
+
+def test_json_contract(simulated, tmp_path):
+    sp, chart = simulated[-1]
+    from typer.testing import CliRunner
+
+    from shoreviz.cli import app
+
+    out = tmp_path / "r.json"
+    res = CliRunner().invoke(app, ["correct", sp.path, "--chart", str(chart), "--shore-height",
+                                   str(sp.shore_height_m), "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    data = json.loads(out.read_text())
+    for key in ("photo", "chart", "status", "initial", "corrected", "correction", "corrected_gimbal",
+                "iterations", "warnings", "timings_s"):
+        assert key in data
+    assert data["status"] == "ok"
+    for k in ("yaw_deg", "pitch_deg", "roll_deg"):
+        assert data["correction"][k] == pytest.approx(
+            float(wrap_deg(data["corrected"][k] - data["initial"][k])) if k == "yaw_deg"
+            else data["corrected"][k] - data["initial"][k])
+    assert data["corrected_gimbal"]["pitch_deg"] == pytest.approx(data["corrected"]["pitch_deg"] - 90.0)
+    it = data["iterations"][0]
+    assert set(it) >= {"index", "sigma_deg", "radius_px", "yaw_deg", "pitch_deg", "roll_deg", "score",
+                       "d_min_mean_px", "d_min_std_px", "n_seeking", "n_found"}
+    assert [i["index"] for i in data["iterations"]] == list(range(1, 9))
+    assert data["iterations"][-1]["yaw_deg"] == data["corrected"]["yaw_deg"]
+    assert "Correction" not in res.output  # sanity: table printed
+    assert "yaw" in res.output
