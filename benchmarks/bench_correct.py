@@ -4,7 +4,9 @@
 
 Photos: the demo harbour and one view over each shared chart (if ../shared is present),
 rendered with clutter; each photo is corrected --repeat times and the median of each
-stage is printed, with the peak resident memory of the process.
+stage is printed, with the peak resident memory of the process. Each photo is also
+corrected --repeat times with a Rerun recording (the CLI's default): the table gives the
+median time with recording, its overhead over the median without, and the file size.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 
 from shoreviz.frames import wrap_deg
 from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.recording import Recorder
 from shoreviz.search import SearchParams
 from shoreviz.simulate import (DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, pick_views, scene_from_chart,
                                simulate_photo, write_geojson)
@@ -28,6 +31,7 @@ from shoreviz.simulate import (DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scen
 ROOT = Path(__file__).resolve().parents[1]
 ENC = ROOT.parent / "shared" / "data" / "enc"
 STAGES = ("metadata", "chart", "projection", "decode", "undistort", "edges", "distance_field", "search", "total")
+REC_COLS = ("with_rec", "overhead", "rrd_MB")
 
 
 def photos(folder: Path):
@@ -48,6 +52,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--method", default="robust")
+    ap.add_argument("--all-candidates", action="store_true", help="record with --record-all-candidates")
     args = ap.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -62,14 +67,27 @@ def main(argv=None):
                     times[k].append(r.timings_s.get(k, 0.0) if k != "total" else wall)
             e = np.array(r.corrected_deg) - np.array(sp.truth.angles())
             e[0] = wrap_deg(e[0])
-            rows.append((Path(sp.path).name, {k: statistics.median(v) for k, v in times.items()},
-                         float(np.abs(e).max()), len(r.setup.points)))
+            med = {k: statistics.median(v) for k, v in times.items()}
+            rec_times = []
+            rrd = Path(tmp) / "bench.rrd"
+            for _ in range(args.repeat):
+                t0 = time.perf_counter()
+                correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m, keep_image=True,
+                                                      search=SearchParams(method=args.method)),
+                        observers=[Recorder(rrd, record_all_candidates=args.all_candidates)])
+                rec_times.append(time.perf_counter() - t0)
+            med["with_rec"] = statistics.median(rec_times)
+            med["overhead"] = med["with_rec"] / med["total"] - 1.0
+            med["rrd_MB"] = rrd.stat().st_size / 1e6
+            rows.append((Path(sp.path).name, med, float(np.abs(e).max()), len(r.setup.points)))
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    head = f"{'photo':<14}" + "".join(f"{k:>15}" for k in STAGES) + f"{'points':>9}{'max err':>10}"
-    print(f"method={args.method}  repeat={args.repeat}  (median seconds per stage)")
+    cols = STAGES + REC_COLS
+    head = f"{'photo':<14}" + "".join(f"{k:>11}" for k in cols) + f"{'points':>8}{'max err':>9}"
+    print(f"method={args.method}  repeat={args.repeat}  (median seconds per stage; overhead = with_rec/total - 1)")
     print(head)
     for name, med, err, n in rows:
-        print(f"{name:<14}" + "".join(f"{med[k]:>15.3f}" for k in STAGES) + f"{n:>9d}{err:>10.4f}")
+        cells = "".join(f"{med[k]:>11.3f}" if k != "overhead" else f"{100 * med[k]:>10.0f}%" for k in cols)
+        print(f"{name:<14}" + cells + f"{n:>8d}{err:>9.4f}")
     print(f"peak resident memory: {peak_mb:.0f} MB")
     return 0
 

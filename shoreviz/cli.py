@@ -61,7 +61,7 @@ def _angle_table(result, console: Console, truth=None):
         if truth is not None:
             from .frames import wrap_deg
 
-            row += [f"{truth[i]:.4f}", f"{float(wrap_deg(corr[i] - truth[i])):+.4f}" if corr else "-"]
+            row += [f"{float(wrap_deg(truth[i])) if i == 0 else truth[i]:.4f}", f"{float(wrap_deg(corr[i] - truth[i])):+.4f}" if corr else "-"]
         t.add_row(*row)
     console.print(t)
     if result.iterations:
@@ -100,11 +100,14 @@ def correct(
     canny_low: float = typer.Option(150.0, "--canny-low"),
     canny_high: float = typer.Option(225.0, "--canny-high"),
     sobel_aperture: int = typer.Option(3, "--sobel-aperture", help="Sobel kernel size used by Canny (3, 5 or 7)."),
+    recording: Optional[Path] = typer.Option(None, "--recording", help="Rerun recording to write (default: recordings/<photo stem>.rrd)."),
+    no_recording: bool = typer.Option(False, "--no-recording", help="Do not write a recording."),
+    record_all_candidates: bool = typer.Option(False, "--record-all-candidates", help="Also record the projected line of every candidate (large files; deep debugging)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No table."),
 ):
-    """Correct one photo's yaw, pitch and roll against a chart."""
+    """Correct one photo's yaw, pitch and roll against a chart; record every iteration to Rerun."""
     from .edges import EdgeParams
-    from .pipeline import CorrectParams, Overrides, correct as run
+    from .pipeline import CorrectParams, Overrides
     from .search import SearchParams
 
     try:
@@ -115,18 +118,53 @@ def correct(
                                 keep_best=keep_best),
             edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
                              sobel_aperture=sobel_aperture),
+            keep_image=not no_recording,
         )
     except ValueError as e:
         _fail(str(e))
     params.resolved_shore_height_m()
     ov = Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
                    camera_file=str(camera) if camera else None)
-    result = run(photo, chart, params, ov)
+    rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
+    result = _run_recorded(photo, chart, params, ov, rec_path, record_all_candidates)
     if json_out:
         _write_json(json_out, result.as_dict())
     if not quiet:
-        _angle_table(result, err_console if json_out == "-" else Console())
+        con = err_console if json_out == "-" else Console()
+        _angle_table(result, con)
+        if rec_path is not None:
+            con.print(f"recording: {rec_path}  (open it with: shoreviz view {rec_path})", highlight=False)
     raise typer.Exit(result.exit_code)
+
+
+def _run_recorded(photo, chart, params, overrides, rec_path, record_all_candidates=False):
+    """Run ``correct`` with a Recorder observer when ``rec_path`` is set; no partial file on failure."""
+    from .pipeline import correct as run
+
+    if rec_path is None:
+        return run(photo, chart, params, overrides)
+    from .recording import Recorder
+
+    recorder = Recorder(rec_path, record_all_candidates=record_all_candidates)
+    try:
+        return run(photo, chart, params, overrides, observers=[recorder])
+    finally:
+        recorder.close(keep=False)  # no-op when the run finished (the file is already in place)
+
+
+@app.command()
+def view(
+    path: Path = typer.Argument(..., help="Recording (.rrd) written by correct or demo."),
+    web: bool = typer.Option(False, "--web", help="Serve the web viewer on localhost and print its address."),
+    web_port: int = typer.Option(9090, "--web-port"),
+    grpc_port: int = typer.Option(9876, "--grpc-port"),
+):
+    """Open a recording in the Rerun viewer."""
+    from .recording import open_viewer
+
+    if not path.is_file():
+        _fail(f"{path}: no such recording")
+    raise typer.Exit(open_viewer(path, web=web, web_port=web_port, grpc_port=grpc_port))
 
 
 @app.command()
@@ -177,11 +215,13 @@ def simulate(
 def demo(
     out: Optional[Path] = typer.Option(None, "--out", help="Folder to keep the generated chart and photo (default: a temporary folder)."),
     seed: int = typer.Option(7, "--seed", help="Random seed of the scene's clutter and INS errors."),
+    recording: Path = typer.Option(Path("recordings") / "demo.rrd", "--recording", help="Rerun recording to leave."),
+    no_recording: bool = typer.Option(False, "--no-recording"),
 ):
     """Generate a harbour chart and a photo of it, correct the photo, print true vs corrected angles."""
     import numpy as np
 
-    from .pipeline import CorrectParams, correct as run
+    from .pipeline import CorrectParams, Overrides
     from .simulate import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
 
     console = Console()
@@ -205,8 +245,13 @@ def demo(
                       f"INS errors yaw {err[0]:+.3f}, pitch {err[1]:+.3f}, roll {err[2]:+.3f} deg ...")
         simulate_photo(photo, scene, truth, err, seed=seed)
         console.print(f"shoreviz correct {photo.name} --chart {chart_path.name} --geoid-height {DEMO_GEOID_HEIGHT_M}")
-        result = run(photo, chart_path, CorrectParams(geoid_height_m=DEMO_GEOID_HEIGHT_M))
+        rec_path = None if no_recording else recording
+        result = _run_recorded(photo, chart_path, CorrectParams(geoid_height_m=DEMO_GEOID_HEIGHT_M,
+                                                                keep_image=rec_path is not None), Overrides(), rec_path)
         _angle_table(result, console, truth=truth.angles())
+        if rec_path is not None:
+            console.print(f"recording: {rec_path}  (open it with: shoreviz view {rec_path}, or add --web)",
+                          highlight=False)
         if out is not None:
             _write_json(str(folder / "demo_photo.json"), result.as_dict())
             console.print(f"kept the chart, photo and result in {folder}")

@@ -42,7 +42,7 @@ class EdgeMap:
     edges: np.ndarray  # uint8 (H, W), 255 on edge pixels (undistorted image)
     distance_px: np.ndarray  # float32 (H, W): distance to the nearest edge; OUTSIDE off-image
     valid: np.ndarray  # bool (H, W): pixel has image content
-    image: np.ndarray | None = None  # undistorted photo (BGR or grey), kept for display
+    image: np.ndarray | None = None  # undistorted grey photo, kept for display
     timings_s: dict = field(default_factory=dict)
 
     @property
@@ -108,7 +108,7 @@ def prepare_photo(path: str | Path, camera: Camera, params: EdgeParams = EdgePar
     """Decode, undistort, detect edges and build the distance field of one photo."""
     t = {}
     t0 = time.perf_counter()
-    img = decode_photo(path, color=keep_image)
+    img = decode_photo(path)
     t["decode"] = time.perf_counter() - t0
     h, w = img.shape[:2]
     if (w, h) != (camera.width_px, camera.height_px):

@@ -1,0 +1,262 @@
+"""Rerun recording of a correction: every iteration of the match, in one file.
+
+:class:`Recorder` is an observer of :func:`shoreviz.pipeline.correct`. It owns an explicit
+``rr.RecordingStream``, writes to a temporary file beside the target and renames it when
+the run ends (footer written), so a recording is either complete or absent. This is the
+only module that imports rerun.
+
+Layout (entity paths; later tools and tests read these):
+
+* static: ``photo`` (undistorted photo, JPEG), ``photo/edges`` (Canny edge pixels),
+  ``photo/enc/initial`` (chart line at the initial angles), ``params`` (the run's
+  parameters), ``map/shoreline``, ``map/camera``, ``map/footprint``;
+* timeline ``iteration``: ``photo/enc/best`` (chart line of the level's best candidate),
+  ``photo/enc/found`` / ``photo/enc/unfound`` (chart points with / without an edge within
+  the radius), ``photo/enc/radius`` (the neighbourhood circle at a few points),
+  ``stats/{d_min_mean_px,d_min_std_px,n_seeking,n_found,score,radius_px}``,
+  ``corrections/{yaw,pitch,roll}_deg`` (that iteration's angle minus the initial angle);
+* timeline ``candidate`` (and ``iteration``): ``candidates/score`` for every scored
+  candidate; with ``record_all_candidates`` also ``candidates/line``;
+* ``log``: warnings and the final result.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from pathlib import Path
+
+import cv2
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .projection import Projected, polylines_px
+
+APP_ID = "shoreviz"
+COLORS = {
+    "edges": (255, 220, 0),
+    "initial": (255, 60, 60),
+    "best": (0, 200, 255),
+    "found": (60, 255, 60),
+    "unfound": (255, 0, 200),
+    "radius": (255, 255, 255),
+    "shoreline": (0, 90, 255),
+    "footprint": (255, 140, 0),
+}
+
+
+def blueprint() -> rrb.Blueprint:
+    """Photo with overlays large; time series grouped like the paper's figures; log; map."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial2DView(origin="photo", name="photo, edges and chart line"),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="stats", contents=["stats/d_min_mean_px", "stats/d_min_std_px",
+                                                             "stats/radius_px"],
+                                   name="d_min mean and std, radius l (px), Fig. 10-11"),
+                rrb.TimeSeriesView(origin="stats", contents=["stats/n_seeking", "stats/n_found"],
+                                   name="points seeking and found, Fig. 12-15"),
+                rrb.TimeSeriesView(origin="corrections", name="corrections (deg), Fig. 16-17"),
+                rrb.TimeSeriesView(origin="stats", contents=["stats/score"], name="score S of the best candidate"),
+                rrb.TimeSeriesView(origin="candidates", contents=["candidates/score"],
+                                   name="score of every candidate"),
+            ),
+            rrb.Vertical(
+                rrb.TextLogView(origin="log", name="log"),
+                rrb.MapView(origin="map", name="map"),
+                rrb.TextDocumentView(origin="params", name="parameters"),
+            ),
+            column_shares=[3, 2, 1.3],
+        ),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(timeline="iteration", play_state="following"),
+    )
+
+
+def _thin(a: np.ndarray, n_max: int) -> np.ndarray:
+    if len(a) <= n_max:
+        return a
+    return a[:: int(np.ceil(len(a) / n_max))]
+
+
+class Recorder:
+    """Writes a Rerun recording of one ``correct`` run (an observer of the pipeline)."""
+
+    def __init__(self, path: str | Path, record_all_candidates: bool = False, jpeg_quality: int = 80,
+                 max_edge_points: int = 300_000, max_line_points: int = 20_000):
+        self.path = Path(path)
+        self.record_all_candidates = record_all_candidates
+        self.jpeg_quality = jpeg_quality
+        self.max_edge_points = max_edge_points
+        self.max_line_points = max_line_points
+        self.rec: rr.RecordingStream | None = None
+        self._tmp: Path | None = None
+        self._n_candidates = 0
+        self._setup = None
+        self.finished = False
+
+    # -- helpers -----------------------------------------------------------------------
+    def _strips(self, u, v, valid, line_id):
+        return polylines_px(Projected(u, v, valid), line_id)
+
+    def _log_line(self, entity: str, u, v, color, static: bool = False):
+        s = self._setup
+        w, h = s.camera.width_px, s.camera.height_px
+        valid = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
+        strips = self._strips(u, v, valid, s.points.line_id)
+        self.rec.log(entity, rr.LineStrips2D(strips, colors=color, radii=rr.Radius.ui_points(1.5)), static=static)
+
+    # -- observer interface --------------------------------------------------------------
+    def on_setup(self, setup):
+        self._setup = setup
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._tmp = self.path.with_name(f".{self.path.name}.{uuid.uuid4().hex[:8]}.tmp")
+        self.rec = rr.RecordingStream(APP_ID, recording_id=f"{Path(setup.photo).stem}-{uuid.uuid4().hex[:8]}")
+        self.rec.save(self._tmp, default_blueprint=blueprint())
+        rec = self.rec
+        f = setup.frame
+        params = [
+            f"# {Path(setup.photo).name}",
+            f"- chart: `{setup.chart}`; features: {', '.join(setup.shoreline.requested)}",
+            f"- camera position: {f.lat_deg:.7f}, {f.lon_deg:.7f}, {f.h_m:.2f} m (ellipsoidal); frame {f.frame}",
+            f"- shoreline height: {setup.shore_height_m:.2f} m; {len(setup.points)} chart points "
+            f"({setup.points.spacing_m * 100:.1f} cm apart), {setup.n_in_view} in view",
+            f"- camera: {setup.camera.width_px} x {setup.camera.height_px}, fx {setup.camera.fx_px:.2f}, "
+            f"fy {setup.camera.fy_px:.2f}, r_nom {setup.camera.r_nom_deg:.4f} deg",
+            f"- initial yaw {setup.initial_deg[0]:.4f}, pitch {setup.initial_deg[1]:.4f}, "
+            f"roll {setup.initial_deg[2]:.4f} deg",
+        ]
+        if setup.structures:
+            params.append(f"- structures modelled two-sided: {len(setup.structures)} (widths "
+                          + ", ".join(f"{w.width_m:g} m {w.source}" for w in setup.structures[:8])
+                          + (" ..." if len(setup.structures) > 8 else "") + ")")
+        rec.log("params", rr.TextDocument("\n".join(params), media_type="text/markdown"), static=True)
+        rec.log("candidates/score", rr.SeriesPoints(marker_sizes=[1.5], names=["candidate score"]), static=True)
+        lines = [np.asarray(g.coords)[:, [1, 0]] for g in setup.shoreline.lines if len(g.coords) >= 2]
+        if lines:
+            rec.log("map/shoreline", rr.GeoLineStrings(lat_lon=lines, colors=COLORS["shoreline"],
+                                                       radii=rr.Radius.ui_points(2.0)), static=True)
+        fp = setup.footprint_lonlat[:, [1, 0]]
+        rec.log("map/footprint", rr.GeoLineStrings(lat_lon=[np.vstack([fp, fp[:1]])], colors=COLORS["footprint"],
+                                                   radii=rr.Radius.ui_points(2.0)), static=True)
+        rec.log("map/camera", rr.GeoPoints(lat_lon=[[f.lat_deg, f.lon_deg]], radii=rr.Radius.ui_points(6.0),
+                                           colors=(255, 0, 0)), static=True)
+        for w in setup.warnings:
+            rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN), static=True)
+
+    def on_edges(self, edge_map, setup):
+        rec = self.rec
+        img = edge_map.image
+        if img is not None:
+            ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
+            if ok:
+                rec.log("photo", rr.EncodedImage(contents=buf.tobytes(), media_type="image/jpeg", draw_order=0.0),
+                        static=True)
+        vs, us = np.nonzero(edge_map.edges)
+        pts = _thin(np.column_stack([us, vs]).astype(np.float32), self.max_edge_points)
+        rec.log("photo/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
+                                           draw_order=1.0), static=True)
+        from .search import project_angles
+
+        u, v = project_angles(setup.points.enu_m, *setup.initial_deg, setup.camera.undistorted())
+        self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
+
+    def on_iteration(self, it, setup):
+        rec = self.rec
+        rec.set_time("iteration", sequence=it.index)
+        self._log_line("photo/enc/best", it.line_u_px, it.line_v_px, COLORS["best"])
+        uv = np.column_stack([it.line_u_px, it.line_v_px]).astype(np.float32)
+        seeking = np.isfinite(it.line_u_px)
+        w, h = setup.camera.width_px, setup.camera.height_px
+        seeking &= (it.line_u_px >= 0) & (it.line_u_px <= w - 1) & (it.line_v_px >= 0) & (it.line_v_px <= h - 1)
+        found = uv[it.found]
+        unfound = uv[seeking & ~it.found]
+        rec.log("photo/enc/found", rr.Points2D(_thin(found, self.max_line_points), colors=COLORS["found"],
+                                               radii=rr.Radius.ui_points(2.0), draw_order=3.0))
+        rec.log("photo/enc/unfound", rr.Points2D(_thin(unfound, self.max_line_points), colors=COLORS["unfound"],
+                                                 radii=rr.Radius.ui_points(2.0), draw_order=3.0))
+        centres = _thin(found if len(found) else uv[seeking], 12)[:12]
+        rec.log("photo/enc/radius", rr.Ellipses2D(centers=centres, half_sizes=[[it.radius_px, it.radius_px]] * len(centres),
+                                                  colors=COLORS["radius"], line_radii=rr.Radius.ui_points(1.0)))
+        for name, value in (("d_min_mean_px", it.d_min_mean_px), ("d_min_std_px", it.d_min_std_px),
+                            ("n_seeking", it.n_seeking), ("n_found", it.n_found), ("score", it.score),
+                            ("radius_px", it.radius_px)):
+            rec.log(f"stats/{name}", rr.Scalars(float(value)))
+        init = setup.initial_deg
+        dyaw = (it.yaw_deg - init[0] + 180.0) % 360.0 - 180.0
+        for name, value in (("yaw_deg", dyaw), ("pitch_deg", it.pitch_deg - init[1]), ("roll_deg", it.roll_deg - init[2])):
+            rec.log(f"corrections/{name}", rr.Scalars(float(value)))
+        k = len(it.candidates)
+        seq = np.arange(self._n_candidates, self._n_candidates + k)
+        self._n_candidates += k
+        rr.send_columns("candidates/score",
+                        indexes=[rr.TimeColumn("candidate", sequence=seq),
+                                 rr.TimeColumn("iteration", sequence=np.full(k, it.index))],
+                        columns=rr.Scalars.columns(scalars=it.candidates[:, 3]), recording=rec)
+        if self.record_all_candidates:
+            from .search import project_angles
+
+            pts = setup.points.enu_m[:: max(1, len(setup.points) // 4000)]
+            cam = setup.camera.undistorted()
+            strips = []
+            for c in it.candidates:
+                u, v = project_angles(pts, *c[:3], cam)
+                ok = np.isfinite(u) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
+                strips.append(np.column_stack([u[ok], v[ok]]).astype(np.float32))
+            for j, s in enumerate(strips):
+                rec.set_time("candidate", sequence=int(seq[j]))
+                rec.log("candidates/line", rr.Points2D(s, colors=(200, 200, 200), radii=rr.Radius.ui_points(1.0)))
+            rec.reset_time()
+            rec.set_time("iteration", sequence=it.index)
+
+    def on_result(self, result):
+        rec = self.rec
+        if rec is None:
+            return
+        if result.iterations:
+            rec.set_time("iteration", sequence=result.iterations[-1].index)
+        for w in result.warnings:
+            if w not in result.setup.warnings:
+                rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN))
+        if result.corrected_deg is not None:
+            c, d = result.corrected_deg, result.correction_deg
+            text = (f"status {result.status}: corrected yaw {c[0]:.4f}, pitch {c[1]:.4f}, roll {c[2]:.4f} deg "
+                    f"(correction {d[0]:+.4f}, {d[1]:+.4f}, {d[2]:+.4f}) after {len(result.iterations)} iterations")
+        else:
+            text = f"status {result.status}: no correction"
+        rec.log("log", rr.TextLog(text, level=rr.TextLogLevel.INFO if result.exit_code == 0 else rr.TextLogLevel.ERROR))
+        self.close()
+
+    def close(self, keep: bool = True):
+        """Write the footer and move the file into place (or drop it with ``keep=False``)."""
+        if self.rec is None or self.finished:
+            return
+        self.rec.flush()
+        self.rec.disconnect()
+        self.finished = True
+        if keep:
+            os.replace(self._tmp, self.path)
+        else:
+            Path(self._tmp).unlink(missing_ok=True)
+
+
+def open_viewer(path: str | Path, web: bool = False, web_port: int = 9090, grpc_port: int = 9876) -> int:
+    """Open a recording in the native viewer, or serve it to the web viewer on localhost."""
+    import subprocess
+    import sys
+    import shutil
+
+    exe = shutil.which("rerun")
+    base = [exe] if exe else [sys.executable, "-m", "rerun"]
+    if web:
+        url = web_url(web_port, grpc_port)
+        print(f"serving {path} at {url} (Ctrl-C to stop)", flush=True)
+        return subprocess.run(base + ["--serve-web", "--web-viewer-port", str(web_port), "--port", str(grpc_port),
+                                      str(path)]).returncode
+    return subprocess.run(base + [str(path)]).returncode
+
+
+def web_url(web_port: int = 9090, grpc_port: int = 9876) -> str:
+    return f"http://127.0.0.1:{web_port}?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A{grpc_port}%2Fproxy"

@@ -1,0 +1,107 @@
+"""Recordings read back with rerun.chunk.RrdReader: one entry per iteration, values equal to the JSON."""
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.recording import Recorder
+from shoreviz.simulate import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
+
+STATS = ("d_min_mean_px", "d_min_std_px", "n_seeking", "n_found", "score")
+ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rec")
+    scene, lines = demo_scene()
+    chart = d / "demo.geojson"
+    write_geojson(chart, lines)
+    truth = Pose(DEMO_ORIGIN[0], DEMO_ORIGIN[1], DEMO_GEOID_HEIGHT_M + 100.0, 60.0, -1.0, 2.0)
+    sp = simulate_photo(d / "photo.jpg", scene, truth, (1.1, 0.6, -0.7), seed=3)
+    path = d / "out" / "photo.rrd"
+    rec = Recorder(path)
+    result = correct(sp.path, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M, keep_image=True),
+                     observers=[rec])
+    return path, result
+
+
+def _series(store, entity, timeline="iteration"):
+    times, values = [], []
+    for c in store.stream().filter(content=entity, has_timeline=timeline).to_chunks():
+        rb = c.to_record_batch()
+        times += rb.column(timeline).to_pylist()
+        values += [v[0] if isinstance(v, list) else v for v in rb.column("Scalars:scalars").to_pylist()]
+    order = np.argsort(times, kind="stable")
+    return np.asarray(times)[order], np.asarray(values, dtype=float)[order]
+
+
+def test_file_complete_and_atomic(recorded):
+    path, _ = recorded
+    assert path.is_file() and path.stat().st_size > 100_000
+    assert not [p for p in path.parent.iterdir() if p.name.endswith(".tmp")]
+    reader = RrdReader(path)
+    assert reader.blueprints(), "no blueprint in the recording"
+
+
+def test_per_iteration_values_equal_json(recorded):
+    path, result = recorded
+    data = result.as_dict()
+    store = RrdReader(path).store()
+    n = len(data["iterations"])
+    for name in STATS:
+        t, v = _series(store, f"/stats/{name}")
+        assert list(t) == list(range(1, n + 1)), name
+        want = [np.nan if it[name] is None else it[name] for it in data["iterations"]]
+        assert np.allclose(v, want, rtol=1e-9, equal_nan=True), name
+    init = data["initial"]
+    for name in ANGLES:
+        t, v = _series(store, f"/corrections/{name}")
+        assert list(t) == list(range(1, n + 1))
+        want = [it[name] - init[name] for it in data["iterations"]]
+        if name == "yaw_deg":
+            want = [(w + 180) % 360 - 180 for w in want]
+        assert np.allclose(v, want, atol=1e-9), name
+        assert v[-1] == pytest.approx(data["correction"][name], abs=1e-9)
+
+
+def test_all_candidates_recorded(recorded):
+    path, result = recorded
+    store = RrdReader(path).store()
+    t, v = _series(store, "/candidates/score", timeline="candidate")
+    total = sum(len(it.candidates) for it in result.iterations)
+    assert len(t) == total and list(t) == list(range(total))
+    assert np.allclose(v, np.concatenate([it.candidates[:, 3] for it in result.iterations]))
+
+
+def test_static_layers_present(recorded):
+    path, _ = recorded
+    store = RrdReader(path).store()
+    static = {c.entity_path for c in store.stream().filter(is_static=True).to_chunks()}
+    for e in ("/photo", "/photo/edges", "/photo/enc/initial", "/params", "/map/shoreline", "/map/camera",
+              "/map/footprint"):
+        assert e in static, e
+    timed = {c.entity_path for c in store.stream().filter(has_timeline="iteration").to_chunks()}
+    for e in ("/photo/enc/best", "/photo/enc/found", "/photo/enc/unfound", "/photo/enc/radius"):
+        assert e in timed, e
+    logs = [c for c in store.stream().filter(content="/log").to_chunks()]
+    assert logs, "no log entries"
+
+
+def test_failed_run_leaves_no_file(tmp_path):
+    from shoreviz.errors import ShorevizError
+
+    target = tmp_path / "x.rrd"
+    rec = Recorder(target)
+    bad = tmp_path / "bad.jpg"
+    bad.write_bytes(b"not a jpeg")
+    with pytest.raises(ShorevizError):
+        correct(bad, tmp_path / "none.geojson", CorrectParams(shore_height_m=0.0), observers=[rec])
+    rec.close(keep=False)
+    assert not target.exists()
+    assert not list(tmp_path.glob(".*.tmp"))
