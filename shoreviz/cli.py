@@ -70,6 +70,16 @@ def _angle_table(result, console: Console, truth=None):
                       f"{last.sigma_deg:.4g} deg, radius {last.radius_px:.2f} px); last: {last.n_found} of "
                       f"{last.n_seeking} chart points found, mean d_min {last.d_min_mean_px:.2f} px; "
                       f"{result.timings_s.get('total', float('nan')):.2f} s", highlight=False)
+    if result.observability is not None:
+        sd = result.observability.std_deg
+        console.print("std (deg): " + ", ".join(f"{n} {s:.4f}" for n, s in zip(("yaw", "pitch", "roll"), sd)),
+                      highlight=False)
+    if result.status == "degenerate":
+        from rich.panel import Panel
+
+        console.print(Panel("[bold]DEGENERATE[/]: one combination of the angles is not determined by this photo; "
+                            "the corrected angles above are unreliable in that direction (see the warnings).",
+                            style="bold red"))
     for w in result.warnings:
         console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
 
@@ -165,6 +175,60 @@ def view(
     if not path.is_file():
         _fail(f"{path}: no such recording")
     raise typer.Exit(open_viewer(path, web=web, web_port=web_port, grpc_port=grpc_port))
+
+
+@app.command("check-shape")
+def check_shape_cmd(
+    photo: Optional[Path] = typer.Argument(None, help="Photo to read the position and angles from (optional: give them below when planning)."),
+    chart: Path = typer.Option(..., "--chart", help="S-57 cell or OGR vector file."),
+    shore_height: Optional[float] = typer.Option(None, "--shore-height", help="Ellipsoidal height (m) of the charted shoreline."),
+    geoid_height: Optional[float] = typer.Option(None, "--geoid-height"),
+    water_level: float = typer.Option(0.0, "--water-level"),
+    lat: Optional[float] = typer.Option(None, "--lat"),
+    lon: Optional[float] = typer.Option(None, "--lon"),
+    alt: Optional[float] = typer.Option(None, "--alt", help="Camera ellipsoidal height (m)."),
+    yaw: Optional[float] = typer.Option(None, "--yaw"),
+    pitch: Optional[float] = typer.Option(None, "--pitch", help="Paper convention: 0 = nadir (default 0 without a photo)."),
+    roll: Optional[float] = typer.Option(None, "--roll", help="Default 0 without a photo."),
+    camera: Optional[Path] = typer.Option(None, "--camera", help="Camera file (default without a photo: the paper's FC6310R)."),
+    features: Optional[str] = typer.Option(None, "--features"),
+    structures: str = typer.Option("two-sided", "--structures"),
+    json_out: Optional[str] = typer.Option(None, "--json", help="Write the measures as JSON to PATH or '-'."),
+):
+    """Before any photo exists: is the charted shoreline in view too straight to trust?"""
+    from .pipeline import CorrectParams, Overrides, plan_view, shape_warning
+
+    if photo is None:
+        pitch = 0.0 if pitch is None else pitch
+        roll = 0.0 if roll is None else roll
+    params = CorrectParams(shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
+                           features=_features(features), structures=structures)
+    ov = Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
+                   camera_file=str(camera) if camera else None)
+    view, frame, cam, initial = plan_view(chart, photo, params, ov)
+    sh = view.shape
+    data = {"photo": str(photo) if photo else None, "chart": str(chart),
+            "position": {"lat_deg": frame.lat_deg, "lon_deg": frame.lon_deg, "alt_m": frame.h_m},
+            "angles": {"yaw_deg": initial[0], "pitch_deg": initial[1], "roll_deg": initial[2]},
+            "shape": sh.as_dict(), "threshold": params.shape.straight_spread}
+    w = shape_warning(sh, params)
+    data["warnings"] = [w.as_dict()] if w else []
+    if json_out:
+        _write_json(json_out, data)
+    con = err_console if json_out == "-" else Console()
+    t = Table(title=f"shape of the charted shoreline in view ({Path(chart).name})")
+    t.add_column("measure")
+    t.add_column("value", justify="right")
+    for k, v in sh.as_dict().items():
+        t.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
+    con.print(t)
+    if sh.length_m == 0:
+        con.print("[bold yellow]no charted shoreline in the footprint[/]")
+    elif w:
+        con.print(f"[bold red]straight[/] [{w.code}] {w.message}", highlight=False)
+    else:
+        con.print(f"[bold green]not straight[/]: direction spread {sh.direction_spread:.3f} >= "
+                  f"{params.shape.straight_spread:g}", highlight=False)
 
 
 @app.command()

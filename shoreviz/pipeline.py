@@ -24,7 +24,10 @@ from .errors import ChartError, InputError, MetadataError
 from .frames import FRAMES, LocalFrame, camera_from_enu_batch, dji_from_paper, paper_from_dji, wrap_deg
 from .metadata import PhotoMetadata, read_metadata
 from .projection import ShorePoints, densify, ground_sample_distance_m, lines_to_enu
-from .search import Iteration, SearchParams, search, sigma_levels_deg
+from .observability import Observability, ObservabilityParams, observability
+from .score import lookup_distance
+from .search import Iteration, SearchParams, project_angles, search, sigma_levels_deg
+from .shape import ShapeParams, ShapeReport, check_shape
 from .structures import STRUCTURE_MODELS, StructureWidth, model_structures
 
 STATUSES = ("ok", "degenerate", "no_shoreline", "failed")
@@ -57,6 +60,8 @@ class CorrectParams:
     search: SearchParams = field(default_factory=SearchParams)
     edges: EdgeParams = field(default_factory=EdgeParams)
     structures: str = "two-sided"  # line-charted piers: "two-sided" or "centre" (see structures.py)
+    shape: ShapeParams = field(default_factory=ShapeParams)
+    observability: ObservabilityParams = field(default_factory=ObservabilityParams)
     keep_image: bool = False  # keep the undistorted photo in the result (for display)
 
     def __post_init__(self):
@@ -102,6 +107,7 @@ class Setup:
     n_in_view: int
     footprint_lonlat: np.ndarray  # (M, 2) ground polygon at the initial angles
     structures: tuple[StructureWidth, ...]
+    shape: ShapeReport
     warnings: tuple[Warning_, ...]
     timings_s: dict
 
@@ -116,6 +122,7 @@ class CorrectionResult:
     timings_s: dict
     edge_map: EdgeMap | None = None
     params: CorrectParams | None = None
+    observability: Observability | None = None
 
     @property
     def correction_deg(self) -> tuple[float, float, float] | None:
@@ -151,6 +158,9 @@ class CorrectionResult:
                           "spacing_m": s.points.spacing_m, "structure_model": self.params.structures
                           if self.params else None},
             "structures": [w.as_dict() for w in s.structures],
+            "shape": s.shape.as_dict(),
+            "std_deg": self.observability.std_dict() if self.observability else None,
+            "observability": self.observability.as_dict() if self.observability else None,
             "method": self.params.search.method if self.params else None,
             "version": __version__,
         }
@@ -269,6 +279,91 @@ def footprint_enu(camera: Camera, angles_deg, dz_m: float, margin_deg: float = 0
     return np.vstack(pts)
 
 
+@dataclass(frozen=True, eq=False)
+class ChartView:
+    """The chart as seen from one camera position at the initial angles."""
+
+    shoreline: Shoreline
+    points: ShorePoints
+    structures: tuple[StructureWidth, ...]
+    n_in_view: int
+    footprint_enu: np.ndarray  # (M, 2) ground polygon at the initial angles, local metres
+    footprint_lonlat: np.ndarray
+    shape: ShapeReport
+
+
+def chart_view(chart: str | Path, frame: LocalFrame, camera: Camera, initial_deg, shore_h: float,
+               params: "CorrectParams", source: str = "photo") -> ChartView:
+    """Read the shoreline near the footprint, model structures, densify, check the shape."""
+    dz = shore_h - frame.h_m
+    reach_deg = 2.0 * params.search.sigma_max_deg
+    region = footprint_enu(camera, initial_deg, dz, margin_deg=reach_deg)
+    lo, hi = region.min(axis=0) - 10.0, region.max(axis=0) + 10.0
+    corners = np.array([[lo[0], lo[1], dz], [hi[0], lo[1], dz], [hi[0], hi[1], dz], [lo[0], hi[1], dz]])
+    clat, clon, _ = frame.geodetic_from_enu(corners)
+    bbox = (float(clon.min()), float(clat.min()), float(clon.max()), float(clat.max()))
+    cb = chart_bounds(chart)
+    if bbox[2] < cb[0] or bbox[0] > cb[2] or bbox[3] < cb[1] or bbox[1] > cb[3]:
+        raise ChartError(f"{source}: the camera position ({frame.lat_deg:.6f}, {frame.lon_deg:.6f}) lies outside "
+                         f"the chart {Path(chart).name} (lon {cb[0]:.4f}..{cb[2]:.4f}, lat {cb[1]:.4f}..{cb[3]:.4f})")
+    shoreline = read_shoreline(chart, features=params.features, bbox=bbox)
+    lines = lines_to_enu(shoreline.lines, frame, shore_h)
+    widths: list = []
+    unc = None
+    if params.structures != "centre" and shoreline.features:
+        rings = [r for poly in read_land(chart, bbox=bbox) for r in (poly.exterior, *poly.interiors)]
+        borders = [shapely.LineString(e[:, :2]) for e in lines_to_enu(rings, frame, shore_h)]
+        lines, unc, widths = model_structures(shoreline.features, lines, borders, params.structures)
+    gsd = ground_sample_distance_m(camera, dz)
+    points = densify(lines, gsd, unc)
+    if len(points):
+        inside = ((points.enu_m[:, 0] >= lo[0]) & (points.enu_m[:, 0] <= hi[0])
+                  & (points.enu_m[:, 1] >= lo[1]) & (points.enu_m[:, 1] <= hi[1]))
+        points = points.subset(inside)
+    u, v = project_angles(points.enu_m, *initial_deg, camera.undistorted())
+    n_in_view = int(np.count_nonzero((u >= 0) & (u < camera.width_px) & (v >= 0) & (v < camera.height_px)))
+    fp = footprint_enu(camera, initial_deg, dz)
+    fp_lat, fp_lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
+    shape = check_shape(lines, shapely.Polygon(fp).convex_hull, gsd, params.shape)
+    return ChartView(shoreline, points, tuple(widths), n_in_view, fp, np.column_stack([fp_lon, fp_lat]), shape)
+
+
+def shape_warning(shape: ShapeReport, params: "CorrectParams") -> Warning_ | None:
+    if shape.length_m == 0 or not shape.straight:
+        return None
+    return Warning_("straight_shoreline",
+                    f"the charted shoreline in view is nearly straight (direction spread {shape.direction_spread:.4f} "
+                    f"< {params.shape.straight_spread:g}, main direction {shape.main_direction_deg:.0f} deg from "
+                    f"north, {shape.n_bends} bends): the chart line can slide along it and one combination of the "
+                    "angles may not be determined")
+
+
+def plan_view(chart: str | Path, photo: str | Path | None = None, params: CorrectParams = CorrectParams(),
+              overrides: Overrides = Overrides()) -> tuple[ChartView, LocalFrame, Camera, tuple]:
+    """The chart view (with its shape check) of a photo, or of a planned pose with no photo.
+
+    Without a photo every value comes from ``overrides``; the camera defaults to the
+    paper's FC6310R when no --camera file is given.
+    """
+    from .camera import FC6310R
+    from .metadata import PhotoMetadata
+
+    if photo is not None:
+        meta = read_metadata(photo)
+    else:
+        meta = PhotoMetadata(path="(planned pose)", width_px=None, height_px=None)
+    (lat, lon, alt), initial, _ = resolve_pose(meta, overrides)
+    if photo is None and overrides.camera_file is None:
+        camera = FC6310R
+    else:
+        camera = resolve_camera(meta, overrides)
+    shore_h = params.resolved_shore_height_m()
+    if alt <= shore_h + 1.0:
+        raise MetadataError(f"{meta.path}: camera altitude {alt:.2f} m is not above the shoreline height {shore_h:.2f} m")
+    frame = LocalFrame(lat, lon, alt, params.frame)
+    return chart_view(chart, frame, camera, initial, shore_h, params, source=meta.path), frame, camera, initial
+
+
 def prepare(photo: str | Path, chart: str | Path, params: CorrectParams = CorrectParams(),
             overrides: Overrides = Overrides()) -> Setup:
     """Metadata, camera, heights, chart and shoreline points: everything but the photo's pixels."""
@@ -283,44 +378,16 @@ def prepare(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
                             f"{shore_h:.2f} m; check AbsoluteAltitude (barometric on non-RTK models) or give --alt")
     frame = LocalFrame(lat, lon, alt, params.frame)
     timings["metadata"] = time.perf_counter() - t0
-    dz = shore_h - alt
     t0 = time.perf_counter()
-    reach_deg = 2.0 * params.search.sigma_max_deg
-    region = footprint_enu(camera, initial, dz, margin_deg=reach_deg)
-    lo, hi = region.min(axis=0) - 10.0, region.max(axis=0) + 10.0
-    corners = np.array([[lo[0], lo[1], dz], [hi[0], lo[1], dz], [hi[0], hi[1], dz], [lo[0], hi[1], dz]])
-    clat, clon, _ = frame.geodetic_from_enu(corners)
-    bbox = (float(clon.min()), float(clat.min()), float(clon.max()), float(clat.max()))
-    cb = chart_bounds(chart)
-    if bbox[2] < cb[0] or bbox[0] > cb[2] or bbox[3] < cb[1] or bbox[1] > cb[3]:
-        raise ChartError(f"{photo}: the photo ({lat:.6f}, {lon:.6f}) lies outside the chart {Path(chart).name} "
-                         f"(lon {cb[0]:.4f}..{cb[2]:.4f}, lat {cb[1]:.4f}..{cb[3]:.4f})")
-    shoreline = read_shoreline(chart, features=params.features, bbox=bbox)
+    view = chart_view(chart, frame, camera, initial, shore_h, params, source=str(photo))
     timings["chart"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    lines = lines_to_enu(shoreline.lines, frame, shore_h)
-    widths: list = []
-    unc = None
-    if params.structures != "centre" and shoreline.features:
-        rings = [r for poly in read_land(chart, bbox=bbox) for r in (poly.exterior, *poly.interiors)]
-        borders = [shapely.LineString(e[:, :2]) for e in lines_to_enu(rings, frame, shore_h)]
-        lines, unc, widths = model_structures(shoreline.features, lines, borders, params.structures)
-    points = densify(lines, ground_sample_distance_m(camera, dz), unc)
-    if len(points):
-        inside = ((points.enu_m[:, 0] >= lo[0]) & (points.enu_m[:, 0] <= hi[0])
-                  & (points.enu_m[:, 1] >= lo[1]) & (points.enu_m[:, 1] <= hi[1]))
-        points = points.subset(inside)
-    from .search import project_angles
-
-    u, v = project_angles(points.enu_m, *initial, camera.undistorted())
-    n_in_view = int(np.count_nonzero((u >= 0) & (u < camera.width_px) & (v >= 0) & (v < camera.height_px)))
-    fp = footprint_enu(camera, initial, dz)
-    fp_lat, fp_lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
-    timings["projection"] = time.perf_counter() - t0
+    w = shape_warning(view.shape, params)
+    if w is not None:
+        warnings.append(w)
     return Setup(photo=str(photo), chart=str(chart), metadata=meta, camera=camera, frame=frame,
-                 initial_deg=initial, shore_height_m=shore_h, shoreline=shoreline, points=points,
-                 n_in_view=n_in_view, footprint_lonlat=np.column_stack([fp_lon, fp_lat]),
-                 structures=tuple(widths),
+                 initial_deg=initial, shore_height_m=shore_h, shoreline=view.shoreline, points=view.points,
+                 n_in_view=view.n_in_view, footprint_lonlat=view.footprint_lonlat,
+                 structures=view.structures, shape=view.shape,
                  warnings=tuple(warnings), timings_s=timings)
 
 
@@ -368,9 +435,22 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     corrected = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
     status, more = _assess(setup, edge_map, iterations, params)
     warnings.extend(more)
+    t0 = time.perf_counter()
+    d = lookup_distance(edge_map.distance_px, last.line_u_px, last.line_v_px)
+    obs = observability(setup.points.enu_m, setup.points.line_id, pinhole, corrected, last.found, d,
+                        params.observability, grid_step_deg=last.sigma_deg / 2.0)
+    timings["observability"] = time.perf_counter() - t0
+    if obs is not None and obs.weak and status == "ok":
+        status = "degenerate"
+        std = obs.std_deg
+        warnings.append(Warning_("weakly_observable", (
+            f"this photo does not determine {obs.weakest_words}: the smallest eigenvalue of the normal matrix is "
+            f"{obs.eigen_ratio:.1e} of the largest (< {params.observability.min_eigen_ratio:g}); the corrected angles "
+            f"are reported but one combination of them is unreliable (std yaw {std[0]:.3g}, pitch {std[1]:.3g}, "
+            f"roll {std[2]:.3g} deg)")))
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != "failed" else None,
-                              tuple(warnings), timings, edge_map, params)
+                              tuple(warnings), timings, edge_map, params, obs)
     _notify(observers, "on_result", result)
     return result
 

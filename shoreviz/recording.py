@@ -17,6 +17,8 @@ Layout (entity paths; later tools and tests read these):
   ``corrections/{yaw,pitch,roll}_deg`` (that iteration's angle minus the initial angle);
 * timeline ``candidate`` (and ``iteration``): ``candidates/score`` for every scored
   candidate; with ``record_all_candidates`` also ``candidates/line``;
+* ``photo/shape/simplified`` (static): the RDP-simplified shoreline of the shape check;
+  ``shape/*`` its measures (constant series), ``std/*`` the fit's standard deviations;
 * ``log``: warnings and the final result.
 """
 
@@ -61,6 +63,7 @@ def blueprint() -> rrb.Blueprint:
                 rrb.TimeSeriesView(origin="stats", contents=["stats/score"], name="score S of the best candidate"),
                 rrb.TimeSeriesView(origin="candidates", contents=["candidates/score"],
                                    name="score of every candidate"),
+                rrb.TimeSeriesView(origin="shape", name="shape of the shoreline in view"),
             ),
             rrb.Vertical(
                 rrb.TextLogView(origin="log", name="log"),
@@ -132,7 +135,6 @@ class Recorder:
             params.append(f"- structures modelled two-sided: {len(setup.structures)} (widths "
                           + ", ".join(f"{w.width_m:g} m {w.source}" for w in setup.structures[:8])
                           + (" ..." if len(setup.structures) > 8 else "") + ")")
-        rec.log("params", rr.TextDocument("\n".join(params), media_type="text/markdown"), static=True)
         rec.log("candidates/score", rr.SeriesPoints(marker_sizes=[1.5], names=["candidate score"]), static=True)
         lines = [np.asarray(g.coords)[:, [1, 0]] for g in setup.shoreline.lines if len(g.coords) >= 2]
         if lines:
@@ -145,6 +147,25 @@ class Recorder:
                                            colors=(255, 0, 0)), static=True)
         for w in setup.warnings:
             rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN), static=True)
+        sh = setup.shape
+        params.append(f"- shape: direction spread {sh.direction_spread:.4f}, {sh.n_bends} bends, max deviation "
+                      f"from RDP {sh.deviation_max_m:.3f} m, snake continuity {sh.snake_continuity:.3f}, "
+                      f"curvature {sh.snake_curvature:.2f}{' - STRAIGHT' if sh.straight else ''}")
+        rec.log("params", rr.TextDocument("\n".join(params), media_type="text/markdown"), static=True)
+        if sh.simplified_enu:
+            from .search import project_angles
+
+            dz = setup.shore_height_m - setup.frame.h_m
+            strips = []
+            cam = setup.camera.undistorted()
+            for xy in sh.simplified_enu:
+                dense = np.vstack([np.linspace(a, b, 50) for a, b in zip(xy[:-1], xy[1:])])
+                u, v = project_angles(np.column_stack([dense, np.full(len(dense), dz)]), *setup.initial_deg, cam)
+                ok = np.isfinite(u)
+                if ok.sum() >= 2:
+                    strips.append(np.column_stack([u[ok], v[ok]]).astype(np.float32))
+            rec.log("photo/shape/simplified", rr.LineStrips2D(strips, colors=(255, 255, 255),
+                                                              radii=rr.Radius.ui_points(1.0)), static=True)
 
     def on_edges(self, edge_map, setup):
         rec = self.rec
@@ -184,6 +205,10 @@ class Recorder:
                             ("n_seeking", it.n_seeking), ("n_found", it.n_found), ("score", it.score),
                             ("radius_px", it.radius_px)):
             rec.log(f"stats/{name}", rr.Scalars(float(value)))
+        sh = setup.shape
+        for name, value in (("direction_spread", sh.direction_spread), ("snake_continuity", sh.snake_continuity),
+                            ("snake_curvature", sh.snake_curvature), ("deviation_mean_m", sh.deviation_mean_m)):
+            rec.log(f"shape/{name}", rr.Scalars(float(value)))
         init = setup.initial_deg
         dyaw = (it.yaw_deg - init[0] + 180.0) % 360.0 - 180.0
         for name, value in (("yaw_deg", dyaw), ("pitch_deg", it.pitch_deg - init[1]), ("roll_deg", it.roll_deg - init[2])):
@@ -217,6 +242,11 @@ class Recorder:
             return
         if result.iterations:
             rec.set_time("iteration", sequence=result.iterations[-1].index)
+        obs = result.observability
+        if obs is not None:
+            for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std_deg):
+                rec.log(f"std/{name}", rr.Scalars(float(value) if np.isfinite(value) else float("nan")))
+            rec.log("std/eigen_ratio", rr.Scalars(float(obs.eigen_ratio)))
         for w in result.warnings:
             if w not in result.setup.warnings:
                 rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN))

@@ -555,3 +555,48 @@ def _view_polygon(camera: Camera, pose: Pose, shore_height_m: float, frame: Loca
     fp = footprint_enu(camera, pose.angles(), dz)
     lat, lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
     return Polygon(np.column_stack([lon, lat])).buffer(0)
+
+
+def straight_scene(lat_deg: float, lon_deg: float, azimuth_deg: float, kind: str = "quay",
+                   offset_m: float = 0.0, width_m: float = 8.0, shore_height_m: float = 0.0,
+                   half_length_m: float = 600.0, jitter_m: float = 0.15, vertex_step_m: float = 10.0,
+                   seed: int = 0) -> tuple[Scene, list]:
+    """A straight quay (land on one side of a straight line) or breakwater filling the view.
+
+    The line runs through the point ``offset_m`` to the right of the origin, at
+    ``azimuth_deg`` from north, digitised every ``vertex_step_m`` with ``jitter_m`` of
+    perpendicular noise (chart and scene alike, as a real charted quay face). Returns the
+    scene and its chart as (geometry, properties) pairs: the quay face, or the breakwater's
+    outline.
+    """
+    rng = np.random.default_rng(seed)
+    frame = LocalFrame(lat_deg, lon_deg, shore_height_m)
+    a = math.radians(azimuth_deg)
+    t = np.array([math.sin(a), math.cos(a)])  # along the line (E, N)
+    n = np.array([t[1], -t[0]])  # to its right
+    c = n * offset_m
+    L = half_length_m
+
+    def lonlat(xy):
+        xy = np.asarray(xy, dtype=float)
+        lat, lon, _ = frame.geodetic_from_enu(np.column_stack([xy, np.zeros(len(xy))]))
+        return np.column_stack([lon, lat])
+
+    s = np.arange(-L, L + vertex_step_m / 2, vertex_step_m)
+
+    def side(off):
+        return c + s[:, None] * t + (off + rng.normal(0, jitter_m, len(s)))[:, None] * n
+
+    if kind == "quay":
+        face = side(0.0)
+        land = Polygon(lonlat(np.vstack([face, [face[-1] - L * n, face[0] - L * n]])))
+        scene = Scene(land=(land,), shore_height_m=shore_height_m, name="straight quay")
+        return scene, [(LineString(lonlat(face)), {"kind": "quay"})]
+    if kind == "breakwater":
+        h = width_m / 2
+        ring = np.vstack([side(-h), side(h)[::-1]])
+        poly = Polygon(lonlat(ring))
+        scene = Scene(land=(), structures=(Structure(poly, 0.0, "breakwater"),), shore_height_m=shore_height_m,
+                      name="straight breakwater")
+        return scene, [(LineString(np.vstack([lonlat(ring), lonlat(ring[:1])])), {"kind": "breakwater"})]
+    raise ValueError(f"kind must be 'quay' or 'breakwater', not {kind!r}")

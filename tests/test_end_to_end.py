@@ -96,6 +96,8 @@ def test_json_contract(simulated, tmp_path):
                 "iterations", "warnings", "timings_s"):
         assert key in data
     assert data["status"] == "ok"
+    assert data["shape"]["straight"] is False and data["observability"]["weak"] is False
+    assert all(v is not None and 0 < v < 0.05 for v in data["std_deg"].values())
     for k in ("yaw_deg", "pitch_deg", "roll_deg"):
         assert data["correction"][k] == pytest.approx(
             float(wrap_deg(data["corrected"][k] - data["initial"][k])) if k == "yaw_deg"

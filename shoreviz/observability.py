@@ -1,0 +1,140 @@
+"""Observability (after matching): how well does this photo determine each angle?
+
+At the solution, each matched chart point constrains the pose only across the projected
+chart line: moving along a line changes nothing (the aperture problem). With n_i the unit
+normal of the projected line at point i and J_i = d(u_i, v_i)/d(yaw, pitch, roll) (px/deg),
+the point contributes a_i = n_i . J_i, and the 3 x 3 normal matrix is N = sum a_i a_i^T.
+Its eigenvalues and eigenvectors say which combinations of the angles are determined; the
+standard deviations are sqrt(diag(s^2 N^-1)), with s^2 the mean squared residual d_min of
+the matched points (a point-to-line least-squares fit at the solution), inflated for the
+correlation of neighbouring edge pixels (points closer than ``correlation_px`` count as
+one), with the quantisation of the final grid step added in quadrature (a uniform error of
+one step, step / sqrt(12)).
+
+A straight shoreline makes one eigenvalue (near) zero: the line slides along itself, and the
+eigenvector names the undetermined combination. The rule flags a direction as weakly
+observable when ``lambda_min / lambda_max`` is below ``min_eigen_ratio`` (calibrated on
+simulated straight and curved scenes, see README).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .camera import Camera
+from .search import project_angles
+
+NAMES = ("yaw", "pitch", "roll")
+
+
+@dataclass(frozen=True)
+class ObservabilityParams:
+    min_eigen_ratio: float = 2e-3  # calibrated: see README "Observability calibration"
+    step_deg: float = 1e-3  # finite-difference step of the Jacobian
+    min_points: int = 20
+    correlation_px: float = 10.0  # residuals of chart points closer than this are not independent
+
+
+@dataclass(frozen=True, eq=False)
+class Observability:
+    n_points: int
+    sigma_px: float
+    eigenvalues: np.ndarray  # ascending, (px/deg)^2
+    eigenvectors: np.ndarray  # columns, unit, in (yaw, pitch, roll) degrees
+    std_deg: np.ndarray  # (3,), inf where undetermined
+    eigen_ratio: float  # lambda_min / lambda_max
+    weak: bool
+    weakest_words: str = field(default="")
+
+    def as_dict(self) -> dict:
+        def f(x):
+            return float(x) if math.isfinite(x) else None
+
+        return {
+            "n_points": self.n_points, "sigma_px": f(self.sigma_px),
+            "eigenvalues": [f(x) for x in self.eigenvalues],
+            "weakest_direction": {n: float(c) for n, c in zip(NAMES, self.eigenvectors[:, 0])},
+            "eigen_ratio": f(self.eigen_ratio), "weak": self.weak, "weakest": self.weakest_words,
+        }
+
+    def std_dict(self) -> dict:
+        return {f"{n}_deg": (float(s) if math.isfinite(s) else None) for n, s in zip(NAMES, self.std_deg)}
+
+
+def describe(vec: np.ndarray) -> str:
+    """A unit combination of (yaw, pitch, roll) in words."""
+    v = vec / np.linalg.norm(vec)
+    if v[np.argmax(np.abs(v))] < 0:
+        v = -v
+    terms = [f"{c:+.2f} {n}" for n, c in zip(NAMES, v) if abs(c) >= 0.05]
+    big = [n for n, c in zip(NAMES, v) if abs(c) >= 0.3]
+    if len(big) == 1:
+        gist = f"mostly {big[0]}"
+    else:
+        gist = " and ".join(big) + " together"
+    return f"{' '.join(terms)} ({gist})"
+
+
+def _line_normals(u: np.ndarray, v: np.ndarray, line_id: np.ndarray) -> np.ndarray:
+    """Unit normals (N, 2) of the projected polyline at each point (NaN where undefined)."""
+    n = len(u)
+    nxt = np.minimum(np.arange(n) + 1, n - 1)
+    prv = np.maximum(np.arange(n) - 1, 0)
+    nxt = np.where(line_id[nxt] == line_id, nxt, np.arange(n))
+    prv = np.where(line_id[prv] == line_id, prv, np.arange(n))
+    tu, tv = u[nxt] - u[prv], v[nxt] - v[prv]
+    norm = np.hypot(tu, tv)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.column_stack([-tv / norm, tu / norm])
+
+
+def observability(points_enu: np.ndarray, line_id: np.ndarray, camera: Camera, angles_deg,
+                  found: np.ndarray, d_min_px: np.ndarray, params: ObservabilityParams = ObservabilityParams(),
+                  grid_step_deg: float = 0.0) -> Observability | None:
+    """Normal matrix of (yaw, pitch, roll) from the matched points at the solution.
+
+    ``found``: mask of matched points; ``d_min_px``: their residuals (N,), NaN off-frame;
+    ``grid_step_deg``: the last search step (its quantisation enters the std).
+    Returns None when too few points are matched.
+    """
+    m = found & np.isfinite(d_min_px)
+    if m.sum() < params.min_points:
+        return None
+    pts = points_enu[m]
+    lid = line_id[m]
+    a = np.asarray(angles_deg, dtype=float)
+    u0, v0 = project_angles(pts, *a, camera)
+    nrm = _line_normals(u0.astype(float), v0.astype(float), lid)
+    cols = []
+    for k in range(3):
+        dp, dm = a.copy(), a.copy()
+        dp[k] += params.step_deg
+        dm[k] -= params.step_deg
+        up, vp = project_angles(pts, *dp, camera)
+        um, vm = project_angles(pts, *dm, camera)
+        du = (up.astype(float) - um) / (2 * params.step_deg)
+        dv = (vp.astype(float) - vm) / (2 * params.step_deg)
+        cols.append(nrm[:, 0] * du + nrm[:, 1] * dv)
+    jac = np.column_stack(cols)
+    ok = np.all(np.isfinite(jac), axis=1)
+    jac = jac[ok]
+    res = d_min_px[m][ok].astype(float)
+    if len(jac) < params.min_points:
+        return None
+    nmat = jac.T @ jac
+    ev, evec = np.linalg.eigh(nmat)
+    sigma = float(np.sqrt(np.mean(res**2))) if len(res) > 3 else float("nan")
+    sigma = max(sigma, 0.3)  # edge pixels are quantised: never claim better than ~0.3 px
+    ratio = float(ev[0] / ev[-1]) if ev[-1] > 0 else 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv_ev = np.where(ev > ev[-1] * 1e-12, 1.0 / ev, np.inf)
+    spacing_px = float(np.median(np.hypot(np.diff(u0), np.diff(v0)))) if len(u0) > 2 else 1.0
+    inflation = max(1.0, params.correlation_px / max(spacing_px, 1e-6))
+    cov_diag = (evec**2) @ inv_ev * sigma**2 * inflation
+    std = np.sqrt(cov_diag + grid_step_deg**2 / 12.0)
+    weak = ratio < params.min_eigen_ratio
+    return Observability(n_points=int(len(jac)), sigma_px=sigma, eigenvalues=ev, eigenvectors=evec,
+                         std_deg=std, eigen_ratio=ratio, weak=bool(weak), weakest_words=describe(evec[:, 0]))
