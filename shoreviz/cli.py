@@ -113,11 +113,14 @@ def correct(
     recording: Optional[Path] = typer.Option(None, "--recording", help="Rerun recording to write (default: recordings/<photo stem>.rrd)."),
     no_recording: bool = typer.Option(False, "--no-recording", help="Do not write a recording."),
     record_all_candidates: bool = typer.Option(False, "--record-all-candidates", help="Also record the projected line of every candidate (large files; deep debugging)."),
+    no_refine: bool = typer.Option(False, "--no-refine", help="Keep the pure brute-force answer (no continuous refinement)."),
+    undistort: Optional[bool] = typer.Option(None, "--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No table."),
 ):
     """Correct one photo's yaw, pitch and roll against a chart; record every iteration to Rerun."""
     from .edges import EdgeParams
     from .pipeline import CorrectParams, Overrides
+    from .refine import RefineParams
     from .search import SearchParams
 
     try:
@@ -127,7 +130,8 @@ def correct(
             search=SearchParams(method=method, sigma_max_deg=sigma_max, radius_factor=radius_factor,
                                 keep_best=keep_best),
             edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
-                             sobel_aperture=sobel_aperture),
+                             sobel_aperture=sobel_aperture, undistort=undistort),
+            refine=RefineParams(enabled=not no_refine),
             keep_image=not no_recording,
         )
     except ValueError as e:

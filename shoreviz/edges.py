@@ -7,6 +7,7 @@ query (the paper's d_min) in O(1).
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,6 +28,9 @@ class EdgeParams:
     canny_high: float = 225.0
     sobel_aperture: int = 3
     l2_gradient: bool = False
+    # None: the method's default (see CorrectParams.resolved_edges)
+    undistort: bool | None = None  # False: edges on the original photo, the chart projected through the lens
+    exact_distance: bool | None = None  # False: OpenCV's 5x5 distance mask (<= 2% error, ~1.6x faster)
 
     def __post_init__(self):
         if self.sobel_aperture not in (3, 5, 7):
@@ -42,8 +46,20 @@ class EdgeMap:
     edges: np.ndarray  # uint8 (H, W), 255 on edge pixels (undistorted image)
     distance_px: np.ndarray  # float32 (H, W): distance to the nearest edge; OUTSIDE off-image
     valid: np.ndarray  # bool (H, W): pixel has image content
-    image: np.ndarray | None = None  # undistorted grey photo, kept for display
+    image: np.ndarray | None = None  # grey photo the edges were found in, kept for display
+    blurred: np.ndarray | None = None  # the blurred grey image Canny saw (for sub-pixel edges)
+    undistorted: bool = True  # whether image/edges are in undistorted (pinhole) pixels
     timings_s: dict = field(default_factory=dict)
+
+    def camera_for(self, camera: Camera) -> Camera:
+        """The camera whose pixels these edges are in (pinhole if the photo was undistorted)."""
+        return camera.undistorted() if self.undistorted else camera
+
+    @functools.cached_property
+    def neutral(self):
+        from .score import NeutralCost
+
+        return NeutralCost(self.distance_px)
 
     @property
     def n_edges(self) -> int:
@@ -68,36 +84,51 @@ def decode_photo(path: str | Path, color: bool = False) -> np.ndarray:
     return img
 
 
+@functools.lru_cache(maxsize=4)
+def _undistort_maps(camera: Camera):
+    k = camera.matrix
+    return cv2.initUndistortRectifyMap(k, camera.dist_coeffs, None, k, (camera.width_px, camera.height_px),
+                                       cv2.CV_16SC2)
+
+
 def undistort_image(img: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     """Undistorted image with the same camera matrix, and its validity mask."""
     h, w = img.shape[:2]
     if camera.image_is_undistorted or not camera.has_distortion:
         return img, np.ones((h, w), dtype=bool)
-    k = camera.matrix
-    map1, map2 = cv2.initUndistortRectifyMap(k, camera.dist_coeffs, None, k, (w, h), cv2.CV_16SC2)
+    map1, map2 = _undistort_maps(camera)
     out = cv2.remap(img, map1, map2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
     ones = np.full((h, w), 255, dtype=np.uint8)
     valid = cv2.remap(ones, map1, map2, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
     return out, valid > 0
 
 
-def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
-    """Gaussian blur then Canny (uint8, 255 on edges)."""
+def blur(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
     if grey.ndim == 3:
         grey = cv2.cvtColor(grey, cv2.COLOR_BGR2GRAY)
     if params.blur_sigma_px > 0:
         grey = cv2.GaussianBlur(grey, (0, 0), params.blur_sigma_px)
-    return cv2.Canny(grey, params.canny_low, params.canny_high,
+    return grey
+
+
+def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams(), blurred: np.ndarray | None = None
+                 ) -> np.ndarray:
+    """Gaussian blur then Canny (uint8, 255 on edges)."""
+    b = blur(grey, params) if blurred is None else blurred
+    return cv2.Canny(b, params.canny_low, params.canny_high,
                      apertureSize=params.sobel_aperture, L2gradient=params.l2_gradient)
 
 
-def distance_field(edges: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
-    """Euclidean distance (px) from each pixel to the nearest edge pixel; OUTSIDE off-image."""
-    src = np.where(edges > 0, 0, 255).astype(np.uint8)
-    if not np.any(src == 0):
+def distance_field(edges: np.ndarray, valid: np.ndarray | None = None, exact: bool = True) -> np.ndarray:
+    """Euclidean distance (px) from each pixel to the nearest edge pixel; OUTSIDE off-image.
+
+    ``exact=False`` uses OpenCV's 5x5 mask: at most 2% relative error, about 1.6x faster.
+    """
+    src = cv2.compare(edges, 0, cv2.CMP_EQ)  # 255 off the edges, 0 on them
+    if cv2.countNonZero(src) == src.size:
         d = np.full(edges.shape, np.float32(np.hypot(*edges.shape)), dtype=np.float32)
     else:
-        d = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        d = cv2.distanceTransform(src, cv2.DIST_L2, cv2.DIST_MASK_PRECISE if exact else cv2.DIST_MASK_5)
     if valid is not None and not valid.all():
         d[~valid] = OUTSIDE
     return d
@@ -115,10 +146,14 @@ def prepare_photo(path: str | Path, camera: Camera, params: EdgeParams = EdgePar
         raise PhotoError(f"{path}: image is {w}x{h} but the camera is calibrated for "
                          f"{camera.width_px}x{camera.height_px}")
     t0 = time.perf_counter()
-    und, valid = undistort_image(img, camera)
+    if params.undistort is not False:
+        und, valid = undistort_image(img, camera)
+    else:
+        und, valid = img, np.ones(img.shape[:2], dtype=bool)
     t["undistort"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    edges = detect_edges(und, params)
+    blurred = blur(und, params)
+    edges = detect_edges(und, params, blurred=blurred)
     if not valid.all():
         # the border of the no-data region is not an edge of the scene
         inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
@@ -126,6 +161,8 @@ def prepare_photo(path: str | Path, camera: Camera, params: EdgeParams = EdgePar
         valid = inner
     t["edges"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    dist = distance_field(edges, valid)
+    dist = distance_field(edges, valid, exact=params.exact_distance is not False)
     t["distance_field"] = time.perf_counter() - t0
-    return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=und if keep_image else None, timings_s=t)
+    return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=und if keep_image else None,
+                   blurred=blurred, undistorted=params.undistort is not False or camera.image_is_undistorted
+                   or not camera.has_distortion, timings_s=t)

@@ -74,7 +74,7 @@ def describe(vec: np.ndarray) -> str:
     if len(big) == 1:
         gist = f"mostly {big[0]}"
     else:
-        gist = " and ".join(big) + " together"
+        gist = (", ".join(big[:-1]) + " and " + big[-1]) + " together"
     return f"{' '.join(terms)} ({gist})"
 
 
@@ -119,19 +119,26 @@ def observability(points_enu: np.ndarray, line_id: np.ndarray, camera: Camera, a
         dv = (vp.astype(float) - vm) / (2 * params.step_deg)
         cols.append(nrm[:, 0] * du + nrm[:, 1] * dv)
     jac = np.column_stack(cols)
-    ok = np.all(np.isfinite(jac), axis=1)
-    jac = jac[ok]
-    res = d_min_px[m][ok].astype(float)
+    spacing_px = float(np.median(np.hypot(np.diff(u0), np.diff(v0)))) if len(u0) > 2 else 1.0
+    return from_jacobian(jac, d_min_px[m].astype(float), spacing_px, params, grid_step_deg)
+
+
+def from_jacobian(jac: np.ndarray, res: np.ndarray, spacing_px: float,
+                  params: ObservabilityParams = ObservabilityParams(), grid_step_deg: float = 0.0,
+                  weights: np.ndarray | None = None) -> Observability | None:
+    """Observability from a point-to-line Jacobian (n, 3) in px/deg and residuals (n,) in px."""
+    ok = np.all(np.isfinite(jac), axis=1) & np.isfinite(res)
+    jac, res = jac[ok], res[ok]
+    w = np.ones(len(res)) if weights is None else np.asarray(weights, dtype=float)[ok]
     if len(jac) < params.min_points:
         return None
-    nmat = jac.T @ jac
+    nmat = jac.T @ (jac * w[:, None])
     ev, evec = np.linalg.eigh(nmat)
-    sigma = float(np.sqrt(np.mean(res**2))) if len(res) > 3 else float("nan")
+    sigma = float(np.sqrt(np.sum(w * res**2) / max(np.sum(w) - 3, 1.0)))
     sigma = max(sigma, 0.3)  # edge pixels are quantised: never claim better than ~0.3 px
     ratio = float(ev[0] / ev[-1]) if ev[-1] > 0 else 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
         inv_ev = np.where(ev > ev[-1] * 1e-12, 1.0 / ev, np.inf)
-    spacing_px = float(np.median(np.hypot(np.diff(u0), np.diff(v0)))) if len(u0) > 2 else 1.0
     inflation = max(1.0, params.correlation_px / max(spacing_px, 1e-6))
     cov_diag = (evec**2) @ inv_ev * sigma**2 * inflation
     std = np.sqrt(cov_diag + grid_step_deg**2 / 12.0)

@@ -7,6 +7,7 @@ results; this module never imports a UI library.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -24,7 +25,8 @@ from .errors import ChartError, InputError, MetadataError
 from .frames import FRAMES, LocalFrame, camera_from_enu_batch, dji_from_paper, paper_from_dji, wrap_deg
 from .metadata import PhotoMetadata, read_metadata
 from .projection import ShorePoints, densify, ground_sample_distance_m, lines_to_enu
-from .observability import Observability, ObservabilityParams, observability
+from .observability import Observability, ObservabilityParams, from_jacobian, observability
+from .refine import RefineParams, Refinement, refine
 from .score import lookup_distance
 from .search import Iteration, SearchParams, project_angles, search, sigma_levels_deg
 from .shape import ShapeParams, ShapeReport, check_shape
@@ -61,6 +63,7 @@ class CorrectParams:
     edges: EdgeParams = field(default_factory=EdgeParams)
     structures: str = "two-sided"  # line-charted piers: "two-sided" or "centre" (see structures.py)
     shape: ShapeParams = field(default_factory=ShapeParams)
+    refine: RefineParams = field(default_factory=RefineParams)
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
     keep_image: bool = False  # keep the undistorted photo in the result (for display)
 
@@ -69,6 +72,16 @@ class CorrectParams:
             raise InputError(f"--frame must be one of {', '.join(FRAMES)}, not {self.frame!r}")
         if self.structures not in STRUCTURE_MODELS:
             raise InputError(f"--structures must be one of {', '.join(STRUCTURE_MODELS)}, not {self.structures!r}")
+
+    def resolved_edges(self) -> EdgeParams:
+        """Edge parameters with the method's defaults: the paper undistorts the photo and uses
+        exact distances; the robust method projects the chart through the lens instead and
+        uses OpenCV's 5x5 distance mask (<= 2% error)."""
+        paper = self.search.method == "paper"
+        e = self.edges
+        return dataclasses.replace(
+            e, undistort=paper if e.undistort is None else e.undistort,
+            exact_distance=paper if e.exact_distance is None else e.exact_distance)
 
     def resolved_shore_height_m(self) -> float:
         if self.shore_height_m is not None and self.geoid_height_m is not None:
@@ -123,6 +136,7 @@ class CorrectionResult:
     edge_map: EdgeMap | None = None
     params: CorrectParams | None = None
     observability: Observability | None = None
+    refinement: Refinement | None = None
 
     @property
     def correction_deg(self) -> tuple[float, float, float] | None:
@@ -161,6 +175,7 @@ class CorrectionResult:
             "shape": s.shape.as_dict(),
             "std_deg": self.observability.std_dict() if self.observability else None,
             "observability": self.observability.as_dict() if self.observability else None,
+            "refinement": self.refinement.as_dict() if self.refinement else None,
             "method": self.params.search.method if self.params else None,
             "version": __version__,
         }
@@ -418,12 +433,12 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         result = CorrectionResult(setup, "no_shoreline", (), None, tuple(warnings), timings, None, params)
         _notify(observers, "on_result", result)
         return result
-    edge_map = prepare_photo(photo, setup.camera, params.edges, keep_image=params.keep_image)
+    edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
     timings.update(edge_map.timings_s)
     _notify(observers, "on_edges", edge_map, setup)
     t0 = time.perf_counter()
     iterations = []
-    pinhole = setup.camera.undistorted()
+    pinhole = edge_map.camera_for(setup.camera)
     gsd = setup.points.spacing_m
     unc_px = None if setup.points.uncertainty_m is None else setup.points.uncertainty_m / gsd
     for it in search(setup.points.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
@@ -432,13 +447,33 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         _notify(observers, "on_iteration", it, setup)
     timings["search"] = time.perf_counter() - t0
     last = iterations[-1]
-    corrected = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
+    grid = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
+    corrected = grid
     status, more = _assess(setup, edge_map, iterations, params)
     warnings.extend(more)
+    refinement = None
+    if params.refine.enabled and status == "ok":
+        t0 = time.perf_counter()
+        refinement = refine(setup.points.enu_m, pinhole, edge_map, grid, params.refine, uncertainty_px=unc_px)
+        timings["refine"] = time.perf_counter() - t0
+        if refinement is not None:
+            shift = np.abs(_difference(refinement.angles_deg, grid))
+            if np.all(shift <= 2.0 * last.sigma_deg):
+                corrected = (float(wrap_deg(refinement.angles_deg[0])),) + tuple(refinement.angles_deg[1:])
+            else:
+                warnings.append(Warning_("refine_rejected", "the continuous refinement moved "
+                                         f"{shift.max():.3f} deg from the grid answer (more than twice the last step); "
+                                         "kept the grid answer"))
+                refinement = None
     t0 = time.perf_counter()
     d = lookup_distance(edge_map.distance_px, last.line_u_px, last.line_v_px)
-    obs = observability(setup.points.enu_m, setup.points.line_id, pinhole, corrected, last.found, d,
+    obs = observability(setup.points.enu_m, setup.points.line_id, pinhole, grid, last.found, d,
                         params.observability, grid_step_deg=last.sigma_deg / 2.0)
+    if obs is not None and refinement is not None:
+        fit = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
+                            params.observability, 0.0, refinement.weights)
+        if fit is not None:
+            obs = dataclasses.replace(obs, std_deg=fit.std_deg, sigma_px=fit.sigma_px)
     timings["observability"] = time.perf_counter() - t0
     if obs is not None and obs.weak and status == "ok":
         status = "degenerate"
@@ -450,7 +485,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
             f"roll {std[2]:.3g} deg)")))
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != "failed" else None,
-                              tuple(warnings), timings, edge_map, params, obs)
+                              tuple(warnings), timings, edge_map, params, obs, refinement)
     _notify(observers, "on_result", result)
     return result
 

@@ -19,6 +19,8 @@ Layout (entity paths; later tools and tests read these):
   candidate; with ``record_all_candidates`` also ``candidates/line``;
 * ``photo/shape/simplified`` (static): the RDP-simplified shoreline of the shape check;
   ``shape/*`` its measures (constant series), ``std/*`` the fit's standard deviations;
+* ``corrections/refined/*`` and ``photo/enc/refined`` (last iteration): the answer after
+  the continuous refinement;
 * ``log``: warnings and the final result.
 """
 
@@ -34,6 +36,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from .projection import Projected, polylines_px
+from .search import project_angles
 
 APP_ID = "shoreviz"
 COLORS = {
@@ -45,6 +48,7 @@ COLORS = {
     "radius": (255, 255, 255),
     "shoreline": (0, 90, 255),
     "footprint": (255, 140, 0),
+    "refined": (255, 255, 0),
 }
 
 
@@ -152,20 +156,6 @@ class Recorder:
                       f"from RDP {sh.deviation_max_m:.3f} m, snake continuity {sh.snake_continuity:.3f}, "
                       f"curvature {sh.snake_curvature:.2f}{' - STRAIGHT' if sh.straight else ''}")
         rec.log("params", rr.TextDocument("\n".join(params), media_type="text/markdown"), static=True)
-        if sh.simplified_enu:
-            from .search import project_angles
-
-            dz = setup.shore_height_m - setup.frame.h_m
-            strips = []
-            cam = setup.camera.undistorted()
-            for xy in sh.simplified_enu:
-                dense = np.vstack([np.linspace(a, b, 50) for a, b in zip(xy[:-1], xy[1:])])
-                u, v = project_angles(np.column_stack([dense, np.full(len(dense), dz)]), *setup.initial_deg, cam)
-                ok = np.isfinite(u)
-                if ok.sum() >= 2:
-                    strips.append(np.column_stack([u[ok], v[ok]]).astype(np.float32))
-            rec.log("photo/shape/simplified", rr.LineStrips2D(strips, colors=(255, 255, 255),
-                                                              radii=rr.Radius.ui_points(1.0)), static=True)
 
     def on_edges(self, edge_map, setup):
         rec = self.rec
@@ -179,10 +169,22 @@ class Recorder:
         pts = _thin(np.column_stack([us, vs]).astype(np.float32), self.max_edge_points)
         rec.log("photo/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
                                            draw_order=1.0), static=True)
-        from .search import project_angles
-
-        u, v = project_angles(setup.points.enu_m, *setup.initial_deg, setup.camera.undistorted())
+        self._camera = edge_map.camera_for(setup.camera)
+        u, v = project_angles(setup.points.enu_m, *setup.initial_deg, self._camera)
         self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
+        sh = setup.shape
+        if sh.simplified_enu:
+            dz = setup.shore_height_m - setup.frame.h_m
+            strips = []
+            cam = self._camera
+            for xy in sh.simplified_enu:
+                dense = np.vstack([np.linspace(a, b, 50) for a, b in zip(xy[:-1], xy[1:])])
+                u, v = project_angles(np.column_stack([dense, np.full(len(dense), dz)]), *setup.initial_deg, cam)
+                ok = np.isfinite(u)
+                if ok.sum() >= 2:
+                    strips.append(np.column_stack([u[ok], v[ok]]).astype(np.float32))
+            rec.log("photo/shape/simplified", rr.LineStrips2D(strips, colors=(255, 255, 255),
+                                                              radii=rr.Radius.ui_points(1.0)), static=True)
 
     def on_iteration(self, it, setup):
         rec = self.rec
@@ -221,10 +223,8 @@ class Recorder:
                                  rr.TimeColumn("iteration", sequence=np.full(k, it.index))],
                         columns=rr.Scalars.columns(scalars=it.candidates[:, 3]), recording=rec)
         if self.record_all_candidates:
-            from .search import project_angles
-
             pts = setup.points.enu_m[:: max(1, len(setup.points) // 4000)]
-            cam = setup.camera.undistorted()
+            cam = self._camera
             strips = []
             for c in it.candidates:
                 u, v = project_angles(pts, *c[:3], cam)
@@ -242,6 +242,11 @@ class Recorder:
             return
         if result.iterations:
             rec.set_time("iteration", sequence=result.iterations[-1].index)
+        if result.refinement is not None and result.correction_deg is not None:
+            for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), result.correction_deg):
+                rec.log(f"corrections/refined/{name}", rr.Scalars(float(value)))
+            u, v = project_angles(result.setup.points.enu_m, *result.corrected_deg, self._camera)
+            self._log_line("photo/enc/refined", u, v, COLORS["refined"])
         obs = result.observability
         if obs is not None:
             for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std_deg):

@@ -42,9 +42,26 @@ def neutral_cost(distance_px: np.ndarray, radius_px: float, stride: int = 4) -> 
     return float(np.mean(np.minimum(d, radius_px, dtype=np.float64) ** 2))
 
 
-def out_of_frame_cost(mode: str, distance_px: np.ndarray, radius_px: float) -> float:
+class NeutralCost:
+    """:func:`neutral_cost` for any radius from one sorted sample of the distance field."""
+
+    def __init__(self, distance_px: np.ndarray, stride: int = 4):
+        d = distance_px[::stride, ::stride]
+        d = np.sort(d[d >= 0].astype(np.float64))
+        self._d = d
+        self._cum = np.concatenate([[0.0], np.cumsum(d * d)])
+
+    def __call__(self, radius_px: float) -> float:
+        n = len(self._d)
+        if n == 0:
+            return float(radius_px) ** 2
+        k = int(np.searchsorted(self._d, radius_px, side="left"))
+        return float((self._cum[k] + (n - k) * float(radius_px) ** 2) / n)
+
+
+def out_of_frame_cost(mode: str, distance_px: np.ndarray, radius_px: float, neutral=None) -> float:
     if mode == "neutral":
-        return neutral_cost(distance_px, radius_px)
+        return neutral(radius_px) if neutral is not None else neutral_cost(distance_px, radius_px)
     if mode == "drop":
         return 0.0
     if mode == "max":

@@ -17,6 +17,7 @@ recorder, a progress bar, a test) consume it. Nothing here imports a UI library.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Iterator
@@ -40,7 +41,7 @@ class SearchParams:
     out_of_frame: str | None = None  # None: "neutral" for robust, "drop" for paper
     thin_coarse: bool = True  # robust only: thin chart points where the radius is large
     points_per_radius: float = 8.0  # thinning: keep about this many points per radius length
-    max_points: int = 8000  # thinning: at most about this many points per candidate
+    max_points: int = 3000  # thinning: at most about this many points per candidate (refinement uses all)
     min_certain_fraction: float = 0.3  # see search(): uncertain points at fine levels
 
     def __post_init__(self):
@@ -112,22 +113,49 @@ def _finite_or_none(x: float):
     return float(x) if math.isfinite(x) else None
 
 
+@functools.lru_cache(maxsize=16)
+def _fov(camera: Camera) -> tuple[float, float, float, float]:
+    return camera.fov_bounds(margin_px=2.0)
+
+
 def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera):
-    """Undistorted pixel coordinates (K, N) for K angle triples."""
+    """Pixel coordinates (K, N) for K angle triples (NaN behind the camera / outside the view).
+
+    With a distorted camera the points are culled to the field of view first, then put
+    through the Brown model: the chart is projected into the original photo (the paper's
+    conclusion 5) instead of undistorting the image.
+    """
     r = camera_from_enu_batch(angles_rad[:, 0], angles_rad[:, 1], angles_rad[:, 2]).astype(np.float32)
     c = np.matmul(r, points32.T)  # (K, 3, N)
     c3 = c[:, 2]
     u0, v0 = camera.principal_point_px
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = np.where(c3 > 1e-6, 1.0 / c3, np.nan).astype(np.float32)
-        u = np.float32(u0) + np.float32(camera.fx_px) * c[:, 0] * inv
-        v = np.float32(v0) - np.float32(camera.fy_px) * c[:, 1] * inv
+        x = c[:, 0] * inv
+        y = -c[:, 1] * inv
+        if camera.has_distortion and not camera.image_is_undistorted:
+            xmin, xmax, ymin, ymax = _fov(camera)
+            out = (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)
+            x[out] = np.nan
+            k1, k2, k3 = np.float32(camera.k1), np.float32(camera.k2), np.float32(camera.k3)
+            p1, p2 = np.float32(camera.p1), np.float32(camera.p2)
+            r2 = x * x + y * y
+            radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+            xy = x * y
+            x, y = (x * radial + 2 * p1 * xy + p2 * (r2 + 2 * x * x),
+                    y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * xy)
+        u = np.float32(u0) + np.float32(camera.fx_px) * x
+        v = np.float32(v0) + np.float32(camera.fy_px) * y
     return u, v
 
 
 def project_angles(points_enu: np.ndarray, yaw_deg: float, pitch_deg: float, roll_deg: float,
                    camera: Camera) -> tuple[np.ndarray, np.ndarray]:
-    """Undistorted pixels (N,) of local points for one pose (NaN behind the camera)."""
+    """Pixels (N,) of local points for one pose (NaN behind the camera or outside the view).
+
+    Pixels of the undistorted image for a pinhole camera (``camera.undistorted()``), of
+    the original photo for a camera with distortion.
+    """
     a = np.radians(np.array([[yaw_deg, pitch_deg, roll_deg]]))
     u, v = _pixels(np.asarray(points_enu, dtype=np.float32), a, camera)
     return u[0], v[0]
@@ -135,17 +163,27 @@ def project_angles(points_enu: np.ndarray, yaw_deg: float, pitch_deg: float, rol
 
 def score_angles(points32: np.ndarray, angles_deg: np.ndarray, camera: Camera, distance_px: np.ndarray,
                  radius_px: float, out_cost: float, chunk: int = 0) -> np.ndarray:
-    """S of every angle triple (K, 3) in degrees, in vectorised chunks."""
+    """S of every angle triple (K, 3) in degrees, in vectorised chunks (same as score.scores)."""
     k = len(angles_deg)
     n = max(1, len(points32))
     if chunk <= 0:
-        chunk = max(1, int(4_000_000 // n))
+        chunk = max(1, int(2_000_000 // n))
     out = np.empty(k)
     rad = np.radians(angles_deg)
+    h, w = distance_px.shape
+    flat = distance_px.ravel()
+    l2 = np.float32(radius_px) ** 2
     for s in range(0, k, chunk):
         u, v = _pixels(points32, rad[s:s + chunk], camera)
-        d = lookup_distance(distance_px, u, v)
-        out[s:s + chunk] = scores(d, radius_px, out_cost)
+        with np.errstate(invalid="ignore"):
+            ui = (u + 0.5).astype(np.int32)  # NaN -> INT_MIN, rejected below
+            vi = (v + 0.5).astype(np.int32)
+        inside = (ui >= 0) & (ui < w) & (vi >= 0) & (vi < h)
+        idx = np.where(inside, vi * w + ui, 0)
+        d = flat[idx]
+        inside &= d >= 0
+        cost = np.where(inside, np.minimum(d * d, l2), np.float32(out_cost))
+        out[s:s + chunk] = cost.sum(axis=-1, dtype=np.float64)
     return out
 
 
@@ -175,7 +213,7 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
     mode = params.out_of_frame_mode
     for i, sigma in enumerate(sigma_levels_deg(params.sigma_max_deg, r_nom_deg), start=1):
         radius = params.radius_factor * sigma / r_nom_deg
-        out_cost = out_of_frame_cost(mode, dist, radius)
+        out_cost = out_of_frame_cost(mode, dist, radius, neutral=edge_map.neutral if mode == "neutral" else None)
         cand = (parents[:, None, :] + sigma * _OFFSETS[None, :, :]).reshape(-1, 3)
         if len(parents) > 1:
             lattice = np.rint((cand - init) / (sigma / 2.0)).astype(np.int64)

@@ -128,6 +128,9 @@ def _canvas(camera: Camera, margin_px: int = 8):
     return size, (ox, oy)
 
 
+AA_BIAS_PX = 0.6
+
+
 class _Painter:
     """Draws ground-plane (ENU metre) polygons onto the pinhole canvas."""
 
@@ -147,14 +150,21 @@ class _Painter:
         return np.column_stack([u, v])
 
     def fill(self, geom, color, img=None):
+        """Fill ground polygons, shrunk by AA_BIAS_PX in pixel space: OpenCV's fillPoly
+        includes boundary pixels, which grows every polygon by ~0.6-0.7 px (measured with
+        the sub-pixel edge detector), a bias real photos do not have."""
         img = self.img if img is None else img
         polys = []
         for g in getattr(geom, "geoms", [geom]):
             if g.is_empty or not isinstance(g, Polygon):
                 continue
-            for ring in [g.exterior, *g.interiors]:
-                xy = np.asarray(ring.coords)[:, :2]
-                polys.append(np.round(self.px(xy) * (1 << self.SHIFT)).astype(np.int32))
+            rings = [self.px(np.asarray(r.coords)[:, :2]) for r in [g.exterior, *g.interiors]]
+            pg = Polygon(rings[0], rings[1:]).buffer(-AA_BIAS_PX, join_style="mitre", mitre_limit=4.0)
+            for q in getattr(pg, "geoms", [pg]):
+                if q.is_empty or not isinstance(q, Polygon):
+                    continue
+                for ring in [q.exterior, *q.interiors]:
+                    polys.append(np.round(np.asarray(ring.coords) * (1 << self.SHIFT)).astype(np.int32))
         if polys:
             cv2.fillPoly(img, polys, color, lineType=cv2.LINE_AA, shift=self.SHIFT)
 

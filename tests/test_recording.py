@@ -67,7 +67,11 @@ def test_per_iteration_values_equal_json(recorded):
         if name == "yaw_deg":
             want = [(w + 180) % 360 - 180 for w in want]
         assert np.allclose(v, want, atol=1e-9), name
-        assert v[-1] == pytest.approx(data["correction"][name], abs=1e-9)
+        # the final correction adds the continuous refinement to the last grid step
+        assert v[-1] == pytest.approx(data["correction"][name], abs=2 * data["iterations"][-1]["sigma_deg"])
+        if data["refinement"] is not None:
+            t2, v2 = _series(store, f"/corrections/refined/{name}")
+            assert list(t2) == [n] and v2[0] == pytest.approx(data["correction"][name], abs=1e-9)
 
 
 def test_all_candidates_recorded(recorded):
