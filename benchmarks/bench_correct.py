@@ -1,19 +1,24 @@
-"""Time each stage of `shoreviz correct` on simulated 5472 x 3648 photos and print a table.
+"""Benchmark of `shoreviz correct`: speed per stage, accuracy against truth, the paper method side by side.
 
-    python benchmarks/bench_correct.py [--repeat 3] [--method robust|paper]
+    python benchmarks/bench_correct.py [--photos 40] [--no-paper] [--record 5] [--memory 3]
 
-Photos: the demo harbour and one view over each shared chart (if ../shared is present),
-rendered with clutter; each photo is corrected --repeat times and the median of each
-stage is printed, with the peak resident memory of the process. Each photo is also
-corrected --repeat times with a Rerun recording (the CLI's default): the table gives the
-median time with recording, its overhead over the median without, and the file size.
+Photos: simulated 5472 x 3648 photos (the paper's camera, distorted) over the two shared
+charts, half each, 80-120 m above the water, INS errors up to 2 deg yaw and 1 deg
+pitch/roll, clutter on. Each photo is corrected with the default method and, in the same
+run, with the literal paper method (`--method paper`, no refinement). Prints per stage the
+median time, the end-to-end median (JPEG file to JSON, recording off) and the ratio to the
+paper method, the recording cost on the first --record photos, the peak resident memory of
+one `shoreviz correct` process, and the success rate (every angle within 0.05 deg) with
+RMSE and max error of each angle over the curved scenes (those the shape check does not
+flag as straight).
 """
 
 from __future__ import annotations
 
 import argparse
-import resource
+import json
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -24,71 +29,145 @@ import numpy as np
 from shoreviz.frames import wrap_deg
 from shoreviz.pipeline import CorrectParams, correct
 from shoreviz.recording import Recorder
+from shoreviz.refine import RefineParams
 from shoreviz.search import SearchParams
-from shoreviz.simulate import (DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, pick_views, scene_from_chart,
-                               simulate_photo, write_geojson)
+from shoreviz.simulate import pick_views, scene_from_chart, simulate_photo
 
 ROOT = Path(__file__).resolve().parents[1]
 ENC = ROOT.parent / "shared" / "data" / "enc"
-STAGES = ("metadata", "chart", "projection", "decode", "undistort", "edges", "distance_field", "search", "total")
-REC_COLS = ("with_rec", "overhead", "rrd_MB")
+STAGES = ("decode", "undistort", "edges", "distance_field", "search", "refine", "recording")
+TOL = 0.05
 
 
-def photos(folder: Path):
-    scene, lines = demo_scene()
-    chart = folder / "demo.geojson"
-    write_geojson(chart, lines)
-    truth = Pose(DEMO_ORIGIN[0], DEMO_ORIGIN[1], DEMO_GEOID_HEIGHT_M + 100.0, 35.0, 1.5, -2.0)
-    yield simulate_photo(folder / "demo.jpg", scene, truth, (1.4, -0.8, 0.7), seed=1), chart
-    for i, cell in enumerate(sorted(ENC.glob("*/*.000"))):
-        pose = pick_views(cell, 1, seed=10 + i)[0]
-        d = 0.01
-        scene = scene_from_chart(cell, (pose.lon_deg - 2 * d, pose.lat_deg - d, pose.lon_deg + 2 * d,
-                                        pose.lat_deg + d), 0.0, seed=i)
-        yield simulate_photo(folder / f"{cell.stem}.jpg", scene, pose, (-1.6, 0.9, -0.6), seed=i), cell
+def photos(folder: Path, n: int, seed: int):
+    cells = sorted(ENC.glob("*/*.000"))
+    if not cells:
+        sys.exit(f"no shared charts under {ENC}")
+    rng = np.random.default_rng(seed)
+    per = [n // len(cells) + (1 if i < n % len(cells) else 0) for i in range(len(cells))]
+    k = 0
+    for j, (cell, m) in enumerate(zip(cells, per)):
+        for pose in pick_views(cell, m, seed=seed + 31 * j):
+            d = 0.01
+            scene = scene_from_chart(cell, (pose.lon_deg - 2 * d, pose.lat_deg - d, pose.lon_deg + 2 * d,
+                                            pose.lat_deg + d), 0.0, seed=seed + k)
+            err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
+            yield simulate_photo(folder / f"{cell.stem}_{k}.jpg", scene, pose, err, seed=seed + k), cell
+            k += 1
+
+
+def run(sp, chart, params, observers=()):
+    t0 = time.perf_counter()
+    r = correct(sp.path, chart, params, observers=observers)
+    json.dumps(r.as_dict(), allow_nan=False)
+    wall = time.perf_counter() - t0
+    e = np.full(3, np.nan)
+    if r.corrected_deg is not None:
+        e = np.array(r.corrected_deg) - np.array(sp.truth.angles())
+        e[0] = float(wrap_deg(e[0]))
+    return r, wall, e
+
+
+_PEAK = ("import atexit, sys\n"
+         "def _hwm():\n"
+         "    kb = [ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM')][0]\n"
+         "    print('VmHWM_kB', kb, file=sys.stderr)\n"
+         "atexit.register(_hwm)\n"
+         "sys.argv = ['shoreviz'] + sys.argv[1:]\n"
+         "from shoreviz.cli import main\n"
+         "main()\n")
+
+
+def peak_rss_mb(sp, chart) -> float:
+    """Peak resident memory (VmHWM of the process itself) of one `shoreviz correct` run on one photo.
+
+    Read from /proc/self/status inside the child: getrusage(RUSAGE_CHILDREN) would also count
+    the pages the child shared with this (large) benchmark process before exec.
+    """
+    p = subprocess.run([sys.executable, "-c", _PEAK, "correct", sp.path, "--chart", str(chart), "--shore-height",
+                        str(sp.shore_height_m), "--no-recording", "-q"], check=False, capture_output=True, text=True)
+    kb = [ln.split()[1] for ln in p.stderr.splitlines() if ln.startswith("VmHWM_kB")]
+    return float(kb[-1]) / 1024.0 if kb else float("nan")
+
+
+def summary(name, rows, errs, curved):
+    e = np.array(errs)
+    c = np.array(curved)
+    ok = np.all(np.abs(e) < TOL, axis=1)
+    sel = c & ok
+    rmse = np.sqrt(np.nanmean(e[sel] ** 2, axis=0)) if sel.any() else np.full(3, np.nan)
+    mx = np.nanmax(np.abs(e[c]), axis=0) if c.any() else np.full(3, np.nan)
+    print(f"{name}: success {ok[c].sum()}/{c.sum()} curved scenes ({100 * ok[c].mean():.1f}%); "
+          f"RMSE over the successful ones yaw {rmse[0]:.4f}, pitch {rmse[1]:.4f}, roll {rmse[2]:.4f} deg; "
+          f"max error over all curved yaw {mx[0]:.4f}, pitch {mx[1]:.4f}, roll {mx[2]:.4f} deg")
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--method", default="robust")
-    ap.add_argument("--all-candidates", action="store_true", help="record with --record-all-candidates")
+    ap.add_argument("--photos", type=int, default=40)
+    ap.add_argument("--seed", type=int, default=500)
+    ap.add_argument("--no-paper", action="store_true", help="skip the literal paper method")
+    ap.add_argument("--record", type=int, default=5, help="photos also corrected with a recording")
+    ap.add_argument("--memory", type=int, default=3, help="photos whose peak memory is measured in a subprocess")
     args = ap.parse_args(argv)
-    rows = []
+    robust = CorrectParams(shore_height_m=0.0)
+    paper = CorrectParams(shore_height_m=0.0, search=SearchParams(method="paper"), refine=RefineParams(enabled=False))
+    res = {"robust": ([], [], [], []), "paper": ([], [], [], [])}  # timings, walls, errors, curved
+    rec_cost, rrd_mb, peaks = [], [], []
+    print(f"{'photo':<16}{'curved':>7}{'status':>12}{'e2e_s':>7}{'search_s':>9}{'paper_s':>8}"
+          f"{'paper_srch':>11}{'err_yaw':>9}{'err_pitch':>10}{'err_roll':>9}{'paper_max':>10}", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
-        for sp, chart in photos(Path(tmp)):
-            times = {k: [] for k in STAGES}
-            for _ in range(args.repeat):
-                t0 = time.perf_counter()
-                r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m,
-                                                          search=SearchParams(method=args.method)))
-                wall = time.perf_counter() - t0
-                for k in STAGES:
-                    times[k].append(r.timings_s.get(k, 0.0) if k != "total" else wall)
-            e = np.array(r.corrected_deg) - np.array(sp.truth.angles())
-            e[0] = wrap_deg(e[0])
-            med = {k: statistics.median(v) for k, v in times.items()}
-            rec_times = []
-            rrd = Path(tmp) / "bench.rrd"
-            for _ in range(args.repeat):
-                t0 = time.perf_counter()
-                correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m, keep_image=True,
-                                                      search=SearchParams(method=args.method)),
-                        observers=[Recorder(rrd, record_all_candidates=args.all_candidates)])
-                rec_times.append(time.perf_counter() - t0)
-            med["with_rec"] = statistics.median(rec_times)
-            med["overhead"] = med["with_rec"] / med["total"] - 1.0
-            med["rrd_MB"] = rrd.stat().st_size / 1e6
-            rows.append((Path(sp.path).name, med, float(np.abs(e).max()), len(r.setup.points)))
-    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    cols = STAGES + REC_COLS
-    head = f"{'photo':<14}" + "".join(f"{k:>11}" for k in cols) + f"{'points':>8}{'max err':>9}"
-    print(f"method={args.method}  repeat={args.repeat}  (median seconds per stage; overhead = with_rec/total - 1)")
-    print(head)
-    for name, med, err, n in rows:
-        cells = "".join(f"{med[k]:>11.3f}" if k != "overhead" else f"{100 * med[k]:>10.0f}%" for k in cols)
-        print(f"{name:<14}" + cells + f"{n:>8d}{err:>9.4f}")
-    print(f"peak resident memory: {peak_mb:.0f} MB")
+        for i, (sp, chart) in enumerate(photos(Path(tmp), args.photos, args.seed)):
+            r, wall, e = run(sp, chart, robust)
+            curved = not r.setup.shape.straight
+            for store, val in zip(res["robust"], (r.timings_s, wall, e, curved)):
+                store.append(val)
+            line = f"{Path(sp.path).name:<16}{str(curved):>7}{r.status:>12}{wall:>7.2f}{r.timings_s.get('search', 0):>9.3f}"
+            if not args.no_paper:
+                rp, wp, ep = run(sp, chart, paper)
+                for store, val in zip(res["paper"], (rp.timings_s, wp, ep, curved)):
+                    store.append(val)
+                line += f"{wp:>8.2f}{rp.timings_s.get('search', 0):>11.3f}"
+            else:
+                line += f"{'':>8}{'':>11}"
+            line += f"{e[0]:>9.4f}{e[1]:>10.4f}{e[2]:>9.4f}"
+            if not args.no_paper:
+                line += f"{np.nanmax(np.abs(ep)):>10.4f}"
+            print(line, flush=True)
+            if i < args.record:
+                rrd = Path(tmp) / "bench.rrd"
+                _, wr, _ = run(sp, chart, CorrectParams(shore_height_m=0.0, keep_image=True), [Recorder(rrd)])
+                rec_cost.append(wr - wall)
+                rrd_mb.append(rrd.stat().st_size / 1e6)
+            if i < args.memory:
+                peaks.append(peak_rss_mb(sp, chart))
+    print()
+    for name in ("robust", "paper"):
+        t, walls, errs, curved = res[name]
+        if not t:
+            continue
+        label = "default (robust)" if name == "robust" else "paper (literal Algorithm 1)"
+        med = {k: statistics.median([x.get(k, 0.0) for x in t]) for k in STAGES if k != "recording"}
+        if name == "robust" and rec_cost:
+            med["recording"] = statistics.median(rec_cost)
+        print(f"{label}: median per stage (s): " + ", ".join(f"{k} {v:.3f}" for k, v in med.items())
+              + f"; end to end {statistics.median(walls):.3f} s (n={len(walls)})")
+    if res["paper"][0]:
+        rs = [a.get("search", 0) for a in res["robust"][0]]
+        ps = [a.get("search", 0) for a in res["paper"][0]]
+        ratio_s = statistics.median([p / r for p, r in zip(ps, rs)])
+        ratio_e = statistics.median([p / r for p, r in zip(res["paper"][1], res["robust"][1])])
+        print(f"paper / default: search stage x{ratio_s:.1f} (median of per-photo ratios), end to end x{ratio_e:.1f}")
+    if rec_cost:
+        print(f"recording: +{statistics.median(rec_cost):.3f} s median "
+              f"(+{100 * statistics.median(rec_cost) / statistics.median(res['robust'][1]):.0f}%), "
+              f"{max(rrd_mb):.1f} MB max over {len(rrd_mb)} photos")
+    if peaks:
+        print(f"peak resident memory of one `shoreviz correct` process: {max(peaks):.0f} MB (max over {len(peaks)} photos)")
+    print()
+    for name in ("robust", "paper"):
+        if res[name][0]:
+            summary("default (robust)" if name == "robust" else "paper", *res[name][:1], res[name][2], res[name][3])
     return 0
 
 

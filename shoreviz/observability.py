@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .camera import Camera
-from .search import project_angles
+from .search import normal_jacobian, project_angles
 
 NAMES = ("yaw", "pitch", "roll")
 
@@ -108,17 +108,7 @@ def observability(points_enu: np.ndarray, line_id: np.ndarray, camera: Camera, a
     a = np.asarray(angles_deg, dtype=float)
     u0, v0 = project_angles(pts, *a, camera)
     nrm = _line_normals(u0.astype(float), v0.astype(float), lid)
-    cols = []
-    for k in range(3):
-        dp, dm = a.copy(), a.copy()
-        dp[k] += params.step_deg
-        dm[k] -= params.step_deg
-        up, vp = project_angles(pts, *dp, camera)
-        um, vm = project_angles(pts, *dm, camera)
-        du = (up.astype(float) - um) / (2 * params.step_deg)
-        dv = (vp.astype(float) - vm) / (2 * params.step_deg)
-        cols.append(nrm[:, 0] * du + nrm[:, 1] * dv)
-    jac = np.column_stack(cols)
+    jac = normal_jacobian(pts, a, camera, nrm[:, 0], nrm[:, 1], params.step_deg)
     spacing_px = float(np.median(np.hypot(np.diff(u0), np.diff(v0)))) if len(u0) > 2 else 1.0
     return from_jacobian(jac, d_min_px[m].astype(float), spacing_px, params, grid_step_deg)
 

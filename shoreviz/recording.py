@@ -92,7 +92,7 @@ class Recorder:
     """Writes a Rerun recording of one ``correct`` run (an observer of the pipeline)."""
 
     def __init__(self, path: str | Path, record_all_candidates: bool = False, jpeg_quality: int = 80,
-                 max_edge_points: int = 300_000, max_line_points: int = 20_000):
+                 max_edge_points: int = 300_000, max_line_points: int = 5_000):
         self.path = Path(path)
         self.record_all_candidates = record_all_candidates
         self.jpeg_quality = jpeg_quality
@@ -101,6 +101,7 @@ class Recorder:
         self.rec: rr.RecordingStream | None = None
         self._tmp: Path | None = None
         self._n_candidates = 0
+        self._series: dict[str, list] = {"iteration": []}
         self._setup = None
         self.finished = False
 
@@ -165,8 +166,9 @@ class Recorder:
             if ok:
                 rec.log("photo", rr.EncodedImage(contents=buf.tobytes(), media_type="image/jpeg", draw_order=0.0),
                         static=True)
-        vs, us = np.nonzero(edge_map.edges)
-        pts = _thin(np.column_stack([us, vs]).astype(np.float32), self.max_edge_points)
+        nz = cv2.findNonZero(edge_map.edges)  # (N, 1, 2) x, y: ~10x faster than np.nonzero here
+        pts = _thin(nz.reshape(-1, 2).astype(np.float32) if nz is not None else np.zeros((0, 2), np.float32),
+                    self.max_edge_points)
         rec.log("photo/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
                                            draw_order=1.0), static=True)
         self._camera = edge_map.camera_for(setup.camera)
@@ -203,18 +205,21 @@ class Recorder:
         centres = _thin(found if len(found) else uv[seeking], 12)[:12]
         rec.log("photo/enc/radius", rr.Ellipses2D(centers=centres, half_sizes=[[it.radius_px, it.radius_px]] * len(centres),
                                                   colors=COLORS["radius"], line_radii=rr.Radius.ui_points(1.0)))
-        for name, value in (("d_min_mean_px", it.d_min_mean_px), ("d_min_std_px", it.d_min_std_px),
-                            ("n_seeking", it.n_seeking), ("n_found", it.n_found), ("score", it.score),
-                            ("radius_px", it.radius_px)):
-            rec.log(f"stats/{name}", rr.Scalars(float(value)))
         sh = setup.shape
-        for name, value in (("direction_spread", sh.direction_spread), ("snake_continuity", sh.snake_continuity),
-                            ("snake_curvature", sh.snake_curvature), ("deviation_mean_m", sh.deviation_mean_m)):
-            rec.log(f"shape/{name}", rr.Scalars(float(value)))
         init = setup.initial_deg
         dyaw = (it.yaw_deg - init[0] + 180.0) % 360.0 - 180.0
-        for name, value in (("yaw_deg", dyaw), ("pitch_deg", it.pitch_deg - init[1]), ("roll_deg", it.roll_deg - init[2])):
-            rec.log(f"corrections/{name}", rr.Scalars(float(value)))
+        # scalars are batched and sent as columns when the run ends (one call per series)
+        self._series["iteration"].append(it.index)
+        for name, value in (("stats/d_min_mean_px", it.d_min_mean_px), ("stats/d_min_std_px", it.d_min_std_px),
+                            ("stats/n_seeking", it.n_seeking), ("stats/n_found", it.n_found),
+                            ("stats/score", it.score), ("stats/radius_px", it.radius_px),
+                            ("shape/direction_spread", sh.direction_spread),
+                            ("shape/snake_continuity", sh.snake_continuity),
+                            ("shape/snake_curvature", sh.snake_curvature),
+                            ("shape/deviation_mean_m", sh.deviation_mean_m),
+                            ("corrections/yaw_deg", dyaw), ("corrections/pitch_deg", it.pitch_deg - init[1]),
+                            ("corrections/roll_deg", it.roll_deg - init[2])):
+            self._series.setdefault(name, []).append(float(value))
         k = len(it.candidates)
         seq = np.arange(self._n_candidates, self._n_candidates + k)
         self._n_candidates += k
@@ -236,10 +241,20 @@ class Recorder:
             rec.reset_time()
             rec.set_time("iteration", sequence=it.index)
 
+    def _send_series(self):
+        seq = np.asarray(self._series.pop("iteration"), dtype=np.int64)
+        for name, values in self._series.items():
+            rr.send_columns(name, indexes=[rr.TimeColumn("iteration", sequence=seq)],
+                            columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=np.float64)),
+                            recording=self.rec)
+        self._series = {"iteration": []}
+
     def on_result(self, result):
         rec = self.rec
         if rec is None:
             return
+        if self._series["iteration"]:
+            self._send_series()
         if result.iterations:
             rec.set_time("iteration", sequence=result.iterations[-1].index)
         if result.refinement is not None and result.correction_deg is not None:

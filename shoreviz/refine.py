@@ -23,7 +23,7 @@ import numpy as np
 
 from .camera import Camera
 from .edges import EdgeMap
-from .search import project_angles
+from .search import normal_jacobian, project_angles
 
 # quantised gradient directions (du, dv) for the parabola: 0, 45, 90, 135 deg
 _DIRS = np.array([[1, 0], [1, 1], [0, 1], [-1, 1]])
@@ -185,16 +185,7 @@ def refine(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, start_deg,
         good = np.isfinite(nx)
         idx, ex, ey, nx, ny = idx[good], ex[good], ey[good], nx[good], ny[good]
         r = nx * (u[idx] - ex) + ny * (v[idx] - ey)
-        cols = []
-        sub = pts[idx]
-        for k in range(3):
-            dp, dm = a.copy(), a.copy()
-            dp[k] += params.step_deg
-            dm[k] -= params.step_deg
-            up, vp = project_angles(sub, *dp, camera)
-            um, vm = project_angles(sub, *dm, camera)
-            cols.append((nx * (up - um) + ny * (vp - vm)) / (2 * params.step_deg))
-        J = np.column_stack(cols)
+        J = normal_jacobian(pts[idx], a, camera, nx, ny, params.step_deg)
         ok = np.all(np.isfinite(J), axis=1) & np.isfinite(r)
         J, r = J[ok], r[ok]
         if len(r) < params.min_points:

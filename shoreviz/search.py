@@ -41,7 +41,7 @@ class SearchParams:
     out_of_frame: str | None = None  # None: "neutral" for robust, "drop" for paper
     thin_coarse: bool = True  # robust only: thin chart points where the radius is large
     points_per_radius: float = 8.0  # thinning: keep about this many points per radius length
-    max_points: int = 3000  # thinning: at most about this many points per candidate (refinement uses all)
+    max_points: int = 700  # thinning: at most about this many points per candidate (refinement uses all)
     min_certain_fraction: float = 0.3  # see search(): uncertain points at fine levels
 
     def __post_init__(self):
@@ -119,34 +119,53 @@ def _fov(camera: Camera) -> tuple[float, float, float, float]:
 
 
 def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera):
-    """Pixel coordinates (K, N) for K angle triples (NaN behind the camera / outside the view).
+    """Pixel coordinates (K, N) for K angle triples; points behind the camera or outside the
+    field of view land just outside the image (or NaN for a pinhole camera).
 
-    With a distorted camera the points are culled to the field of view first, then put
-    through the Brown model: the chart is projected into the original photo (the paper's
-    conclusion 5) instead of undistorting the image.
+    With a distorted camera the normalised coordinates are first clamped to the field of
+    view's bounding box (a point outside it then lands just off the image, never folded
+    back inside by the polynomial), then put through the Brown model: the chart is
+    projected into the original photo (the paper's conclusion 5) instead of undistorting
+    the image.
     """
     r = camera_from_enu_batch(angles_rad[:, 0], angles_rad[:, 1], angles_rad[:, 2]).astype(np.float32)
-    c = np.matmul(r, points32.T)  # (K, 3, N)
+    k = len(r)
+    c = (r.reshape(3 * k, 3) @ points32.T).reshape(k, 3, -1)  # one GEMM for all candidates
     c3 = c[:, 2]
     u0, v0 = camera.principal_point_px
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = np.where(c3 > 1e-6, 1.0 / c3, np.nan).astype(np.float32)
         x = c[:, 0] * inv
-        y = -c[:, 1] * inv
+        y = c[:, 1] * inv
+        np.negative(y, out=y)
         if camera.has_distortion and not camera.image_is_undistorted:
             xmin, xmax, ymin, ymax = _fov(camera)
-            out = (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)
-            x[out] = np.nan
+            np.clip(x, xmin, xmax, out=x)
+            np.clip(y, ymin, ymax, out=y)
             k1, k2, k3 = np.float32(camera.k1), np.float32(camera.k2), np.float32(camera.k3)
             p1, p2 = np.float32(camera.p1), np.float32(camera.p2)
-            r2 = x * x + y * y
-            radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
-            xy = x * y
-            x, y = (x * radial + 2 * p1 * xy + p2 * (r2 + 2 * x * x),
-                    y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * xy)
-        u = np.float32(u0) + np.float32(camera.fx_px) * x
-        v = np.float32(v0) + np.float32(camera.fy_px) * y
-    return u, v
+            r2 = x * x
+            r2 += y * y
+            radial = r2 * k3
+            radial += k2
+            radial *= r2
+            radial += k1
+            radial *= r2
+            radial += 1
+            xy2 = x * y
+            xy2 *= 2
+            xd = x * radial
+            xd += p1 * xy2
+            xd += p2 * (r2 + 2 * x * x)
+            yd = y * radial
+            yd += p1 * (r2 + 2 * y * y)
+            yd += p2 * xy2
+            x, y = xd, yd
+        x *= np.float32(camera.fx_px)
+        x += np.float32(u0)
+        y *= np.float32(camera.fy_px)
+        y += np.float32(v0)
+    return x, y
 
 
 def project_angles(points_enu: np.ndarray, yaw_deg: float, pitch_deg: float, roll_deg: float,
@@ -159,6 +178,22 @@ def project_angles(points_enu: np.ndarray, yaw_deg: float, pitch_deg: float, rol
     a = np.radians(np.array([[yaw_deg, pitch_deg, roll_deg]]))
     u, v = _pixels(np.asarray(points_enu, dtype=np.float32), a, camera)
     return u[0], v[0]
+
+
+def normal_jacobian(points_enu: np.ndarray, angles_deg, camera: Camera, nx: np.ndarray, ny: np.ndarray,
+                    step_deg: float = 1e-3) -> np.ndarray:
+    """(N, 3) derivatives, px per degree, of each point's pixel position along the unit normal
+    (nx, ny) with respect to yaw, pitch and roll (central differences)."""
+    a = np.asarray(angles_deg, dtype=float)
+    cols = []
+    for k in range(3):
+        dp, dm = a.copy(), a.copy()
+        dp[k] += step_deg
+        dm[k] -= step_deg
+        up, vp = project_angles(points_enu, *dp, camera)
+        um, vm = project_angles(points_enu, *dm, camera)
+        cols.append((nx * (up.astype(float) - um) + ny * (vp.astype(float) - vm)) / (2 * step_deg))
+    return np.column_stack(cols)
 
 
 def score_angles(points32: np.ndarray, angles_deg: np.ndarray, camera: Camera, distance_px: np.ndarray,

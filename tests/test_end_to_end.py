@@ -68,8 +68,21 @@ def test_recovered_within_005_deg(simulated):
         rows.append(np.abs(e))
     rows = np.array(rows)
     good = np.all(rows < TOL_DEG, axis=1)
-    print("max abs errors (yaw, pitch, roll):", rows.max(axis=0), "rate", good.mean())
+    rmse = np.sqrt(np.mean(rows[good] ** 2, axis=0))
+    print("max abs errors (yaw, pitch, roll):", rows.max(axis=0), "rate", good.mean(), "RMSE of the good", rmse)
     assert good.mean() >= 0.95, rows
+    # past the paper: the refined answer is not quantised to the last grid step (0.0117 deg)
+    assert np.all(rmse <= 0.01), rmse
+
+
+def test_no_refine_keeps_grid_answer(simulated):
+    from shoreviz.refine import RefineParams
+
+    sp, chart = simulated[-1]
+    r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m, refine=RefineParams(enabled=False)))
+    last = r.iterations[-1]
+    assert r.refinement is None
+    assert r.corrected_deg == pytest.approx((float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg))
 
 
 def test_paper_method_runs_literally(simulated):
