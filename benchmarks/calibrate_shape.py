@@ -60,7 +60,7 @@ def main(argv=None):
         for i, (group, name, scene, chart, pose) in enumerate(scenes(Path(tmp), args.straight, args.curved, args.seed)):
             err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
             path = Path(tmp) / f"p{i}.jpg"
-            sp = simulate_photo(path, scene, pose, err, seed=i)
+            simulate_photo(path, scene, pose, err, seed=i)
             r = correct(path, chart, CorrectParams(shore_height_m=scene.shore_height_m))
             sh = r.setup.shape
             obs = r.observability

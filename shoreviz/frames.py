@@ -56,8 +56,6 @@ def geocentric_latitude_deg(lat_deg, h_m=0.0):
 
 def geodetic_from_ecef(xyz) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Inverse of :func:`ecef_from_geodetic` (pyproj), returning (lat_deg, lon_deg, h_m)."""
-    from pyproj import Transformer
-
     xyz = np.asarray(xyz, dtype=float)
     t = _ecef_to_geodetic()
     lon, lat, h = t.transform(xyz[..., 0], xyz[..., 1], xyz[..., 2])

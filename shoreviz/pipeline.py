@@ -8,11 +8,10 @@ results; this module never imports a UI library.
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, Sequence
+from typing import Sequence
 
 import numpy as np
 import shapely
@@ -497,7 +496,6 @@ def _assess(setup: Setup, edge_map: EdgeMap, its: list[Iteration], params: Corre
     if edge_map.n_edges == 0:
         return "failed", [Warning_("no_edges", "no edges detected in the photo (Canny thresholds "
                                    f"{params.edges.canny_low:g}/{params.edges.canny_high:g})")]
-    frac = last.n_found / last.n_seeking if last.n_seeking else 0.0
     if last.n_seeking < MIN_POINTS_IN_VIEW:
         return "failed", [Warning_("no_shoreline", f"the best pose puts only {last.n_seeking} chart points in view")]
     # match quality at a radius where edge position noise does not matter (~8 px)

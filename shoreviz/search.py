@@ -27,7 +27,7 @@ import numpy as np
 from .camera import Camera
 from .edges import EdgeMap
 from .frames import camera_from_enu_batch
-from .score import OUT_OF_FRAME, lookup_distance, match_stats, out_of_frame_cost, scores
+from .score import OUT_OF_FRAME, lookup_distance, match_stats, out_of_frame_cost
 
 METHODS = ("robust", "paper")
 
@@ -114,19 +114,27 @@ def _finite_or_none(x: float):
 
 
 @functools.lru_cache(maxsize=16)
-def _fov(camera: Camera) -> tuple[float, float, float, float]:
-    return camera.fov_bounds(margin_px=2.0)
+def _fov(camera: Camera) -> tuple[float, float, float, float, float]:
+    """Field-of-view box (xmin, xmax, ymin, ymax) and the squared radius up to which the
+    radial polynomial is monotonic (beyond it, it folds points back into the image)."""
+    xmin, xmax, ymin, ymax = camera.fov_bounds(margin_px=2.0)
+    r = np.linspace(0.0, 4.0, 40001)
+    r2 = r * r
+    rd = r * (1 + r2 * (camera.k1 + r2 * (camera.k2 + r2 * camera.k3)))
+    falling = np.flatnonzero(np.diff(rd) <= 0)
+    r_mono = r[falling[0]] if len(falling) else r[-1]
+    return xmin, xmax, ymin, ymax, float(r_mono) ** 2
 
 
 def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera):
-    """Pixel coordinates (K, N) for K angle triples; points behind the camera or outside the
-    field of view land just outside the image (or NaN for a pinhole camera).
+    """Pixel coordinates (K, N) for K angle triples; NaN behind the camera or outside the
+    field of view.
 
-    With a distorted camera the normalised coordinates are first clamped to the field of
-    view's bounding box (a point outside it then lands just off the image, never folded
-    back inside by the polynomial), then put through the Brown model: the chart is
-    projected into the original photo (the paper's conclusion 5) instead of undistorting
-    the image.
+    With a distorted camera, points outside the field of view's bounding box or beyond the
+    radius where the radial polynomial stops being monotonic are dropped (NaN) *before*
+    distortion (the polynomial would fold them back into the image); the others go through
+    the Brown model: the chart is projected into the original photo (the paper's
+    conclusion 5) instead of undistorting the image.
     """
     r = camera_from_enu_batch(angles_rad[:, 0], angles_rad[:, 1], angles_rad[:, 2]).astype(np.float32)
     k = len(r)
@@ -139,13 +147,13 @@ def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera):
         y = c[:, 1] * inv
         np.negative(y, out=y)
         if camera.has_distortion and not camera.image_is_undistorted:
-            xmin, xmax, ymin, ymax = _fov(camera)
-            np.clip(x, xmin, xmax, out=x)
-            np.clip(y, ymin, ymax, out=y)
+            xmin, xmax, ymin, ymax, r2_mono = _fov(camera)
             k1, k2, k3 = np.float32(camera.k1), np.float32(camera.k2), np.float32(camera.k3)
             p1, p2 = np.float32(camera.p1), np.float32(camera.p2)
             r2 = x * x
             r2 += y * y
+            out = (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax) | (r2 > r2_mono)
+            np.copyto(x, np.float32(np.nan), where=out)
             radial = r2 * k3
             radial += k2
             radial *= r2

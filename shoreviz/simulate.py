@@ -18,13 +18,13 @@ import json
 import math
 import os
 import tempfile
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import cv2
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiPolygon, Polygon, box
+from shapely.geometry import LineString, Polygon, box
 from shapely.ops import unary_union
 
 from .camera import FC6310R, Camera
@@ -518,7 +518,6 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
     coast = [f.geometry for f in sh.features if f.feature == "COALNE"] or list(sh.lines)
     tree = shapely.STRtree(list(sh.lines))
     lengths = np.array([g.length for g in coast])
-    land_tree = None
     poses: list[Pose] = []
     for _ in range(max_tries):
         if len(poses) >= n:

@@ -27,9 +27,9 @@ def _free_port():
 
 
 def _need_browser():
-    try:
-        import playwright  # noqa: F401
-    except ImportError:
+    import importlib.util
+
+    if importlib.util.find_spec("playwright") is None:
         missing = "playwright"
     else:
         missing = None if CHROMIUM else "chromium"

@@ -8,7 +8,6 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.camera import FC6310R_DEWARP
 from shoreviz.metadata import insert_xmp
 from shoreviz.simulate import write_geojson
 

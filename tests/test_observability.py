@@ -1,5 +1,4 @@
 import numpy as np
-import pytest
 
 from shoreviz.camera import Camera
 from shoreviz.observability import describe, observability

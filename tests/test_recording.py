@@ -1,9 +1,5 @@
 """Recordings read back with rerun.chunk.RrdReader: one entry per iteration, values equal to the JSON."""
 
-import json
-import os
-from pathlib import Path
-
 import numpy as np
 import pytest
 from rerun.chunk import RrdReader

@@ -6,7 +6,7 @@ import pytest
 import shapely
 
 from shoreviz.camera import FC6310R, Camera
-from shoreviz.edges import EdgeMap, EdgeParams, blur, detect_edges, distance_field
+from shoreviz.edges import EdgeMap, blur, detect_edges, distance_field
 from shoreviz.projection import densify
 from shoreviz.refine import RefineParams, refine
 from shoreviz.search import _pixels, project_angles
@@ -86,3 +86,19 @@ def test_distorted_projection_matches_cv2():
     ok = np.isfinite(u[0])
     assert ok.sum() > 300
     assert np.allclose(np.column_stack([u[0][ok], v[0][ok]]), ref.reshape(-1, 2)[ok], atol=0.01)
+
+
+def test_points_outside_the_view_never_land_inside():
+    """Regression: clamping outside points to the field-of-view box put them in the corner."""
+    g = np.linspace(-3.0, 3.0, 121)
+    xx, yy = np.meshgrid(g, g)
+    x, y = xx.ravel(), yy.ravel()
+    pts = np.column_stack([x * 100.0, -y * 100.0, np.full(len(x), -100.0)])  # nadir: x right, y down
+    u, v = _pixels(pts.astype(np.float32), np.radians([[0.0, 0.0, 0.0]]), FC6310R)
+    inside = np.isfinite(u[0]) & (u[0] >= 0) & (u[0] < FC6310R.width_px) & (v[0] >= 0) & (v[0] < FC6310R.height_px)
+    # the truth: a point is in the photo iff its distorted projection (without fold-back) is
+    xb, yb = FC6310R.normalized_from_pixel(np.array([0.0, FC6310R.width_px - 1.0]), np.array([0.0, 0.0]))
+    xmin, xmax, ymin, ymax = FC6310R.fov_bounds(margin_px=0.0)
+    far = (x < xmin - 0.05) | (x > xmax + 0.05) | (y < ymin - 0.05) | (y > ymax + 0.05)
+    assert not np.any(inside & far)
+    assert inside.sum() > 100
