@@ -254,6 +254,8 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
     init = np.asarray(initial_deg, dtype=float)
     parents = init[None, :]
     mode = params.out_of_frame_mode
+    w, h = camera.width_px, camera.height_px
+    u_prev, v_prev = project_angles(pts, *init, camera)
     for i, sigma in enumerate(sigma_levels_deg(params.sigma_max_deg, r_nom_deg), start=1):
         radius = params.radius_factor * sigma / r_nom_deg
         out_cost = out_of_frame_cost(mode, dist, radius, neutral=edge_map.neutral if mode == "neutral" else None)
@@ -262,11 +264,20 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
             lattice = np.rint((cand - init) / (sigma / 2.0)).astype(np.int64)
             _, first = np.unique(lattice, axis=0, return_index=True)
             cand = cand[np.sort(first)]
-        level_pts = pts
-        if params.method == "robust" and uncertainty_px is not None and len(pts):
-            certain = uncertainty_px <= radius
-            if certain.mean() >= params.min_certain_fraction:
-                level_pts = pts[certain]
+        keep = np.ones(len(pts), dtype=bool)
+        if params.method == "robust" and len(pts):
+            # points that stay outside the photo for every candidate of this level add the same
+            # out-of-frame cost to all of them: leave them out (then thin the rest)
+            m = 2.5 * sigma / r_nom_deg + 2.0 * radius
+            with np.errstate(invalid="ignore"):
+                near = (u_prev > -m) & (u_prev < w + m) & (v_prev > -m) & (v_prev < h + m)
+            if near.any():
+                keep &= near
+            if uncertainty_px is not None:
+                certain = uncertainty_px <= radius
+                if certain[keep].mean() >= params.min_certain_fraction:
+                    keep &= certain
+        level_pts = pts[keep] if not keep.all() else pts
         if params.method == "robust" and params.thin_coarse and len(level_pts):
             stride = max(1, int(radius / params.points_per_radius),
                          int(math.ceil(len(level_pts) / params.max_points)))
@@ -276,6 +287,7 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
         parents = cand[order[: params.n_keep]]
         best = parents[0]
         u, v = project_angles(pts, *best, camera)
+        u_prev, v_prev = u, v
         d = lookup_distance(dist, u, v)
         st = match_stats(d, radius, out_cost)
         yield Iteration(
