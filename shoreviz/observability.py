@@ -32,7 +32,7 @@ NAMES = ("yaw", "pitch", "roll")
 
 @dataclass(frozen=True)
 class ObservabilityParams:
-    min_eigen_ratio: float = 2e-3  # calibrated: see README "Observability calibration"
+    min_eigen_ratio: float = 5e-3  # calibrated: see README (straight <= 1.2e-3, curved >= 1.4e-2)
     step_deg: float = 1e-3  # finite-difference step of the Jacobian
     min_points: int = 20
     correlation_px: float = 10.0  # residuals of chart points closer than this are not independent
