@@ -120,6 +120,9 @@ def test_json_contract(simulated, tmp_path):
     assert set(it) >= {"index", "sigma_deg", "radius_px", "yaw_deg", "pitch_deg", "roll_deg", "score",
                        "d_min_mean_px", "d_min_std_px", "n_seeking", "n_found"}
     assert [i["index"] for i in data["iterations"]] == list(range(1, 9))
-    assert data["iterations"][-1]["yaw_deg"] == data["corrected"]["yaw_deg"]
-    assert "Correction" not in res.output  # sanity: table printed
-    assert "yaw" in res.output
+    # the refinement moves the answer by less than two steps of the last grid level
+    last = data["iterations"][-1]
+    assert data["refinement"] is not None
+    for k in ("yaw_deg", "pitch_deg", "roll_deg"):
+        assert abs(data["corrected"][k] - last[k]) <= 2 * last["sigma_deg"]
+    assert "yaw" in res.output and "std (deg)" in res.output
