@@ -25,7 +25,7 @@ from .frames import FRAMES, LocalFrame, camera_from_enu_batch, dji_from_paper, p
 from .metadata import PhotoMetadata, read_metadata
 from .projection import ShorePoints, densify, ground_sample_distance_m, lines_to_enu
 from .observability import Observability, ObservabilityParams, from_jacobian, observability
-from .refine import RefineParams, Refinement, refine
+from .refine import RefineParams, Refinement, inliers, refine
 from .score import lookup_distance
 from .search import Iteration, SearchParams, project_angles, search, sigma_levels_deg
 from .shape import ShapeParams, ShapeReport, check_shape
@@ -454,16 +454,25 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     if params.refine.enabled and status == "ok":
         t0 = time.perf_counter()
         refinement = refine(setup.points.enu_m, pinhole, edge_map, grid, params.refine, uncertainty_px=unc_px)
-        timings["refine"] = time.perf_counter() - t0
         if refinement is not None:
+            # keep whichever of the grid and refined answers puts more chart points on an edge
+            # line (within 1 px): the refinement uses every point and sub-pixel edges, and can
+            # walk out of a wrong grid basin; it must not walk away from a right one
             shift = np.abs(_difference(refinement.angles_deg, grid))
-            if np.all(shift <= 2.0 * last.sigma_deg):
+            pts = setup.points.enu_m
+            n_grid = inliers(pts, pinhole, edge_map, grid, params.refine, unc_px)
+            n_ref = inliers(pts, pinhole, edge_map, refinement.angles_deg, params.refine, unc_px)
+            if shift.max() <= params.refine.max_shift_deg and n_ref >= n_grid:
                 corrected = (float(wrap_deg(refinement.angles_deg[0])),) + tuple(refinement.angles_deg[1:])
+                if shift.max() > 2.0 * last.sigma_deg:
+                    warnings.append(Warning_("refine_moved", f"the continuous refinement moved {shift.max():.3f} deg "
+                                             f"from the grid answer ({n_ref} vs {n_grid} chart points on an edge "
+                                             "within 1 px): the grid search had settled in a neighbouring basin"))
             else:
-                warnings.append(Warning_("refine_rejected", "the continuous refinement moved "
-                                         f"{shift.max():.3f} deg from the grid answer (more than twice the last step); "
-                                         "kept the grid answer"))
+                warnings.append(Warning_("refine_rejected", f"kept the grid answer: the continuous refinement moved "
+                                         f"{shift.max():.3f} deg and put {n_ref} chart points on an edge (grid: {n_grid})"))
                 refinement = None
+        timings["refine"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     d = lookup_distance(edge_map.distance_px, last.line_u_px, last.line_v_px)
     obs = observability(setup.points.enu_m, setup.points.line_id, pinhole, grid, last.found, d,

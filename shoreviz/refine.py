@@ -40,6 +40,7 @@ class RefineParams:
     step_deg: float = 1e-3  # finite-difference step of the Jacobian
     min_points: int = 20
     max_uncertainty_px: float = 1.0
+    max_shift_deg: float = 1.0  # sanity bound on how far the refinement may move the grid answer
     min_certain_fraction: float = 0.3
 
 
@@ -148,6 +149,36 @@ def _associate(edges: _Edges, u: np.ndarray, v: np.ndarray, window: np.ndarray, 
     return best_u, best_v
 
 
+def _certain(points_enu, uncertainty_px, params: RefineParams):
+    """The points the fit uses: without the uncertain ones (nominal pier sides) when enough remain."""
+    if uncertainty_px is not None and len(uncertainty_px):
+        certain = uncertainty_px <= params.max_uncertainty_px
+        if certain.mean() >= params.min_certain_fraction:
+            return points_enu[certain]
+    return points_enu
+
+
+def inliers(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, angles_deg,
+            params: RefineParams = RefineParams(), uncertainty_px: np.ndarray | None = None,
+            tol_px: float = 1.0) -> int:
+    """Number of (certain) chart points within ``tol_px`` of a sub-pixel edge line at
+    ``angles_deg``: the yardstick for choosing between the grid answer and the refined one."""
+    edges = _Edges(edge_map, params.subpixel_edges)
+    pts = np.asarray(_certain(points_enu, uncertainty_px, params), dtype=np.float32)
+    u, v = project_angles(pts, *angles_deg, camera)
+    h, w = edges.h, edges.w
+    inside = np.flatnonzero(np.isfinite(u) & (u >= 1) & (u <= w - 2) & (v >= 1) & (v <= h - 2))
+    eu, ev = _associate(edges, u[inside], v[inside], _window(int(np.ceil(params.search_px))), params.search_px,
+                        edge_map.distance_px)
+    m = eu >= 0
+    if not m.any():
+        return 0
+    ex, ey, nx, ny = edges.locate(eu[m], ev[m])
+    idx = inside[m]
+    r = nx * (u[idx] - ex) + ny * (v[idx] - ey)
+    return int(np.count_nonzero(np.abs(np.nan_to_num(r, nan=np.inf)) < tol_px))
+
+
 def refine(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, start_deg,
            params: RefineParams = RefineParams(), uncertainty_px: np.ndarray | None = None
            ) -> Refinement | None:
@@ -157,10 +188,7 @@ def refine(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, start_deg,
     sides of a pier of nominal width) are left out, unless fewer than
     ``min_certain_fraction`` of the points would remain.
     """
-    if uncertainty_px is not None and len(uncertainty_px):
-        certain = uncertainty_px <= params.max_uncertainty_px
-        if certain.mean() >= params.min_certain_fraction:
-            points_enu = points_enu[certain]
+    points_enu = _certain(points_enu, uncertainty_px, params)
     edges = _Edges(edge_map, params.subpixel_edges)
     window = _window(int(np.ceil(params.search_px)))
     a = np.asarray(start_deg, dtype=float).copy()

@@ -43,6 +43,8 @@ class SearchParams:
     points_per_radius: float = 8.0  # thinning: keep about this many points per radius length
     max_points: int = 700  # thinning: at most about this many points per candidate (refinement uses all)
     min_certain_fraction: float = 0.3  # see search(): uncertain points at fine levels
+    drop_unseen: bool = True  # robust only: leave out points outside the photo for every candidate
+    unseen_margin: float = 4.0  # ... judged with this margin, in level steps (sigma / r_nom px)
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -243,7 +245,7 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
     ``camera``: the pinhole camera of the undistorted edge map.
     ``uncertainty_px``: optional position uncertainty of each point (e.g. the modelled
     sides of a pier of nominal width). With the robust method a point takes part in a
-    level only if its uncertainty is below the level's radius, unless fewer than
+    level only if its uncertainty is below half the level's radius, unless fewer than
     ``min_certain_fraction`` of the points would remain (a scene of piers only).
     """
     pts = np.asarray(points_enu, dtype=np.float32)
@@ -265,16 +267,16 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
             _, first = np.unique(lattice, axis=0, return_index=True)
             cand = cand[np.sort(first)]
         keep = np.ones(len(pts), dtype=bool)
-        if params.method == "robust" and len(pts):
+        if params.method == "robust" and params.drop_unseen and len(pts):
             # points that stay outside the photo for every candidate of this level add the same
             # out-of-frame cost to all of them: leave them out (then thin the rest)
-            m = 2.5 * sigma / r_nom_deg + 2.0 * radius
+            m = params.unseen_margin * sigma / r_nom_deg
             with np.errstate(invalid="ignore"):
                 near = (u_prev > -m) & (u_prev < w + m) & (v_prev > -m) & (v_prev < h + m)
             if near.any():
                 keep &= near
             if uncertainty_px is not None:
-                certain = uncertainty_px <= radius
+                certain = 2.0 * uncertainty_px <= radius
                 if certain[keep].mean() >= params.min_certain_fraction:
                     keep &= certain
         level_pts = pts[keep] if not keep.all() else pts
