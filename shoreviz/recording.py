@@ -91,8 +91,8 @@ def _thin(a: np.ndarray, n_max: int) -> np.ndarray:
 class Recorder:
     """Writes a Rerun recording of one ``correct`` run (an observer of the pipeline)."""
 
-    def __init__(self, path: str | Path, record_all_candidates: bool = False, jpeg_quality: int = 80,
-                 max_edge_points: int = 300_000, max_line_points: int = 5_000):
+    def __init__(self, path: str | Path, record_all_candidates: bool = False, jpeg_quality: int = 70,
+                 max_edge_points: int = 150_000, max_line_points: int = 5_000):
         self.path = Path(path)
         self.record_all_candidates = record_all_candidates
         self.jpeg_quality = jpeg_quality
