@@ -48,7 +48,7 @@ COLORS = {
     "radius": (255, 255, 255),
     "shoreline": (0, 90, 255),
     "footprint": (255, 140, 0),
-    "refined": (255, 255, 0),
+    "refined": (0, 200, 255),  # the final chart line: the same cyan as the best line
 }
 
 
