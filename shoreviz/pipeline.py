@@ -31,7 +31,6 @@ from .search import Iteration, SearchParams, project_angles, search, sigma_level
 from .shape import ShapeParams, ShapeReport, check_shape
 from .structures import STRUCTURE_MODELS, StructureWidth, model_structures
 
-STATUSES = ("ok", "degenerate", "no_shoreline", "failed")
 MIN_POINTS_IN_VIEW = 20
 
 

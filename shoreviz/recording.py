@@ -106,14 +106,11 @@ class Recorder:
         self.finished = False
 
     # -- helpers -----------------------------------------------------------------------
-    def _strips(self, u, v, valid, line_id):
-        return polylines_px(Projected(u, v, valid), line_id)
-
     def _log_line(self, entity: str, u, v, color, static: bool = False):
         s = self._setup
         w, h = s.camera.width_px, s.camera.height_px
         valid = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
-        strips = self._strips(u, v, valid, s.points.line_id)
+        strips = polylines_px(Projected(u, v, valid), s.points.line_id)
         self.rec.log(entity, rr.LineStrips2D(strips, colors=color, radii=rr.Radius.ui_points(1.5)), static=static)
 
     # -- observer interface --------------------------------------------------------------
