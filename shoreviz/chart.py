@@ -43,8 +43,10 @@ __all__ = [
     "KNOWN_FEATURES",
     "Shoreline",
     "ShorelineFeature",
+    "DatasetInfo",
     "chart_bounds",
     "is_s57",
+    "read_dataset_info",
     "read_coverage",
     "read_land",
     "read_shoreline",
@@ -327,6 +329,36 @@ def _coverage(chart: _Chart) -> shapely.Geometry | None:
     if not polygons:
         return None
     return shapely.union_all(polygons)
+
+
+@dataclass(frozen=True)
+class DatasetInfo:
+    """What an S-57 cell's DSID record says about its scale (None when absent or not S-57)."""
+
+    usage_band: int | None
+    """DSID INTU, the intended usage (navigational purpose): 1 overview ... 6 berthing."""
+    scale: int | None
+    """DSPM CSCL, the compilation scale denominator (12000 for 1:12,000)."""
+
+
+def read_dataset_info(path: str | os.PathLike) -> DatasetInfo:
+    """Usage band and compilation scale of an S-57 cell; both None for generic files."""
+    return _dataset_info(_open(path))
+
+
+@lru_cache(maxsize=16)
+def _dataset_info(chart: _Chart) -> DatasetInfo:
+    if not chart.is_s57 or "DSID" not in chart.layers:
+        return DatasetInfo(None, None)
+    _, values = _read(chart, "DSID", ["DSID_INTU", "DSPM_CSCL"])
+
+    def first(name: str) -> int | None:
+        column = values.get(name)
+        if column is None or len(column) == 0 or column[0] is None or not np.isfinite(float(column[0])):
+            return None
+        return int(column[0]) or None  # 0 = unset
+
+    return DatasetInfo(first("DSID_INTU"), first("DSPM_CSCL"))
 
 
 def chart_bounds(path: str | os.PathLike) -> BBox:

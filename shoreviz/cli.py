@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 import sys
 import tempfile
+from collections import Counter
 from pathlib import Path
 from typing import Optional
 
 import typer
 from rich.console import Console
+from rich.markup import escape
+from rich.progress import ProgressColumn
 from rich.table import Table
+from rich.text import Text
 
 from .errors import InputError, ShorevizError
 
@@ -21,7 +26,7 @@ err_console = Console(stderr=True)
 
 
 def _fail(message: str, code: int = 2):
-    err_console.print(f"[bold red]shoreviz: error:[/] {message}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]shoreviz: error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     raise typer.Exit(code)
 
 
@@ -117,27 +122,7 @@ def correct(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No table."),
 ):
     """Correct one photo's yaw, pitch and roll against a chart; record every iteration to Rerun."""
-    from .edges import EdgeParams
-    from .pipeline import CorrectParams, Overrides
-    from .refine import RefineParams
-    from .search import SearchParams
-
-    try:
-        params = CorrectParams(
-            shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
-            features=_features(features), frame=frame, structures=structures,
-            search=SearchParams(method=method, sigma_max_deg=sigma_max, radius_factor=radius_factor,
-                                keep_best=keep_best),
-            edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
-                             sobel_aperture=sobel_aperture, undistort=undistort),
-            refine=RefineParams(enabled=not no_refine),
-            keep_image=not no_recording,
-        )
-    except ValueError as e:
-        _fail(str(e))
-    params.resolved_shore_height_m()
-    ov = Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
-                   camera_file=str(camera) if camera else None)
+    params, ov = _correct_inputs(locals())
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
     result = _run_recorded(photo, chart, params, ov, rec_path, record_all_candidates)
     if json_out:
@@ -148,6 +133,32 @@ def correct(
         if rec_path is not None:
             con.print(f"recording: {rec_path}  (open it with: shoreviz view {rec_path})", highlight=False)
     raise typer.Exit(result.exit_code)
+
+
+def _correct_inputs(o: dict):
+    """(CorrectParams, Overrides) from the values of ``correct``'s options, by parameter name."""
+    from .edges import EdgeParams
+    from .pipeline import CorrectParams, Overrides
+    from .refine import RefineParams
+    from .search import SearchParams
+
+    try:
+        params = CorrectParams(
+            shore_height_m=o["shore_height"], geoid_height_m=o["geoid_height"], water_level_m=o["water_level"],
+            features=_features(o["features"]), frame=o["frame"], structures=o["structures"],
+            search=SearchParams(method=o["method"], sigma_max_deg=o["sigma_max"], radius_factor=o["radius_factor"],
+                                keep_best=o["keep_best"]),
+            edges=EdgeParams(blur_sigma_px=o["blur_sigma"], canny_low=o["canny_low"], canny_high=o["canny_high"],
+                             sobel_aperture=o["sobel_aperture"], undistort=o["undistort"]),
+            refine=RefineParams(enabled=not o["no_refine"]),
+            keep_image=not o["no_recording"],
+        )
+    except ValueError as e:
+        _fail(str(e))
+    params.resolved_shore_height_m()
+    ov = Overrides(lat_deg=o["lat"], lon_deg=o["lon"], alt_m=o["alt"], yaw_deg=o["yaw"], pitch_deg=o["pitch"],
+                   roll_deg=o["roll"], camera_file=str(o["camera"]) if o["camera"] else None)
+    return params, ov
 
 
 def _run_recorded(photo, chart, params, overrides, rec_path, record_all_candidates=False):
@@ -329,6 +340,164 @@ def demo(
     raise typer.Exit(code)
 
 
+# --------------------------------------------------------------------------- a whole flight
+_PER_PHOTO_OPTIONS = ("photo", "chart", "json_out", "recording", "quiet")
+
+
+def _with_correct_options(command):
+    """Give ``command`` (which takes ``**options``) every option of ``correct`` but the per-photo
+    ones, so that each applies to every photo of a batch and none can be forgotten."""
+    own = [p for p in inspect.signature(command, eval_str=True).parameters.values()
+           if p.kind is not inspect.Parameter.VAR_KEYWORD]
+    shared = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY)
+              for name, p in inspect.signature(correct, eval_str=True).parameters.items()
+              if name not in _PER_PHOTO_OPTIONS]
+    command.__signature__ = inspect.Signature(own + shared)
+    command.__annotations__ = {p.name: p.annotation for p in own + shared}
+    return command
+
+
+class _SecondsPerPhoto(ProgressColumn):
+    def render(self, task) -> Text:
+        return Text(f"{1.0 / task.speed:.2f} s/photo" if task.speed else "- s/photo", style="progress.data.speed")
+
+
+@app.command()
+@_with_correct_options
+def batch(
+    photos: list[Path] = typer.Argument(..., help="Photos: files, or folders of *.jpg / *.jpeg."),
+    charts: Path = typer.Option(..., "--charts", help="One chart file, a folder of S-57 cells, or an exchange set (CATALOG.031 or the ENC_ROOT folder)."),
+    out: Path = typer.Option(..., "--out", help="Folder for results/, recordings/, summary.csv and summary.json."),
+    jobs: int = typer.Option(1, "--jobs", "-j", help="Photos corrected in parallel (processes)."),
+    executor: str = typer.Option("process", "--executor", help=r"process (this machine) or dask (a running dask.distributed scheduler; pip install 'shoreviz\[dask]')."),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Address of the dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask)."),
+    **options,
+):
+    """Correct every photo of a flight against the best chart cell, with progress and resume."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from .batch import BatchOptions, run_batch
+
+    params, ov = _correct_inputs(options)
+    opts = BatchOptions(charts=str(charts), out_dir=str(out), params=params, overrides=ov,
+                        record=not options["no_recording"], record_all_candidates=options["record_all_candidates"],
+                        jobs=jobs, executor=executor, scheduler=scheduler)
+    console = Console()
+    counts: Counter = Counter()
+    progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                        _SecondsPerPhoto(), TimeRemainingColumn(), TextColumn("{task.fields[counts]}"),
+                        console=console)
+    task = progress.add_task("photos", total=None, counts="")
+
+    def on_start(n, n_done, cells):
+        console.print(f"{n} photos, {len(cells)} chart cells ({', '.join(c.describe() for c in cells[:6])}"
+                      f"{' ...' if len(cells) > 6 else ''}); {n_done} done by an earlier run", highlight=False)
+        progress.update(task, total=n, completed=n_done)  # done photos do not count in the rate
+        progress.start()
+
+    def on_row(row, skipped):
+        counts[row["status"]] += 1
+        progress.update(task, advance=0 if skipped else 1,
+                        counts=" ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+        if not skipped:
+            chart = Path(row["chart"]).name if row["chart"] else "-"
+            note = row["error"] or (row["warnings"] and f"warnings: {row['warnings'].replace(';', ', ')}")
+            progress.console.print(escape(f"{Path(row['file']).name}: {row['status']} ({chart}, {row['seconds']:.1f} s)"
+                                          + (f"  {note}" if note else "")), highlight=False)
+
+    try:
+        report = run_batch(photos, opts, on_start, on_row)
+    finally:
+        if progress.live.is_started:
+            progress.stop()
+    s = report.summary
+    run = s["timing"]["this_run"]
+    rate = f"{100 * s['success_rate']:.0f}%" if s["success_rate"] is not None else "-"
+    console.print(f"{s['n_results']} of {s['n_photos']} photos have results: "
+                  + ", ".join(f"{k} {v}" for k, v in s["counts"].items())
+                  + f"; corrected {rate}; this run {run['photos_run']} photos in {run['wall_s']:.1f} s"
+                  + (f" ({run['wall_s_per_photo']:.2f} s/photo)" if run["wall_s_per_photo"] else ""), highlight=False)
+    console.print(f"summary: {out / 'summary.csv'}, {out / 'summary.json'}", highlight=False)
+    if report.interrupted:
+        _fail(f"interrupted: {s['n_pending']} photos left; run the same command again to resume", 130)
+
+
+@app.command()
+def reference(
+    photo: Path = typer.Argument(..., help="Photo whose camera position (DJI XMP) the reference is computed from."),
+    center_point: str = typer.Option(..., "--center-point", help="LAT,LON,H of the photopoint on the optical axis (image centre), ellipsoidal height."),
+    yaw_ref: Optional[float] = typer.Option(None, "--yaw-ref", help="Reference yaw (deg), e.g. the azimuth measured by total station."),
+    axis_point: Optional[str] = typer.Option(None, "--axis-point", help="LAT,LON,H of a photopoint on the image-up axis (instead of --yaw-ref)."),
+    frame: str = typer.Option("geodetic", "--frame", help="Local level frame: geodetic or geocentric (the paper's)."),
+    literal: bool = typer.Option(False, "--literal", help="The paper's eq. 22 as printed (exact only at pitch 0)."),
+    json_out: Optional[str] = typer.Option(None, "--json", help="Write the result as JSON to PATH or '-'."),
+    csv_out: Optional[Path] = typer.Option(None, "--csv", help="Add (or replace) the photo's row in this reference CSV, for evaluate."),
+):
+    """Reference pitch and roll from ground control points (the paper's eq. 21-22)."""
+    from .frames import FRAMES
+    from .reference import parse_point, reference_for_photo, update_reference_csv
+
+    if frame not in FRAMES:
+        _fail(f"--frame must be one of {', '.join(FRAMES)}, not {frame!r}")
+    center = parse_point(center_point, "--center-point")
+    axis = parse_point(axis_point, "--axis-point") if axis_point is not None else None
+    ref = reference_for_photo(photo, center, yaw_ref, axis, frame=frame, literal=literal)
+    if json_out:
+        _write_json(json_out, ref.as_dict())
+    if csv_out:
+        update_reference_csv(csv_out, ref)
+    con = err_console if json_out == "-" else Console()
+    t = Table(title=f"{photo.name}: reference angles (yaw {ref.yaw_from})")
+    t.add_column("angle")
+    t.add_column("reference (deg)", justify="right")
+    for name, v in (("yaw", ref.yaw_deg), ("pitch", ref.pitch_deg), ("roll", ref.roll_deg)):
+        t.add_row(name, f"{v:.4f}")
+    con.print(t)
+    if csv_out:
+        con.print(f"reference row written to {csv_out}", highlight=False)
+
+
+@app.command()
+def evaluate(
+    results: Path = typer.Argument(..., help="Folder of results (a batch's --out, or correct --json files)."),
+    references: Path = typer.Option(..., "--reference", help="CSV with photo, yaw_deg, pitch_deg, roll_deg (see shoreviz reference --csv)."),
+    statuses: str = typer.Option("ok", "--statuses", help="Comma-separated statuses counted in the statistics."),
+    tolerance: float = typer.Option(0.1, "--tolerance", help="A photo is corrected correctly when every angle is within this (deg) of the reference."),
+    csv_out: Optional[str] = typer.Option(None, "--csv", help="Statistics CSV to write (default RESULTS/evaluation.csv; '-' for stdout)."),
+    json_out: Optional[str] = typer.Option(None, "--json", help="Statistics and per-photo differences as JSON to PATH or '-'."),
+):
+    """The paper's Table 3: differences of the source and corrected angles from reference angles."""
+    from .evaluate import evaluate as run
+    from .simulate import atomic_write_bytes
+
+    ev = run(results, references, tuple(s.strip() for s in statuses.split(",") if s.strip()), tolerance)
+    csv_path = csv_out or str(results / "evaluation.csv")
+    if csv_path == "-":
+        sys.stdout.write(ev.stats_csv())
+    else:
+        atomic_write_bytes(csv_path, ev.stats_csv().encode())
+    if json_out:
+        _write_json(json_out, ev.as_dict())
+    con = err_console if "-" in (csv_path, json_out) else Console()
+    t = Table(title=f"differences from the reference angles (deg), {ev.stats[0].n} photos with status "
+                    f"{', '.join(ev.statuses)}")
+    for c in ("angle", "min |d|", "max |d|", "mean d", "std d"):
+        t.add_column(c, justify="left" if c == "angle" else "right")
+    for s in ev.stats:
+        name = s.angle.removesuffix("_deg") + (" (source)" if s.kind == "source" else " (corrected)")
+        t.add_row(name, *("-" if v is None else f"{v:.4f}" for v in (s.min_abs_deg, s.max_abs_deg, s.mean_deg,
+                                                                      s.std_deg)))
+    con.print(t)
+    by_status = Counter(p["status"] for p in ev.photos)
+    con.print(f"{ev.n_joined} photos with a reference and a result ("
+              + ", ".join(f"{k} {v}" for k, v in sorted(by_status.items())) + f"); corrected within "
+              f"{ev.tolerance_deg:g} deg: {ev.n_within} of {ev.n_joined}", highlight=False)
+    if ev.no_result:
+        con.print(f"[bold yellow]no result for[/] {', '.join(ev.no_result)}", highlight=False)
+    if csv_path != "-":
+        con.print(f"statistics: {csv_path}", highlight=False)
+
+
 def main():
     """Console-script entry point: user errors become one line and exit code 2."""
     try:
@@ -342,7 +511,7 @@ def main():
 
 
 def _fail_plain(message: str, code: int):
-    err_console.print(f"[bold red]shoreviz: error:[/] {message}", highlight=False, soft_wrap=True)
+    err_console.print(f"[bold red]shoreviz: error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     sys.exit(code)
 
 
