@@ -181,7 +181,8 @@ def _temporary(out):
 def test_sigint_leaves_complete_files_and_resumes(flight, first_run):
     root, photos, _, _ = flight
     out = root / "interrupted"
-    subset = sorted(photos.glob("US5MD1MC_*.jpg"))  # six photos are enough to be killed midway
+    # 8 photos: when 3 or 4 results are seen, at most the 2 running ones are added after SIGINT
+    subset = sorted(photos.glob("*.jpg"))[:8]
     args = [sys.executable, "-m", "shoreviz", "batch", *map(str, subset), "--charts", str(_charts()),
             "--out", str(out), "--jobs", "2", "--shore-height", "0"]
     # SIGINT as from a terminal (a background job may inherit it ignored: restore the default)
@@ -215,7 +216,7 @@ def test_sigint_leaves_complete_files_and_resumes(flight, first_run):
 
 
 def test_dask_local_cluster_gives_the_same_summary(flight, first_run, tmp_path):
-    distributed = pytest.importorskip("dask.distributed")
+    from dask import distributed  # the test command installs the extra
     root, photos, bad, _ = flight
     out = tmp_path / "dask"
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
