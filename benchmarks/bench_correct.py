@@ -113,6 +113,7 @@ def main(argv=None):
     robust = CorrectParams(shore_height_m=0.0)
     paper = CorrectParams(shore_height_m=0.0, search=SearchParams(method="paper"), refine=RefineParams(enabled=False))
     res = {"robust": ([], [], [], []), "paper": ([], [], [], [])}  # timings, walls, errors, curved
+    zs = []  # error / reported std of each angle (default method, curved scenes)
     rec_cost, rrd_mb, peaks = [], [], []
     print(f"{'photo':<16}{'curved':>7}{'status':>12}{'e2e_s':>7}{'search_s':>9}{'paper_s':>8}"
           f"{'paper_srch':>11}{'err_yaw':>9}{'err_pitch':>10}{'err_roll':>9}{'paper_max':>10}", flush=True)
@@ -120,6 +121,8 @@ def main(argv=None):
         for i, (sp, chart) in enumerate(photos(Path(tmp), args.photos, args.seed)):
             r, wall, e = run(sp, chart, robust)
             curved = not r.setup.shape.straight
+            if curved and r.observability is not None and np.all(np.isfinite(e)):
+                zs.append(e / np.asarray(r.observability.std_deg))
             for store, val in zip(res["robust"], (r.timings_s, wall, e, curved)):
                 store.append(val)
             line = f"{Path(sp.path).name:<16}{str(curved):>7}{r.status:>12}{wall:>7.2f}{r.timings_s.get('search', 0):>9.3f}"
@@ -165,6 +168,11 @@ def main(argv=None):
     if peaks:
         print(f"peak resident memory of one `shoreviz correct` process: {max(peaks):.0f} MB (max over {len(peaks)} photos)")
     print()
+    if zs:
+        z = np.abs(np.array(zs))
+        print(f"std calibration over {len(z)} curved scenes: median |error| / std yaw {np.median(z[:, 0]):.2f}, "
+              f"pitch {np.median(z[:, 1]):.2f}, roll {np.median(z[:, 2]):.2f} (0.67 for a calibrated std); "
+              f"|error| <= std {100 * np.mean(z <= 1):.0f}% (68%), <= 2 std {100 * np.mean(z <= 2):.0f}% (95%)")
     for name in ("robust", "paper"):
         if res[name][0]:
             summary("default (robust)" if name == "robust" else "paper", *res[name][:1], res[name][2], res[name][3])

@@ -78,6 +78,12 @@ def _angle_table(result, console: Console, truth=None):
         sd = result.observability.std_deg
         console.print("std (deg): " + ", ".join(f"{n} {s:.4f}" for n, s in zip(("yaw", "pitch", "roll"), sd)),
                       highlight=False)
+    seen = [w for w in result.structures if w.in_view]
+    if seen:
+        by = {src: sum(w.source == src for w in seen) for src in ("photo", "chart", "nominal")}
+        shown = ", ".join(f"{w.width_m:.2f} m {w.source}" for w in seen[:6]) + (" ..." if len(seen) > 6 else "")
+        console.print(f"structures in view: {len(seen)} two-sided ({', '.join(f'{n} {k}' for k, n in by.items() if n)}"
+                      f"): {shown}", highlight=False)
     if result.status == "degenerate":
         from rich.panel import Panel
 
@@ -101,7 +107,8 @@ def correct(
     sigma_max: float = typer.Option(3.0, "--sigma-max", help="Largest expected angle error (deg): the first search level."),
     radius_factor: float = typer.Option(0.75, "--radius-factor", help="Neighbourhood radius l = factor * sigma / r_nom (eq. 17)."),
     keep_best: int = typer.Option(4, "--keep-best", help="Candidates kept per level (robust method)."),
-    structures: str = typer.Option("two-sided", "--structures", help="Line-charted piers and breakwaters off the land border: two-sided (their two sides at a nominal or HORWID width) or centre (the charted line, as the paper)."),
+    structures: str = typer.Option("two-sided", "--structures", help="Line-charted piers and breakwaters off the land border: two-sided (their two sides, at the chart's HORWID or a width estimated from the photo) or centre (the charted line, as the paper)."),
+    nominal_widths: bool = typer.Option(False, "--nominal-widths", help="Two-sided structures at the nominal width of their CATSLC instead of a width estimated from the photo."),
     frame: str = typer.Option("geodetic", "--frame", help="Local level frame: geodetic (ellipsoid normal) or geocentric (the paper's eq. 3-5)."),
     lat: Optional[float] = typer.Option(None, "--lat", help="Camera latitude (deg), overrides the metadata."),
     lon: Optional[float] = typer.Option(None, "--lon", help="Camera longitude (deg)."),
@@ -141,6 +148,7 @@ def _correct_inputs(o: dict):
     from .pipeline import CorrectParams, Overrides
     from .refine import RefineParams
     from .search import SearchParams
+    from .structures import WidthParams
 
     try:
         params = CorrectParams(
@@ -151,6 +159,7 @@ def _correct_inputs(o: dict):
             edges=EdgeParams(blur_sigma_px=o["blur_sigma"], canny_low=o["canny_low"], canny_high=o["canny_high"],
                              sobel_aperture=o["sobel_aperture"], undistort=o["undistort"]),
             refine=RefineParams(enabled=not o["no_refine"]),
+            widths=WidthParams(estimate=not o["nominal_widths"]),
             keep_image=not o["no_recording"],
         )
     except ValueError as e:

@@ -23,13 +23,13 @@ from .edges import EdgeMap, EdgeParams, prepare_photo
 from .errors import ChartError, InputError, MetadataError
 from .frames import FRAMES, LocalFrame, camera_from_enu_batch, dji_from_paper, paper_from_dji, wrap_deg
 from .metadata import PhotoMetadata, read_metadata
-from .projection import ShorePoints, densify, ground_sample_distance_m, lines_to_enu
+from .projection import ShorePoints, ground_sample_distance_m, lines_to_enu
 from .observability import Observability, ObservabilityParams, from_jacobian, observability
 from .refine import RefineParams, Refinement, inliers, refine
 from .score import lookup_distance
 from .search import Iteration, SearchParams, project_angles, search, sigma_levels_deg
 from .shape import ShapeParams, ShapeReport, check_shape
-from .structures import STRUCTURE_MODELS, StructureWidth, model_structures
+from .structures import STRUCTURE_MODELS, StructureModel, StructureWidth, WidthFit, WidthParams, model_structures
 
 MIN_POINTS_IN_VIEW = 20
 
@@ -60,6 +60,7 @@ class CorrectParams:
     search: SearchParams = field(default_factory=SearchParams)
     edges: EdgeParams = field(default_factory=EdgeParams)
     structures: str = "two-sided"  # line-charted piers: "two-sided" or "centre" (see structures.py)
+    widths: WidthParams = field(default_factory=WidthParams)  # estimating their widths from the photo
     shape: ShapeParams = field(default_factory=ShapeParams)
     refine: RefineParams = field(default_factory=RefineParams)
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
@@ -114,10 +115,10 @@ class Setup:
     initial_deg: tuple[float, float, float]
     shore_height_m: float
     shoreline: Shoreline
-    points: ShorePoints
+    points: ShorePoints  # at the initial (chart or nominal) structure widths
     n_in_view: int
     footprint_lonlat: np.ndarray  # (M, 2) ground polygon at the initial angles
-    structures: tuple[StructureWidth, ...]
+    structure_model: StructureModel
     shape: ShapeReport
     warnings: tuple[Warning_, ...]
     timings_s: dict
@@ -135,6 +136,9 @@ class CorrectionResult:
     params: CorrectParams | None = None
     observability: Observability | None = None
     refinement: Refinement | None = None
+    points: ShorePoints | None = None  # the chart points of the answer (structure sides at their final widths)
+    structures: tuple[StructureWidth, ...] = ()  # final structure widths
+    width_history: tuple[tuple[StructureWidth, ...], ...] = ()  # widths after each estimate
 
     @property
     def correction_deg(self) -> tuple[float, float, float] | None:
@@ -169,7 +173,7 @@ class CorrectionResult:
                           "n_points": len(s.points), "n_in_view": s.n_in_view,
                           "spacing_m": s.points.spacing_m, "structure_model": self.params.structures
                           if self.params else None},
-            "structures": [w.as_dict() for w in s.structures],
+            "structures": [w.as_dict() for w in self.structures],
             "shape": s.shape.as_dict(),
             "std_deg": self.observability.std_dict() if self.observability else None,
             "observability": self.observability.as_dict() if self.observability else None,
@@ -298,7 +302,7 @@ class ChartView:
 
     shoreline: Shoreline
     points: ShorePoints
-    structures: tuple[StructureWidth, ...]
+    structure_model: StructureModel
     n_in_view: int
     footprint_enu: np.ndarray  # (M, 2) ground polygon at the initial angles, local metres
     footprint_lonlat: np.ndarray
@@ -321,24 +325,23 @@ def chart_view(chart: str | Path, frame: LocalFrame, camera: Camera, initial_deg
                          f"the chart {Path(chart).name} (lon {cb[0]:.4f}..{cb[2]:.4f}, lat {cb[1]:.4f}..{cb[3]:.4f})")
     shoreline = read_shoreline(chart, features=params.features, bbox=bbox)
     lines = lines_to_enu(shoreline.lines, frame, shore_h)
-    widths: list = []
-    unc = None
+    borders = []
     if params.structures != "centre" and shoreline.features:
         rings = [r for poly in read_land(chart, bbox=bbox) for r in (poly.exterior, *poly.interiors)]
         borders = [shapely.LineString(e[:, :2]) for e in lines_to_enu(rings, frame, shore_h)]
-        lines, unc, widths = model_structures(shoreline.features, lines, borders, params.structures)
     gsd = ground_sample_distance_m(camera, dz)
-    points = densify(lines, gsd, unc)
-    if len(points):
-        inside = ((points.enu_m[:, 0] >= lo[0]) & (points.enu_m[:, 0] <= hi[0])
-                  & (points.enu_m[:, 1] >= lo[1]) & (points.enu_m[:, 1] <= hi[1]))
-        points = points.subset(inside)
+
+    def inside(p):
+        return (p[:, 0] >= lo[0]) & (p[:, 0] <= hi[0]) & (p[:, 1] >= lo[1]) & (p[:, 1] <= hi[1])
+
+    model = model_structures(shoreline.features, lines, borders, gsd, params.structures, keep=inside)
+    points = model.points()
     u, v = project_angles(points.enu_m, *initial_deg, camera.undistorted())
     n_in_view = int(np.count_nonzero((u >= 0) & (u < camera.width_px) & (v >= 0) & (v < camera.height_px)))
     fp = footprint_enu(camera, initial_deg, dz)
     fp_lat, fp_lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
     shape = check_shape(lines, shapely.Polygon(fp).convex_hull, gsd, params.shape)
-    return ChartView(shoreline, points, tuple(widths), n_in_view, fp, np.column_stack([fp_lon, fp_lat]), shape)
+    return ChartView(shoreline, points, model, n_in_view, fp, np.column_stack([fp_lon, fp_lat]), shape)
 
 
 def shape_warning(shape: ShapeReport, params: "CorrectParams") -> Warning_ | None:
@@ -400,7 +403,7 @@ def prepare(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     return Setup(photo=str(photo), chart=str(chart), metadata=meta, camera=camera, frame=frame,
                  initial_deg=initial, shore_height_m=shore_h, shoreline=view.shoreline, points=view.points,
                  n_in_view=view.n_in_view, footprint_lonlat=view.footprint_lonlat,
-                 structures=view.structures, shape=view.shape,
+                 structure_model=view.structure_model, shape=view.shape,
                  warnings=tuple(warnings), timings_s=timings)
 
 
@@ -438,13 +441,15 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     iterations = []
     pinhole = edge_map.camera_for(setup.camera)
     gsd = setup.points.spacing_m
-    unc_px = None if setup.points.uncertainty_m is None else setup.points.uncertainty_m / gsd
-    for it in search(setup.points.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
-                     uncertainty_px=unc_px):
+    fit = WidthFit(setup.structure_model, pinhole, edge_map.distance_px, gsd, params.widths)
+    first = fit.points()
+    for it in search(first.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
+                     uncertainty_px=first.uncertainty_m / gsd, refit=fit):
         iterations.append(it)
         _notify(observers, "on_iteration", it, setup)
     timings["search"] = time.perf_counter() - t0
     last = iterations[-1]
+    points = fit.points()  # the points of the last level
     grid = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
     corrected = grid
     status, more = _assess(setup, edge_map, iterations, params)
@@ -452,35 +457,20 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     refinement = None
     if params.refine.enabled and status == "ok":
         t0 = time.perf_counter()
-        refinement = refine(setup.points.enu_m, pinhole, edge_map, grid, params.refine, uncertainty_px=unc_px)
+        refinement, points, more = _refine(points, pinhole, edge_map, grid, last.sigma_deg, fit, params)
+        warnings.extend(more)
         if refinement is not None:
-            # keep whichever of the grid and refined answers puts more chart points on an edge
-            # line (within 1 px): the refinement uses every point and sub-pixel edges, and can
-            # walk out of a wrong grid basin; it must not walk away from a right one
-            shift = np.abs(_difference(refinement.angles_deg, grid))
-            pts = setup.points.enu_m
-            n_grid = inliers(pts, pinhole, edge_map, grid, params.refine, unc_px)
-            n_ref = inliers(pts, pinhole, edge_map, refinement.angles_deg, params.refine, unc_px)
-            if shift.max() <= params.refine.max_shift_deg and n_ref >= n_grid:
-                corrected = (float(wrap_deg(refinement.angles_deg[0])),) + tuple(refinement.angles_deg[1:])
-                if shift.max() > 2.0 * last.sigma_deg:
-                    warnings.append(Warning_("refine_moved", f"the continuous refinement moved {shift.max():.3f} deg "
-                                             f"from the grid answer ({n_ref} vs {n_grid} chart points on an edge "
-                                             "within 1 px): the grid search had settled in a neighbouring basin"))
-            else:
-                warnings.append(Warning_("refine_rejected", f"kept the grid answer: the continuous refinement moved "
-                                         f"{shift.max():.3f} deg and put {n_ref} chart points on an edge (grid: {n_grid})"))
-                refinement = None
+            corrected = (float(wrap_deg(refinement.angles_deg[0])),) + tuple(refinement.angles_deg[1:])
         timings["refine"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     d = lookup_distance(edge_map.distance_px, last.line_u_px, last.line_v_px)
-    obs = observability(setup.points.enu_m, setup.points.line_id, pinhole, grid, last.found, d,
+    obs = observability(last.points_enu, points.line_id, pinhole, grid, last.found, d,
                         params.observability, grid_step_deg=last.sigma_deg / 2.0)
     if obs is not None and refinement is not None:
-        fit = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
+        lsq = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
                             params.observability, 0.0, refinement.weights)
-        if fit is not None:
-            obs = dataclasses.replace(obs, std_deg=fit.std_deg, sigma_px=fit.sigma_px)
+        if lsq is not None:
+            obs = dataclasses.replace(obs, std_deg=lsq.std_deg, sigma_px=lsq.sigma_px)
     timings["observability"] = time.perf_counter() - t0
     if obs is not None and obs.weak and status == "ok":
         status = "degenerate"
@@ -492,9 +482,45 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
             f"roll {std[2]:.3g} deg)")))
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != "failed" else None,
-                              tuple(warnings), timings, edge_map, params, obs, refinement)
+                              tuple(warnings), timings, edge_map, params, obs, refinement, points,
+                              fit.widths, tuple(fit.history))
     _notify(observers, "on_result", result)
     return result
+
+
+def _refine(points: ShorePoints, pinhole: Camera, edge_map: EdgeMap, grid, sigma_deg: float, fit: WidthFit,
+            params: CorrectParams):
+    """The continuous refinement from the grid answer, with the structure widths re-estimated
+    at the refined angles (and the angles refined once more if a width moved).
+
+    Returns (refinement or None, the points of the answer, warnings). The refined answer is
+    kept only if it puts at least as many chart points on an edge line (within 1 px) as the
+    grid answer: the refinement uses sub-pixel edges and can walk out of a wrong grid basin;
+    it must not walk away from a right one.
+    """
+    gsd = points.spacing_m
+    ref = refine(points.enu_m, pinhole, edge_map, grid, params.refine, uncertainty_px=points.uncertainty_m / gsd)
+    if ref is not None and fit.update(ref.angles_deg, params.widths.min_tolerance_px):
+        moved = fit.points()
+        again = refine(moved.enu_m, pinhole, edge_map, ref.angles_deg, params.refine,
+                       uncertainty_px=moved.uncertainty_m / gsd)
+        if again is not None:
+            ref, points = again, moved
+    if ref is None:
+        return None, points, []
+    shift = np.abs(_difference(ref.angles_deg, grid))
+    unc_px = points.uncertainty_m / gsd
+    n_grid = inliers(points.enu_m, pinhole, edge_map, grid, params.refine, unc_px)
+    n_ref = inliers(points.enu_m, pinhole, edge_map, ref.angles_deg, params.refine, unc_px)
+    if shift.max() <= params.refine.max_shift_deg and n_ref >= params.refine.min_inlier_ratio * n_grid:
+        if shift.max() > 2.0 * sigma_deg:
+            return ref, points, [Warning_("refine_moved", (
+                f"the continuous refinement moved {shift.max():.3f} deg from the grid answer ({n_ref} vs {n_grid} "
+                "chart points on an edge within 1 px): the grid search had settled in a neighbouring basin"))]
+        return ref, points, []
+    return None, points, [Warning_("refine_rejected", (
+        f"kept the grid answer: the continuous refinement moved {shift.max():.3f} deg and put {n_ref} chart "
+        f"points on an edge (grid: {n_grid})"))]
 
 
 def _assess(setup: Setup, edge_map: EdgeMap, its: list[Iteration], params: CorrectParams):

@@ -133,10 +133,10 @@ class Recorder:
             f"- initial yaw {setup.initial_deg[0]:.4f}, pitch {setup.initial_deg[1]:.4f}, "
             f"roll {setup.initial_deg[2]:.4f} deg",
         ]
-        if setup.structures:
-            params.append(f"- structures modelled two-sided: {len(setup.structures)} (widths "
-                          + ", ".join(f"{w.width_m:g} m {w.source}" for w in setup.structures[:8])
-                          + (" ..." if len(setup.structures) > 8 else "") + ")")
+        n_struct = len(setup.structure_model.structures)
+        if n_struct:
+            params.append(f"- structures modelled two-sided: {n_struct} (widths estimated from the photo unless "
+                          "the chart gives HORWID; see the `structures` table)")
         rec.log("candidates/score", rr.SeriesPoints(marker_sizes=[1.5], names=["candidate score"]), static=True)
         lines = [np.asarray(g.coords)[:, [1, 0]] for g in setup.shoreline.lines if len(g.coords) >= 2]
         if lines:
@@ -225,7 +225,7 @@ class Recorder:
                                  rr.TimeColumn("iteration", sequence=np.full(k, it.index))],
                         columns=rr.Scalars.columns(scalars=it.candidates[:, 3]), recording=rec)
         if self.record_all_candidates:
-            pts = setup.points.enu_m[:: max(1, len(setup.points) // 4000)]
+            pts = it.points_enu[:: max(1, len(it.points_enu) // 4000)]
             cam = self._camera
             strips = []
             for c in it.candidates:
@@ -257,8 +257,9 @@ class Recorder:
         if result.refinement is not None and result.correction_deg is not None:
             for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), result.correction_deg):
                 rec.log(f"corrections/refined/{name}", rr.Scalars(float(value)))
-            u, v = project_angles(result.setup.points.enu_m, *result.corrected_deg, self._camera)
+            u, v = project_angles(result.points.enu_m, *result.corrected_deg, self._camera)
             self._log_line("photo/enc/refined", u, v, COLORS["refined"])
+        self._log_structures(result)
         obs = result.observability
         if obs is not None:
             for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std_deg):
@@ -275,6 +276,25 @@ class Recorder:
             text = f"status {result.status}: no correction"
         rec.log("log", rr.TextLog(text, level=rr.TextLogLevel.INFO if result.exit_code == 0 else rr.TextLogLevel.ERROR))
         self.close()
+
+    def _log_structures(self, result):
+        """Widths used at each iteration (structures seen in the photo) and a final table."""
+        final = result.structures
+        if not final:
+            return
+        rec = self.rec
+        n = len(result.iterations)
+        used = ([result.setup.structure_model.initial_widths()] + list(result.width_history))[:n]
+        seq = np.arange(1, len(used) + 1, dtype=np.int64)
+        rows = ["| feature | CATSLC | name | width (m) | source | support | in view |", "|---|---|---|---|---|---|---|"]
+        for k, w in enumerate(final):
+            if w.in_view:
+                rr.send_columns(f"structures/width_m/{w.index}", indexes=[rr.TimeColumn("iteration", sequence=seq)],
+                                columns=rr.Scalars.columns(scalars=[u[k].width_m for u in used]), recording=rec)
+            sup = "-" if w.support is None else f"{w.support:.2f}"
+            seen = "-" if w.in_view is None else f"{w.in_view:.2f}"
+            rows.append(f"| {w.index} | {w.catslc} | {w.name or '-'} | {w.width_m:.2f} | {w.source} | {sup} | {seen} |")
+        rec.log("structures", rr.TextDocument("\n".join(rows), media_type="text/markdown"), static=True)
 
     def close(self, keep: bool = True):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""

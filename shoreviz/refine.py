@@ -42,6 +42,8 @@ class RefineParams:
     max_uncertainty_px: float = 1.0
     max_shift_deg: float = 1.0  # sanity bound on how far the refinement may move the grid answer
     min_certain_fraction: float = 0.3
+    min_inlier_ratio: float = 0.99  # keep the refined answer if its inliers >= this x the grid answer's (a walk into a wrong basin loses far more)
+    max_points: int = 20_000  # evenly thinned beyond this (20k sub-pixel matches fix 3 angles well)
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,12 +152,14 @@ def _associate(edges: _Edges, u: np.ndarray, v: np.ndarray, window: np.ndarray, 
 
 
 def _certain(points_enu, uncertainty_px, params: RefineParams):
-    """The points the fit uses: without the uncertain ones (nominal pier sides) when enough remain."""
+    """The points the fit uses: without the uncertain ones (nominal pier sides) when enough
+    remain, evenly thinned to at most ``max_points``."""
     if uncertainty_px is not None and len(uncertainty_px):
         certain = uncertainty_px <= params.max_uncertainty_px
         if certain.mean() >= params.min_certain_fraction:
-            return points_enu[certain]
-    return points_enu
+            points_enu = points_enu[certain]
+    stride = max(1, int(np.ceil(len(points_enu) / params.max_points)))
+    return points_enu[::stride]
 
 
 def inliers(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, angles_deg,

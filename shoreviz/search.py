@@ -20,7 +20,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
-from typing import Iterator
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -45,6 +45,9 @@ class SearchParams:
     min_certain_fraction: float = 0.3  # see search(): uncertain points at fine levels
     drop_unseen: bool = True  # robust only: leave out points outside the photo for every candidate
     unseen_margin: float = 4.0  # ... judged with this margin, in level steps (sigma / r_nom px)
+    common_support: bool = True  # robust only: score the candidates of a level on the points all of them see
+    min_common_points: int = 100  # ... when at least this many
+    min_common_fraction: float = 0.2  # ... and this share of the points near the photo remain
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -100,6 +103,7 @@ class Iteration:
     line_u_px: np.ndarray = field(repr=False)  # best candidate's projection (N,), NaN off-frame
     line_v_px: np.ndarray = field(repr=False)
     found: np.ndarray = field(repr=False)  # (N,) bool: an edge within the radius
+    points_enu: np.ndarray = field(repr=False, default=None)  # (N, 3) the chart points of this level
 
     def as_dict(self) -> dict:
         return {
@@ -143,7 +147,7 @@ def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera):
     c = (r.reshape(3 * k, 3) @ points32.T).reshape(k, 3, -1)  # one GEMM for all candidates
     c3 = c[:, 2]
     u0, v0 = camera.principal_point_px
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         inv = np.where(c3 > 1e-6, 1.0 / c3, np.nan).astype(np.float32)
         x = c[:, 0] * inv
         y = c[:, 1] * inv
@@ -238,7 +242,8 @@ _OFFSETS = np.stack(np.meshgrid(_STEPS, _STEPS, _STEPS, indexing="ij"), axis=-1)
 
 def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
            initial_deg: tuple[float, float, float], params: SearchParams = SearchParams(),
-           uncertainty_px: np.ndarray | None = None) -> Iterator[Iteration]:
+           uncertainty_px: np.ndarray | None = None,
+           refit: Callable[..., tuple[np.ndarray, np.ndarray] | None] | None = None) -> Iterator[Iteration]:
     """Run the coarse-to-fine search, yielding one :class:`Iteration` per level.
 
     ``points_enu``: densified shoreline (N, 3) in the camera's local level frame;
@@ -247,6 +252,10 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
     sides of a pier of nominal width). With the robust method a point takes part in a
     level only if its uncertainty is below half the level's radius, unless fewer than
     ``min_certain_fraction`` of the points would remain (a scene of piers only).
+    ``refit``: optional hook called after each level but the last as
+    ``refit(best_angles_deg, radius_px, next_radius_px)``; it may return new
+    ``(points_enu, uncertainty_px)`` of the same shape (e.g. structure sides moved to
+    widths estimated at the best angles, :class:`shoreviz.structures.WidthFit`).
     """
     pts = np.asarray(points_enu, dtype=np.float32)
     if pts.ndim != 2 or pts.shape[1] != 3:
@@ -258,7 +267,8 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
     mode = params.out_of_frame_mode
     w, h = camera.width_px, camera.height_px
     u_prev, v_prev = project_angles(pts, *init, camera)
-    for i, sigma in enumerate(sigma_levels_deg(params.sigma_max_deg, r_nom_deg), start=1):
+    levels = sigma_levels_deg(params.sigma_max_deg, r_nom_deg)
+    for i, sigma in enumerate(levels, start=1):
         radius = params.radius_factor * sigma / r_nom_deg
         out_cost = out_of_frame_cost(mode, dist, radius, neutral=edge_map.neutral if mode == "neutral" else None)
         cand = (parents[:, None, :] + sigma * _OFFSETS[None, :, :]).reshape(-1, 3)
@@ -273,6 +283,16 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
             m = params.unseen_margin * sigma / r_nom_deg
             with np.errstate(invalid="ignore"):
                 near = (u_prev > -m) & (u_prev < w + m) & (v_prev > -m) & (v_prev < h + m)
+                if params.common_support:
+                    # score every candidate on the same points: those in the photo for all of
+                    # them (a shift of up to sigma in pitch and roll, a rotation of sigma in
+                    # yaw about the centre), so that no candidate gains by moving chart points
+                    # that find no edge out of the photo, or chart points into it to match clutter
+                    reach = (math.sqrt(2.0) * sigma / r_nom_deg
+                             + math.radians(sigma) * np.hypot(u_prev - w / 2.0, v_prev - h / 2.0))
+                    common = (u_prev > reach) & (u_prev < w - 1 - reach) & (v_prev > reach) & (v_prev < h - 1 - reach)
+                    if common.sum() >= max(params.min_common_points, params.min_common_fraction * near.sum()):
+                        near = common
             if near.any():
                 keep &= near
             if uncertainty_px is not None:
@@ -298,5 +318,11 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
             score=st.score, d_min_mean_px=st.d_min_mean_px, d_min_std_px=st.d_min_std_px,
             n_points=st.n_points, n_seeking=st.n_seeking, n_found=st.n_found, out_cost=out_cost,
             candidates=np.column_stack([cand, s]), line_u_px=u, line_v_px=v,
-            found=~np.isnan(d) & (d < radius),
+            found=~np.isnan(d) & (d < radius), points_enu=pts,
         )
+        if refit is not None and i < len(levels):
+            new = refit(tuple(map(float, best)), radius, params.radius_factor * levels[i] / r_nom_deg)
+            if new is not None:
+                pts = np.asarray(new[0], dtype=np.float32)
+                uncertainty_px = new[1]
+                u_prev, v_prev = project_angles(pts, *best, camera)

@@ -30,7 +30,7 @@ from shapely.ops import unary_union
 from .camera import FC6310R, Camera
 from .frames import LocalFrame, camera_from_enu, dji_from_paper
 from .metadata import insert_xmp
-from .structures import DEFAULT_WIDTH_M, NOMINAL_WIDTH_M
+from .structures import is_two_sided
 
 
 
@@ -59,6 +59,7 @@ class Structure:
     geometry: object
     width_m: float = 0.0
     kind: str = "pier"
+    name: str | None = None  # the chart feature's LNAM (to compare estimated widths with)
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,7 @@ class RenderParams:
     land_grey: tuple = (150, 185)  # range of land brightness
     water_grey: tuple = (45, 75)
     max_ground_range_m: float = 600.0
+    boats_alongside: bool = True  # (with clutter) boats moored 0.3-1.5 m off piers and quays
 
 
 @dataclass(frozen=True)
@@ -226,11 +228,12 @@ def render(scene: Scene, camera: Camera, pose: Pose, params: RenderParams = Rend
     structs = []
     for s in scene.structures:
         g = _to_enu(s.geometry, frame, scene.shore_height_m)
-        if isinstance(g, (LineString,)) or g.geom_type == "MultiLineString":
+        line = g.geom_type in ("LineString", "MultiLineString")
+        if line:
             g = g.buffer(max(s.width_m, 0.3) / 2, cap_style="flat", join_style="mitre")
         g = g.intersection(region)
         if not g.is_empty:
-            structs.append((g, s.kind))
+            structs.append((g, "line" if line else "polygon"))
     h, w = size[1], size[0]
     # water base
     wg = rng.uniform(*params.water_grey)
@@ -260,7 +263,7 @@ def render(scene: Scene, camera: Camera, pose: Pose, params: RenderParams = Rend
         centre = axis[:2] * (dz / axis[2]) if axis[2] < -1e-6 else np.zeros(2)
         half = 0.9 * abs(dz)
         view = box(centre[0] - half, centre[1] - half, centre[0] + half, centre[1] + half)
-        _clutter(painter, land, structs, rng, region, view)
+        _clutter(painter, land, structs, rng, region, view, params.boats_alongside)
     out = _warp_to_photo(painter.img, camera, offset)
     if params.clutter:
         out = cv2.GaussianBlur(out, (0, 0), 0.6)
@@ -271,7 +274,25 @@ def render(scene: Scene, camera: Camera, pose: Pose, params: RenderParams = Rend
     return out
 
 
-def _clutter(painter: _Painter, land, structs, rng: np.random.Generator, region, view):
+def _berth(line, gap_lo: float, gap_hi: float, free, rng: np.random.Generator):
+    """A ship moored along ``line`` with its side ``gap_lo``-``gap_hi`` m off it, inside
+    ``free`` water: (polygon, beam m), or (None, 0) when this try does not fit."""
+    t = rng.uniform(0, line.length)
+    p = line.interpolate(t)
+    q = line.interpolate(min(line.length, t + 1.0))
+    if p.distance(q) < 0.5:
+        return None, 0.0
+    head = math.atan2(q.y - p.y, q.x - p.x)
+    length, beam = rng.uniform(6, 25), rng.uniform(2.5, 6)
+    gap = rng.uniform(gap_lo, gap_hi) + beam / 2
+    for side in (1, -1):
+        ship = _ship((p.x - side * gap * math.sin(head), p.y + side * gap * math.cos(head)), length, beam, head)
+        if free.contains(ship):
+            return ship, beam
+    return None, 0.0
+
+
+def _clutter(painter: _Painter, land, structs, rng: np.random.Generator, region, view, alongside: bool = True):
     """Buildings, roads and containers on land, moored and free ships and sun glint on water
     (placed inside ``view``, the ground area around the photo's centre)."""
     solid = unary_union([land] + [g for g, _ in structs])
@@ -300,29 +321,38 @@ def _clutter(painter: _Painter, land, structs, rng: np.random.Generator, region,
             if land.buffer(-1.0).contains(b):
                 col = [int(v) for v in rng.integers(30, 230, 3)]
                 painter.fill(b, col)
-    # ships: some moored near the shore, some free
+    # on pier decks: sheds, carts, bollards (inner edges the width search must see past)
+    for g, kind in structs:
+        if kind != "line":
+            continue
+        deck = g.buffer(-0.3).intersection(view)
+        for x, y in _random_points_in(deck, int(rng.integers(0, 4)), rng):
+            b = _rect((x, y), rng.uniform(0.5, 3.0), rng.uniform(0.5, 2.0), rng.uniform(0, math.pi)).intersection(deck)
+            grey = rng.uniform(40, 240)
+            painter.fill(b, (grey, grey, grey))
+    # ships: moored alongside piers and quays (fenders: 0.3-1.5 m off), some a few metres
+    # off the shore, some free
     water = region.difference(solid)
     shore = solid.boundary.intersection(view)
-    n_moored = int(rng.integers(1, 4)) if not shore.is_empty else 0
-    for _ in range(n_moored):
-        t = rng.uniform(0, shore.length)
-        p = shore.interpolate(t)
-        q = shore.interpolate(min(shore.length, t + 1.0))
-        head = math.atan2(q.y - p.y, q.x - p.x)
-        length, width = rng.uniform(8, 30), rng.uniform(3, 7)
-        gap = rng.uniform(2.0, 6.0) + width / 2
-        for side in (1, -1):
-            cx = p.x + side * gap * -math.sin(head)
-            cy = p.y + side * gap * math.cos(head)
-            ship = _ship((cx, cy), length, width, head)
-            if water.buffer(-0.5).contains(ship):
+    piers = unary_union([g.boundary for g, kind in structs if kind == "line"]).intersection(view)
+    berths = []
+    if alongside and not piers.is_empty:
+        berths += [(piers, 0.3, 1.5)] * int(rng.integers(3, 10))
+    if not shore.is_empty:
+        berths += [(shore, 0.3, 1.5)] * int(rng.integers(1, 4)) * alongside + [(shore, 2.0, 6.0)] * int(rng.integers(1, 4))
+    free = water.buffer(-0.2)
+    for line, gap_lo, gap_hi in berths:
+        for _ in range(6):  # a few tries: harbours are crowded
+            ship, beam = _berth(line, gap_lo, gap_hi, free, rng)
+            if ship is not None:
                 grey = rng.uniform(170, 250)
                 painter.fill(ship, (grey, grey, grey))
-                painter.fill(ship.buffer(-width * 0.3), (grey * 0.6, grey * 0.6, grey * 0.65))
+                painter.fill(ship.buffer(-0.3 * beam), (grey * 0.6, grey * 0.6, grey * 0.65))
+                free = free.difference(ship.buffer(0.3))
                 break
     for x, y in _random_points_in(water.buffer(-10).intersection(view), int(rng.integers(0, 3)), rng):
         ship = _ship((x, y), rng.uniform(6, 20), rng.uniform(2.5, 5), rng.uniform(0, 2 * math.pi))
-        if water.contains(ship):
+        if free.contains(ship):
             grey = rng.uniform(150, 250)
             painter.fill(ship, (grey, grey, grey))
     # sun glint: a patch of bright specks on the water
@@ -463,44 +493,69 @@ def write_geojson(path, features) -> None:
     atomic_write_bytes(path, json.dumps(fc).encode())
 
 
-def scene_from_chart(chart_path, bbox, shore_height_m: float, width_spread: float = 0.3,
-                     seed: int = 0) -> Scene:
-    """A renderable scene from an S-57 cell: LNDARE polygons and SLCONS structures in ``bbox``.
+# Widths (m) real structures of each CATSLC have, for the simulator (deliberately not the
+# matcher's nominal widths: a harbour's piers are whatever they are).
+SIM_WIDTH_RANGE_M = {1: (4.0, 10.0), 2: (1.5, 4.0), 3: (5.0, 10.0), 4: (1.5, 5.0), 5: (3.0, 8.0),
+                     7: (1.5, 4.0), 11: (1.5, 4.0), 12: (3.0, 8.0), 13: (3.0, 8.0), 14: (1.5, 2.5), 17: (3.0, 8.0)}
+SIM_DEFAULT_WIDTH_RANGE_M = (1.5, 6.0)
+SIM_FACE_WIDTH_M = 0.5  # faces off the land border (sea walls, rip rap): drawn as a thin wall
 
-    SLCONS lines lying on the land border (quay faces) are part of the land; others
-    (piers, jetties, breakwaters) are drawn with a width drawn uniformly within
-    +-``width_spread`` of the nominal width of their CATSLC (real piers are not nominal).
-    """
-    rng = np.random.default_rng(seed)
+
+def _structure_kinds(chart_path, bbox=None) -> list:
+    """(feature, kind) of the cell's SLCONS in ``bbox``; kind is "polygon", "border" (a quay
+    face on the land border), "two-sided" (standing out into the water) or "face" (a sea
+    wall or rip rap off the border)."""
     from .chart import read_land, read_structures
 
     land = read_land(chart_path, bbox=bbox)
-    land_u = unary_union(land) if land else Polygon()
-    border = land_u.boundary
-    structs = []
+    border = (unary_union(land) if land else Polygon()).boundary.buffer(1e-5)  # ~1 m
+    out = []
     for f in read_structures(chart_path, bbox=bbox):
         g = f.geometry
         if f.from_polygon:
-            structs.append(Structure(Polygon(g.coords) if g.is_ring else g.buffer(1e-5), 0.0, "structure"))
-            continue
-        # on the land border? (tolerance ~1 m in degrees)
-        near = g.intersection(border.buffer(1e-5)).length / max(g.length, 1e-12) if not border.is_empty else 0.0
-        if near > 0.5:
-            continue
-        cat = f.attributes.get("CATSLC")
-        try:
-            cat = int(cat)
-        except (TypeError, ValueError):
-            cat = None
-        w = NOMINAL_WIDTH_M.get(cat, DEFAULT_WIDTH_M) * rng.uniform(1 - width_spread, 1 + width_spread)
-        structs.append(Structure(g, float(w), f"CATSLC={cat}"))
-    return Scene(land=tuple(land), structures=tuple(structs), shore_height_m=shore_height_m,
-                 name=Path(chart_path).name)
+            kind = "polygon"
+        elif g.length == 0 or (not border.is_empty and g.intersection(border).length / g.length > 0.5):
+            kind = "border"
+        else:
+            kind = "two-sided" if is_two_sided(f) else "face"
+        out.append((f, kind))
+    return out
+
+
+def two_sided_lines(chart_path, bbox=None) -> list:
+    """The cell's line structures that stand out into the water (off the land border)."""
+    return [f for f, kind in _structure_kinds(chart_path, bbox) if kind == "two-sided"]
+
+
+def scene_from_chart(chart_path, bbox, shore_height_m: float, seed: int = 0) -> Scene:
+    """A renderable scene from an S-57 cell: LNDARE polygons and SLCONS structures in ``bbox``.
+
+    SLCONS lines lying on the land border (quay faces) are part of the land; other lines
+    standing out into the water (piers, jetties, breakwaters, groins) are drawn with a
+    width drawn uniformly within :data:`SIM_WIDTH_RANGE_M` for their CATSLC; faces off the
+    border (sea walls, rip rap) as thin walls; polygon structures as polygons.
+    """
+    from .chart import read_land
+
+    rng = np.random.default_rng(seed)
+    structs, widths = [], {}
+    for f, kind in _structure_kinds(chart_path, bbox):
+        g, name, cat = f.geometry, f.attributes.get("LNAM"), f.attributes.get("CATSLC")
+        if kind == "polygon":
+            structs.append(Structure(Polygon(g.coords) if g.is_ring else g.buffer(1e-5), 0.0, "structure", name))
+        elif kind == "two-sided":
+            lo, hi = SIM_WIDTH_RANGE_M.get(cat, SIM_DEFAULT_WIDTH_RANGE_M)
+            w = widths.setdefault(name, float(rng.uniform(lo, hi))) if name else float(rng.uniform(lo, hi))
+            structs.append(Structure(g, w, f"CATSLC={cat}", name))  # one width for all parts of a feature
+        elif kind == "face":
+            structs.append(Structure(g, SIM_FACE_WIDTH_M, f"CATSLC={cat}", name))
+    return Scene(land=tuple(read_land(chart_path, bbox=bbox)), structures=tuple(structs),
+                 shore_height_m=shore_height_m, name=Path(chart_path).name)
 
 
 def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), tilt_max_deg: float = 5.0,
                shore_height_m: float = 0.0, camera: Camera = FC6310R, min_spread: float = 0.12,
-               max_tries: int = 400) -> list[Pose]:
+               max_tries: int = 400, min_structures: int = 0, min_structure_m: float = 20.0) -> list[Pose]:
     """True poses over an S-57 cell whose view holds a well-spread, non-straight shoreline.
 
     Candidates are drawn above random points of the charted coastline (COALNE) inside
@@ -508,6 +563,11 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
     points in the photo spread over at least ``min_spread`` of the image height in their
     weakest direction (a straight shore does not: that case is the shape check's, not
     the correction's) and land covers 10-90% of the footprint.
+
+    Harbour views (``min_structures`` > 0) are drawn above line structures standing out
+    into the water instead, and kept when at least ``min_structures`` of them have
+    ``min_structure_m`` (or all of their length) in the footprint; land may then cover
+    5-95% of it.
     """
     from .chart import read_coverage, read_land, read_shoreline
     from .projection import densify, lines_to_enu, project
@@ -516,6 +576,11 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
     sh = read_shoreline(chart_path)
     coverage = read_coverage(chart_path)
     coast = [f.geometry for f in sh.features if f.feature == "COALNE"] or list(sh.lines)
+    if min_structures > 0:
+        coast = [f.geometry for f in two_sided_lines(chart_path)]
+        if not coast:
+            return []
+        pier_tree = shapely.STRtree(coast)
     tree = shapely.STRtree(list(sh.lines))
     lengths = np.array([g.length for g in coast])
     poses: list[Pose] = []
@@ -550,8 +615,17 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
         if not land:
             continue
         frac = unary_union(land).intersection(fp).area / fp.area
-        if not 0.1 <= frac <= 0.9:
+        if not (0.05 <= frac <= 0.95 if min_structures else 0.1 <= frac <= 0.9):
             continue
+        if min_structures:
+            fp_m = _to_enu(fp, frame, shore_height_m)
+            n_seen = 0
+            for k in pier_tree.query(fp):
+                g = _to_enu(coast[k], frame, shore_height_m)
+                seen = g.intersection(fp_m).length
+                n_seen += seen >= min(min_structure_m, 0.99 * g.length)
+            if n_seen < min_structures:
+                continue
         poses.append(pose)
     return poses
 
@@ -609,3 +683,44 @@ def straight_scene(lat_deg: float, lon_deg: float, azimuth_deg: float, kind: str
                       name="straight breakwater")
         return scene, [(LineString(np.vstack([lonlat(ring), lonlat(ring[:1])])), {"kind": "breakwater"})]
     raise ValueError(f"kind must be 'quay' or 'breakwater', not {kind!r}")
+
+
+def simulate_chart_views(chart_path, poses, folder, seed: int = 0, ins_error_max_deg=(2.0, 1.0, 1.0),
+                         shore_height_m: float = 0.0, params: RenderParams = RenderParams(),
+                         half_size_deg: float = 0.01) -> list[tuple[SimulatedPhoto, Scene]]:
+    """One photo per true pose over an S-57 cell, with INS errors drawn uniformly within
+    +-``ins_error_max_deg`` (yaw, pitch, roll); photos named ``<cell>_<k>.jpg`` in ``folder``."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k, pose in enumerate(poses):
+        d = half_size_deg
+        scene = scene_from_chart(chart_path, (pose.lon_deg - 2 * d, pose.lat_deg - d, pose.lon_deg + 2 * d,
+                                              pose.lat_deg + d), shore_height_m, seed=seed + k)
+        err = tuple(float(rng.uniform(-m, m)) for m in ins_error_max_deg)
+        path = Path(folder) / f"{Path(chart_path).stem}_{k}.jpg"
+        out.append((simulate_photo(path, scene, pose, err, params=params, seed=seed + k), scene))
+    return out
+
+
+def structures_in_view(scene: Scene, pose: Pose, camera: Camera = FC6310R, min_in_view: float = 0.0) -> dict:
+    """{LNAM: (true width m, wholly in view)} of the scene's line structures that have at
+    least ``min_in_view`` of their outline inside the photo at ``pose`` (a feature of several
+    parts is wholly in view when all its parts are)."""
+    from .search import project_angles
+
+    frame = LocalFrame(pose.lat_deg, pose.lon_deg, pose.alt_m)
+    dz = scene.shore_height_m - pose.alt_m
+    out = {}
+    for s in scene.structures:
+        if s.name is None or s.geometry.geom_type not in ("LineString", "MultiLineString") or s.width_m <= 0.5:
+            continue
+        g = _to_enu(s.geometry, frame, scene.shore_height_m).buffer(s.width_m / 2, cap_style="flat")
+        xy = np.asarray(g.exterior.segmentize(1.0).coords) if g.geom_type == "Polygon" else np.zeros((0, 2))
+        if not len(xy):
+            continue
+        u, v = project_angles(np.column_stack([xy, np.full(len(xy), dz)]), *pose.angles(), camera)
+        inside = np.isfinite(u) & (u >= 0) & (u <= camera.width_px - 1) & (v >= 0) & (v <= camera.height_px - 1)
+        if inside.mean() > min_in_view or (min_in_view == 0.0 and inside.any()):
+            whole = bool(inside.all()) and out.get(s.name, (0.0, True))[1]  # every part of the feature
+            out[s.name] = (s.width_m, whole)
+    return out

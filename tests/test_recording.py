@@ -105,3 +105,20 @@ def test_failed_run_leaves_no_file(tmp_path):
     rec.close(keep=False)
     assert not target.exists()
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_structure_widths_recorded(recorded):
+    """The demo's two piers: the width each level used, from nominal to estimated, and the final table."""
+    path, result = recorded
+    data = result.as_dict()
+    store = RrdReader(path).store()
+    n = len(data["iterations"])
+    seen = [s for s in data["structures"] if s["in_view"]]
+    assert len(seen) == 2 and all(s["source"] == "photo" for s in seen)
+    for s in seen:
+        t, v = _series(store, f"/structures/width_m/{s['feature']}")
+        assert list(t) == list(range(1, n + 1))
+        assert v[0] == s["nominal_width_m"]  # level 1 uses the nominal width
+        assert v[-1] == pytest.approx(s["width_m"], abs=0.1)  # the last level's estimate, refined after
+    static = {c.entity_path for c in store.stream().filter(is_static=True).to_chunks()}
+    assert "/structures" in static
