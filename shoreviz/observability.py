@@ -9,7 +9,9 @@ standard deviations are sqrt(diag(s^2 N^-1)), with s^2 the mean squared residual
 the matched points (a point-to-line least-squares fit at the solution), inflated for the
 correlation of neighbouring edge pixels (points closer than ``correlation_px`` count as
 one), with the quantisation of the final grid step added in quadrature (a uniform error of
-one step, step / sqrt(12)).
+one step, step / sqrt(12)), and a systematic floor: an edge bias common to the whole photo
+(``systematic_px``) does not average out over points. The std is the precision of the
+match given the photo and the chart; the chart's own positional error is not in it.
 
 A straight shoreline makes one eigenvalue (near) zero: the line slides along itself, and the
 eigenvector names the undetermined combination. The rule flags a direction as weakly
@@ -36,6 +38,9 @@ class ObservabilityParams:
     step_deg: float = 1e-3  # finite-difference step of the Jacobian
     min_points: int = 20
     correlation_px: float = 10.0  # residuals of chart points closer than this are not independent
+    # a bias common to all edges (blur, JPEG, rendering) does not average out over points:
+    # calibrated on simulated scenes with truth (see README, "std calibration")
+    systematic_px: float = 0.04
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,7 +136,12 @@ def from_jacobian(jac: np.ndarray, res: np.ndarray, spacing_px: float,
         inv_ev = np.where(ev > ev[-1] * 1e-12, 1.0 / ev, np.inf)
     inflation = max(1.0, params.correlation_px / max(spacing_px, 1e-6))
     cov_diag = (evec**2) @ inv_ev * sigma**2 * inflation
-    std = np.sqrt(cov_diag + grid_step_deg**2 / 12.0)
+    # the systematic floor: a common edge bias of systematic_px moves each angle by about that
+    # over the angle's typical sensitivity (rms px/deg of its Jacobian column)
+    sens = np.sqrt(np.sum(w[:, None] * jac**2, axis=0) / max(np.sum(w), 1e-12))
+    with np.errstate(divide="ignore"):
+        floor = np.where(sens > 0, params.systematic_px / sens, np.inf)
+    std = np.sqrt(cov_diag + floor**2 + grid_step_deg**2 / 12.0)
     weak = ratio < params.min_eigen_ratio
     return Observability(n_points=int(len(jac)), sigma_px=sigma, eigenvalues=ev, eigenvectors=evec,
                          std_deg=std, eigen_ratio=ratio, weak=bool(weak), weakest_words=describe(evec[:, 0]))

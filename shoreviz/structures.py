@@ -103,7 +103,6 @@ class StructureWidth:
     side_uncertainty_m: float  # position uncertainty of each modelled side
     support: float | None = None  # photo estimate: fraction of side samples with an edge
     in_view: float | None = None  # fraction of the centre line inside the photo (last estimate)
-    tolerance_px: float | None = None  # photo estimate: the scoring tolerance it was made with
 
     def as_dict(self) -> dict:
         return {"feature": self.index, "catslc": self.catslc, "name": self.name, "width_m": self.width_m,
@@ -233,13 +232,14 @@ class WidthParams:
     max_samples: int = 80  # centre samples used per structure
     min_tolerance_px: float = 3.0  # the finest scoring tolerance (edges of real structures are not lines)
     steps_per_tolerance: float = 4.0  # width-grid step = tolerance / this (half-width, px)
-    window_tolerances: float = 2.0  # later estimates search +- this many previous tolerances
+    coarse_tolerance_px: float = 16.0  # the scan over all widths runs at least at this tolerance
+    near_best: float = 0.05  # ... and takes the narrowest minimum within this x tol^2 of the best
 
     def __post_init__(self):
         if not 0.0 < self.min_support <= 1.0:
             raise ValueError("min_support must be in (0, 1]")
-        if self.min_tolerance_px <= 0 or self.steps_per_tolerance <= 0:
-            raise ValueError("width tolerance and steps must be positive")
+        if self.min_tolerance_px <= 0 or self.steps_per_tolerance <= 0 or self.coarse_tolerance_px <= 0:
+            raise ValueError("width tolerances and steps must be positive")
 
 
 @dataclass(frozen=True)
@@ -251,71 +251,101 @@ class WidthEstimate:
 
 
 def estimate_width(structure: LineStructure, angles_deg, camera: Camera, distance_px: np.ndarray,
-                   gsd_m: float, tolerance_px: float, params: WidthParams = WidthParams(),
-                   range_m: tuple[float, float] | None = None) -> WidthEstimate | None:
+                   gsd_m: float, tolerance_px: float, params: WidthParams = WidthParams()) -> WidthEstimate | None:
     """The width whose two sides best match the photo's edges at ``angles_deg``.
 
-    Scores half-widths h on a grid within ``range_m`` (default: the CATSLC bounds) by the
-    mean truncated quadratic ``min(d, tol)^2`` of the distance-field values at both sides
-    c +- h n of the centre samples in view. None when too little of the structure is in
-    view; the returned ``support`` is the fraction of side samples with an edge within the
-    tolerance at the best width, on the weaker side (the caller decides whether to accept).
+    Half-widths h are scored by the mean truncated quadratic ``min(d, tol)^2`` of the
+    distance-field values at both sides c +- h n of the centre samples in view: first over
+    the CATSLC bounds at a tolerance of at least ``coarse_tolerance_px``, taking the
+    narrowest minimum that scores within ``near_best`` x tol^2 of the best (wider
+    matches come from neighbours or boats on both sides: a row of piers spaced S apart
+    also fits at S - w/2), then around it at ``tolerance_px``. None when too little of
+    the structure is in view; ``support`` is the fraction of side samples with an edge
+    within the tolerance at the answer, on the weaker side (the caller decides).
     """
-    return estimate_widths([structure], [range_m], angles_deg, camera, distance_px, gsd_m, tolerance_px,
-                           params)[0]
+    return estimate_widths([structure], angles_deg, camera, distance_px, gsd_m, tolerance_px, params)[0]
 
 
-def estimate_widths(structures, ranges_m, angles_deg, camera: Camera, distance_px: np.ndarray, gsd_m: float,
-                    tolerance_px: float, params: WidthParams = WidthParams()) -> list[WidthEstimate | None]:
-    """:func:`estimate_width` of several structures, with one projection for all of them."""
+def _scan(structures, samples, grids, angles_deg, camera, distance_px, tol, min_samples):
+    """Score each structure's half-width grid: [(score (H,), support (H,), n (H,))] or None."""
     from .search import project_angles
 
-    if not len(structures):
-        return []
-    step_m = max(tolerance_px / params.steps_per_tolerance, 0.25) * gsd_m
-    # the centre samples first: only the parts in view are worth a width grid
-    centres = [st.centre_enu for st in structures]
-    u, v = project_angles(np.vstack(centres), *angles_deg, camera)
-    seen = np.isfinite(lookup_distance(distance_px, u, v))
-    blocks, pts, at = [], [], 0
-    for st, rng, c in zip(structures, ranges_m, centres):
-        m = seen[at:at + len(c)]
-        at += len(c)
-        idx = np.flatnonzero(m)[::max(1, int(np.ceil(m.sum() / params.max_samples)))]
-        lo, hi = st.bounds_m if rng is None else (max(rng[0], st.bounds_m[0]), min(rng[1], st.bounds_m[1]))
-        half = np.arange(lo / 2.0, hi / 2.0 + step_m / 2, step_m)
-        if m.sum() < params.min_samples or not len(half):
-            blocks.append((None, 0, 0.0))
-            continue
+    pts = []
+    for st, idx, half in zip(structures, samples, grids):
         off = np.concatenate([half, -half])  # (2H,) signed offsets: left side, then right side
         n3 = np.column_stack([st.normal_en[idx], np.zeros(len(idx))])
-        pts.append((c[idx][None, :, :] + off[:, None, None] * n3[None]).reshape(-1, 3))
-        blocks.append((half, len(idx), float(m.mean())))
-    if pts:
-        u, v = project_angles(np.vstack(pts), *angles_deg, camera)
-        d_all = lookup_distance(distance_px, u, v)
-    tol = float(tolerance_px)
+        pts.append((st.centre_enu[idx][None, :, :] + off[:, None, None] * n3[None]).reshape(-1, 3))
+    u, v = project_angles(np.vstack(pts), *angles_deg, camera)
+    d_all = lookup_distance(distance_px, u, v)
     out, at = [], 0
-    for half, n, in_view in blocks:
-        if half is None:
-            out.append(None)
-            continue
-        h = len(half)
+    for idx, half in zip(samples, grids):
+        h, n = len(half), len(idx)
         d = d_all[at:at + 2 * h * n].reshape(2 * h, n).astype(np.float64)
         at += 2 * h * n
         valid = np.isfinite(d)
         cost = np.where(valid, np.minimum(np.nan_to_num(d, nan=tol), tol) ** 2, 0.0)
         hit = valid & (np.nan_to_num(d, nan=np.inf) < tol)
         n_left, n_right = valid[:h].sum(axis=1), valid[h:].sum(axis=1)
-        ok = (n_left >= params.min_samples) & (n_right >= params.min_samples)
+        ok = (n_left >= min_samples) & (n_right >= min_samples)
         if not ok.any():
             out.append(None)
             continue
-        score = np.where(ok, (cost[:h].sum(axis=1) + cost[h:].sum(axis=1)) / np.maximum(n_left + n_right, 1), np.inf)
-        j = int(np.argmin(score))
-        # both sides must carry the match: the support is the weaker side's
-        support = float(min(hit[j].sum() / n_left[j], hit[h + j].sum() / n_right[j]))
-        out.append(WidthEstimate(float(2.0 * half[j]), support, in_view, int(min(n_left[j], n_right[j]))))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            score = np.where(ok, (cost[:h].sum(axis=1) + cost[h:].sum(axis=1)) / (n_left + n_right), np.inf)
+            # both sides must carry the match: the support is the weaker side's
+            support = np.where(ok, np.minimum(hit[:h].sum(axis=1) / n_left, hit[h:].sum(axis=1) / n_right), 0.0)
+        out.append((score, support, np.minimum(n_left, n_right)))
+    return out
+
+
+def estimate_widths(structures, angles_deg, camera: Camera, distance_px: np.ndarray, gsd_m: float,
+                    tolerance_px: float, params: WidthParams = WidthParams()) -> list[WidthEstimate | None]:
+    """:func:`estimate_width` of several structures, with one projection per stage for all."""
+    from .search import project_angles
+
+    out: list[WidthEstimate | None] = [None] * len(structures)
+    if not len(structures):
+        return out
+    # the centre samples first: only the parts in view are worth a width grid
+    u, v = project_angles(np.vstack([st.centre_enu for st in structures]), *angles_deg, camera)
+    seen = np.isfinite(lookup_distance(distance_px, u, v))
+    todo, samples, views, at = [], [], [], 0
+    for k, st in enumerate(structures):
+        m = seen[at:at + len(st.centre_enu)]
+        at += len(st.centre_enu)
+        if m.sum() >= params.min_samples:
+            todo.append(k)
+            samples.append(np.flatnonzero(m)[::max(1, int(np.ceil(m.sum() / params.max_samples)))])
+            views.append(float(m.mean()))
+    if not todo:
+        return out
+    sts = [structures[k] for k in todo]
+    tol = float(tolerance_px)
+    tol_c = max(tol, params.coarse_tolerance_px)
+    step_c = tol_c / params.steps_per_tolerance * gsd_m
+    grids = [np.arange(st.bounds_m[0] / 2.0, st.bounds_m[1] / 2.0 + step_c / 2, step_c) for st in sts]
+    coarse = _scan(sts, samples, grids, angles_deg, camera, distance_px, tol_c, params.min_samples)
+    picks = []
+    for half, res in zip(grids, coarse):
+        if res is None:
+            picks.append(None)
+            continue
+        score = res[0]
+        j = int(np.flatnonzero(score <= np.min(score) + params.near_best * tol_c ** 2)[0])
+        while j + 1 < len(score) and score[j + 1] < score[j]:  # down to that valley's minimum
+            j += 1
+        picks.append(j)
+    if tol < tol_c:  # refine around each pick at the fine tolerance
+        step = tol / params.steps_per_tolerance * gsd_m
+        grids = [half[j] + np.arange(-1.5 * step_c, 1.5 * step_c + step / 2, step) if j is not None else half[:1]
+                 for half, j in zip(grids, picks)]
+        grids = [g[g > 0] if len(g[g > 0]) else g[-1:] for g in grids]
+        fine = _scan(sts, samples, grids, angles_deg, camera, distance_px, tol, params.min_samples)
+        picks = [None if (j is None or res is None) else int(np.argmin(res[0])) for j, res in zip(picks, fine)]
+        coarse = fine
+    for k, half, res, j, view in zip(todo, grids, coarse, picks, views):
+        if j is not None:
+            out[k] = WidthEstimate(float(2.0 * half[j]), float(res[1][j]), view, int(res[2][j]))
     return out
 
 
@@ -348,19 +378,14 @@ class WidthFit:
         if not self.params.estimate or not self.model.structures:
             return False
         tol = max(float(tolerance_px), self.params.min_tolerance_px)
-        todo, ranges = [], []
+        todo = []
         for k, w in enumerate(self.widths):
             if w.source == "chart":
                 continue
             if next_radius_px is not None and 2.0 * w.side_uncertainty_m / self.gsd_m <= next_radius_px:
                 continue  # the next level can use these sides as they are
             todo.append(k)
-            if w.source == "photo":  # only refine near the last estimate
-                half = self.params.window_tolerances * w.tolerance_px * self.gsd_m
-                ranges.append((w.width_m - 2 * half, w.width_m + 2 * half))
-            else:
-                ranges.append(None)
-        estimates = estimate_widths([self.model.structures[k] for k in todo], ranges, angles_deg, self.camera,
+        estimates = estimate_widths([self.model.structures[k] for k in todo], angles_deg, self.camera,
                                     self.distance_px, self.gsd_m, tol, self.params)
         changed = False
         new = list(self.widths)
@@ -370,10 +395,10 @@ class WidthFit:
                 # the half-width grid step is tol / steps_per_tolerance: each side is known to half of it
                 unc_px = tol / (2.0 * self.params.steps_per_tolerance)
                 nw = replace(w, width_m=est.width_m, source="photo", support=est.support, in_view=est.in_view,
-                             tolerance_px=tol, side_uncertainty_m=unc_px * self.gsd_m)
+                             side_uncertainty_m=unc_px * self.gsd_m)
             else:
                 # the two sides do not agree (or too little is in view): the nominal width
-                nw = replace(w, width_m=w.nominal_width_m, source="nominal", tolerance_px=None,
+                nw = replace(w, width_m=w.nominal_width_m, source="nominal",
                              side_uncertainty_m=NOMINAL_SIDE_UNCERTAINTY * w.nominal_width_m,
                              support=None if est is None else est.support,
                              in_view=None if est is None else est.in_view)

@@ -172,7 +172,29 @@ def test_nominal_widths_fail_this_scene(harbour):
 def test_batched_estimates_equal_single_ones(harbour):
     em, model = harbour
     s0, s1 = model.structures
-    ranges = [(3.0, 5.5), None]
-    batch = estimate_widths([s0, s1], ranges, TRUTH, CAM, em.distance_px, GSD, 5.0)
-    single = [estimate_width(s, TRUTH, CAM, em.distance_px, GSD, 5.0, range_m=r) for s, r in zip((s0, s1), ranges)]
-    assert batch == single
+    batch = estimate_widths([s0, s1], TRUTH, CAM, em.distance_px, GSD, 5.0)
+    single = [estimate_width(s, TRUTH, CAM, em.distance_px, GSD, 5.0) for s in (s0, s1)]
+    assert batch == single and all(b is not None for b in batch)
+
+
+def test_row_of_piers_gives_each_its_own_width():
+    """Parallel piers 12 m apart: the middle one's sides at +-(12 - w/2) also meet edges on
+    both sides (its neighbours'); the narrowest good match is its own width."""
+    xs = (-24.0, -12.0, 0.0, 12.0, 24.0)
+    land = shapely.Polygon([(-150, -120), (150, -120), (150, -20), (-150, -20)])
+    img = _render([(land, 170)] + [(_pier(x, -20, x, 40, 3.1), 205) for x in xs], TRUTH)
+    em = _edge_map(img)
+    model = model_structures([_feature(CATSLC=4)], [_enu([(0.0, -20), (0.0, 40)])], [], GSD)
+    est = estimate_width(model.structures[0], TRUTH, CAM, em.distance_px, GSD, 3.0)
+    assert est is not None and est.width_m == pytest.approx(3.1, abs=0.1)
+
+
+def test_a_wrong_earlier_estimate_does_not_stick(harbour):
+    """Every estimate scans all widths: a width once taken from the wrong edges (a coarse
+    level's boats or neighbours) is not kept just because it came first."""
+    em, model = harbour
+    fit = WidthFit(model, CAM, em.distance_px, GSD)
+    fit.widths = tuple(dataclasses.replace(w, width_m=11.0, source="photo", side_uncertainty_m=0.01)
+                       for w in fit.widths)
+    fit.update(TRUTH, 3.0)
+    assert [w.width_m for w in fit.widths] == pytest.approx([4.2, 2.3], abs=0.1)
