@@ -474,6 +474,7 @@ def evaluate(
     tolerance: float = typer.Option(0.1, "--tolerance", help="A photo is corrected correctly when every angle is within this (deg) of the reference."),
     csv_out: Optional[str] = typer.Option(None, "--csv", help="Statistics CSV to write (default RESULTS/evaluation.csv; '-' for stdout)."),
     json_out: Optional[str] = typer.Option(None, "--json", help="Statistics and per-photo differences as JSON to PATH or '-'."),
+    recording: Optional[Path] = typer.Option(None, "--recording", help="Also write the per-photo differences and the statistics as a Rerun recording."),
 ):
     """The paper's Table 3: differences of the source and corrected angles from reference angles."""
     from .evaluate import evaluate as run
@@ -487,6 +488,10 @@ def evaluate(
         atomic_write_bytes(csv_path, ev.stats_csv().encode())
     if json_out:
         _write_json(json_out, ev.as_dict())
+    if recording is not None:
+        from .recording import record_evaluation
+
+        record_evaluation(recording, ev)
     con = err_console if "-" in (csv_path, json_out) else Console()
     t = Table(title=f"differences from the reference angles (deg), {ev.stats[0].n} photos with status "
                     f"{', '.join(ev.statuses)}")

@@ -21,7 +21,12 @@ Layout (entity paths; later tools and tests read these):
   ``shape/*`` its measures (constant series), ``std/*`` the fit's standard deviations;
 * ``corrections/refined/*`` and ``photo/enc/refined`` (last iteration): the answer after
   the continuous refinement;
-* ``log``: warnings and the final result.
+* ``log``: warnings and the final result; ``structures/width_m/<feature>`` (the width each
+  level used) and the ``structures`` table of the final widths and their sources.
+
+:func:`record_evaluation` writes the accuracy analysis of ``shoreviz evaluate``: per photo
+(timeline ``photo``) ``differences/{source,corrected}/{yaw,pitch,roll}_deg``, and the
+statistics table ``evaluation``.
 """
 
 from __future__ import annotations
@@ -327,3 +332,32 @@ def open_viewer(path: str | Path, web: bool = False, web_port: int = 9090, grpc_
 
 def web_url(web_port: int = 9090, grpc_port: int = 9876) -> str:
     return f"http://127.0.0.1:{web_port}?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A{grpc_port}%2Fproxy"
+
+
+def record_evaluation(path: str | Path, evaluation) -> None:
+    """The per-photo differences from the reference angles and the Table 3 statistics, as a
+    recording (written to a temporary file and renamed)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
+    rec = rr.RecordingStream(APP_ID, recording_id=f"evaluation-{uuid.uuid4().hex[:8]}")
+    rec.save(tmp)
+    try:
+        photos = [p for p in evaluation.photos if p["source"] and p["corrected"]]
+        seq = np.arange(len(photos), dtype=np.int64)
+        for kind in ("source", "corrected"):
+            for angle in ("yaw_deg", "pitch_deg", "roll_deg"):
+                rr.send_columns(f"differences/{kind}/{angle}", indexes=[rr.TimeColumn("photo", sequence=seq)],
+                                columns=rr.Scalars.columns(scalars=[p[kind][angle] for p in photos]), recording=rec)
+        for i, p in enumerate(photos):
+            rec.set_time("photo", sequence=i)
+            rec.log("log", rr.TextLog(f"{p['photo']}: status {p['status']}"))
+        rows = ["| angle | kind | n | min abs (deg) | max abs (deg) | mean (deg) | std (deg) |", "|---|---|---|---|---|---|---|"]
+        for st in evaluation.stats:
+            vals = ["-" if v is None else f"{v:.4f}" for v in (st.min_abs_deg, st.max_abs_deg, st.mean_deg, st.std_deg)]
+            rows.append(f"| {st.angle} | {st.kind} | {st.n} | " + " | ".join(vals) + " |")
+        rec.log("evaluation", rr.TextDocument("\n".join(rows), media_type="text/markdown"), static=True)
+        rec.flush()
+    finally:
+        rec.disconnect()
+    os.replace(tmp, path)

@@ -106,3 +106,23 @@ def test_bad_inputs(example, tmp_path):
     p = subprocess.run([sys.executable, "-m", "shoreviz", "evaluate", str(empty), "--reference", str(refs)],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and "Traceback" not in p.stderr and str(empty) in p.stderr
+
+
+def test_recording_of_the_differences(example, tmp_path):
+    import numpy as np
+    from rerun.chunk import RrdReader
+
+    from shoreviz.recording import record_evaluation
+
+    ev = evaluate(*example)
+    path = tmp_path / "rec" / "evaluation.rrd"
+    record_evaluation(path, ev)
+    assert path.is_file() and not list(path.parent.glob(".*.tmp"))
+    store = RrdReader(path).store()
+    photos = [p for p in ev.photos if p["source"] and p["corrected"]]
+    for kind in ("source", "corrected"):
+        chunks = list(store.stream().filter(content=f"/differences/{kind}/yaw_deg", has_timeline="photo").to_chunks())
+        vals = [v[0] for c in chunks for v in c.to_record_batch().column("Scalars:scalars").to_pylist()]
+        assert np.allclose(vals, [p[kind]["yaw_deg"] for p in photos])
+    static = {c.entity_path for c in store.stream().filter(is_static=True).to_chunks()}
+    assert "/evaluation" in static
