@@ -322,7 +322,6 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
         )
         if refit is not None and i < len(levels):
             new = refit(tuple(map(float, best)), radius, params.radius_factor * levels[i] / r_nom_deg)
-            if new is not None:
+            if new is not None:  # structure sides moved by a few px: u_prev still serves the masks
                 pts = np.asarray(new[0], dtype=np.float32)
                 uncertainty_px = new[1]
-                u_prev, v_prev = project_angles(pts, *best, camera)

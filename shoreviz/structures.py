@@ -190,11 +190,12 @@ def model_structures(features, lines_enu: list[np.ndarray], land_borders_enu: li
         is_struct = [False] * len(lines_enu)
     else:
         is_struct = [is_two_sided(f) for f in features]
+    zone = None
     if any(is_struct):
         border_parts = [LineString(ln[:, :2]) for ln, s in zip(lines_enu, is_struct) if not s and len(ln) >= 2]
         border_parts += [b for b in land_borders_enu if not b.is_empty]
-        border = unary_union(border_parts) if border_parts else None
-        zone = border.buffer(ON_BORDER_TOLERANCE_M) if border is not None else None
+        if border_parts:
+            zone = unary_union(border_parts).buffer(ON_BORDER_TOLERANCE_M)
     fixed, structures = [], []
     for i, (ln, s) in enumerate(zip(lines_enu, is_struct)):
         if s and len(ln) >= 2 and zone is not None:
@@ -306,16 +307,19 @@ def estimate_widths(structures, angles_deg, camera: Camera, distance_px: np.ndar
     out: list[WidthEstimate | None] = [None] * len(structures)
     if not len(structures):
         return out
-    # the centre samples first: only the parts in view are worth a width grid
-    u, v = project_angles(np.vstack([st.centre_enu for st in structures]), *angles_deg, camera)
+    # the centre samples first (thinned to a few times max_samples): only the parts in view
+    # are worth a width grid
+    thin = [np.arange(0, len(st.centre_enu), max(1, len(st.centre_enu) // (4 * params.max_samples)))
+            for st in structures]
+    u, v = project_angles(np.vstack([st.centre_enu[i] for st, i in zip(structures, thin)]), *angles_deg, camera)
     seen = np.isfinite(lookup_distance(distance_px, u, v))
     todo, samples, views, at = [], [], [], 0
-    for k, st in enumerate(structures):
-        m = seen[at:at + len(st.centre_enu)]
-        at += len(st.centre_enu)
+    for k, idx in enumerate(thin):
+        m = seen[at:at + len(idx)]
+        at += len(idx)
         if m.sum() >= params.min_samples:
             todo.append(k)
-            samples.append(np.flatnonzero(m)[::max(1, int(np.ceil(m.sum() / params.max_samples)))])
+            samples.append(idx[m][::max(1, int(np.ceil(m.sum() / params.max_samples)))])
             views.append(float(m.mean()))
     if not todo:
         return out
