@@ -119,6 +119,12 @@ def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams(), blurred: n
                      apertureSize=params.sobel_aperture, L2gradient=params.l2_gradient)
 
 
+def read_nearest(field: np.ndarray, u_px: np.ndarray, v_px: np.ndarray) -> np.ndarray:
+    """``field`` (float32 image) at the nearest pixel of each (u, v), any array shape; -1 off
+    the image and at NaN coordinates (``cv2.remap``: one C pass, multi-threaded)."""
+    return cv2.remap(field, u_px, v_px, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+
+
 def distance_field(edges: np.ndarray, valid: np.ndarray | None = None, exact: bool = True) -> np.ndarray:
     """Euclidean distance (px) from each pixel to the nearest edge pixel; OUTSIDE off-image.
 

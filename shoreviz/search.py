@@ -25,7 +25,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from .camera import Camera
-from .edges import EdgeMap
+from .edges import EdgeMap, read_nearest
 from .frames import camera_from_enu_batch
 from .score import OUT_OF_FRAME, lookup_distance, match_stats, out_of_frame_cost
 
@@ -132,23 +132,27 @@ def _fov(camera: Camera) -> tuple[float, float, float, float, float]:
     return xmin, xmax, ymin, ymax, float(r_mono) ** 2
 
 
-def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera):
+def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera, cull_box: bool = True):
     """Pixel coordinates (K, N) for K angle triples; NaN behind the camera or outside the
     field of view.
 
-    With a distorted camera, points outside the field of view's bounding box or beyond the
-    radius where the radial polynomial stops being monotonic are dropped (NaN) *before*
-    distortion (the polynomial would fold them back into the image); the others go through
-    the Brown model: the chart is projected into the original photo (the paper's
-    conclusion 5) instead of undistorting the image.
+    With a distorted camera, points beyond the radius where the radial polynomial stops
+    being monotonic (and, with ``cull_box``, outside the field of view's bounding box) are
+    dropped (NaN) *before* distortion (the polynomial would fold them back into the image);
+    the others go through the Brown model: the chart is projected into the original photo
+    (the paper's conclusion 5) instead of undistorting the image. Without ``cull_box``,
+    points outside the box but within the monotonic radius land outside the photo (the
+    scorer's case: it only needs to know they are off the photo).
     """
     r = camera_from_enu_batch(angles_rad[:, 0], angles_rad[:, 1], angles_rad[:, 2]).astype(np.float32)
     k = len(r)
     c = (r.reshape(3 * k, 3) @ points32.T).reshape(k, 3, -1)  # one GEMM for all candidates
     c3 = c[:, 2]
     u0, v0 = camera.principal_point_px
+    nan = np.float32(np.nan)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        inv = np.where(c3 > 1e-6, 1.0 / c3, np.nan).astype(np.float32)
+        inv = np.reciprocal(c3)
+        np.copyto(inv, nan, where=c3 <= 1e-6)
         x = c[:, 0] * inv
         y = c[:, 1] * inv
         np.negative(y, out=y)
@@ -156,24 +160,34 @@ def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera):
             xmin, xmax, ymin, ymax, r2_mono = _fov(camera)
             k1, k2, k3 = np.float32(camera.k1), np.float32(camera.k2), np.float32(camera.k3)
             p1, p2 = np.float32(camera.p1), np.float32(camera.p2)
-            r2 = x * x
-            r2 += y * y
-            out = (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax) | (r2 > r2_mono)
-            np.copyto(x, np.float32(np.nan), where=out)
+            x2 = x * x
+            y2 = y * y
+            r2 = x2 + y2
+            out = r2 > r2_mono
+            if cull_box:
+                out |= (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)
+            np.copyto(x, nan, where=out)
             radial = r2 * k3
             radial += k2
             radial *= r2
             radial += k1
             radial *= r2
             radial += 1
-            xy2 = x * y
-            xy2 *= 2
+            xy = x * y
+            # xd = x radial + 2 p1 x y + p2 (r2 + 2 x^2); yd = y radial + p1 (r2 + 2 y^2) + 2 p2 x y
             xd = x * radial
-            xd += p1 * xy2
-            xd += p2 * (r2 + 2 * x * x)
+            x2 *= 2
+            x2 += r2
+            x2 *= p2
+            xd += x2
             yd = y * radial
-            yd += p1 * (r2 + 2 * y * y)
-            yd += p2 * xy2
+            y2 *= 2
+            y2 += r2
+            y2 *= p1
+            yd += y2
+            xd += xy * (2 * p1)
+            xy *= 2 * p2
+            yd += xy
             x, y = xd, yd
         x *= np.float32(camera.fx_px)
         x += np.float32(u0)
@@ -212,26 +226,26 @@ def normal_jacobian(points_enu: np.ndarray, angles_deg, camera: Camera, nx: np.n
 
 def score_angles(points32: np.ndarray, angles_deg: np.ndarray, camera: Camera, distance_px: np.ndarray,
                  radius_px: float, out_cost: float, chunk: int = 0) -> np.ndarray:
-    """S of every angle triple (K, 3) in degrees, in vectorised chunks (same as score.scores)."""
+    """S of every angle triple (K, 3) in degrees, in vectorised chunks (same as score.scores).
+
+    The distance field is read at the nearest pixel of each projected point
+    (:func:`shoreviz.edges.read_nearest`); off-photo points, and pixels without image
+    content, cost the out-of-frame value.
+    """
     k = len(angles_deg)
     n = max(1, len(points32))
     if chunk <= 0:
-        chunk = max(1, int(2_000_000 // n))
+        chunk = max(1, min(16_384, int(2_000_000 // n)))  # remap maps stay below SHRT_MAX rows
     out = np.empty(k)
     rad = np.radians(angles_deg)
-    h, w = distance_px.shape
-    flat = distance_px.ravel()
     l2 = np.float32(radius_px) ** 2
     for s in range(0, k, chunk):
-        u, v = _pixels(points32, rad[s:s + chunk], camera)
-        with np.errstate(invalid="ignore"):
-            ui = (u + 0.5).astype(np.int32)  # NaN -> INT_MIN, rejected below
-            vi = (v + 0.5).astype(np.int32)
-        inside = (ui >= 0) & (ui < w) & (vi >= 0) & (vi < h)
-        idx = np.where(inside, vi * w + ui, 0)
-        d = flat[idx]
-        inside &= d >= 0
-        cost = np.where(inside, np.minimum(d * d, l2), np.float32(out_cost))
+        u, v = _pixels(points32, rad[s:s + chunk], camera, cull_box=False)
+        d = read_nearest(distance_px, u, v)
+        valid = d >= 0
+        d *= d
+        np.minimum(d, l2, out=d)
+        cost = np.where(valid, d, np.float32(out_cost))
         out[s:s + chunk] = cost.sum(axis=-1, dtype=np.float64)
     return out
 

@@ -71,3 +71,24 @@ def test_params_validation():
         SearchParams(sigma_max_deg=0)
     assert SearchParams(method="paper").out_of_frame_mode == "drop"
     assert SearchParams().out_of_frame_mode == "neutral"
+
+
+def test_score_angles_equals_the_plain_sum():
+    """The vectorised scorer (remap gather, chunks) gives sum(min(d, l)^2) per candidate, with the
+    out-of-frame cost for points off the photo or on pixels without image content."""
+    from shoreviz.score import lookup_distance, scores
+    from shoreviz.search import score_angles
+
+    pts, rng = _scene(3)
+    em = _edges(pts, (10.0, 0.5, -0.5), rng)
+    dist = em.distance_px.copy()
+    dist[:, :200] = -1.0  # no image content on the left (as off-photo)
+    cands = np.array([(10.0, 0.5, -0.5)]) + rng.uniform(-8, 8, (37, 3))  # many points leave the photo
+    p32 = pts[::7].astype(np.float32)
+    got = score_angles(p32, cands, CAM, dist, 25.0, 300.0, chunk=5)
+    want = []
+    for c in cands:
+        u, v = project_angles(p32, *c, CAM)
+        want.append(scores(lookup_distance(dist, u, v)[None, :], 25.0, 300.0)[0])
+    assert np.allclose(got, want, rtol=1e-5)
+    assert len(set(np.round(want, 3))) > 30  # the candidates differ (the test is not vacuous)
