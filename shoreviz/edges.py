@@ -119,10 +119,26 @@ def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams(), blurred: n
                      apertureSize=params.sobel_aperture, L2gradient=params.l2_gradient)
 
 
+_REMAP_COLS = 16_384  # cv2.remap maps must stay below SHRT_MAX in each dimension
+
+
 def read_nearest(field: np.ndarray, u_px: np.ndarray, v_px: np.ndarray) -> np.ndarray:
     """``field`` (float32 image) at the nearest pixel of each (u, v), any array shape; -1 off
     the image and at NaN coordinates (``cv2.remap``: one C pass, multi-threaded)."""
-    return cv2.remap(field, u_px, v_px, cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+    shape = np.shape(u_px)
+    u = np.asarray(u_px, dtype=np.float32).reshape(-1)
+    v = np.asarray(v_px, dtype=np.float32).reshape(-1)
+    n = len(u)
+    if n == 0:
+        return np.zeros(shape, np.float32)
+    rows = -(-n // _REMAP_COLS)
+    cols = min(n, _REMAP_COLS)
+    if rows * cols != n:  # pad the last row with off-image points
+        u = np.concatenate([u, np.full(rows * cols - n, np.nan, np.float32)])
+        v = np.concatenate([v, np.full(rows * cols - n, np.nan, np.float32)])
+    d = cv2.remap(field, u.reshape(rows, cols), v.reshape(rows, cols), cv2.INTER_NEAREST,
+                  borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+    return d.reshape(-1)[:n].reshape(shape)
 
 
 def distance_field(edges: np.ndarray, valid: np.ndarray | None = None, exact: bool = True) -> np.ndarray:

@@ -235,7 +235,7 @@ def score_angles(points32: np.ndarray, angles_deg: np.ndarray, camera: Camera, d
     k = len(angles_deg)
     n = max(1, len(points32))
     if chunk <= 0:
-        chunk = max(1, min(16_384, int(2_000_000 // n)))  # remap maps stay below SHRT_MAX rows
+        chunk = max(1, int(2_000_000 // n))
     out = np.empty(k)
     rad = np.radians(angles_deg)
     l2 = np.float32(radius_px) ** 2

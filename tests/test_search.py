@@ -92,3 +92,19 @@ def test_score_angles_equals_the_plain_sum():
         want.append(scores(lookup_distance(dist, u, v)[None, :], 25.0, 300.0)[0])
     assert np.allclose(got, want, rtol=1e-5)
     assert len(set(np.round(want, 3))) > 30  # the candidates differ (the test is not vacuous)
+
+
+def test_read_nearest_any_size():
+    """More points than cv2.remap takes in one row (the paper method scores every chart point)."""
+    from shoreviz.edges import read_nearest
+    from shoreviz.score import lookup_distance
+
+    rng = np.random.default_rng(0)
+    field = rng.uniform(0, 50, (300, 400)).astype(np.float32)
+    u = rng.uniform(-20, 420, (3, 40_001)).astype(np.float32)
+    v = rng.uniform(-20, 320, (3, 40_001)).astype(np.float32)
+    u[0, :5] = np.nan
+    got = read_nearest(field, u, v)
+    want = lookup_distance(field, u, v)
+    assert got.shape == u.shape
+    assert np.array_equal(np.where(np.isnan(want), -1.0, want), got)
