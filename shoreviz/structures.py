@@ -53,7 +53,6 @@ ON_BORDER_TOLERANCE_M = 1.0
 # points only at levels whose radius is at least twice that (see search.py).
 NOMINAL_SIDE_UNCERTAINTY = 0.15
 CHART_SIDE_UNCERTAINTY = 0.05
-SOURCES = ("chart", "photo", "nominal")
 
 
 def _int(v):
