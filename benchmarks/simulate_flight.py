@@ -21,18 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
-from shoreviz.simulate import atomic_write_bytes, pick_views, scene_from_chart, simulate_photo
+from shoreviz.simulate import atomic_write_bytes, pick_views, simulate_flight_photo
 
 ENC = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "enc"
 CHARTS = (ENC / "US5MD1MC" / "US5MD1MC.000", ENC / "US5WA22M" / "US5WA22M.000")
-
-
-def render(args):
-    chart, pose, err, path, seed = args
-    d = 0.003  # the scene around the view (the footprint is ~250 m across)
-    scene = scene_from_chart(chart, (pose.lon_deg - 1.5 * d, pose.lat_deg - d, pose.lon_deg + 1.5 * d,
-                                     pose.lat_deg + d), 0.0, seed=seed)
-    return simulate_photo(path, scene, pose, err, seed=seed).truth.angles()
 
 
 def main():
@@ -49,7 +41,7 @@ def main():
             err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
             work.append((chart, pose, err, a.out / "photos" / f"{chart.stem}_{i:02d}.jpg", a.seed + 100 * k + i))
     with ProcessPoolExecutor(a.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        truths = list(pool.map(render, work))
+        truths = list(pool.map(simulate_flight_photo, work))
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(("photo", "yaw_deg", "pitch_deg", "roll_deg"))

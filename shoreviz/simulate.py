@@ -724,3 +724,14 @@ def structures_in_view(scene: Scene, pose: Pose, camera: Camera = FC6310R, min_i
             whole = bool(inside.all()) and out.get(s.name, (0.0, True))[1]  # every part of the feature
             out[s.name] = (s.width_m, whole)
     return out
+
+
+def simulate_flight_photo(args) -> tuple[float, float, float]:
+    """One photo of a simulated flight, for a process pool: ``args`` is (chart, true pose,
+    INS error (yaw, pitch, roll), path, seed); the scene is the chart around the view (the
+    footprint is ~250 m across). Returns the true angles."""
+    chart, pose, err, path, seed = args
+    d = 0.003
+    scene = scene_from_chart(chart, (pose.lon_deg - 1.5 * d, pose.lat_deg - d, pose.lon_deg + 1.5 * d,
+                                     pose.lat_deg + d), 0.0, seed=seed)
+    return simulate_photo(path, scene, pose, err, seed=seed).truth.angles()

@@ -23,19 +23,11 @@ import pytest
 from shoreviz.batch import COLUMNS, summary_row
 from shoreviz.frames import wrap_deg
 from shoreviz.metadata import insert_xmp
-from shoreviz.simulate import pick_views, scene_from_chart, simulate_photo
+from shoreviz.simulate import pick_views, simulate_flight_photo
 
 from conftest import ENC, MD, WA, need
 
 N_PER_CHART = 6
-
-
-def _render(args):
-    chart, pose, err, path, seed = args
-    d = 0.003  # the scene around the view (the footprint is ~250 m across)
-    scene = scene_from_chart(chart, (pose.lon_deg - 1.5 * d, pose.lat_deg - d, pose.lon_deg + 1.5 * d,
-                                     pose.lat_deg + d), 0.0, seed=seed)
-    return simulate_photo(path, scene, pose, err, seed=seed).truth.angles()
 
 
 def _small_photo(path, lat, lon, alt=100.0):
@@ -62,7 +54,7 @@ def flight(tmp_path_factory):
             err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
             jobs.append((chart, pose, err, photos / f"{chart.stem}_{i:02d}.jpg", seed + i))
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
-        truth = dict(zip((j[3].name for j in jobs), pool.map(_render, jobs)))
+        truth = dict(zip((j[3].name for j in jobs), pool.map(simulate_flight_photo, jobs)))
     _small_photo(bad / "far.jpg", 10.0, 10.0)  # outside every chart
     (bad / "notes.jpg").write_text("not a photo")
     data = (photos / jobs[0][3].name).read_bytes()
