@@ -26,7 +26,6 @@ from .metadata import PhotoMetadata, read_metadata
 from .projection import ShorePoints, ground_sample_distance_m, lines_to_enu
 from .observability import Observability, ObservabilityParams, from_jacobian, observability
 from .refine import RefineParams, Refinement, inliers, refine
-from .score import lookup_distance
 from .search import Iteration, SearchParams, project_angles, search, sigma_levels_deg
 from .shape import ShapeParams, ShapeReport, check_shape
 from .structures import STRUCTURE_MODELS, StructureModel, StructureWidth, WidthFit, WidthParams, model_structures
@@ -463,8 +462,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
             corrected = (float(wrap_deg(refinement.angles_deg[0])),) + tuple(refinement.angles_deg[1:])
         timings["refine"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    d = lookup_distance(edge_map.distance_px, last.line_u_px, last.line_v_px)
-    obs = observability(last.points_enu, points.line_id, pinhole, grid, last.found, d,
+    obs = observability(last.points_enu, points.line_id, pinhole, grid, last.found, last.d_min_px,
                         params.observability, grid_step_deg=last.sigma_deg / 2.0)
     if obs is not None and refinement is not None:
         lsq = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,

@@ -9,7 +9,11 @@ of yaw, pitch and roll (5^3 = 125 combinations); the neighbourhood radius is
 outside the photo dropped. ``method="robust"`` (the default) changes two things that
 measurement on cluttered scenes needed: out-of-frame points get a neutral cost and each
 level keeps the ``keep_best`` best candidates (each expanded at the next level).
-It also thins the chart points at coarse levels, where the radius is tens of pixels.
+It also scores each candidate on at most ``max_points`` chart points, chosen from a fixed
+pool of evenly spaced ones among those in view, and, where it is exact to
+``local_tol_px`` (checked at every level), computes the candidates' pixels from a
+per-point second-order model in the three angles (:func:`local_pixel_model`) instead of
+projecting each candidate through the lens: the same score, a fraction of the work.
 
 :func:`search` is a generator of frozen :class:`Iteration` results; observers (a
 recorder, a progress bar, a test) consume it. Nothing here imports a UI library.
@@ -27,7 +31,7 @@ import numpy as np
 from .camera import Camera
 from .edges import EdgeMap, read_nearest
 from .frames import camera_from_enu_batch
-from .score import OUT_OF_FRAME, lookup_distance, match_stats, out_of_frame_cost
+from .score import OUT_OF_FRAME, MatchStats, lookup_distance, match_stats, out_of_frame_cost
 
 METHODS = ("robust", "paper")
 
@@ -42,6 +46,9 @@ class SearchParams:
     thin_coarse: bool = True  # robust only: thin chart points where the radius is large
     points_per_radius: float = 8.0  # thinning: keep about this many points per radius length
     max_points: int = 700  # thinning: at most about this many points per candidate (refinement uses all)
+    local_model: bool = True  # robust only: score a level's candidates from a per-point local pixel model
+    local_tol_px: float = 0.25  # ... used where it is exact to this (checked at each level), else exact projection
+    pool_points: int = 10_000  # thinning: the points are chosen from about this many evenly spaced ones
     min_certain_fraction: float = 0.3  # see search(): uncertain points at fine levels
     drop_unseen: bool = True  # robust only: leave out points outside the photo for every candidate
     unseen_margin: float = 4.0  # ... judged with this margin, in level steps (sigma / r_nom px)
@@ -56,6 +63,8 @@ class SearchParams:
             raise ValueError("sigma_max_deg must be positive")
         if not self.radius_factor > 0:
             raise ValueError("radius_factor must be positive")
+        if self.max_points < 1 or self.pool_points < self.max_points:
+            raise ValueError("max_points must be >= 1 and pool_points >= max_points")
         if self.keep_best < 1:
             raise ValueError("keep_best must be >= 1")
         if self.out_of_frame is not None and self.out_of_frame not in OUT_OF_FRAME:
@@ -84,7 +93,12 @@ def sigma_levels_deg(sigma_max_deg: float, r_nom_deg: float) -> list[float]:
 
 @dataclass(frozen=True, eq=False)
 class Iteration:
-    """One level of the search: its best candidate and the statistics the paper plots."""
+    """One level of the search: its best candidate and the statistics the paper plots.
+
+    The statistics over every chart point at the best candidate (the projected line,
+    d_min, n_seeking, n_found, S) are computed on first use, by whoever reads them (the
+    recorder, the JSON report, the assessment), not by the search itself.
+    """
 
     index: int  # 1-based, as in the paper's figures
     sigma_deg: float
@@ -92,18 +106,45 @@ class Iteration:
     yaw_deg: float
     pitch_deg: float
     roll_deg: float
-    score: float
-    d_min_mean_px: float
-    d_min_std_px: float
-    n_points: int
-    n_seeking: int
-    n_found: int
     out_cost: float  # cost given to each out-of-frame point at this level
     candidates: np.ndarray = field(repr=False)  # (K, 4): yaw, pitch, roll, score of every candidate
-    line_u_px: np.ndarray = field(repr=False)  # best candidate's projection (N,), NaN off-frame
-    line_v_px: np.ndarray = field(repr=False)
-    found: np.ndarray = field(repr=False)  # (N,) bool: an edge within the radius
-    points_enu: np.ndarray = field(repr=False, default=None)  # (N, 3) the chart points of this level
+    points_enu: np.ndarray = field(repr=False)  # (N, 3) the chart points of this level
+    camera: Camera = field(repr=False)
+    distance_px: np.ndarray = field(repr=False)  # the distance field the level was scored on
+
+    @functools.cached_property
+    def _line(self) -> tuple[np.ndarray, np.ndarray]:
+        return project_angles(self.points_enu, self.yaw_deg, self.pitch_deg, self.roll_deg, self.camera)
+
+    @property
+    def line_u_px(self) -> np.ndarray:
+        """Best candidate's projection (N,), NaN off-frame."""
+        return self._line[0]
+
+    @property
+    def line_v_px(self) -> np.ndarray:
+        return self._line[1]
+
+    @functools.cached_property
+    def d_min_px(self) -> np.ndarray:
+        """(N,) distance to the nearest edge of each projected point, NaN off the photo."""
+        return lookup_distance(self.distance_px, *self._line)
+
+    @functools.cached_property
+    def found(self) -> np.ndarray:
+        """(N,) bool: an edge within the radius."""
+        return self.d_min_px < self.radius_px
+
+    @functools.cached_property
+    def stats(self) -> MatchStats:
+        return match_stats(self.d_min_px, self.radius_px, self.out_cost)
+
+    score = property(lambda self: self.stats.score)
+    d_min_mean_px = property(lambda self: self.stats.d_min_mean_px)
+    d_min_std_px = property(lambda self: self.stats.d_min_std_px)
+    n_points = property(lambda self: self.stats.n_points)
+    n_seeking = property(lambda self: self.stats.n_seeking)
+    n_found = property(lambda self: self.stats.n_found)
 
     def as_dict(self) -> dict:
         return {
@@ -224,6 +265,18 @@ def normal_jacobian(points_enu: np.ndarray, angles_deg, camera: Camera, nx: np.n
     return np.column_stack(cols)
 
 
+def _cost_sums(distance_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: np.float32, out_cost: float) -> np.ndarray:
+    """sum over each row of min(d, l)^2 at the pixels (u, v) (K, N); ``out_cost`` off the photo."""
+    d = read_nearest(distance_px, u, v)  # < 0 off the photo and on pixels without image content
+    n_out = (d < 0).view(np.uint8).sum(axis=-1, dtype=np.int64)
+    np.maximum(d, 0, out=d)  # those enter the sum as 0, then as out_cost each
+    d *= d
+    np.minimum(d, l2, out=d)
+    s = d.sum(axis=-1, dtype=np.float64)
+    s += n_out * float(out_cost)
+    return s
+
+
 def score_angles(points32: np.ndarray, angles_deg: np.ndarray, camera: Camera, distance_px: np.ndarray,
                  radius_px: float, out_cost: float, chunk: int = 0) -> np.ndarray:
     """S of every angle triple (K, 3) in degrees, in vectorised chunks (same as score.scores).
@@ -241,13 +294,101 @@ def score_angles(points32: np.ndarray, angles_deg: np.ndarray, camera: Camera, d
     l2 = np.float32(radius_px) ** 2
     for s in range(0, k, chunk):
         u, v = _pixels(points32, rad[s:s + chunk], camera, cull_box=False)
-        d = read_nearest(distance_px, u, v)
-        valid = d >= 0
-        d *= d
-        np.minimum(d, l2, out=d)
-        cost = np.where(valid, d, np.float32(out_cost))
-        out[s:s + chunk] = cost.sum(axis=-1, dtype=np.float64)
+        out[s:s + chunk] = _cost_sums(distance_px, u, v, l2, out_cost)
     return out
+
+
+_PAIRS = ((0, 1), (0, 2), (1, 2))
+# probe offsets (in steps) of the local pixel model: the centre, +-e_k, +-(e_i + e_j)
+_PROBES = np.vstack([np.zeros(3), np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]]
+                    + [sgn * (np.eye(3)[i] + np.eye(3)[j]) for i, j in _PAIRS for sgn in (1.0, -1.0)])
+_CORNERS = np.array([(a, b, c) for a in (-1.0, 1.0) for b in (-1.0, 1.0) for c in (-1.0, 1.0)])
+
+
+def _design(offsets_deg: np.ndarray) -> np.ndarray:
+    """Rows (1, d_k, d_k^2, d_i d_j) of the local pixel model for angle offsets d (deg)."""
+    o = np.asarray(offsets_deg, dtype=np.float64)
+    cross = [o[:, i] * o[:, j] for i, j in _PAIRS]
+    return np.column_stack([np.ones(len(o)), o, o * o] + cross).astype(np.float32)
+
+
+def _local_models(x: np.ndarray, step_deg: float) -> np.ndarray:
+    """(..., 10, N) coefficients of the second-order Taylor model from pixel coordinates
+    (..., 13, N) at the _PROBES offsets times ``step_deg`` (central differences); NaN for
+    a point that any probe puts behind the camera or beyond the lens model."""
+    h = float(step_deg)
+    x0 = x[..., :1, :]
+    plus, minus = x[..., 1:7:2, :], x[..., 2:7:2, :]
+    grad = (plus - minus) * np.float32(0.5 / h)
+    half_curv = (plus + minus - 2 * x0) * np.float32(0.5 / (h * h))  # (1/2) d2x/dk2
+    i, j = np.array(_PAIRS).T
+    pair = (x[..., 7::2, :] + x[..., 8::2, :] - 2 * x0) * np.float32(1.0 / (h * h))  # (H_ii + H_jj + 2 H_ij)
+    cross = pair * np.float32(0.5) - half_curv[..., i, :] - half_curv[..., j, :]
+    m = np.concatenate([x0, grad, half_curv, cross], axis=-2)
+    bad = ~np.isfinite(x).all(axis=-2, keepdims=True)
+    if bad.any():
+        m = np.where(bad, np.float32(np.nan), m)
+    return m
+
+
+def local_pixel_model(points32: np.ndarray, centre_deg, step_deg: float, camera: Camera):
+    """Per-point second-order model of the pixel position near ``centre_deg``: u = A @ mu,
+    v = A @ mv with A = :func:`_design` of the angle offsets (deg) and mu, mv (10, N), from
+    exact projections at the centre, +-``step_deg`` on each axis and on each pair of axes.
+    A point that any of them puts behind the camera or beyond the lens model is NaN."""
+    c = np.asarray(centre_deg, dtype=np.float64)
+    u, v = _pixels(points32, np.radians(c + step_deg * _PROBES), camera, cull_box=False)
+    m = _local_models(np.stack([u, v]), step_deg)
+    bad = np.isnan(m).any(axis=(0, 1))  # a point is NaN in both coordinates or in neither
+    m[:, :, bad] = np.nan
+    return m[0], m[1]
+
+
+def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, out_cost, params: SearchParams):
+    """S of a level's candidates (each within +-sigma of its parent, ``owner``).
+
+    Exact projection; or (robust, ``local_model``) from each parent's local pixel model
+    (:func:`local_pixel_model`, step sigma), where that model is within ``local_tol_px``
+    of the exact projection at the 8 corners of the +-sigma cube (none of them a probe)
+    for every point in the photo; the other parents' candidates are projected exactly.
+    """
+    if params.method != "robust" or not params.local_model or not len(points32):
+        return score_angles(points32, cand, camera, dist, radius, out_cost)
+    parents = np.asarray(parents, dtype=np.float64)
+    n_par = len(parents)
+    n_probe = len(_PROBES)
+    probe = np.concatenate([parents[:, None, :] + sigma * _PROBES[None], parents[:, None, :] + sigma * _CORNERS[None]],
+                           axis=1)  # (P, 13 + 8, 3)
+    u, v = _pixels(points32, np.radians(probe.reshape(-1, 3)), camera, cull_box=False)
+    x = np.stack([u, v]).reshape(2, n_par, len(probe[0]), -1)
+    models = _local_models(x[:, :, :n_probe], sigma)  # (2, P, 10, N)
+    exact_c = x[:, :, n_probe:]  # (2, P, 8, N) the corners, projected exactly
+    with np.errstate(invalid="ignore"):
+        err2 = ((_design(sigma * _CORNERS) @ models - exact_c) ** 2).sum(axis=0)  # (P, 8, N)
+        inside = ((exact_c[0] >= 0) & (exact_c[0] <= camera.width_px - 1)
+                  & (exact_c[1] >= 0) & (exact_c[1] <= camera.height_px - 1))
+        err2 = np.where(inside, err2, 0.0)  # NaN (a point the model drops) stays where it is in the photo
+        worst = err2.max(axis=(1, 2))
+    good = worst <= params.local_tol_px ** 2  # NaN fails
+    us, vs, rows = [], [], []
+    exact = np.zeros(len(cand), dtype=bool)
+    for j in range(n_par):
+        mine = np.flatnonzero(owner == j)
+        if not len(mine):
+            continue
+        if not good[j]:
+            exact[mine] = True
+            continue
+        a = _design(cand[mine] - parents[j])
+        us.append(a @ models[0, j])  # a point NaN in either coordinate reads as off the photo
+        vs.append(a @ models[1, j])
+        rows.append(mine)
+    s = np.empty(len(cand))
+    if rows:
+        s[np.concatenate(rows)] = _cost_sums(dist, np.vstack(us), np.vstack(vs), np.float32(radius) ** 2, out_cost)
+    if exact.any():
+        s[exact] = score_angles(points32, cand[exact], camera, dist, radius, out_cost)
+    return s
 
 
 _STEPS = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
@@ -280,18 +421,36 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
     parents = init[None, :]
     mode = params.out_of_frame_mode
     w, h = camera.width_px, camera.height_px
-    u_prev, v_prev = project_angles(pts, *init, camera)
+    robust = params.method == "robust"
+    # the robust method scores at most max_points per candidate: it selects them from a pool
+    # of evenly spaced chart points (pool stride s0), and tracks only the pool between levels
+    s0 = max(1, len(pts) // params.pool_points) if robust and params.thin_coarse else 1
+    pool = None if s0 == 1 else np.arange(0, len(pts), s0)
+
+    def in_pool(a):
+        return a if a is None or pool is None else np.asarray(a)[pool]
+
+    pool_pts, pool_unc = in_pool(pts), in_pool(uncertainty_px)
+    masks = robust and params.drop_unseen and len(pts)
+    if masks:
+        u_prev, v_prev = project_angles(pool_pts, *init, camera)
     levels = sigma_levels_deg(params.sigma_max_deg, r_nom_deg)
     for i, sigma in enumerate(levels, start=1):
         radius = params.radius_factor * sigma / r_nom_deg
         out_cost = out_of_frame_cost(mode, dist, radius, neutral=edge_map.neutral if mode == "neutral" else None)
         cand = (parents[:, None, :] + sigma * _OFFSETS[None, :, :]).reshape(-1, 3)
-        if len(parents) > 1:
+        owner = np.repeat(np.arange(len(parents)), len(_OFFSETS))  # the parent each candidate comes from
+        if len(parents) > 1:  # candidates of neighbouring parents coincide on the level's lattice
             lattice = np.rint((cand - init) / (sigma / 2.0)).astype(np.int64)
-            _, first = np.unique(lattice, axis=0, return_index=True)
-            cand = cand[np.sort(first)]
-        keep = np.ones(len(pts), dtype=bool)
-        if params.method == "robust" and params.drop_unseen and len(pts):
+            lattice -= lattice.min(axis=0)
+            span = lattice.max(axis=0) + 1
+            _, first = np.unique((lattice[:, 0] * span[1] + lattice[:, 1]) * span[2] + lattice[:, 2],
+                                 return_index=True)
+            first = np.sort(first)
+            cand, owner = cand[first], owner[first]
+        idx = None  # indices into the pool of the points scored at this level (None: all)
+        if masks:
+            keep = np.ones(len(pool_pts), dtype=bool)
             # points that stay outside the photo for every candidate of this level add the same
             # out-of-frame cost to all of them: leave them out (then thin the rest)
             m = params.unseen_margin * sigma / r_nom_deg
@@ -305,37 +464,35 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
                     reach = (math.sqrt(2.0) * sigma / r_nom_deg
                              + math.radians(sigma) * np.hypot(u_prev - w / 2.0, v_prev - h / 2.0))
                     common = (u_prev > reach) & (u_prev < w - 1 - reach) & (v_prev > reach) & (v_prev < h - 1 - reach)
-                    if common.sum() >= max(params.min_common_points, params.min_common_fraction * near.sum()):
+                    if common.sum() >= max(params.min_common_points / s0, params.min_common_fraction * near.sum()):
                         near = common
             if near.any():
                 keep &= near
-            if uncertainty_px is not None:
-                certain = 2.0 * uncertainty_px <= radius
+            if pool_unc is not None:
+                certain = 2.0 * pool_unc <= radius
                 if certain[keep].mean() >= params.min_certain_fraction:
                     keep &= certain
-        level_pts = pts[keep] if not keep.all() else pts
-        if params.method == "robust" and params.thin_coarse and len(level_pts):
-            stride = max(1, int(radius / params.points_per_radius),
-                         int(math.ceil(len(level_pts) / params.max_points)))
-            level_pts = level_pts[::stride]
-        s = score_angles(level_pts, cand, camera, dist, radius, out_cost)
+            if not keep.all():
+                idx = np.flatnonzero(keep)
+        n_level = len(pool_pts) if idx is None else len(idx)
+        if robust and params.thin_coarse and n_level:
+            stride = max(1, int(radius / params.points_per_radius / s0), int(math.ceil(n_level / params.max_points)))
+            if stride > 1:
+                idx = np.arange(0, n_level, stride) if idx is None else idx[::stride]
+        level_pts = pool_pts if idx is None else pool_pts[idx]
+        s = _score_level(level_pts, parents, cand, owner, sigma, camera, dist, radius, out_cost, params)
         order = np.argsort(s, kind="stable")
         parents = cand[order[: params.n_keep]]
         best = parents[0]
-        u, v = project_angles(pts, *best, camera)
-        u_prev, v_prev = u, v
-        d = lookup_distance(dist, u, v)
-        st = match_stats(d, radius, out_cost)
+        if masks:
+            u_prev, v_prev = project_angles(pool_pts, *best, camera)
         yield Iteration(
             index=i, sigma_deg=sigma, radius_px=radius,
-            yaw_deg=float(best[0]), pitch_deg=float(best[1]), roll_deg=float(best[2]),
-            score=st.score, d_min_mean_px=st.d_min_mean_px, d_min_std_px=st.d_min_std_px,
-            n_points=st.n_points, n_seeking=st.n_seeking, n_found=st.n_found, out_cost=out_cost,
-            candidates=np.column_stack([cand, s]), line_u_px=u, line_v_px=v,
-            found=~np.isnan(d) & (d < radius), points_enu=pts,
+            yaw_deg=float(best[0]), pitch_deg=float(best[1]), roll_deg=float(best[2]), out_cost=out_cost,
+            candidates=np.column_stack([cand, s]), points_enu=pts, camera=camera, distance_px=dist,
         )
         if refit is not None and i < len(levels):
             new = refit(tuple(map(float, best)), radius, params.radius_factor * levels[i] / r_nom_deg)
             if new is not None:  # structure sides moved by a few px: u_prev still serves the masks
                 pts = np.asarray(new[0], dtype=np.float32)
-                uncertainty_px = new[1]
+                pool_pts, pool_unc = in_pool(pts), in_pool(new[1])

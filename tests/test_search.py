@@ -73,10 +73,20 @@ def test_params_validation():
     assert SearchParams().out_of_frame_mode == "neutral"
 
 
+def _plain_nearest(field, u, v):
+    """The field at the nearest pixel by plain indexing; NaN off the image or where field < 0."""
+    h, w = field.shape
+    with np.errstate(invalid="ignore"):
+        ui, vi = np.rint(u), np.rint(v)
+        inside = (ui >= 0) & (ui <= w - 1) & (vi >= 0) & (vi <= h - 1)
+    d = field[np.where(inside, vi, 0).astype(int), np.where(inside, ui, 0).astype(int)]
+    return np.where(inside & (d >= 0), d, np.nan)
+
+
 def test_score_angles_equals_the_plain_sum():
     """The vectorised scorer (remap gather, chunks) gives sum(min(d, l)^2) per candidate, with the
     out-of-frame cost for points off the photo or on pixels without image content."""
-    from shoreviz.score import lookup_distance, scores
+    from shoreviz.score import scores
     from shoreviz.search import score_angles
 
     pts, rng = _scene(3)
@@ -89,7 +99,7 @@ def test_score_angles_equals_the_plain_sum():
     want = []
     for c in cands:
         u, v = project_angles(p32, *c, CAM)
-        want.append(scores(lookup_distance(dist, u, v)[None, :], 25.0, 300.0)[0])
+        want.append(scores(_plain_nearest(dist, u, v)[None, :], 25.0, 300.0)[0])
     assert np.allclose(got, want, rtol=1e-5)
     assert len(set(np.round(want, 3))) > 30  # the candidates differ (the test is not vacuous)
 
@@ -97,7 +107,6 @@ def test_score_angles_equals_the_plain_sum():
 def test_read_nearest_any_size():
     """More points than cv2.remap takes in one row (the paper method scores every chart point)."""
     from shoreviz.edges import read_nearest
-    from shoreviz.score import lookup_distance
 
     rng = np.random.default_rng(0)
     field = rng.uniform(0, 50, (300, 400)).astype(np.float32)
@@ -105,6 +114,78 @@ def test_read_nearest_any_size():
     v = rng.uniform(-20, 320, (3, 40_001)).astype(np.float32)
     u[0, :5] = np.nan
     got = read_nearest(field, u, v)
-    want = lookup_distance(field, u, v)
+    want = _plain_nearest(field, u, v)
     assert got.shape == u.shape
+    assert np.isfinite(want).sum() > 90_000 and np.isnan(want).sum() > 1_000  # both cases occur
     assert np.array_equal(np.where(np.isnan(want), -1.0, want), got)
+
+
+# a distorted camera like the paper's (barrel distortion, decentring), so the model is not trivial
+DIST_CAM = Camera(1500, 1000, 1000.0, 1000.0, k1=-0.12, k2=0.05, k3=-0.01, p1=0.001, p2=-0.0005)
+
+
+def test_local_pixel_model_is_second_order():
+    """The per-point local model reproduces the exact projection to a small fraction of a pixel at
+    fine steps, and its error shrinks like sigma^3 (it omits only third-order terms)."""
+    from shoreviz.search import _CORNERS, _design, _pixels, local_pixel_model
+
+    pts, rng = _scene(5)
+    p32 = pts[::5].astype(np.float32)
+    centre = np.array([30.0, 2.0, -1.5])
+    worst = []
+    for sigma in (4.0, 2.0, 1.0, 0.5, 0.1):
+        mu, mv = local_pixel_model(p32, centre, sigma, DIST_CAM)
+        offs = np.vstack([sigma * _CORNERS, rng.uniform(-sigma, sigma, (40, 3))])
+        ue, ve = _pixels(p32, np.radians(centre + offs), DIST_CAM, cull_box=False)
+        a = _design(offs)
+        inside = (ue >= 0) & (ue < DIST_CAM.width_px) & (ve >= 0) & (ve < DIST_CAM.height_px)
+        assert inside.sum() > 0.5 * inside.size
+        worst.append(float(np.max(np.hypot(a @ mu - ue, a @ mv - ve)[inside])))
+    assert worst[-1] < 0.01, worst
+    assert worst[0] > 0.25, worst  # the coarse step is not within the tolerance: the check has work to do
+    # third order: halving sigma divides the error by about 8 until float32 rounding (~1e-3 px) is reached
+    assert worst[1] < worst[0] / 5 and worst[2] < worst[1] / 5, worst
+
+
+@pytest.mark.parametrize("sigma", [0.05, 0.2, 1.5])
+def test_level_scores_from_the_local_model_match_exact_projection(sigma):
+    """_score_level with the local model gives the exact projection's scores up to the odd point
+    read at a neighbouring pixel, ranks alike, and falls back to exact projection where the model
+    misses its tolerance."""
+    from shoreviz.search import _OFFSETS, _score_level, score_angles
+
+    pts, rng = _scene(6)
+    truth = np.array([20.0, 1.0, -1.0])
+    u, v = project_angles(pts, *truth, DIST_CAM)
+    img = np.zeros((DIST_CAM.height_px, DIST_CAM.width_px), np.uint8)
+    ok = np.isfinite(u) & (u >= 0) & (u <= DIST_CAM.width_px - 1) & (v >= 0) & (v <= DIST_CAM.height_px - 1)
+    img[np.rint(v[ok]).astype(int), np.rint(u[ok]).astype(int)] = 255
+    dist = distance_field(img)
+    parents = truth + sigma * rng.uniform(-1, 1, (3, 3))
+    cand = (parents[:, None, :] + sigma * _OFFSETS[None]).reshape(-1, 3)
+    owner = np.repeat(np.arange(3), len(_OFFSETS))
+    p32 = pts[::9].astype(np.float32)
+    radius = 0.75 * sigma / DIST_CAM.r_nom_deg
+    want = score_angles(p32, cand, DIST_CAM, dist, radius, 50.0)
+    assert np.ptp(want) > 0.1 * want.min()  # the candidates differ
+    got = _score_level(p32, parents, cand, owner, sigma, DIST_CAM, dist, radius, 50.0, SearchParams())
+    assert not np.array_equal(got, want)  # the model was used
+    # a point read at a neighbouring pixel changes its capped cost by at most l^2: at most 1% of them do
+    flips = 0.01 * len(p32) * radius ** 2
+    assert np.max(np.abs(got - want)) <= flips
+    assert want[np.argmin(got)] - want.min() <= flips < 0.1 * np.ptp(want)
+    strict = _score_level(p32, parents, cand, owner, sigma, DIST_CAM, dist, radius, 50.0,
+                          SearchParams(local_tol_px=1e-6))
+    assert np.array_equal(strict, want)  # no model meets 1e-6 px: every candidate projected exactly
+    off = _score_level(p32, parents, cand, owner, sigma, DIST_CAM, dist, radius, 50.0, SearchParams(local_model=False))
+    assert np.array_equal(off, want)
+
+
+def test_search_with_and_without_local_model_agree():
+    pts, rng = _scene(7)
+    truth = np.array([200.0, -1.0, 2.0])
+    em = _edges(pts, truth, clutter_rng=rng)
+    runs = [list(search(pts, CAM, em, (201.2, -0.4, 1.3), SearchParams(local_model=lm)))[-1] for lm in (True, False)]
+    a, b = ((r.yaw_deg, r.pitch_deg, r.roll_deg) for r in runs)
+    assert np.allclose(a, b, atol=1e-9)
+    assert np.all(np.abs(np.array(a) - truth) < CAM.r_nom_deg)
