@@ -126,8 +126,12 @@ def read_nearest(field: np.ndarray, u_px: np.ndarray, v_px: np.ndarray) -> np.nd
     """``field`` (float32 image) at the nearest pixel of each (u, v), any array shape; -1 off
     the image and at NaN coordinates (``cv2.remap``: one C pass, multi-threaded)."""
     shape = np.shape(u_px)
-    u = np.asarray(u_px, dtype=np.float32).reshape(-1)
-    v = np.asarray(v_px, dtype=np.float32).reshape(-1)
+    u = np.asarray(u_px, dtype=np.float32)
+    v = np.asarray(v_px, dtype=np.float32)
+    if u.ndim == 2 and 0 < shape[0] < _REMAP_COLS and 0 < shape[1] < _REMAP_COLS:  # a map as it is
+        return cv2.remap(field, np.ascontiguousarray(u), np.ascontiguousarray(v), cv2.INTER_NEAREST,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+    u, v = u.reshape(-1), v.reshape(-1)
     n = len(u)
     if n == 0:
         return np.zeros(shape, np.float32)

@@ -344,35 +344,48 @@ def local_pixel_model(points32: np.ndarray, centre_deg, step_deg: float, camera:
     return m[0], m[1]
 
 
+def _fit_models(points32: np.ndarray, centres: np.ndarray, step_deg: float, camera: Camera, tol_px: float):
+    """Local pixel models about each centre (P, 3) with the given step, (2, P, 10, N), and
+    whether each is within ``tol_px`` of exact projection at the 8 corners of its
+    +-step cube (none of them a probe) for every point those corners put in the photo."""
+    n_probe = len(_PROBES)
+    probe = np.concatenate([centres[:, None, :] + step_deg * _PROBES[None],
+                            centres[:, None, :] + step_deg * _CORNERS[None]], axis=1)  # (P, 13 + 8, 3)
+    u, v = _pixels(points32, np.radians(probe.reshape(-1, 3)), camera, cull_box=False)
+    x = np.stack([u, v]).reshape(2, len(centres), len(probe[0]), -1)
+    models = _local_models(x[:, :, :n_probe], step_deg)
+    exact_c = x[:, :, n_probe:]  # (2, P, 8, N) the corners, projected exactly
+    with np.errstate(invalid="ignore"):
+        err2 = ((_design(step_deg * _CORNERS) @ models - exact_c) ** 2).sum(axis=0)  # (P, 8, N)
+        inside = ((exact_c[0] >= 0) & (exact_c[0] <= camera.width_px - 1)
+                  & (exact_c[1] >= 0) & (exact_c[1] <= camera.height_px - 1))
+        err2 = np.where(inside, err2, 0.0)  # NaN (a point the model drops) stays where it is in the photo
+        good = err2.max(axis=(1, 2)) <= tol_px ** 2  # NaN fails
+    return models, good
+
+
 def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, out_cost, params: SearchParams):
     """S of a level's candidates (each within +-sigma of its parent, ``owner``).
 
-    Exact projection; or (robust, ``local_model``) from each parent's local pixel model
-    (:func:`local_pixel_model`, step sigma), where that model is within ``local_tol_px``
-    of the exact projection at the 8 corners of the +-sigma cube (none of them a probe)
-    for every point in the photo; the other parents' candidates are projected exactly.
+    Exact projection; or (robust, ``local_model``) from local pixel models
+    (:func:`local_pixel_model`) checked by :func:`_fit_models` at ``local_tol_px``: one
+    model about the best parent spanning every candidate when it holds, else one per
+    parent (step sigma), else exact projection for that parent's candidates.
     """
     if params.method != "robust" or not params.local_model or not len(points32):
         return score_angles(points32, cand, camera, dist, radius, out_cost)
     parents = np.asarray(parents, dtype=np.float64)
-    n_par = len(parents)
-    n_probe = len(_PROBES)
-    probe = np.concatenate([parents[:, None, :] + sigma * _PROBES[None], parents[:, None, :] + sigma * _CORNERS[None]],
-                           axis=1)  # (P, 13 + 8, 3)
-    u, v = _pixels(points32, np.radians(probe.reshape(-1, 3)), camera, cull_box=False)
-    x = np.stack([u, v]).reshape(2, n_par, len(probe[0]), -1)
-    models = _local_models(x[:, :, :n_probe], sigma)  # (2, P, 10, N)
-    exact_c = x[:, :, n_probe:]  # (2, P, 8, N) the corners, projected exactly
-    with np.errstate(invalid="ignore"):
-        err2 = ((_design(sigma * _CORNERS) @ models - exact_c) ** 2).sum(axis=0)  # (P, 8, N)
-        inside = ((exact_c[0] >= 0) & (exact_c[0] <= camera.width_px - 1)
-                  & (exact_c[1] >= 0) & (exact_c[1] <= camera.height_px - 1))
-        err2 = np.where(inside, err2, 0.0)  # NaN (a point the model drops) stays where it is in the photo
-        worst = err2.max(axis=(1, 2))
-    good = worst <= params.local_tol_px ** 2  # NaN fails
+    l2 = np.float32(radius) ** 2
+    reach = float(np.abs(cand - parents[0]).max())
+    if len(parents) > 1 and reach > sigma:
+        models, good = _fit_models(points32, parents[:1], reach, camera, params.local_tol_px)
+        if good[0]:
+            a = _design(cand - parents[0])
+            return _cost_sums(dist, a @ models[0, 0], a @ models[1, 0], l2, out_cost)
+    models, good = _fit_models(points32, parents, sigma, camera, params.local_tol_px)
     us, vs, rows = [], [], []
     exact = np.zeros(len(cand), dtype=bool)
-    for j in range(n_par):
+    for j in range(len(parents)):
         mine = np.flatnonzero(owner == j)
         if not len(mine):
             continue
@@ -385,7 +398,7 @@ def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, ou
         rows.append(mine)
     s = np.empty(len(cand))
     if rows:
-        s[np.concatenate(rows)] = _cost_sums(dist, np.vstack(us), np.vstack(vs), np.float32(radius) ** 2, out_cost)
+        s[np.concatenate(rows)] = _cost_sums(dist, np.vstack(us), np.vstack(vs), l2, out_cost)
     if exact.any():
         s[exact] = score_angles(points32, cand[exact], camera, dist, radius, out_cost)
     return s
@@ -432,8 +445,12 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
 
     pool_pts, pool_unc = in_pool(pts), in_pool(uncertainty_px)
     masks = robust and params.drop_unseen and len(pts)
+    def pool_pixels(angles_deg):  # (off-photo points need not be NaN for the masks)
+        u, v = _pixels(pool_pts, np.radians(np.asarray(angles_deg, dtype=float)[None]), camera, cull_box=False)
+        return u[0], v[0]
+
     if masks:
-        u_prev, v_prev = project_angles(pool_pts, *init, camera)
+        u_prev, v_prev = pool_pixels(init)
     levels = sigma_levels_deg(params.sigma_max_deg, r_nom_deg)
     for i, sigma in enumerate(levels, start=1):
         radius = params.radius_factor * sigma / r_nom_deg
@@ -485,7 +502,7 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
         parents = cand[order[: params.n_keep]]
         best = parents[0]
         if masks:
-            u_prev, v_prev = project_angles(pool_pts, *best, camera)
+            u_prev, v_prev = pool_pixels(best)
         yield Iteration(
             index=i, sigma_deg=sigma, radius_px=radius,
             yaw_deg=float(best[0]), pitch_deg=float(best[1]), roll_deg=float(best[2]), out_cost=out_cost,

@@ -118,6 +118,8 @@ def test_read_nearest_any_size():
     assert got.shape == u.shape
     assert np.isfinite(want).sum() > 90_000 and np.isnan(want).sum() > 1_000  # both cases occur
     assert np.array_equal(np.where(np.isnan(want), -1.0, want), got)
+    small_u, small_v = u[:, :700].reshape(3, 700), v[:, :700]  # a (K, N) map passed to remap as it is
+    assert np.array_equal(read_nearest(field, small_u, small_v), got[:, :700])
 
 
 # a distorted camera like the paper's (barrel distortion, decentring), so the model is not trivial
