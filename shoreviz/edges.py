@@ -122,15 +122,16 @@ def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams(), blurred: n
 _REMAP_COLS = 16_384  # cv2.remap maps must stay below SHRT_MAX in each dimension
 
 
-def read_nearest(field: np.ndarray, u_px: np.ndarray, v_px: np.ndarray) -> np.ndarray:
-    """``field`` (float32 image) at the nearest pixel of each (u, v), any array shape; -1 off
-    the image and at NaN coordinates (``cv2.remap``: one C pass, multi-threaded)."""
+def read_nearest(field: np.ndarray, u_px: np.ndarray, v_px: np.ndarray, off_image: float = -1.0) -> np.ndarray:
+    """``field`` (float32 image) at the nearest pixel of each (u, v), any array shape;
+    ``off_image`` off the image and at NaN coordinates (``cv2.remap``: one C pass,
+    multi-threaded)."""
     shape = np.shape(u_px)
     u = np.asarray(u_px, dtype=np.float32)
     v = np.asarray(v_px, dtype=np.float32)
     if u.ndim == 2 and 0 < shape[0] < _REMAP_COLS and 0 < shape[1] < _REMAP_COLS:  # a map as it is
         return cv2.remap(field, np.ascontiguousarray(u), np.ascontiguousarray(v), cv2.INTER_NEAREST,
-                         borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=float(off_image))
     u, v = u.reshape(-1), v.reshape(-1)
     n = len(u)
     if n == 0:
@@ -141,7 +142,7 @@ def read_nearest(field: np.ndarray, u_px: np.ndarray, v_px: np.ndarray) -> np.nd
         u = np.concatenate([u, np.full(rows * cols - n, np.nan, np.float32)])
         v = np.concatenate([v, np.full(rows * cols - n, np.nan, np.float32)])
     d = cv2.remap(field, u.reshape(rows, cols), v.reshape(rows, cols), cv2.INTER_NEAREST,
-                  borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+                  borderMode=cv2.BORDER_CONSTANT, borderValue=float(off_image))
     return d.reshape(-1)[:n].reshape(shape)
 
 

@@ -185,9 +185,10 @@ def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera, cull_b
     points outside the box but within the monotonic radius land outside the photo (the
     scorer's case: it only needs to know they are off the photo).
     """
-    r = camera_from_enu_batch(angles_rad[:, 0], angles_rad[:, 1], angles_rad[:, 2]).astype(np.float32)
+    r = camera_from_enu_batch(angles_rad[:, 0], angles_rad[:, 1], angles_rad[:, 2])
+    r[:, 1] *= -1.0  # image y points down: negate the camera's y row once, not every point
     k = len(r)
-    c = (r.reshape(3 * k, 3) @ points32.T).reshape(k, 3, -1)  # one GEMM for all candidates
+    c = (r.astype(np.float32).reshape(3 * k, 3) @ points32.T).reshape(k, 3, -1)  # one GEMM for all candidates
     c3 = c[:, 2]
     u0, v0 = camera.principal_point_px
     nan = np.float32(np.nan)
@@ -196,40 +197,31 @@ def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera, cull_b
         np.copyto(inv, nan, where=c3 <= 1e-6)
         x = c[:, 0] * inv
         y = c[:, 1] * inv
-        np.negative(y, out=y)
         if camera.has_distortion and not camera.image_is_undistorted:
             xmin, xmax, ymin, ymax, r2_mono = _fov(camera)
             k1, k2, k3 = np.float32(camera.k1), np.float32(camera.k2), np.float32(camera.k3)
             p1, p2 = np.float32(camera.p1), np.float32(camera.p2)
-            x2 = x * x
-            y2 = y * y
-            r2 = x2 + y2
+            r2 = x * x
+            r2 += y * y
             out = r2 > r2_mono
             if cull_box:
                 out |= (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)
             np.copyto(x, nan, where=out)
-            radial = r2 * k3
-            radial += k2
-            radial *= r2
-            radial += k1
-            radial *= r2
-            radial += 1
-            xy = x * y
-            # xd = x radial + 2 p1 x y + p2 (r2 + 2 x^2); yd = y radial + p1 (r2 + 2 y^2) + 2 p2 x y
-            xd = x * radial
-            x2 *= 2
-            x2 += r2
-            x2 *= p2
-            xd += x2
-            yd = y * radial
-            y2 *= 2
-            y2 += r2
-            y2 *= p1
-            yd += y2
-            xd += xy * (2 * p1)
-            xy *= 2 * p2
-            yd += xy
-            x, y = xd, yd
+            # Brown: xd = x radial + 2 p1 x y + p2 (r2 + 2 x^2), yd = y radial + p1 (r2 + 2 y^2) + 2 p2 x y,
+            # that is xd = x t + p2 r2 and yd = y t + p1 r2 with t = radial + 2 p2 x + 2 p1 y
+            t = r2 * k3
+            t += k2
+            t *= r2
+            t += k1
+            t *= r2
+            t += 1
+            t += x * (2 * p2)
+            t += y * (2 * p1)
+            xd = x * t
+            xd += r2 * p2
+            t *= y
+            t += r2 * p1
+            x, y = xd, t
         x *= np.float32(camera.fx_px)
         x += np.float32(u0)
         y *= np.float32(camera.fy_px)
@@ -266,14 +258,21 @@ def normal_jacobian(points_enu: np.ndarray, angles_deg, camera: Camera, nx: np.n
 
 
 def _cost_sums(distance_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: np.float32, out_cost: float) -> np.ndarray:
-    """sum over each row of min(d, l)^2 at the pixels (u, v) (K, N); ``out_cost`` off the photo."""
-    d = read_nearest(distance_px, u, v)  # < 0 off the photo and on pixels without image content
-    n_out = (d < 0).view(np.uint8).sum(axis=-1, dtype=np.int64)
-    np.maximum(d, 0, out=d)  # those enter the sum as 0, then as out_cost each
+    """sum over each row of min(d, l)^2 at the pixels (u, v) (K, N); ``out_cost`` off the photo
+    and on pixels without image content (negative in the field)."""
+    out_cost = float(out_cost)
+    if 0.0 <= out_cost <= float(l2):  # read off-photo points as sqrt(out_cost): min(d, l)^2 is then out_cost
+        d = read_nearest(distance_px, u, v, off_image=math.sqrt(out_cost))
+        n_out = (d < 0).view(np.uint8).sum(axis=-1, dtype=np.int64) if d.min(initial=0.0) < 0 else 0
+    else:
+        d = read_nearest(distance_px, u, v)  # -1 off the photo
+        n_out = (d < 0).view(np.uint8).sum(axis=-1, dtype=np.int64)
+    if np.any(n_out):
+        np.maximum(d, 0, out=d)  # those enter the sum as 0, then as out_cost each
     d *= d
     np.minimum(d, l2, out=d)
     s = d.sum(axis=-1, dtype=np.float64)
-    s += n_out * float(out_cost)
+    s += n_out * out_cost
     return s
 
 
