@@ -333,14 +333,11 @@ def _local_models(x: np.ndarray, step_deg: float) -> np.ndarray:
 def local_pixel_model(points32: np.ndarray, centre_deg, step_deg: float, camera: Camera):
     """Per-point second-order model of the pixel position near ``centre_deg``: u = A @ mu,
     v = A @ mv with A = :func:`_design` of the angle offsets (deg) and mu, mv (10, N), from
-    exact projections at the centre, +-``step_deg`` on each axis and on each pair of axes.
-    A point that any of them puts behind the camera or beyond the lens model is NaN."""
-    c = np.asarray(centre_deg, dtype=np.float64)
-    u, v = _pixels(points32, np.radians(c + step_deg * _PROBES), camera, cull_box=False)
-    m = _local_models(np.stack([u, v]), step_deg)
-    bad = np.isnan(m).any(axis=(0, 1))  # a point is NaN in both coordinates or in neither
-    m[:, :, bad] = np.nan
-    return m[0], m[1]
+    exact projections at the centre, +-``step_deg`` on each axis and on each pair of axes
+    (the search's model, :func:`_fit_models`, without its check). A coordinate that a probe
+    could not give (behind the camera, beyond the lens model) is NaN."""
+    models, _ = _fit_models(points32, np.asarray(centre_deg, dtype=float)[None], step_deg, camera, np.inf)
+    return models[0, 0], models[1, 0]
 
 
 def _fit_models(points32: np.ndarray, centres: np.ndarray, step_deg: float, camera: Camera, tol_px: float):
