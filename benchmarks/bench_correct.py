@@ -31,7 +31,7 @@ from shoreviz.pipeline import CorrectParams, correct
 from shoreviz.recording import Recorder
 from shoreviz.refine import RefineParams
 from shoreviz.search import SearchParams
-from shoreviz.simulate import pick_views, scene_from_chart, simulate_photo
+from shoreviz.synthetic import pick_views, scene_from_chart, simulate_photo
 
 ROOT = Path(__file__).resolve().parents[1]
 ENC = ROOT.parent / "shared" / "data" / "enc"

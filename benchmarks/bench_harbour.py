@@ -27,7 +27,7 @@ import numpy as np
 
 from shoreviz.frames import wrap_deg
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.simulate import RenderParams, pick_views, simulate_chart_views, structures_in_view
+from shoreviz.synthetic import RenderParams, pick_views, simulate_chart_views, structures_in_view
 from shoreviz.structures import WidthParams
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -21,7 +21,7 @@ import numpy as np
 
 from shoreviz.frames import wrap_deg
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.simulate import Pose, pick_views, scene_from_chart, simulate_photo, straight_scene, write_geojson
+from shoreviz.synthetic import Pose, pick_views, scene_from_chart, simulate_photo, straight_scene, write_geojson
 
 ROOT = Path(__file__).resolve().parents[1]
 ENC = ROOT.parent / "shared" / "data" / "enc"

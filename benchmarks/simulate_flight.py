@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shoreviz.simulate import atomic_write_bytes, pick_views, simulate_flight_photo
+from shoreviz.io import atomic_write_bytes
+from shoreviz.synthetic import pick_views, simulate_flight_photo
 
 ENC = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "enc"
 CHARTS = (ENC / "US5MD1MC" / "US5MD1MC.000", ENC / "US5WA22M" / "US5WA22M.000")

@@ -43,7 +43,7 @@ from . import __version__
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
 from .errors import InputError, ShorevizError
 from .pipeline import CorrectParams, Overrides, correct
-from .simulate import atomic_write_bytes
+from .io import atomic_write_bytes
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
 CORRECTED = ("ok", "degenerate")  # a correction was computed (exit code 0 of correct)

@@ -22,8 +22,8 @@ import pytest
 
 from shoreviz.batch import COLUMNS, summary_row
 from shoreviz.frames import wrap_deg
-from shoreviz.metadata import insert_xmp
-from shoreviz.simulate import pick_views, simulate_flight_photo
+from shoreviz.synthetic import insert_xmp
+from shoreviz.synthetic import pick_views, simulate_flight_photo
 
 from conftest import ENC, MD, WA, need
 

@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.metadata import insert_xmp
-from shoreviz.simulate import write_geojson
+from shoreviz.synthetic import insert_xmp
+from shoreviz.synthetic import write_geojson
 
 from conftest import MD, PHOTOS, need
 
@@ -150,7 +150,7 @@ def test_simulate_then_correct(tmp_path):
     assert code == 0, err
     truth = json.loads(photo.with_suffix(".truth.json").read_text())
     assert truth["truth"]["yaw_deg"] == 30.0
-    from shoreviz.simulate import demo_scene
+    from shoreviz.synthetic import demo_scene
 
     chart = tmp_path / "demo.geojson"
     write_geojson(chart, demo_scene()[1])

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.simulate import Pose, simulate_photo, straight_scene, write_geojson
+from shoreviz.synthetic import Pose, simulate_photo, straight_scene, write_geojson
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ import pytest
 from shoreviz.frames import wrap_deg
 from shoreviz.metadata import read_metadata
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.simulate import (DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, pick_views, scene_from_chart,
+from shoreviz.synthetic import (DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, pick_views, scene_from_chart,
                                simulate_photo, write_geojson)
 
 from conftest import MD, WA, need

@@ -11,7 +11,7 @@ import pytest
 from conftest import MD, WA, need
 from shoreviz.frames import wrap_deg
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.simulate import pick_views, simulate_chart_views, structures_in_view
+from shoreviz.synthetic import pick_views, simulate_chart_views, structures_in_view
 from shoreviz.structures import WidthParams
 
 N_PER_CHART = 10

@@ -19,12 +19,12 @@ from shoreviz.errors import MetadataError, PhotoError
 from shoreviz.metadata import (
     DJI_NS,
     PhotoMetadata,
-    insert_xmp,
     jpeg_size,
     parse_dji_xmp,
     read_metadata,
     read_xmp_packet,
 )
+from shoreviz.synthetic import insert_xmp
 
 PHOTOS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "photos"
 

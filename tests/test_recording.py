@@ -6,7 +6,7 @@ from rerun.chunk import RrdReader
 
 from shoreviz.pipeline import CorrectParams, correct
 from shoreviz.recording import Recorder
-from shoreviz.simulate import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
+from shoreviz.synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
 
 STATS = ("d_min_mean_px", "d_min_std_px", "n_seeking", "n_found", "score")
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")

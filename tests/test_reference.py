@@ -10,7 +10,7 @@ import pytest
 
 from shoreviz.errors import InputError
 from shoreviz.frames import LocalFrame, camera_from_enu, wrap_deg
-from shoreviz.metadata import insert_xmp
+from shoreviz.synthetic import insert_xmp
 from shoreviz.reference import read_references, reference_angles, reference_for_photo, update_reference_csv
 
 

@@ -17,7 +17,7 @@ from rich.progress import ProgressColumn
 from rich.table import Table
 from rich.text import Text
 
-from .errors import InputError, ShorevizError
+from ..errors import InputError, ShorevizError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Correct a drone camera's yaw, pitch and roll by matching an ENC shoreline to the photo's edges.")
@@ -44,7 +44,7 @@ def _write_json(path: str, data: dict):
     if path == "-":
         sys.stdout.write(text + "\n")
         return
-    from .simulate import atomic_write_bytes
+    from ..io import atomic_write_bytes
 
     atomic_write_bytes(path, (text + "\n").encode())
 
@@ -63,7 +63,7 @@ def _angle_table(result, console: Console, truth=None):
         row = [name, f"{result.setup.initial_deg[i]:.4f}",
                f"{corr[i]:.4f}" if corr else "-", f"{dlt[i]:+.4f}" if dlt else "-"]
         if truth is not None:
-            from .frames import wrap_deg
+            from ..frames import wrap_deg
 
             row += [f"{float(wrap_deg(truth[i])) if i == 0 else truth[i]:.4f}", f"{float(wrap_deg(corr[i] - truth[i])):+.4f}" if corr else "-"]
         t.add_row(*row)
@@ -144,11 +144,11 @@ def correct(
 
 def _correct_inputs(o: dict):
     """(CorrectParams, Overrides) from the values of ``correct``'s options, by parameter name."""
-    from .edges import EdgeParams
-    from .pipeline import CorrectParams, Overrides
-    from .refine import RefineParams
-    from .search import SearchParams
-    from .structures import WidthParams
+    from ..edges import EdgeParams
+    from ..pipeline import CorrectParams, Overrides
+    from ..refine import RefineParams
+    from ..search import SearchParams
+    from ..structures import WidthParams
 
     try:
         params = CorrectParams(
@@ -172,11 +172,11 @@ def _correct_inputs(o: dict):
 
 def _run_recorded(photo, chart, params, overrides, rec_path, record_all_candidates=False):
     """Run ``correct`` with a Recorder observer when ``rec_path`` is set; no partial file on failure."""
-    from .pipeline import correct as run
+    from ..pipeline import correct as run
 
     if rec_path is None:
         return run(photo, chart, params, overrides)
-    from .recording import Recorder
+    from ..recording import Recorder
 
     recorder = Recorder(rec_path, record_all_candidates=record_all_candidates)
     try:
@@ -193,7 +193,7 @@ def view(
     grpc_port: int = typer.Option(9876, "--grpc-port"),
 ):
     """Open a recording in the Rerun viewer."""
-    from .recording import open_viewer
+    from ..recording import open_viewer
 
     if not path.is_file():
         _fail(f"{path}: no such recording")
@@ -219,7 +219,7 @@ def check_shape_cmd(
     json_out: Optional[str] = typer.Option(None, "--json", help="Write the measures as JSON to PATH or '-'."),
 ):
     """Before any photo exists: is the charted shoreline in view too straight to trust?"""
-    from .pipeline import CorrectParams, Overrides, plan_view, shape_warning
+    from ..pipeline import CorrectParams, Overrides, plan_view, shape_warning
 
     if photo is None:
         pitch = 0.0 if pitch is None else pitch
@@ -271,7 +271,7 @@ def simulate(
     seed: int = typer.Option(0, "--seed"),
 ):
     """Render a synthetic DJI photo of a chart with known true angles."""
-    from .simulate import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, RenderParams, demo_scene, scene_from_chart, simulate_photo
+    from ..synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, RenderParams, demo_scene, scene_from_chart, simulate_photo
 
     try:
         err = tuple(float(x) for x in ins_error.split(","))
@@ -308,8 +308,8 @@ def demo(
     """Generate a harbour chart and a photo of it, correct the photo, print true vs corrected angles."""
     import numpy as np
 
-    from .pipeline import CorrectParams, Overrides
-    from .simulate import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
+    from ..pipeline import CorrectParams, Overrides
+    from ..synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
 
     console = Console()
     tmp = None
@@ -385,7 +385,7 @@ def batch(
     """Correct every photo of a flight against the best chart cell, with progress and resume."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from .batch import BatchOptions, run_batch
+    from ..batch import BatchOptions, run_batch
 
     params, ov = _correct_inputs(options)
     opts = BatchOptions(charts=str(charts), out_dir=str(out), params=params, overrides=ov,
@@ -443,8 +443,8 @@ def reference(
     csv_out: Optional[Path] = typer.Option(None, "--csv", help="Add (or replace) the photo's row in this reference CSV, for evaluate."),
 ):
     """Reference pitch and roll from ground control points (the paper's eq. 21-22)."""
-    from .frames import FRAMES
-    from .reference import parse_point, reference_for_photo, update_reference_csv
+    from ..frames import FRAMES
+    from ..reference import parse_point, reference_for_photo, update_reference_csv
 
     if frame not in FRAMES:
         _fail(f"--frame must be one of {', '.join(FRAMES)}, not {frame!r}")
@@ -477,8 +477,8 @@ def evaluate(
     recording: Optional[Path] = typer.Option(None, "--recording", help="Also write the per-photo differences and the statistics as a Rerun recording."),
 ):
     """The paper's Table 3: differences of the source and corrected angles from reference angles."""
-    from .evaluate import evaluate as run
-    from .simulate import atomic_write_bytes
+    from ..evaluate import evaluate as run
+    from ..io import atomic_write_bytes
 
     ev = run(results, references, tuple(s.strip() for s in statuses.split(",") if s.strip()), tolerance)
     csv_path = csv_out or str(results / "evaluation.csv")
@@ -489,7 +489,7 @@ def evaluate(
     if json_out:
         _write_json(json_out, ev.as_dict())
     if recording is not None:
-        from .recording import record_evaluation
+        from ..recording import record_evaluation
 
         record_evaluation(recording, ev)
     con = err_console if "-" in (csv_path, json_out) else Console()

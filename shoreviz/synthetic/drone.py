@@ -16,8 +16,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -27,10 +25,11 @@ import shapely
 from shapely.geometry import LineString, Polygon, box
 from shapely.ops import unary_union
 
-from .camera import FC6310R, Camera
-from .frames import LocalFrame, camera_from_enu, dji_from_paper
-from .metadata import insert_xmp
-from .structures import is_two_sided
+from ..camera import FC6310R, Camera
+from ..frames import LocalFrame, camera_from_enu, dji_from_paper
+from ..io import atomic_write_bytes
+from ..structures import is_two_sided
+from .xmp import insert_xmp
 
 
 
@@ -409,20 +408,6 @@ def dji_tags(camera: Camera, reported: Pose, shore_height_m: float, dewarp_flag:
     }
 
 
-def atomic_write_bytes(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` via a temporary file in the same folder and a rename."""
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_photo(path, image: np.ndarray, camera: Camera, reported: Pose, shore_height_m: float,
                 dewarp_flag: int = 0, quality: int = 92) -> None:
     ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
@@ -505,7 +490,7 @@ def _structure_kinds(chart_path, bbox=None) -> list:
     """(feature, kind) of the cell's SLCONS in ``bbox``; kind is "polygon", "border" (a quay
     face on the land border), "two-sided" (standing out into the water) or "face" (a sea
     wall or rip rap off the border)."""
-    from .chart import read_land, read_structures
+    from ..chart import read_land, read_structures
 
     land = read_land(chart_path, bbox=bbox)
     border = (unary_union(land) if land else Polygon()).boundary.buffer(1e-5)  # ~1 m
@@ -535,7 +520,7 @@ def scene_from_chart(chart_path, bbox, shore_height_m: float, seed: int = 0) -> 
     width drawn uniformly within :data:`SIM_WIDTH_RANGE_M` for their CATSLC; faces off the
     border (sea walls, rip rap) as thin walls; polygon structures as polygons.
     """
-    from .chart import read_land
+    from ..chart import read_land
 
     rng = np.random.default_rng(seed)
     structs, widths = [], {}
@@ -569,8 +554,8 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
     ``min_structure_m`` (or all of their length) in the footprint; land may then cover
     5-95% of it.
     """
-    from .chart import read_coverage, read_land, read_shoreline
-    from .projection import densify, lines_to_enu, project
+    from ..chart import read_coverage, read_land, read_shoreline
+    from ..projection import densify, lines_to_enu, project
 
     rng = np.random.default_rng(seed)
     sh = read_shoreline(chart_path)
@@ -632,7 +617,7 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
 
 def _view_polygon(camera: Camera, pose: Pose, shore_height_m: float, frame: LocalFrame):
     """The photo's ground footprint as a lon/lat polygon."""
-    from .pipeline import footprint_enu
+    from ..pipeline import footprint_enu
 
     dz = shore_height_m - pose.alt_m
     fp = footprint_enu(camera, pose.angles(), dz)
@@ -706,7 +691,7 @@ def structures_in_view(scene: Scene, pose: Pose, camera: Camera = FC6310R, min_i
     """{LNAM: (true width m, wholly in view)} of the scene's line structures that have at
     least ``min_in_view`` of their outline inside the photo at ``pose`` (a feature of several
     parts is wholly in view when all its parts are)."""
-    from .search import project_angles
+    from ..search import project_angles
 
     frame = LocalFrame(pose.lat_deg, pose.lon_deg, pose.alt_m)
     dz = scene.shore_height_m - pose.alt_m

@@ -1,0 +1,40 @@
+"""Synthetic scenes with ground truth, for tests, benchmarks and the demo.
+
+Nothing in the library's import graph imports this package: only the ``simulate`` and
+``demo`` commands, the tests and the benchmarks do (as OpenSfM keeps ``synthetic_data``
+apart from its pipeline).
+
+- :mod:`.drone`: harbour scenes (from an S-57 cell or the built-in demo harbour), views,
+  and the renderer of 20 MP DJI photos with INS-perturbed angles.
+- :mod:`.xmp`: DJI XMP writing (the library only reads XMP).
+"""
+
+from .drone import (
+    DEMO_GEOID_HEIGHT_M,
+    DEMO_ORIGIN,
+    Pose,
+    RenderParams,
+    Scene,
+    SimulatedPhoto,
+    Structure,
+    demo_scene,
+    pick_views,
+    render,
+    scene_from_chart,
+    simulate_chart_views,
+    simulate_flight_photo,
+    simulate_photo,
+    straight_scene,
+    structures_in_view,
+    two_sided_lines,
+    write_geojson,
+    write_photo,
+)
+from .xmp import insert_xmp
+
+__all__ = [
+    "DEMO_GEOID_HEIGHT_M", "DEMO_ORIGIN", "Pose", "RenderParams", "Scene", "SimulatedPhoto", "Structure",
+    "demo_scene", "insert_xmp", "pick_views", "render", "scene_from_chart", "simulate_chart_views",
+    "simulate_flight_photo", "simulate_photo", "straight_scene", "structures_in_view", "two_sided_lines",
+    "write_geojson", "write_photo",
+]
