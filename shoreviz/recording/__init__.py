@@ -40,8 +40,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from .projection import Projected, polylines_px
-from .search import project_angles
+from ..projection import Projected, polylines_px
+from ..search import project_angles
 
 APP_ID = "shoreviz"
 COLORS = {
