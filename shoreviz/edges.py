@@ -7,6 +7,7 @@ query (the paper's d_min) in O(1).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 from dataclasses import dataclass, field
@@ -56,9 +57,8 @@ class EdgeMap:
         return camera.undistorted() if self.undistorted else camera
 
     @functools.cached_property
-    def neutral(self):
-        from .score import NeutralCost
-
+    def neutral(self) -> NeutralCost:
+        """The neutral out-of-frame cost of this distance field, for any radius."""
         return NeutralCost(self.distance_px)
 
     @property
@@ -68,6 +68,30 @@ class EdgeMap:
     @property
     def shape(self) -> tuple[int, int]:
         return self.edges.shape
+
+
+class NeutralCost:
+    """:func:`neutral_cost` for any radius from one sorted sample of the distance field.
+
+    The sample is a regular grid of about ``samples`` pixels (every ``stride``-th pixel
+    when given): an expectation over the photo needs no more (on two simulated 20 MP
+    photos, 100 000 pixels agreed with all 20 million to 0.06% at radii of 1-140 px).
+    """
+
+    def __init__(self, distance_px: np.ndarray, stride: int | None = None, samples: int = 100_000):
+        if stride is None:
+            stride = max(1, int(np.sqrt(distance_px.size / samples)))
+        d = distance_px[::stride, ::stride]
+        d = np.sort(d[d >= 0].astype(np.float32, copy=False))
+        self._d = d
+        self._cum = np.concatenate([[0.0], np.cumsum(np.square(d, dtype=np.float64))])
+
+    def __call__(self, radius_px: float) -> float:
+        n = len(self._d)
+        if n == 0:
+            return float(radius_px) ** 2
+        k = int(np.searchsorted(self._d, np.float32(radius_px), side="left"))
+        return float((self._cum[k] + (n - k) * float(radius_px) ** 2) / n)
 
 
 def decode_photo(path: str | Path, color: bool = False) -> np.ndarray:
@@ -161,6 +185,33 @@ def distance_field(edges: np.ndarray, valid: np.ndarray | None = None, exact: bo
     return d
 
 
+def edge_map_from_image(image: np.ndarray, params: EdgeParams = EdgeParams(), valid: np.ndarray | None = None,
+                        keep_image: bool = False, undistorted: bool = True) -> EdgeMap:
+    """Edges and distance field of an image already in memory (grey or BGR).
+
+    ``valid``: pixels with image content (False elsewhere: no edges, OUTSIDE in the field);
+    the border of the no-data region is not taken as an edge. ``undistorted`` records
+    whether the pixels are pinhole pixels (see :meth:`EdgeMap.camera_for`).
+    """
+    t = {}
+    t0 = time.perf_counter()
+    blurred = blur(image, params)
+    edges = detect_edges(image, params, blurred=blurred)
+    if valid is not None and not valid.all():
+        # the border of the no-data region is not an edge of the scene
+        inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+        edges[~inner] = 0
+        valid = inner
+    elif valid is None:
+        valid = np.ones(image.shape[:2], dtype=bool)
+    t["edges"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    dist = distance_field(edges, valid, exact=params.exact_distance is not False)
+    t["distance_field"] = time.perf_counter() - t0
+    return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=image if keep_image else None,
+                   blurred=blurred, undistorted=undistorted, timings_s=t)
+
+
 def prepare_photo(path: str | Path, camera: Camera, params: EdgeParams = EdgeParams(),
                   keep_image: bool = False) -> EdgeMap:
     """Decode, undistort, detect edges and build the distance field of one photo."""
@@ -178,18 +229,7 @@ def prepare_photo(path: str | Path, camera: Camera, params: EdgeParams = EdgePar
     else:
         und, valid = img, np.ones(img.shape[:2], dtype=bool)
     t["undistort"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    blurred = blur(und, params)
-    edges = detect_edges(und, params, blurred=blurred)
-    if not valid.all():
-        # the border of the no-data region is not an edge of the scene
-        inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
-        edges[~inner] = 0
-        valid = inner
-    t["edges"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    dist = distance_field(edges, valid, exact=params.exact_distance is not False)
-    t["distance_field"] = time.perf_counter() - t0
-    return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=und if keep_image else None,
-                   blurred=blurred, undistorted=params.undistort is not False or camera.image_is_undistorted
-                   or not camera.has_distortion, timings_s=t)
+    em = edge_map_from_image(und, params, valid, keep_image=keep_image,
+                             undistorted=params.undistort is not False or camera.image_is_undistorted
+                             or not camera.has_distortion)
+    return dataclasses.replace(em, timings_s={**t, **em.timings_s})

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .edges import read_nearest
+from .edges import NeutralCost, read_nearest  # noqa: F401  (NeutralCost: re-exported)
 
 OUT_OF_FRAME = ("neutral", "drop", "max")
 
@@ -34,30 +34,6 @@ def neutral_cost(distance_px: np.ndarray, radius_px: float, stride: int = 4) -> 
     if d.size == 0:
         return float(radius_px) ** 2
     return float(np.mean(np.minimum(d, radius_px, dtype=np.float64) ** 2))
-
-
-class NeutralCost:
-    """:func:`neutral_cost` for any radius from one sorted sample of the distance field.
-
-    The sample is a regular grid of about ``samples`` pixels (every ``stride``-th pixel
-    when given): an expectation over the photo needs no more (on two simulated 20 MP
-    photos, 100 000 pixels agreed with all 20 million to 0.06% at radii of 1-140 px).
-    """
-
-    def __init__(self, distance_px: np.ndarray, stride: int | None = None, samples: int = 100_000):
-        if stride is None:
-            stride = max(1, int(np.sqrt(distance_px.size / samples)))
-        d = distance_px[::stride, ::stride]
-        d = np.sort(d[d >= 0].astype(np.float32, copy=False))
-        self._d = d
-        self._cum = np.concatenate([[0.0], np.cumsum(np.square(d, dtype=np.float64))])
-
-    def __call__(self, radius_px: float) -> float:
-        n = len(self._d)
-        if n == 0:
-            return float(radius_px) ** 2
-        k = int(np.searchsorted(self._d, np.float32(radius_px), side="left"))
-        return float((self._cum[k] + (n - k) * float(radius_px) ** 2) / n)
 
 
 def out_of_frame_cost(mode: str, distance_px: np.ndarray, radius_px: float, neutral=None) -> float:
