@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ShipPose", "observer_from_enu", "SOLVE_CHOICES"]
+__all__ = ["SOLVE_CHOICES", "ShipPose", "observer_from_enu"]
 
 SOLVE_CHOICES = ("heading", "heading,position")
 

@@ -95,7 +95,7 @@ def test_constants():
     # the rim radius of a physical rim agrees with eq. 21 at the rim's direction
     rim = rim_radius_px(A, B, F, 0.028)
     zr = c - A * math.sqrt(1 + (0.028 / B) ** 2)
-    pu, pv = CAM.pixels_from_camera(np.array([0.028, 0.0, zr]), cull=False)
+    pu, _pv = CAM.pixels_from_camera(np.array([0.028, 0.0, zr]), cull=False)
     assert float(pu) - CAM.centre_px[0] == pytest.approx(rim, abs=1e-6)
 
 
@@ -160,7 +160,7 @@ def test_imu_tilt_convention():
     r = observer_from_enu([30.0], pitch_deg=5.0, roll_deg=3.0)[0]
     np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-12)
     assert np.linalg.det(r) == pytest.approx(1.0)
-    star, bow, up = r
+    star, bow, _up = r
     assert bow[2] == pytest.approx(math.sin(math.radians(5.0)))  # pitch > 0: bow up
     assert star[2] < 0  # roll > 0: starboard down
     assert star[2] == pytest.approx(-math.sin(math.radians(3.0)) * math.cos(math.radians(5.0)))
@@ -168,7 +168,7 @@ def test_imu_tilt_convention():
     level = observer_from_enu([30.0])[0]
     h = math.radians(30.0)
     ahead = np.array([[1000 * math.sin(h), 1000 * math.cos(h), 0.0]])
-    u0, v0 = CAM.centre_px
+    _u0, v0 = CAM.centre_px
     _, v_level = CAM.project(ahead, level[None])
     _, v_pitch = CAM.project(ahead, r[None])
     assert v0 - v_pitch[0, 0] > v0 - v_level[0, 0]
