@@ -1,0 +1,595 @@
+"""The ENC as a ship's panoramic mirror camera sees it ("dynamic hyperboloidal mapping",
+seed ``001_b7e01fb8f44be958.txt``, its Fig. 5b), and the plain Mercator view (Fig. 5a).
+
+What the camera can see (NOTES section 7):
+
+* Chart lines (COALNE + SLCONS by default, see :mod:`shoreviz.chart`) are put at the
+  shore height on the WGS84 ellipsoid and expressed in the geodetic ENU frame of the
+  camera (:class:`shoreviz.frames.LocalFrame`): Earth curvature is in (a point d metres
+  away lies d^2 / 2R below the local level). Optional refraction k lifts it by
+  k d^2 / 2R.
+* Points beyond the geometric horizon ``sqrt(2 R h / (1 - k))`` (h = camera height above
+  the water line) are hidden.
+* Along each bearing only what is first over water is visible: a point is hidden when
+  the line of sight from the camera to it (in the horizontal plane, stopped
+  ``occlusion_tolerance_m`` short of it) crosses the border of a land polygon (LNDARE)
+  or of a polygon shore construction. The far shore of a bay is seen, a coast behind a
+  peninsula is not. Line-charted piers do not hide anything (they are low and thin).
+* A mask of the ship's own structure (a PNG, non-zero = ship) hides what lies behind it.
+
+This module is library code: no UI, no rerun; images are numpy arrays (BGR).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pyogrio
+import shapely
+
+from .cameras.mirror import MirrorCamera
+from .chart import S57_OPEN_OPTIONS, chart_bounds, is_s57, read_land, read_shoreline, read_structures
+from .errors import ChartError, InputError, PhotoError
+from .frames import WGS84_A_M, WGS84_E2, LocalFrame
+from .projection import ShorePoints
+from .ship import observer_from_enu
+
+__all__ = [
+    "MARK_PREFIXES", "ChartLine", "ChartScene", "Mark", "Occluders", "Panorama", "PanoramaParams", "ShipState",
+    "chart_scene", "earth_radius_m", "horizon_distance_m", "panorama", "read_mask", "render_mercator",
+    "render_panorama",
+]
+
+MARK_PREFIXES = ("LIGHTS", "BCN", "BOY")
+"""S-57 point layers drawn as navigation marks: LIGHTS and every BCNxxx / BOYxxx class."""
+
+
+@dataclass(frozen=True)
+class ShipState:
+    """Where the camera is: WGS84 position, ellipsoidal height of the mirror's viewpoint,
+    heading (deg, clockwise from true north) and the IMU's pitch (bow up > 0) and roll
+    (starboard down > 0)."""
+
+    lat_deg: float
+    lon_deg: float
+    height_m: float
+    heading_deg: float
+    pitch_deg: float = 0.0
+    roll_deg: float = 0.0
+
+    def __post_init__(self):
+        if not (-90.0 <= self.lat_deg <= 90.0 and -180.0 <= self.lon_deg <= 180.0):
+            raise InputError(f"position out of range (lat {self.lat_deg}, lon {self.lon_deg})")
+        if not all(math.isfinite(x) for x in (self.height_m, self.heading_deg, self.pitch_deg, self.roll_deg)):
+            raise InputError("height, heading, pitch and roll must be finite numbers")
+
+    def rotation(self) -> np.ndarray:
+        """camera_from_local (3, 3): rows starboard, bow, up (see :mod:`shoreviz.ship`)."""
+        return observer_from_enu([self.heading_deg], self.pitch_deg, self.roll_deg)[0]
+
+    def as_dict(self) -> dict:
+        """JSON form."""
+        return {"lat_deg": self.lat_deg, "lon_deg": self.lon_deg, "height_m": self.height_m,
+                "heading_deg": self.heading_deg, "pitch_deg": self.pitch_deg, "roll_deg": self.roll_deg}
+
+
+@dataclass(frozen=True)
+class PanoramaParams:
+    """What to read from the chart and how to decide what is visible."""
+
+    shore_height_m: float | None = None
+    geoid_height_m: float | None = None
+    water_level_m: float = 0.0
+    features: tuple[str, ...] | None = None
+    refraction_k: float = 0.0
+    max_range_m: float | None = None  # None: out to the geometric horizon
+    spacing_px: float = 1.0  # densify chart lines to about this spacing in the image
+    marks: bool = False  # also read navigation marks (LIGHTS, BCNxxx, BOYxxx)
+    frame: str = "geodetic"
+    occlusion_tolerance_m: float = 1.0
+    reach_m: float = 0.0  # read the chart this much further (a position search moves the camera)
+
+    def __post_init__(self):
+        if not (0.0 <= self.refraction_k < 1.0):
+            raise InputError(f"refraction k must be in [0, 1), not {self.refraction_k}")
+        if not self.spacing_px > 0:
+            raise InputError("the point spacing must be positive")
+        if self.max_range_m is not None and not self.max_range_m > 0:
+            raise InputError("--max-range must be positive")
+
+    def resolved_shore_height_m(self) -> float:
+        """Ellipsoidal height of the shoreline (the water line), from exactly one of the two options."""
+        if self.shore_height_m is not None and self.geoid_height_m is not None:
+            raise InputError("give either --shore-height or --geoid-height, not both")
+        if self.shore_height_m is not None:
+            return float(self.shore_height_m)
+        if self.geoid_height_m is not None:
+            return float(self.geoid_height_m) + float(self.water_level_m)
+        raise InputError("the shoreline's ellipsoidal height is required: give --shore-height M, or "
+                         "--geoid-height M [--water-level M]")
+
+
+def earth_radius_m(lat_deg: float) -> float:
+    """Gaussian mean radius of curvature sqrt(M N) of WGS84 at a latitude."""
+    s2 = math.sin(math.radians(lat_deg)) ** 2
+    n = WGS84_A_M / math.sqrt(1.0 - WGS84_E2 * s2)
+    m = WGS84_A_M * (1.0 - WGS84_E2) / (1.0 - WGS84_E2 * s2) ** 1.5
+    return math.sqrt(m * n)
+
+
+def horizon_distance_m(height_above_water_m: float, lat_deg: float, refraction_k: float = 0.0) -> float:
+    """Distance of the geometric (k = 0) or refracted horizon: sqrt(2 R h / (1 - k))."""
+    if height_above_water_m <= 0:
+        return 0.0
+    return math.sqrt(2.0 * earth_radius_m(lat_deg) * height_above_water_m / (1.0 - refraction_k))
+
+
+# --------------------------------------------------------------------------- occlusion
+class Occluders:
+    """Borders of the land polygons in the local horizontal plane, for lines of sight.
+
+    The border segments are indexed by bearing (from the camera at the origin, in bins of
+    ``bin_deg``): a line of sight meets only the segments of its bin, and the meeting point
+    of each is computed exactly. ``hidden(p)`` asks whether the sight line from the camera to
+    each point, stopped ``tol`` short of it, crosses a border; ``first_hit_m`` gives the
+    distance of the first border along bearings (the renderer's "where the land starts").
+    """
+
+    def __init__(self, polygons_xy: list[shapely.Polygon], bin_deg: float = 0.02):
+        self.polygons = [p for p in polygons_xy if p is not None and not p.is_empty and p.area > 0]
+        segs = []
+        for p in self.polygons:
+            for ring in (p.exterior, *p.interiors):
+                c = np.asarray(ring.coords)[:, :2]
+                if len(c) >= 2:
+                    segs.append(np.stack([c[:-1], c[1:]], axis=1))
+        self.segments = np.concatenate(segs) if segs else np.zeros((0, 2, 2))
+        self.union = shapely.union_all(self.polygons) if self.polygons else shapely.Polygon()
+        shapely.prepare(self.union)
+        self._n_bins = int(round(360.0 / bin_deg))
+        self._index(self.segments)
+
+    def _index(self, s: np.ndarray) -> None:
+        nb = self._n_bins
+        w = 2 * np.pi / nb
+        if len(s) == 0:
+            self._offsets = np.zeros(nb + 1, np.int64)
+            self._order = np.zeros(0, np.int64)
+            return
+        b1 = np.arctan2(s[:, 0, 0], s[:, 0, 1])
+        db = np.arctan2(np.sin(np.arctan2(s[:, 1, 0], s[:, 1, 1]) - b1), np.cos(np.arctan2(s[:, 1, 0], s[:, 1, 1]) - b1))
+        lo = np.minimum(b1, b1 + db)
+        hi = np.maximum(b1, b1 + db)
+        first = np.floor(lo / w).astype(np.int64)
+        count = np.floor(hi / w).astype(np.int64) - first + 1
+        seg = np.repeat(np.arange(len(s)), count)
+        bins = (np.repeat(first, count) + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)) % nb
+        order = np.argsort(bins, kind="stable")
+        self._order = seg[order]
+        self._offsets = np.concatenate([[0], np.cumsum(np.bincount(bins, minlength=nb))])
+
+    def _hits(self, bearing: np.ndarray, chunk: int = 2_000_000) -> tuple[np.ndarray, np.ndarray]:
+        """(ray index, distance) of every crossing of the rays (bearings) with a border segment."""
+        nb = self._n_bins
+        b = np.floor(np.mod(bearing, 2 * np.pi) / (2 * np.pi / nb)).astype(np.int64) % nb
+        start, stop = self._offsets[b], self._offsets[b + 1]
+        count = stop - start
+        rays, dists = [], []
+        # process rays in groups whose candidate lists fit in ``chunk`` pairs
+        cum = np.cumsum(count)
+        edges = np.searchsorted(cum, np.arange(chunk, cum[-1] + chunk, chunk)) if len(cum) and cum[-1] else []
+        lo = 0
+        for hi in [*list(edges), len(b)]:
+            hi = min(int(hi) + 1, len(b))
+            if hi <= lo:
+                continue
+            c = count[lo:hi]
+            ray = np.repeat(np.arange(lo, hi), c)
+            k = np.repeat(start[lo:hi], c) + np.arange(c.sum()) - np.repeat(np.cumsum(c) - c, c)
+            s = self.segments[self._order[k]]
+            r = np.stack([np.sin(bearing[ray]), np.cos(bearing[ray])], -1)
+            p, e = s[:, 0], s[:, 1] - s[:, 0]
+            den = r[:, 0] * e[:, 1] - r[:, 1] * e[:, 0]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (p[:, 0] * e[:, 1] - p[:, 1] * e[:, 0]) / den
+                u = (p[:, 0] * r[:, 1] - p[:, 1] * r[:, 0]) / den
+            ok = (np.abs(den) > 1e-12) & (u >= 0.0) & (u <= 1.0) & (t > 0.0)
+            rays.append(ray[ok])
+            dists.append(t[ok])
+            lo = hi
+        if not rays:
+            return np.zeros(0, np.int64), np.zeros(0)
+        return np.concatenate(rays), np.concatenate(dists)
+
+    def contains(self, xy) -> np.ndarray:
+        """True where points (N, 2) lie on land."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if self.union.is_empty:
+            return np.zeros(len(xy), bool)
+        return shapely.contains_xy(self.union, xy[:, 0], xy[:, 1])
+
+    def hidden(self, xy: np.ndarray, tol_m: float = 1.0) -> np.ndarray:
+        """(N,) bool: the line of sight from the camera (the origin) to each point crosses land first."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        out = np.zeros(len(xy), bool)
+        if len(self.segments) == 0 or len(xy) == 0:
+            return out
+        dist = np.hypot(xy[:, 0], xy[:, 1])
+        ray, t = self._hits(np.arctan2(xy[:, 0], xy[:, 1]))
+        out[ray[t < dist[ray] - tol_m]] = True
+        return out
+
+    def first_hit_m(self, bearings_rad: np.ndarray) -> np.ndarray:
+        """Distance (m) to the first land border along each bearing (clockwise from north); inf if none."""
+        b = np.asarray(bearings_rad, dtype=float).reshape(-1)
+        out = np.full(len(b), np.inf)
+        if len(self.segments) == 0:
+            return out
+        ray, t = self._hits(b)
+        np.minimum.at(out, ray, t)
+        return out
+
+
+# --------------------------------------------------------------------------- the scene
+@dataclass(frozen=True, eq=False)
+class ChartLine:
+    """One chart line, densified: lon/lat and local coordinates of its points, and which are visible."""
+
+    feature: str
+    lonlat: np.ndarray  # (M, 2)
+    enu_m: np.ndarray  # (M, 3) local, with curvature (and refraction) in
+    visible: np.ndarray  # (M,) bool: within the horizon and first over water
+    beyond_horizon: np.ndarray  # (M,) bool
+
+
+@dataclass(frozen=True, eq=False)
+class Mark:
+    """A navigation mark (point object): S-57 class, name, position."""
+
+    feature: str
+    name: str | None
+    lonlat: tuple[float, float]
+    enu_m: np.ndarray  # (3,)
+    visible: bool
+
+
+@dataclass(frozen=True, eq=False)
+class ChartScene:
+    """The chart around one camera position: lines with their visibility, land, marks."""
+
+    chart: str
+    state: ShipState
+    frame: LocalFrame
+    shore_height_m: float
+    horizon_m: float
+    range_m: float
+    lines: tuple[ChartLine, ...]
+    occluders: Occluders
+    land_lonlat: tuple[shapely.Polygon, ...]
+    marks: tuple[Mark, ...] = ()
+    params: PanoramaParams = field(default_factory=PanoramaParams)
+
+    def points(self) -> ShorePoints:
+        """The visible chart points (local metres) with their line index, for the matcher."""
+        pts = [ln.enu_m[ln.visible] for ln in self.lines]
+        ids = [np.full(int(ln.visible.sum()), i, np.int32) for i, ln in enumerate(self.lines)]
+        if not pts:
+            return ShorePoints(np.zeros((0, 3)), np.zeros(0, np.int32), 1.0, np.zeros(0))
+        enu = np.vstack(pts)
+        return ShorePoints(enu, np.concatenate(ids), 1.0, np.zeros(len(enu)))
+
+    @property
+    def n_visible(self) -> int:
+        """Number of visible chart points."""
+        return int(sum(int(ln.visible.sum()) for ln in self.lines))
+
+
+def _bbox_around(frame: LocalFrame, radius_m: float) -> tuple[float, float, float, float]:
+    corners = np.array([[-radius_m, -radius_m, 0.0], [radius_m, -radius_m, 0.0],
+                        [radius_m, radius_m, 0.0], [-radius_m, radius_m, 0.0]])
+    lat, lon, _ = frame.geodetic_from_enu(corners)
+    return float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max())
+
+
+def _to_xy(polygon: shapely.Polygon, frame: LocalFrame, h: float) -> shapely.Polygon:
+    def ring(r):
+        c = np.asarray(r.coords)[:, :2]
+        return frame.enu_from_geodetic(c[:, 1], c[:, 0], h)[:, :2]
+
+    return shapely.Polygon(ring(polygon.exterior), [ring(i) for i in polygon.interiors])
+
+
+def _refract(enu: np.ndarray, k: float, radius_m: float) -> np.ndarray:
+    if k == 0.0:
+        return enu
+    out = enu.copy()
+    out[:, 2] += k * (enu[:, 0] ** 2 + enu[:, 1] ** 2) / (2.0 * radius_m)
+    return out
+
+
+def _densify_line(lonlat: np.ndarray, frame: LocalFrame, h: float, rad_per_px: float, spacing_px: float,
+                  min_step_m: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
+    """Points along a lon/lat polyline about ``spacing_px`` apart in the image (the step of each
+    segment scales with its nearest distance to the camera); chart vertices kept."""
+    enu = frame.enu_from_geodetic(lonlat[:, 1], lonlat[:, 0], h)
+    p, q = enu[:-1, :2], enu[1:, :2]
+    e = q - p
+    length = np.hypot(e[:, 0], e[:, 1])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.clip(-(p * e).sum(1) / np.maximum(length**2, 1e-12), 0.0, 1.0)
+    near = np.hypot(*(p + e * t[:, None]).T)
+    step = np.maximum(min_step_m, near * rad_per_px * spacing_px)
+    n = np.maximum(1, np.ceil(length / step).astype(int))
+    seg = np.repeat(np.arange(len(n)), n)
+    tt = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+    ll = lonlat[seg] + (lonlat[seg + 1] - lonlat[seg]) * tt[:, None]
+    ll = np.vstack([ll, lonlat[-1:]])
+    return ll, frame.enu_from_geodetic(ll[:, 1], ll[:, 0], h)
+
+
+def _read_marks(chart: str, bbox, frame: LocalFrame, h: float) -> list[tuple[str, str | None, float, float, float]]:
+    """(class, name, lon, lat, height above the water line) of the navigation marks in the bbox."""
+    if not is_s57(chart):
+        return []
+    out = []
+    for name, gtype in pyogrio.list_layers(chart):
+        name = str(name)
+        if not name.startswith(MARK_PREFIXES):
+            continue
+        try:
+            info = pyogrio.read_info(chart, layer=name, **S57_OPEN_OPTIONS)
+            fields = {str(f) for f in info["fields"]}
+            cols = [c for c in ("OBJNAM", "HEIGHT") if c in fields]
+            meta, _f, wkb, values = pyogrio.raw.read(chart, layer=name, columns=cols, bbox=bbox,
+                                                     **S57_OPEN_OPTIONS)
+        except Exception as exc:
+            raise ChartError(f"{chart}: cannot read layer {name} ({' '.join(str(exc).split())})") from exc
+        if wkb is None:
+            continue
+        vals = dict(zip((str(f) for f in meta["fields"]), values))
+        for i, g in enumerate(shapely.from_wkb(wkb)):
+            if g is None or g.is_empty:
+                continue
+            for pt in shapely.get_parts(g):
+                if shapely.get_type_id(pt) != 0:
+                    continue
+                objnam = vals.get("OBJNAM")
+                nm = objnam[i] if objnam is not None and objnam[i] else None
+                hv = vals.get("HEIGHT")
+                height = float(hv[i]) if hv is not None and hv[i] is not None and np.isfinite(float(hv[i])) else 2.0
+                out.append((name, nm, float(pt.x), float(pt.y), height))
+    return out
+
+
+def chart_scene(chart: str | Path, state: ShipState, camera: MirrorCamera,
+                params: PanoramaParams = PanoramaParams()) -> ChartScene:
+    """Read the chart around the ship and decide which chart points the camera can see.
+
+    Raises :class:`InputError` for a camera not above the water line, a position off
+    the chart or on land.
+    """
+    chart = str(chart)
+    shore_h = params.resolved_shore_height_m()
+    h_c = state.height_m - shore_h
+    if h_c <= 0.5:
+        raise InputError(f"camera height {state.height_m:.2f} m is not above the water line ({shore_h:.2f} m)")
+    frame = LocalFrame(state.lat_deg, state.lon_deg, state.height_m, params.frame)
+    radius = earth_radius_m(state.lat_deg)
+    horizon = horizon_distance_m(h_c, state.lat_deg, params.refraction_k)
+    rng = min(horizon, params.max_range_m) if params.max_range_m is not None else horizon
+    cb = chart_bounds(chart)
+    if not (cb[0] <= state.lon_deg <= cb[2] and cb[1] <= state.lat_deg <= cb[3]):
+        raise ChartError(f"the ship's position ({state.lat_deg:.6f}, {state.lon_deg:.6f}) lies outside the chart "
+                         f"{Path(chart).name} (lon {cb[0]:.4f}..{cb[2]:.4f}, lat {cb[1]:.4f}..{cb[3]:.4f})")
+    bbox = _bbox_around(frame, rng + params.reach_m + 10.0)
+    shoreline = read_shoreline(chart, features=params.features, bbox=bbox)
+    land = read_land(chart, bbox=bbox)
+    structures = [shapely.Polygon(f.geometry) for f in read_structures(chart, bbox=bbox) if f.from_polygon]
+    occ_polys = [_to_xy(p, frame, shore_h) for p in land + [s for s in structures if s.is_valid and s.area > 0]]
+    occluders = Occluders(occ_polys)
+    if occluders.contains([[0.0, 0.0]])[0]:
+        raise InputError(f"{chart}: the ship's position ({state.lat_deg:.6f}, {state.lon_deg:.6f}) is on land")
+    rad_per_px = math.radians(camera.r_nom_deg)
+    lines = []
+    for f in shoreline.features:
+        ll = np.asarray(f.geometry.coords)[:, :2]
+        if len(ll) < 2:
+            continue
+        ll, enu = _densify_line(ll, frame, shore_h, rad_per_px, params.spacing_px)
+        d = np.hypot(enu[:, 0], enu[:, 1])
+        beyond = d > horizon
+        vis = (~beyond) & (d <= rng)
+        if vis.any():
+            vis[vis] = ~occluders.hidden(enu[vis, :2], params.occlusion_tolerance_m)
+        lines.append(ChartLine(f.feature, ll, _refract(enu, params.refraction_k, radius), vis, beyond))
+    marks = []
+    if params.marks:
+        for cls, nm, lon, lat, hgt in _read_marks(chart, bbox, frame, shore_h):
+            enu = frame.enu_from_geodetic(lat, lon, shore_h + hgt).reshape(3)
+            d = float(np.hypot(enu[0], enu[1]))
+            far = horizon + horizon_distance_m(hgt, state.lat_deg, params.refraction_k)
+            vis = d <= min(far, rng) and not occluders.hidden(enu[None, :2], params.occlusion_tolerance_m)[0]
+            marks.append(Mark(cls, nm, (lon, lat), _refract(enu[None], params.refraction_k, radius)[0], bool(vis)))
+    return ChartScene(chart, state, frame, shore_h, horizon, rng, tuple(lines), occluders, tuple(land),
+                      tuple(marks), params)
+
+
+# --------------------------------------------------------------------------- the panorama
+def read_mask(path: str | Path, camera: MirrorCamera) -> np.ndarray:
+    """A ship-structure mask PNG (non-zero = ship) as (H, W) bool, checked against the camera's size."""
+    img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if img is None:
+        raise PhotoError(f"{path}: not a readable mask image")
+    if img.shape != (camera.height_px, camera.width_px):
+        raise PhotoError(f"{path}: mask is {img.shape[1]}x{img.shape[0]} but the panorama is "
+                         f"{camera.width_px}x{camera.height_px}")
+    return img > 0
+
+
+@dataclass(frozen=True, eq=False)
+class Panorama:
+    """The visible chart lines as pixels of the mirror camera at the ship's state."""
+
+    scene: ChartScene
+    camera: MirrorCamera
+    polylines: tuple[tuple[str, np.ndarray, np.ndarray], ...]  # (feature, lonlat (M, 2), uv (M, 2))
+    marks: tuple[tuple[Mark, tuple[float, float]], ...]
+
+    def as_dict(self) -> dict:
+        """JSON: ``lines`` (feature, lonlat, uv), ``marks``, ``xi``, ``gamma`` and the set-up."""
+        return {
+            "chart": self.scene.chart,
+            "ship": self.scene.state.as_dict(),
+            "shore_height_m": self.scene.shore_height_m,
+            "horizon_m": self.scene.horizon_m,
+            "refraction_k": self.scene.params.refraction_k,
+            "xi": self.camera.xi,
+            "gamma": self.camera.gamma_px,
+            "camera": self.camera.as_dict(),
+            "lines": [{"feature": f, "lonlat": np.round(ll, 9).tolist(), "uv": np.round(uv, 4).tolist()}
+                      for f, ll, uv in self.polylines],
+            "marks": [{"feature": m.feature, "name": m.name, "lonlat": list(m.lonlat), "uv": [round(u, 4), round(v, 4)]}
+                      for m, (u, v) in self.marks],
+        }
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) index runs where mask is True."""
+    if not mask.any():
+        return []
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+
+
+def panorama(scene: ChartScene, camera: MirrorCamera, mask: np.ndarray | None = None) -> Panorama:
+    """Project the scene's visible lines and marks; split the lines where they are hidden,
+    off the usable ring or behind the ship mask."""
+    rot = scene.state.rotation()[None]
+    polylines = []
+    for ln in scene.lines:
+        if not ln.visible.any():
+            continue
+        u, v = camera.project(ln.enu_m, rot)
+        u, v = u[0].astype(float), v[0].astype(float)
+        ok = ln.visible & camera.in_frame(u, v)
+        if mask is not None:
+            ok &= ~_masked(mask, u, v)
+        for a, b in _runs(ok):
+            if b - a >= 2:
+                polylines.append((ln.feature, ln.lonlat[a:b], np.column_stack([u[a:b], v[a:b]])))
+    marks = []
+    for m in scene.marks:
+        if not m.visible:
+            continue
+        u, v = camera.project(m.enu_m[None], rot)
+        uu, vv = float(u[0, 0]), float(v[0, 0])
+        if camera.in_frame(np.array([uu]), np.array([vv]))[0] and not (
+                mask is not None and _masked(mask, np.array([uu]), np.array([vv]))[0]):
+            marks.append((m, (uu, vv)))
+    return Panorama(scene, camera, tuple(polylines), tuple(marks))
+
+
+def _masked(mask: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    h, w = mask.shape
+    with np.errstate(invalid="ignore"):
+        iu = np.clip(np.nan_to_num(np.rint(u), nan=0).astype(int), 0, w - 1)
+        iv = np.clip(np.nan_to_num(np.rint(v), nan=0).astype(int), 0, h - 1)
+    return mask[iv, iu]
+
+
+FEATURE_COLOURS = {"COALNE": (40, 40, 40), "SLCONS": (0, 0, 200), "LNDARE": (30, 90, 140)}
+MARK_COLOURS = {"LIGHTS": (200, 0, 200), "BCN": (0, 140, 0), "BOY": (0, 140, 255)}
+
+
+def _mark_colour(feature: str) -> tuple[int, int, int]:
+    for k, c in MARK_COLOURS.items():
+        if feature.startswith(k):
+            return c
+    return (0, 0, 0)
+
+
+def render_panorama(pano: Panorama, mask: np.ndarray | None = None, thickness: int = 2) -> np.ndarray:
+    """The chart image of the seed's Fig. 5b (BGR): the usable ring, the horizon circle, the
+    bow mark and north, the visible lines by feature, the marks as dots."""
+    cam = pano.camera
+    w, h = cam.width_px, cam.height_px
+    img = np.full((h, w, 3), 70, np.uint8)
+    u0, v0 = cam.centre_px
+    sh = 4
+    c = (int(round(u0 * 16)), int(round(v0 * 16)))
+    cv2.circle(img, c, int(round(cam.usable_rim_px * 16)), (255, 255, 255), -1, cv2.LINE_AA, sh)
+    if cam.inner_px > 0:
+        cv2.circle(img, c, int(round(cam.inner_px * 16)), (70, 70, 70), -1, cv2.LINE_AA, sh)
+    if mask is not None:
+        img[mask] = (150, 150, 150)
+    cv2.circle(img, c, int(round(cam.horizon_radius_px * 16)), (200, 170, 120), 1, cv2.LINE_AA, sh)
+    # bow: straight up; north: the direction of a far point due north
+    rot = pano.scene.state.rotation()[None]
+    nu, nv = cam.project(np.array([[0.0, 1e5, 0.0]]), rot)
+    if np.isfinite(nu[0, 0]):
+        d = np.array([nu[0, 0] - u0, nv[0, 0] - v0])
+        d /= max(np.linalg.norm(d), 1e-9)
+        p = (u0 + d * cam.horizon_radius_px * 0.85).astype(int)
+        cv2.putText(img, "N", (int(p[0]) - 8, int(p[1]) + 8), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 160), 2, cv2.LINE_AA)
+    cv2.line(img, (int(u0), int(v0 - cam.horizon_radius_px * 0.7)), (int(u0), int(v0 - cam.horizon_radius_px * 0.95)),
+             (0, 0, 0), 2, cv2.LINE_AA)
+    for feature, _ll, uv in pano.polylines:
+        pts = np.round(uv * 16).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(img, [pts], False, FEATURE_COLOURS.get(feature, (0, 0, 0)), thickness, cv2.LINE_AA, sh)
+    for m, (uu, vv) in pano.marks:
+        cv2.circle(img, (int(round(uu * 16)), int(round(vv * 16))), 5 * 16, _mark_colour(m.feature), -1, cv2.LINE_AA, sh)
+    return img
+
+
+def _mercator(lon, lat):
+    lon = np.radians(np.asarray(lon, dtype=float))
+    lat = np.radians(np.asarray(lat, dtype=float))
+    return WGS84_A_M * lon, WGS84_A_M * np.log(np.tan(np.pi / 4 + lat / 2))
+
+
+def render_mercator(scene: ChartScene, size_px: int = 900, radius_m: float | None = None) -> np.ndarray:
+    """The plain Mercator view of the seed's Fig. 5a (BGR), north up, centred on the ship: land,
+    chart lines (grey where the camera cannot see them), marks, the ship and its heading."""
+    r = radius_m if radius_m is not None else min(scene.range_m, 3000.0)
+    img = np.full((size_px, size_px, 3), 235, np.uint8)
+    x0, y0 = _mercator(scene.state.lon_deg, scene.state.lat_deg)
+    k = 1.0 / math.cos(math.radians(scene.state.lat_deg))  # Mercator scale factor
+    s = size_px / (2.0 * r * k)
+
+    def px(lon, lat):
+        x, y = _mercator(lon, lat)
+        return np.column_stack([(x - x0) * s + size_px / 2, size_px / 2 - (y - y0) * s])
+
+    for poly in scene.land_lonlat:
+        rings = [np.asarray(poly.exterior.coords)] + [np.asarray(i.coords) for i in poly.interiors]
+        pts = [np.round(px(rr[:, 0], rr[:, 1]) * 16).astype(np.int32) for rr in rings]
+        cv2.fillPoly(img, pts[:1], (150, 200, 225), cv2.LINE_AA, 4)
+        if len(pts) > 1:
+            cv2.fillPoly(img, pts[1:], (235, 235, 235), cv2.LINE_AA, 4)
+    for ln in scene.lines:
+        p = np.round(px(ln.lonlat[:, 0], ln.lonlat[:, 1]) * 16).astype(np.int32)
+        cv2.polylines(img, [p.reshape(-1, 1, 2)], False, (170, 170, 170), 1, cv2.LINE_AA, 4)
+        for a, b in _runs(ln.visible):
+            if b - a >= 2:
+                cv2.polylines(img, [p[a:b].reshape(-1, 1, 2)], False, FEATURE_COLOURS.get(ln.feature, (0, 0, 0)),
+                              2, cv2.LINE_AA, 4)
+    for m in scene.marks:
+        q = px(*m.lonlat)[0]
+        cv2.circle(img, (int(q[0]), int(q[1])), 4, _mark_colour(m.feature) if m.visible else (160, 160, 160), -1,
+                   cv2.LINE_AA)
+    c = np.array([size_px / 2, size_px / 2])
+    a = math.radians(scene.state.heading_deg)
+    fwd = np.array([math.sin(a), -math.cos(a)])
+    side = np.array([fwd[1], -fwd[0]])
+    tri = np.array([c + 14 * fwd, c - 8 * fwd + 7 * side, c - 8 * fwd - 7 * side])
+    cv2.fillPoly(img, [np.round(tri * 16).astype(np.int32)], (0, 0, 220), cv2.LINE_AA, 4)
+    cv2.line(img, tuple(c.astype(int)), tuple((c + 60 * fwd).astype(int)), (0, 0, 220), 1, cv2.LINE_AA)
+    bar_m = 10 ** math.floor(math.log10(r / 2))
+    cv2.line(img, (20, size_px - 20), (20 + int(bar_m * s * k), size_px - 20), (0, 0, 0), 2)
+    cv2.putText(img, f"{bar_m:g} m", (20, size_px - 28), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
+    cv2.putText(img, "N", (size_px - 30, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 0), 2, cv2.LINE_AA)
+    return img
