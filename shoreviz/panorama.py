@@ -32,7 +32,14 @@ import pyogrio
 import shapely
 
 from .cameras.mirror import MirrorCamera
-from .chart import S57_OPEN_OPTIONS, chart_bounds, is_s57, read_land, read_shoreline, read_structures
+from .chart import (
+    S57_OPEN_OPTIONS,
+    chart_bounds,
+    is_s57,
+    read_land,
+    read_shoreline,
+    read_structures,
+)
 from .errors import ChartError, InputError, PhotoError
 from .frames import WGS84_A_M, WGS84_E2, LocalFrame
 from .projection import ShorePoints
@@ -150,7 +157,7 @@ class Occluders:
         self.segments = np.concatenate(segs) if segs else np.zeros((0, 2, 2))
         self.union = shapely.union_all(self.polygons) if self.polygons else shapely.Polygon()
         shapely.prepare(self.union)
-        self._n_bins = int(round(360.0 / bin_deg))
+        self._n_bins = round(360.0 / bin_deg)
         self._index(self.segments)
 
     def _index(self, s: np.ndarray) -> None:
@@ -181,9 +188,10 @@ class Occluders:
         rays, dists = [], []
         # process rays in groups whose candidate lists fit in ``chunk`` pairs
         cum = np.cumsum(count)
-        edges = np.searchsorted(cum, np.arange(chunk, cum[-1] + chunk, chunk)) if len(cum) and cum[-1] else []
+        edges: list[int] = (np.searchsorted(cum, np.arange(chunk, cum[-1] + chunk, chunk)).tolist()
+                            if len(cum) and cum[-1] else [])
         lo = 0
-        for hi in [*list(edges), len(b)]:
+        for hi in [*edges, len(b)]:
             hi = min(int(hi) + 1, len(b))
             if hi <= lo:
                 continue
@@ -520,13 +528,13 @@ def render_panorama(pano: Panorama, mask: np.ndarray | None = None, thickness: i
     img = np.full((h, w, 3), 70, np.uint8)
     u0, v0 = cam.centre_px
     sh = 4
-    c = (int(round(u0 * 16)), int(round(v0 * 16)))
-    cv2.circle(img, c, int(round(cam.usable_rim_px * 16)), (255, 255, 255), -1, cv2.LINE_AA, sh)
+    c = (round(u0 * 16), round(v0 * 16))
+    cv2.circle(img, c, round(cam.usable_rim_px * 16), (255, 255, 255), -1, cv2.LINE_AA, sh)
     if cam.inner_px > 0:
-        cv2.circle(img, c, int(round(cam.inner_px * 16)), (70, 70, 70), -1, cv2.LINE_AA, sh)
+        cv2.circle(img, c, round(cam.inner_px * 16), (70, 70, 70), -1, cv2.LINE_AA, sh)
     if mask is not None:
         img[mask] = (150, 150, 150)
-    cv2.circle(img, c, int(round(cam.horizon_radius_px * 16)), (200, 170, 120), 1, cv2.LINE_AA, sh)
+    cv2.circle(img, c, round(cam.horizon_radius_px * 16), (200, 170, 120), 1, cv2.LINE_AA, sh)
     # bow: straight up; north: the direction of a far point due north
     rot = pano.scene.state.rotation()[None]
     nu, nv = cam.project(np.array([[0.0, 1e5, 0.0]]), rot)
@@ -541,7 +549,7 @@ def render_panorama(pano: Panorama, mask: np.ndarray | None = None, thickness: i
         pts = np.round(uv * 16).astype(np.int32).reshape(-1, 1, 2)
         cv2.polylines(img, [pts], False, FEATURE_COLOURS.get(feature, (0, 0, 0)), thickness, cv2.LINE_AA, sh)
     for m, (uu, vv) in pano.marks:
-        cv2.circle(img, (int(round(uu * 16)), int(round(vv * 16))), 5 * 16, _mark_colour(m.feature), -1, cv2.LINE_AA, sh)
+        cv2.circle(img, (round(uu * 16), round(vv * 16)), 5 * 16, _mark_colour(m.feature), -1, cv2.LINE_AA, sh)
     return img
 
 
@@ -588,7 +596,7 @@ def render_mercator(scene: ChartScene, size_px: int = 900, radius_m: float | Non
     tri = np.array([c + 14 * fwd, c - 8 * fwd + 7 * side, c - 8 * fwd - 7 * side])
     cv2.fillPoly(img, [np.round(tri * 16).astype(np.int32)], (0, 0, 220), cv2.LINE_AA, 4)
     cv2.line(img, tuple(c.astype(int)), tuple((c + 60 * fwd).astype(int)), (0, 0, 220), 1, cv2.LINE_AA)
-    bar_m = 10 ** math.floor(math.log10(r / 2))
+    bar_m = 10.0 ** math.floor(math.log10(r / 2))
     cv2.line(img, (20, size_px - 20), (20 + int(bar_m * s * k), size_px - 20), (0, 0, 0), 2)
     cv2.putText(img, f"{bar_m:g} m", (20, size_px - 28), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
     cv2.putText(img, "N", (size_px - 30, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 0), 2, cv2.LINE_AA)
