@@ -590,8 +590,8 @@ def render_mercator(scene: ChartScene, size_px: int = 900, radius_m: float | Non
         cv2.circle(img, (int(q[0]), int(q[1])), 4, _mark_colour(m.feature) if m.visible else (160, 160, 160), -1,
                    cv2.LINE_AA)
     c = np.array([size_px / 2, size_px / 2])
-    a = math.radians(scene.state.heading_deg)
-    fwd = np.array([math.sin(a), -math.cos(a)])
+    hdg = math.radians(scene.state.heading_deg)
+    fwd = np.array([math.sin(hdg), -math.cos(hdg)])
     side = np.array([fwd[1], -fwd[0]])
     tri = np.array([c + 14 * fwd, c - 8 * fwd + 7 * side, c - 8 * fwd - 7 * side])
     cv2.fillPoly(img, [np.round(tri * 16).astype(np.int32)], (0, 0, 220), cv2.LINE_AA, 4)
