@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .camera import Camera
+from .cameras import FrameCamera
 from .errors import PhotoError
 
 OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
@@ -52,7 +52,7 @@ class EdgeMap:
     undistorted: bool = True  # whether image/edges are in undistorted (pinhole) pixels
     timings_s: dict = field(default_factory=dict)
 
-    def camera_for(self, camera: Camera) -> Camera:
+    def camera_for(self, camera: FrameCamera) -> FrameCamera:
         """The camera whose pixels these edges are in (pinhole if the photo was undistorted)."""
         return camera.undistorted() if self.undistorted else camera
 
@@ -109,13 +109,13 @@ def decode_photo(path: str | Path, color: bool = False) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=4)
-def _undistort_maps(camera: Camera):
+def _undistort_maps(camera: FrameCamera):
     k = camera.matrix
     return cv2.initUndistortRectifyMap(k, camera.dist_coeffs, None, k, (camera.width_px, camera.height_px),
                                        cv2.CV_16SC2)
 
 
-def undistort_image(img: np.ndarray, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+def undistort_image(img: np.ndarray, camera: FrameCamera) -> tuple[np.ndarray, np.ndarray]:
     """Undistorted image with the same camera matrix, and its validity mask."""
     h, w = img.shape[:2]
     if camera.image_is_undistorted or not camera.has_distortion:
@@ -212,7 +212,7 @@ def edge_map_from_image(image: np.ndarray, params: EdgeParams = EdgeParams(), va
                    blurred=blurred, undistorted=undistorted, timings_s=t)
 
 
-def prepare_photo(path: str | Path, camera: Camera, params: EdgeParams = EdgeParams(),
+def prepare_photo(path: str | Path, camera: FrameCamera, params: EdgeParams = EdgeParams(),
                   keep_image: bool = False) -> EdgeMap:
     """Decode, undistort, detect edges and build the distance field of one photo."""
     t = {}

@@ -26,14 +26,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .camera import Camera
-from .search import normal_jacobian, project_angles
-
-NAMES = ("yaw", "pitch", "roll")
+from .cameras.base import CameraModel, PoseModel
+from .cameras.pose import ATTITUDE, normal_jacobian, pixels_at
 
 
 @dataclass(frozen=True)
 class ObservabilityParams:
+    """The weak-direction rule and the std model (steps in search units: degrees for the drone)."""
+
     min_eigen_ratio: float = 5e-3  # calibrated: see README (straight <= 1.2e-3, curved >= 1.4e-2)
     step_deg: float = 1e-3  # finite-difference step of the Jacobian
     min_points: int = 20
@@ -45,37 +45,52 @@ class ObservabilityParams:
 
 @dataclass(frozen=True, eq=False)
 class Observability:
+    """The normal matrix at the solution: eigen-decomposition, std and the weak-direction verdict.
+
+    Eigenvectors and std are in search units (the parameter over its ``scale``: degrees for
+    the drone); :attr:`std` is in each parameter's own unit.
+    """
+
     n_points: int
     sigma_px: float
-    eigenvalues: np.ndarray  # ascending, (px/deg)^2
-    eigenvectors: np.ndarray  # columns, unit, in (yaw, pitch, roll) degrees
-    std_deg: np.ndarray  # (3,), inf where undetermined
+    eigenvalues: np.ndarray  # ascending, (px per search unit)^2
+    eigenvectors: np.ndarray  # columns, unit, in search units
+    std: np.ndarray  # (P,) in the parameters' units, inf where undetermined
     eigen_ratio: float  # lambda_min / lambda_max
     weak: bool
     weakest_words: str = field(default="")
+    pose: PoseModel = ATTITUDE
+
+    @property
+    def std_deg(self) -> np.ndarray:
+        """The std of an all-angle pose (the drone's yaw, pitch, roll), degrees."""
+        return self.std
 
     def as_dict(self) -> dict:
+        """The JSON form of the README's ``observability`` object."""
         def f(x):
             return float(x) if math.isfinite(x) else None
 
         return {
             "n_points": self.n_points, "sigma_px": f(self.sigma_px),
             "eigenvalues": [f(x) for x in self.eigenvalues],
-            "weakest_direction": {n: float(c) for n, c in zip(NAMES, self.eigenvectors[:, 0])},
+            "weakest_direction": {n: float(c) for n, c in zip(self.pose.names, self.eigenvectors[:, 0])},
             "eigen_ratio": f(self.eigen_ratio), "weak": self.weak, "weakest": self.weakest_words,
         }
 
     def std_dict(self) -> dict:
-        return {f"{n}_deg": (float(s) if math.isfinite(s) else None) for n, s in zip(NAMES, self.std_deg)}
+        """The std keyed ``<name>_<unit>`` (None where undetermined)."""
+        return {f"{n}_{u}": (float(s) if math.isfinite(s) else None)
+                for n, u, s in zip(self.pose.names, self.pose.units, self.std)}
 
 
-def describe(vec: np.ndarray) -> str:
-    """A unit combination of (yaw, pitch, roll) in words."""
+def describe(vec: np.ndarray, names: tuple[str, ...] = ATTITUDE.names) -> str:
+    """A unit combination of the parameters (by default yaw, pitch, roll) in words."""
     v = vec / np.linalg.norm(vec)
     if v[np.argmax(np.abs(v))] < 0:
         v = -v
-    terms = [f"{c:+.2f} {n}" for n, c in zip(NAMES, v) if abs(c) >= 0.05]
-    big = [n for n, c in zip(NAMES, v) if abs(c) >= 0.3]
+    terms = [f"{c:+.2f} {n}" for n, c in zip(names, v) if abs(c) >= 0.05]
+    big = [n for n, c in zip(names, v) if abs(c) >= 0.3]
     if len(big) == 1:
         gist = f"mostly {big[0]}"
     else:
@@ -96,10 +111,10 @@ def _line_normals(u: np.ndarray, v: np.ndarray, line_id: np.ndarray) -> np.ndarr
         return np.column_stack([-tv / norm, tu / norm])
 
 
-def observability(points_enu: np.ndarray, line_id: np.ndarray, camera: Camera, angles_deg,
+def observability(points_enu: np.ndarray, line_id: np.ndarray, camera: CameraModel, at,
                   found: np.ndarray, d_min_px: np.ndarray, params: ObservabilityParams = ObservabilityParams(),
-                  grid_step_deg: float = 0.0) -> Observability | None:
-    """Normal matrix of (yaw, pitch, roll) from the matched points at the solution.
+                  grid_step_deg: float = 0.0, pose: PoseModel = ATTITUDE) -> Observability | None:
+    """Normal matrix of the pose parameters (yaw, pitch, roll) from the matched points at ``at``.
 
     ``found``: mask of matched points; ``d_min_px``: their residuals (N,), NaN off-frame;
     ``grid_step_deg``: the last search step (its quantisation enters the std).
@@ -110,18 +125,21 @@ def observability(points_enu: np.ndarray, line_id: np.ndarray, camera: Camera, a
         return None
     pts = points_enu[m]
     lid = line_id[m]
-    a = np.asarray(angles_deg, dtype=float)
-    u0, v0 = project_angles(pts, *a, camera)
+    a = np.asarray(at, dtype=float)
+    u0, v0 = pixels_at(camera, pose, pts, a)
     nrm = _line_normals(u0.astype(float), v0.astype(float), lid)
-    jac = normal_jacobian(pts, a, camera, nrm[:, 0], nrm[:, 1], params.step_deg)
+    jac = normal_jacobian(camera, pose, pts, a, nrm[:, 0], nrm[:, 1], params.step_deg)
     spacing_px = float(np.median(np.hypot(np.diff(u0), np.diff(v0)))) if len(u0) > 2 else 1.0
-    return from_jacobian(jac, d_min_px[m].astype(float), spacing_px, params, grid_step_deg)
+    return from_jacobian(jac, d_min_px[m].astype(float), spacing_px, params, grid_step_deg, pose=pose)
 
 
 def from_jacobian(jac: np.ndarray, res: np.ndarray, spacing_px: float,
                   params: ObservabilityParams = ObservabilityParams(), grid_step_deg: float = 0.0,
-                  weights: np.ndarray | None = None) -> Observability | None:
-    """Observability from a point-to-line Jacobian (n, 3) in px/deg and residuals (n,) in px."""
+                  weights: np.ndarray | None = None, pose: PoseModel = ATTITUDE) -> Observability | None:
+    """Observability from a point-to-line Jacobian (n, P) in px per parameter unit and residuals
+    (n,) in px. ``grid_step_deg``: the last grid step in search units."""
+    scale = np.asarray(pose.scale, dtype=float)
+    jac = np.asarray(jac, dtype=float) * scale  # px per search unit: comparable eigenvalues
     ok = np.all(np.isfinite(jac), axis=1) & np.isfinite(res)
     jac, res = jac[ok], res[ok]
     w = np.ones(len(res)) if weights is None else np.asarray(weights, dtype=float)[ok]
@@ -129,7 +147,7 @@ def from_jacobian(jac: np.ndarray, res: np.ndarray, spacing_px: float,
         return None
     nmat = jac.T @ (jac * w[:, None])
     ev, evec = np.linalg.eigh(nmat)
-    sigma = float(np.sqrt(np.sum(w * res**2) / max(np.sum(w) - 3, 1.0)))
+    sigma = float(np.sqrt(np.sum(w * res**2) / max(np.sum(w) - jac.shape[1], 1.0)))
     sigma = max(sigma, 0.3)  # edge pixels are quantised: never claim better than ~0.3 px
     ratio = float(ev[0] / ev[-1]) if ev[-1] > 0 else 0.0
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -141,7 +159,8 @@ def from_jacobian(jac: np.ndarray, res: np.ndarray, spacing_px: float,
     sens = np.sqrt(np.sum(w[:, None] * jac**2, axis=0) / max(np.sum(w), 1e-12))
     with np.errstate(divide="ignore"):
         floor = np.where(sens > 0, params.systematic_px / sens, np.inf)
-    std = np.sqrt(cov_diag + floor**2 + grid_step_deg**2 / 12.0)
+    std = np.sqrt(cov_diag + floor**2 + grid_step_deg**2 / 12.0) * scale
     weak = ratio < params.min_eigen_ratio
     return Observability(n_points=int(len(jac)), sigma_px=sigma, eigenvalues=ev, eigenvectors=evec,
-                         std_deg=std, eigen_ratio=ratio, weak=bool(weak), weakest_words=describe(evec[:, 0]))
+                         std=std, eigen_ratio=ratio, weak=bool(weak),
+                         weakest_words=describe(evec[:, 0], pose.names), pose=pose)

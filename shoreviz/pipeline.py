@@ -16,8 +16,9 @@ from typing import Sequence
 import numpy as np
 import shapely
 
+from .cameras.pose import ATTITUDE, pixels_at
 from . import __version__
-from .camera import Camera, parse_dewarp_data, read_camera_file
+from .cameras import FrameCamera, parse_dewarp_data, read_camera_file
 from .chart import Shoreline, chart_bounds, read_land, read_shoreline
 from .edges import EdgeMap, EdgeParams, prepare_photo
 from .errors import ChartError, InputError, MetadataError
@@ -26,7 +27,7 @@ from .metadata import PhotoMetadata, read_metadata
 from .projection import ShorePoints, ground_sample_distance_m, lines_to_enu
 from .observability import Observability, ObservabilityParams, from_jacobian, observability
 from .refine import RefineParams, Refinement, inliers, refine
-from .search import Iteration, SearchParams, project_angles, search, sigma_levels_deg
+from .search import Iteration, SearchParams, search, sigma_levels_deg
 from .shape import ShapeParams, ShapeReport, check_shape
 from .structures import STRUCTURE_MODELS, StructureModel, StructureWidth, WidthFit, WidthParams, model_structures
 
@@ -109,7 +110,7 @@ class Setup:
     photo: str
     chart: str
     metadata: PhotoMetadata
-    camera: Camera
+    camera: FrameCamera
     frame: LocalFrame
     initial_deg: tuple[float, float, float]
     shore_height_m: float
@@ -239,7 +240,7 @@ def resolve_pose(meta: PhotoMetadata, ov: Overrides) -> tuple[tuple[float, float
     return (lat, lon, alt), (float(wrap_deg(yaw)), pitch, roll), warnings
 
 
-def resolve_camera(meta: PhotoMetadata, ov: Overrides) -> Camera:
+def resolve_camera(meta: PhotoMetadata, ov: Overrides) -> FrameCamera:
     name = meta.path
     kw: dict = {}
     if meta.dewarp_data:
@@ -265,10 +266,10 @@ def resolve_camera(meta: PhotoMetadata, ov: Overrides) -> Camera:
                             f"{kw['width_px']}x{kw['height_px']}")
     if meta.dewarp_flag == 1:
         kw["image_is_undistorted"] = True
-    return Camera(**kw)
+    return FrameCamera(**kw)
 
 
-def footprint_enu(camera: Camera, angles_deg, dz_m: float, margin_deg: float = 0.0,
+def footprint_enu(camera: FrameCamera, angles_deg, dz_m: float, margin_deg: float = 0.0,
                   max_range_m: float = 2000.0) -> np.ndarray:
     """Ground points (M, 2) where rays through the image border meet the plane z = dz_m.
 
@@ -308,7 +309,7 @@ class ChartView:
     shape: ShapeReport
 
 
-def chart_view(chart: str | Path, frame: LocalFrame, camera: Camera, initial_deg, shore_h: float,
+def chart_view(chart: str | Path, frame: LocalFrame, camera: FrameCamera, initial_deg, shore_h: float,
                params: "CorrectParams", source: str = "photo") -> ChartView:
     """Read the shoreline near the footprint, model structures, densify, check the shape."""
     dz = shore_h - frame.h_m
@@ -335,7 +336,7 @@ def chart_view(chart: str | Path, frame: LocalFrame, camera: Camera, initial_deg
 
     model = model_structures(shoreline.features, lines, borders, gsd, params.structures, keep=inside)
     points = model.points()
-    u, v = project_angles(points.enu_m, *initial_deg, camera.undistorted())
+    u, v = pixels_at(camera.undistorted(), ATTITUDE, points.enu_m, initial_deg)
     n_in_view = int(np.count_nonzero((u >= 0) & (u < camera.width_px) & (v >= 0) & (v < camera.height_px)))
     fp = footprint_enu(camera, initial_deg, dz)
     fp_lat, fp_lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
@@ -354,13 +355,13 @@ def shape_warning(shape: ShapeReport, params: "CorrectParams") -> Warning_ | Non
 
 
 def plan_view(chart: str | Path, photo: str | Path | None = None, params: CorrectParams = CorrectParams(),
-              overrides: Overrides = Overrides()) -> tuple[ChartView, LocalFrame, Camera, tuple]:
+              overrides: Overrides = Overrides()) -> tuple[ChartView, LocalFrame, FrameCamera, tuple]:
     """The chart view (with its shape check) of a photo, or of a planned pose with no photo.
 
     Without a photo every value comes from ``overrides``; the camera defaults to the
     paper's FC6310R when no --camera file is given.
     """
-    from .camera import FC6310R
+    from .cameras import FC6310R
     from .metadata import PhotoMetadata
 
     if photo is not None:
@@ -459,7 +460,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         refinement, points, more = _refine(points, pinhole, edge_map, grid, last.sigma_deg, fit, params)
         warnings.extend(more)
         if refinement is not None:
-            corrected = (float(wrap_deg(refinement.angles_deg[0])),) + tuple(refinement.angles_deg[1:])
+            corrected = (float(wrap_deg(refinement.solution[0])),) + tuple(refinement.solution[1:])
         timings["refine"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     obs = observability(last.points_enu, points.line_id, pinhole, grid, last.found, last.d_min_px,
@@ -468,7 +469,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         lsq = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
                             params.observability, 0.0, refinement.weights)
         if lsq is not None:
-            obs = dataclasses.replace(obs, std_deg=lsq.std_deg, sigma_px=lsq.sigma_px)
+            obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
     timings["observability"] = time.perf_counter() - t0
     if obs is not None and obs.weak and status == "ok":
         status = "degenerate"
@@ -486,7 +487,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     return result
 
 
-def _refine(points: ShorePoints, pinhole: Camera, edge_map: EdgeMap, grid, sigma_deg: float, fit: WidthFit,
+def _refine(points: ShorePoints, pinhole: FrameCamera, edge_map: EdgeMap, grid, sigma_deg: float, fit: WidthFit,
             params: CorrectParams):
     """The continuous refinement from the grid answer, with the structure widths re-estimated
     at the refined angles (and the angles refined once more if a width moved).
@@ -498,18 +499,18 @@ def _refine(points: ShorePoints, pinhole: Camera, edge_map: EdgeMap, grid, sigma
     """
     gsd = points.spacing_m
     ref = refine(points.enu_m, pinhole, edge_map, grid, params.refine, uncertainty_px=points.uncertainty_m / gsd)
-    if ref is not None and fit.update(ref.angles_deg, params.widths.min_tolerance_px):
+    if ref is not None and fit.update(ref.solution, params.widths.min_tolerance_px):
         moved = fit.points()
-        again = refine(moved.enu_m, pinhole, edge_map, ref.angles_deg, params.refine,
+        again = refine(moved.enu_m, pinhole, edge_map, ref.solution, params.refine,
                        uncertainty_px=moved.uncertainty_m / gsd)
         if again is not None:
             ref, points = again, moved
     if ref is None:
         return None, points, []
-    shift = np.abs(_difference(ref.angles_deg, grid))
+    shift = np.abs(_difference(ref.solution, grid))
     unc_px = points.uncertainty_m / gsd
     n_grid = inliers(points.enu_m, pinhole, edge_map, grid, params.refine, unc_px)
-    n_ref = inliers(points.enu_m, pinhole, edge_map, ref.angles_deg, params.refine, unc_px)
+    n_ref = inliers(points.enu_m, pinhole, edge_map, ref.solution, params.refine, unc_px)
     if shift.max() <= params.refine.max_shift_deg and n_ref >= params.refine.min_inlier_ratio * n_grid:
         if shift.max() > 2.0 * sigma_deg:
             return ref, points, [Warning_("refine_moved", (

@@ -1,10 +1,8 @@
-"""Shoreline points and their perspective projection (paper section 2.2.2).
+"""Shoreline points in the local frame (paper section 2.2.2), and drawing projected lines.
 
 The chart's shoreline nodes are put in the camera's local level frame at the shoreline's
-ellipsoidal height, densified at no more than one ground pixel (the paper's Bresenham
-step), and projected. Points behind the camera or outside the field of view are dropped
-*before* any lens distortion is applied (the Brown polynomial folds far-away points back
-into the image).
+ellipsoidal height and densified at no more than one ground pixel (the paper's Bresenham
+step). Projecting them is the camera model's job (:mod:`shoreviz.cameras`).
 """
 
 from __future__ import annotations
@@ -13,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera import Camera
+from .cameras.frame import FrameCamera
 from .frames import LocalFrame
 
 
@@ -71,59 +69,15 @@ def densify(lines_enu: list[np.ndarray], step_m: float, uncertainty_m=None) -> S
     return ShorePoints(np.vstack(pts), ids, step_m, unc)
 
 
-def ground_sample_distance_m(camera: Camera, height_above_shore_m: float) -> float:
+def ground_sample_distance_m(camera: FrameCamera, height_above_shore_m: float) -> float:
     """Ground size of one pixel at nadir (the densification step)."""
     return abs(height_above_shore_m) / camera.focal_px
 
 
-def camera_coords(points_enu: np.ndarray, camera_from_enu: np.ndarray) -> np.ndarray:
-    """Camera coordinates: (3, N) for one rotation, (K, 3, N) for a stack of rotations."""
-    p = np.asarray(points_enu)
-    return np.matmul(camera_from_enu, p.T)
-
-
-@dataclass(frozen=True, eq=False)
-class Projected:
-    u_px: np.ndarray
-    v_px: np.ndarray
-    valid: np.ndarray  # in front of the camera and inside the field of view
-
-
-def project(points_enu: np.ndarray, camera_from_enu: np.ndarray, camera: Camera,
-            distort: bool = False, margin_px: float = 0.0) -> Projected:
-    """Project local points to pixels of one rotation.
-
-    ``distort=False`` gives pixels of the undistorted (pinhole) image, which is what the
-    edge map is computed on. ``distort=True`` gives pixels of the original photo: points
-    outside the field of view are culled first, then the Brown model is applied.
-    """
-    c = camera_coords(points_enu, camera_from_enu)
-    c3 = c[2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        x = c[0] / c3  # vision frame: x right
-        y = -c[1] / c3  # y down (the camera frame's image-up axis points up)
-    front = c3 > 1e-6
-    if distort and camera.has_distortion and not camera.image_is_undistorted:
-        xmin, xmax, ymin, ymax = camera.fov_bounds(margin_px=max(margin_px, 2.0))
-        infov = front & (x >= xmin) & (x <= xmax) & (y >= ymin) & (y <= ymax)
-        x = np.where(infov, x, 0.0)
-        y = np.where(infov, y, 0.0)
-        u, v = camera.pixel_from_normalized(x, y, distort=True)
-    else:
-        infov = front
-        x = np.where(front, x, 0.0)
-        y = np.where(front, y, 0.0)
-        u, v = camera.pixel_from_normalized(x, y, distort=False)
-    m = margin_px
-    inside = infov & (u >= -m) & (u <= camera.width_px - 1 + m) & (v >= -m) & (v <= camera.height_px - 1 + m)
-    u = np.where(infov, u, np.nan)
-    v = np.where(infov, v, np.nan)
-    return Projected(u, v, inside)
-
-
-def polylines_px(proj: Projected, line_id: np.ndarray, max_gap: int = 1) -> list[np.ndarray]:
-    """Split projected points into drawable (M, 2) strips at invalid points and line breaks."""
-    ok = proj.valid
+def polylines_px(u_px: np.ndarray, v_px: np.ndarray, valid: np.ndarray, line_id: np.ndarray,
+                 max_gap: int = 1) -> list[np.ndarray]:
+    """Split projected points (u, v) into drawable (M, 2) strips at invalid points and line breaks."""
+    ok = valid
     strips = []
     if not np.any(ok):
         return strips
@@ -131,5 +85,5 @@ def polylines_px(proj: Projected, line_id: np.ndarray, max_gap: int = 1) -> list
     breaks = np.flatnonzero((np.diff(idx) > max_gap) | (np.diff(line_id[idx]) != 0)) + 1
     for part in np.split(idx, breaks):
         if len(part) >= 2:
-            strips.append(np.stack([proj.u_px[part], proj.v_px[part]], axis=-1).astype(np.float32))
+            strips.append(np.stack([u_px[part], v_px[part]], axis=-1).astype(np.float32))
     return strips

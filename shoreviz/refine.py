@@ -9,7 +9,8 @@ the robust (Huber) sum of squared *point-to-edge-line* distances:
 * that edge pixel is moved to sub-pixel precision along its gradient by a parabola through
   the gradient magnitudes at the pixel and its two neighbours across the edge (the
   classic sub-pixel Canny refinement), and gives the local edge normal n;
-* the residual is r = n . (u - e), its Jacobian n . du/d(yaw, pitch, roll).
+* the residual is r = n . (u - e), its Jacobian n . du/d(parameters) (yaw, pitch, roll for
+  the drone; any :class:`~shoreviz.cameras.base.PoseModel`).
 
 The normal matrix and residuals of the last iteration give the standard deviations
 (shared with :mod:`shoreviz.observability`).
@@ -21,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera import Camera
+from .cameras.base import CameraModel, PoseModel, in_image
+from .cameras.pose import ATTITUDE, normal_jacobian, pixels_at
 from .edges import EdgeMap
-from .search import normal_jacobian, project_angles
 
 # quantised gradient directions (du, dv) for the parabola: 0, 45, 90, 135 deg
 _DIRS = np.array([[1, 0], [1, 1], [0, 1], [-1, 1]])
@@ -31,6 +32,8 @@ _DIRS = np.array([[1, 0], [1, 1], [0, 1], [-1, 1]])
 
 @dataclass(frozen=True)
 class RefineParams:
+    """Settings of the continuous refinement (steps and shifts in search units: degrees for the drone)."""
+
     enabled: bool = True
     max_iterations: int = 12
     search_px: float = 3.0  # association window (the last grid level's radius is ~1 px)
@@ -48,19 +51,24 @@ class RefineParams:
 
 @dataclass(frozen=True, eq=False)
 class Refinement:
-    start_deg: tuple[float, float, float]
-    angles_deg: tuple[float, float, float]
+    """The refined parameters (in the pose's units) and the last iteration's normal equations."""
+
+    start: tuple[float, ...]
+    solution: tuple[float, ...]
     n_iterations: int
     n_points: int
     rms_px: float
     converged: bool
-    jacobian: np.ndarray  # (n, 3) of the last iteration, px/deg
+    jacobian: np.ndarray  # (n, P) of the last iteration, px per unit of each parameter
     residuals_px: np.ndarray  # (n,)
     weights: np.ndarray  # (n,) Huber weights
     spacing_px: float
+    pose: PoseModel = ATTITUDE
 
     def as_dict(self) -> dict:
-        return {"start": dict(zip(("yaw_deg", "pitch_deg", "roll_deg"), map(float, self.start_deg))),
+        """The JSON form: the start keyed ``<name>_<unit>``, iterations, points, rms, convergence."""
+        keys = [f"{n}_{u}" for n, u in zip(self.pose.names, self.pose.units)]
+        return {"start": dict(zip(keys, map(float, self.start))),
                 "n_iterations": self.n_iterations, "n_points": self.n_points, "rms_px": self.rms_px,
                 "converged": self.converged}
 
@@ -162,16 +170,15 @@ def _certain(points_enu, uncertainty_px, params: RefineParams):
     return points_enu[::stride]
 
 
-def inliers(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, angles_deg,
+def inliers(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap, at,
             params: RefineParams = RefineParams(), uncertainty_px: np.ndarray | None = None,
-            tol_px: float = 1.0) -> int:
-    """Number of (certain) chart points within ``tol_px`` of a sub-pixel edge line at
-    ``angles_deg``: the yardstick for choosing between the grid answer and the refined one."""
+            tol_px: float = 1.0, pose: PoseModel = ATTITUDE) -> int:
+    """Number of (certain) chart points within ``tol_px`` of a sub-pixel edge line at the
+    parameters ``at``: the yardstick for choosing between the grid answer and the refined one."""
     edges = _Edges(edge_map, params.subpixel_edges)
     pts = np.asarray(_certain(points_enu, uncertainty_px, params), dtype=np.float32)
-    u, v = project_angles(pts, *angles_deg, camera)
-    h, w = edges.h, edges.w
-    inside = np.flatnonzero(np.isfinite(u) & (u >= 1) & (u <= w - 2) & (v >= 1) & (v <= h - 2))
+    u, v = pixels_at(camera, pose, pts, at)
+    inside = np.flatnonzero(in_image(u, v, edges.w, edges.h, margin_px=-1.0))
     eu, ev = _associate(edges, u[inside], v[inside], _window(int(np.ceil(params.search_px))), params.search_px,
                         edge_map.distance_px)
     m = eu >= 0
@@ -183,10 +190,11 @@ def inliers(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, angles_de
     return int(np.count_nonzero(np.abs(np.nan_to_num(r, nan=np.inf)) < tol_px))
 
 
-def refine(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, start_deg,
-           params: RefineParams = RefineParams(), uncertainty_px: np.ndarray | None = None
-           ) -> Refinement | None:
-    """Levenberg-Marquardt on point-to-edge-line distances from ``start_deg``; None if too few matches.
+def refine(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap, start,
+           params: RefineParams = RefineParams(), uncertainty_px: np.ndarray | None = None,
+           pose: PoseModel = ATTITUDE) -> Refinement | None:
+    """Levenberg-Marquardt on point-to-edge-line distances from ``start`` (parameters of
+    ``pose``); None if too few matches.
 
     Points whose position is uncertain by more than ``max_uncertainty_px`` (the modelled
     sides of a pier of nominal width) are left out, unless fewer than
@@ -195,9 +203,10 @@ def refine(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, start_deg,
     points_enu = _certain(points_enu, uncertainty_px, params)
     edges = _Edges(edge_map, params.subpixel_edges)
     window = _window(int(np.ceil(params.search_px)))
-    a = np.asarray(start_deg, dtype=float).copy()
+    a = np.asarray(start, dtype=float).copy()
+    n_par = len(a)
+    scale = np.asarray(pose.scale, dtype=float)
     pts = np.asarray(points_enu, dtype=np.float32)
-    h, w = edges.h, edges.w
     lam = 1e-3
     converged = False
     jac = res = wts = None
@@ -205,9 +214,8 @@ def refine(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, start_deg,
     it = 0
     prev_cost = np.inf
     for it in range(1, params.max_iterations + 1):
-        u, v = project_angles(pts, *a, camera)
-        inside = np.isfinite(u) & (u >= 1) & (u <= w - 2) & (v >= 1) & (v <= h - 2)
-        idx = np.flatnonzero(inside)
+        u, v = pixels_at(camera, pose, pts, a)
+        idx = np.flatnonzero(in_image(u, v, edges.w, edges.h, margin_px=-1.0))
         eu, ev = _associate(edges, u[idx], v[idx], window, params.search_px, edge_map.distance_px)
         m = eu >= 0
         idx, eu, ev = idx[m], eu[m], ev[m]
@@ -217,7 +225,7 @@ def refine(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, start_deg,
         good = np.isfinite(nx)
         idx, ex, ey, nx, ny = idx[good], ex[good], ey[good], nx[good], ny[good]
         r = nx * (u[idx] - ex) + ny * (v[idx] - ey)
-        J = normal_jacobian(pts[idx], a, camera, nx, ny, params.step_deg)
+        J = normal_jacobian(camera, pose, pts[idx], a, nx, ny, params.step_deg)
         ok = np.all(np.isfinite(J), axis=1) & np.isfinite(r)
         J, r = J[ok], r[ok]
         if len(r) < params.min_points:
@@ -235,12 +243,12 @@ def refine(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap, start_deg,
         else:
             lam = max(lam / 3.0, 1e-6)
         prev_cost = min(prev_cost, cost)
-        step = -np.linalg.solve(A + lam * np.trace(A) / 3.0 * np.eye(3) + 1e-12 * np.eye(3), g)
+        step = -np.linalg.solve(A + lam * np.trace(A) / n_par * np.eye(n_par) + 1e-12 * np.eye(n_par), g)
         a = a + step
-        if np.max(np.abs(step)) < params.tolerance_deg:
+        if np.max(np.abs(step) / scale) < params.tolerance_deg:
             converged = True
             break
     rms = float(np.sqrt(np.sum(wts * res * res) / max(np.sum(wts), 1e-12)))
-    return Refinement(start_deg=tuple(map(float, start_deg)), angles_deg=tuple(map(float, a)), n_iterations=it,
+    return Refinement(start=tuple(map(float, start)), solution=tuple(map(float, a)), n_iterations=it,
                       n_points=int(len(res)), rms_px=rms, converged=converged, jacobian=jac, residuals_px=res,
-                      weights=wts, spacing_px=spacing)
+                      weights=wts, spacing_px=spacing, pose=pose)

@@ -9,6 +9,13 @@ of yaw, pitch and roll (5^3 = 125 combinations); the neighbourhood radius is
 outside the photo dropped. ``method="robust"`` (the default) changes two things that
 measurement on cluttered scenes needed: out-of-frame points get a neutral cost and each
 level keeps the ``keep_best`` best candidates (each expanded at the next level).
+The search runs on any :class:`~shoreviz.cameras.base.CameraModel` and
+:class:`~shoreviz.cameras.base.PoseModel`: the drone's yaw, pitch and roll
+(:data:`~shoreviz.cameras.pose.ATTITUDE`, the default) or the ship's heading and position.
+A level of sigma deg varies parameter k over +-sigma * ``pose.scale[k]`` (5^P candidates
+about each parent); internally every parameter is in *search units* (its value over its
+scale), so the lattice, the local models and the steps are the same in every dimension.
+
 It also scores each candidate on at most ``max_points`` chart points, chosen from a fixed
 pool of evenly spaced ones among those in view, and, where it is exact to
 ``local_tol_px`` (checked at every level), computes the candidates' pixels from a
@@ -22,15 +29,16 @@ recorder, a progress bar, a test) consume it. Nothing here imports a UI library.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Callable, Iterator
 
 import numpy as np
 
-from .camera import Camera
+from .cameras.base import CameraModel, PoseModel, in_image
+from .cameras.pose import ATTITUDE, pixels, pixels_at
 from .edges import EdgeMap, read_nearest
-from .frames import camera_from_enu_batch
 from .score import OUT_OF_FRAME, MatchStats, lookup_distance, match_stats, out_of_frame_cost
 
 METHODS = ("robust", "paper")
@@ -103,26 +111,34 @@ class Iteration:
     index: int  # 1-based, as in the paper's figures
     sigma_deg: float
     radius_px: float
-    yaw_deg: float
-    pitch_deg: float
-    roll_deg: float
+    best: tuple[float, ...]  # the level's best parameters, in the pose's units
     out_cost: float  # cost given to each out-of-frame point at this level
-    candidates: np.ndarray = field(repr=False)  # (K, 4): yaw, pitch, roll, score of every candidate
+    candidates: np.ndarray = field(repr=False)  # (K, P + 1): the parameters and score of every candidate
     points_enu: np.ndarray = field(repr=False)  # (N, 3) the chart points of this level
-    camera: Camera = field(repr=False)
+    camera: CameraModel = field(repr=False)
     distance_px: np.ndarray = field(repr=False)  # the distance field the level was scored on
+    pose: PoseModel = field(default=ATTITUDE, repr=False)
+
+    def value(self, name: str) -> float:
+        """The best value of the pose parameter ``name`` (e.g. "yaw")."""
+        return float(self.best[self.pose.names.index(name)])
+
+    yaw_deg = property(lambda self: self.value("yaw"))
+    pitch_deg = property(lambda self: self.value("pitch"))
+    roll_deg = property(lambda self: self.value("roll"))
 
     @functools.cached_property
     def _line(self) -> tuple[np.ndarray, np.ndarray]:
-        return project_angles(self.points_enu, self.yaw_deg, self.pitch_deg, self.roll_deg, self.camera)
+        return pixels_at(self.camera, self.pose, self.points_enu, self.best)
 
     @property
     def line_u_px(self) -> np.ndarray:
-        """Best candidate's projection (N,), NaN off-frame."""
+        """Best candidate's projection (N,), NaN where not imaged."""
         return self._line[0]
 
     @property
     def line_v_px(self) -> np.ndarray:
+        """Best candidate's projection (N,), NaN where not imaged."""
         return self._line[1]
 
     @functools.cached_property
@@ -137,6 +153,7 @@ class Iteration:
 
     @functools.cached_property
     def stats(self) -> MatchStats:
+        """The paper's per-iteration statistics at the best candidate."""
         return match_stats(self.d_min_px, self.radius_px, self.out_cost)
 
     score = property(lambda self: self.stats.score)
@@ -147,114 +164,19 @@ class Iteration:
     n_found = property(lambda self: self.stats.n_found)
 
     def as_dict(self) -> dict:
-        return {
-            "index": self.index, "sigma_deg": self.sigma_deg, "radius_px": self.radius_px,
-            "yaw_deg": self.yaw_deg, "pitch_deg": self.pitch_deg, "roll_deg": self.roll_deg,
+        """The JSON form (README contract): parameters keyed ``<name>_<unit>``."""
+        out: dict = {"index": self.index, "sigma_deg": self.sigma_deg, "radius_px": self.radius_px}
+        out.update({f"{n}_{u}": float(b) for n, u, b in zip(self.pose.names, self.pose.units, self.best)})
+        out.update({
             "score": self.score, "d_min_mean_px": _finite_or_none(self.d_min_mean_px),
             "d_min_std_px": _finite_or_none(self.d_min_std_px),
             "n_seeking": self.n_seeking, "n_found": self.n_found, "n_candidates": int(len(self.candidates)),
-        }
+        })
+        return out
 
 
 def _finite_or_none(x: float):
     return float(x) if math.isfinite(x) else None
-
-
-@functools.lru_cache(maxsize=16)
-def _fov(camera: Camera) -> tuple[float, float, float, float, float]:
-    """Field-of-view box (xmin, xmax, ymin, ymax) and the squared radius up to which the
-    radial polynomial is monotonic (beyond it, it folds points back into the image)."""
-    xmin, xmax, ymin, ymax = camera.fov_bounds(margin_px=2.0)
-    r = np.linspace(0.0, 4.0, 40001)
-    r2 = r * r
-    rd = r * (1 + r2 * (camera.k1 + r2 * (camera.k2 + r2 * camera.k3)))
-    falling = np.flatnonzero(np.diff(rd) <= 0)
-    r_mono = r[falling[0]] if len(falling) else r[-1]
-    return xmin, xmax, ymin, ymax, float(r_mono) ** 2
-
-
-def _pixels(points32: np.ndarray, angles_rad: np.ndarray, camera: Camera, cull_box: bool = True):
-    """Pixel coordinates (K, N) for K angle triples; NaN behind the camera or outside the
-    field of view.
-
-    With a distorted camera, points beyond the radius where the radial polynomial stops
-    being monotonic (and, with ``cull_box``, outside the field of view's bounding box) are
-    dropped (NaN) *before* distortion (the polynomial would fold them back into the image);
-    the others go through the Brown model: the chart is projected into the original photo
-    (the paper's conclusion 5) instead of undistorting the image. Without ``cull_box``,
-    points outside the box but within the monotonic radius land outside the photo (the
-    scorer's case: it only needs to know they are off the photo).
-    """
-    r = camera_from_enu_batch(angles_rad[:, 0], angles_rad[:, 1], angles_rad[:, 2])
-    r[:, 1] *= -1.0  # image y points down: negate the camera's y row once, not every point
-    k = len(r)
-    c = (r.astype(np.float32).reshape(3 * k, 3) @ points32.T).reshape(k, 3, -1)  # one GEMM for all candidates
-    c3 = c[:, 2]
-    u0, v0 = camera.principal_point_px
-    nan = np.float32(np.nan)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        inv = np.reciprocal(c3)
-        np.copyto(inv, nan, where=c3 <= 1e-6)
-        x = c[:, 0] * inv
-        y = c[:, 1] * inv
-        if camera.has_distortion and not camera.image_is_undistorted:
-            xmin, xmax, ymin, ymax, r2_mono = _fov(camera)
-            k1, k2, k3 = np.float32(camera.k1), np.float32(camera.k2), np.float32(camera.k3)
-            p1, p2 = np.float32(camera.p1), np.float32(camera.p2)
-            r2 = x * x
-            r2 += y * y
-            out = r2 > r2_mono
-            if cull_box:
-                out |= (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)
-            np.copyto(x, nan, where=out)
-            # Brown: xd = x radial + 2 p1 x y + p2 (r2 + 2 x^2), yd = y radial + p1 (r2 + 2 y^2) + 2 p2 x y,
-            # that is xd = x t + p2 r2 and yd = y t + p1 r2 with t = radial + 2 p2 x + 2 p1 y
-            t = r2 * k3
-            t += k2
-            t *= r2
-            t += k1
-            t *= r2
-            t += 1
-            t += x * (2 * p2)
-            t += y * (2 * p1)
-            xd = x * t
-            xd += r2 * p2
-            t *= y
-            t += r2 * p1
-            x, y = xd, t
-        x *= np.float32(camera.fx_px)
-        x += np.float32(u0)
-        y *= np.float32(camera.fy_px)
-        y += np.float32(v0)
-    return x, y
-
-
-def project_angles(points_enu: np.ndarray, yaw_deg: float, pitch_deg: float, roll_deg: float,
-                   camera: Camera) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels (N,) of local points for one pose (NaN behind the camera or outside the view).
-
-    Pixels of the undistorted image for a pinhole camera (``camera.undistorted()``), of
-    the original photo for a camera with distortion.
-    """
-    a = np.radians(np.array([[yaw_deg, pitch_deg, roll_deg]]))
-    u, v = _pixels(np.asarray(points_enu, dtype=np.float32), a, camera)
-    return u[0], v[0]
-
-
-def normal_jacobian(points_enu: np.ndarray, angles_deg, camera: Camera, nx: np.ndarray, ny: np.ndarray,
-                    step_deg: float = 1e-3) -> np.ndarray:
-    """(N, 3) derivatives, px per degree, of each point's pixel position along the unit normal
-    (nx, ny) with respect to yaw, pitch and roll (central differences)."""
-    a = np.asarray(angles_deg, dtype=float)
-    cols = []
-    for k in range(3):
-        dp, dm = a.copy(), a.copy()
-        dp[k] += step_deg
-        dm[k] -= step_deg
-        up, vp = project_angles(points_enu, *dp, camera)
-        um, vm = project_angles(points_enu, *dm, camera)
-        cols.append((nx * (up.astype(float) - um) + ny * (vp.astype(float) - vm)) / (2 * step_deg))
-    return np.column_stack(cols)
 
 
 def _cost_sums(distance_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: np.float32, out_cost: float) -> np.ndarray:
@@ -276,109 +198,124 @@ def _cost_sums(distance_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: np.flo
     return s
 
 
-def score_angles(points32: np.ndarray, angles_deg: np.ndarray, camera: Camera, distance_px: np.ndarray,
-                 radius_px: float, out_cost: float, chunk: int = 0) -> np.ndarray:
-    """S of every angle triple (K, 3) in degrees, in vectorised chunks (same as score.scores).
+def score_params(points32: np.ndarray, params: np.ndarray, camera: CameraModel, distance_px: np.ndarray,
+                 radius_px: float, out_cost: float, pose: PoseModel = ATTITUDE, chunk: int = 0) -> np.ndarray:
+    """S of every parameter vector (K, P) of ``pose`` (its units), in vectorised chunks.
 
     The distance field is read at the nearest pixel of each projected point
     (:func:`shoreviz.edges.read_nearest`); off-photo points, and pixels without image
     content, cost the out-of-frame value.
     """
-    k = len(angles_deg)
+    k = len(params)
     n = max(1, len(points32))
     if chunk <= 0:
         chunk = max(1, int(2_000_000 // n))
     out = np.empty(k)
-    rad = np.radians(angles_deg)
     l2 = np.float32(radius_px) ** 2
     for s in range(0, k, chunk):
-        u, v = _pixels(points32, rad[s:s + chunk], camera, cull_box=False)
+        u, v = pixels(camera, pose, points32, params[s:s + chunk])
         out[s:s + chunk] = _cost_sums(distance_px, u, v, l2, out_cost)
     return out
 
 
-_PAIRS = ((0, 1), (0, 2), (1, 2))
-# probe offsets (in steps) of the local pixel model: the centre, +-e_k, +-(e_i + e_j)
-_PROBES = np.vstack([np.zeros(3), np.repeat(np.eye(3), 2, axis=0) * np.tile([1.0, -1.0], 3)[:, None]]
-                    + [sgn * (np.eye(3)[i] + np.eye(3)[j]) for i, j in _PAIRS for sgn in (1.0, -1.0)])
-_CORNERS = np.array([(a, b, c) for a in (-1.0, 1.0) for b in (-1.0, 1.0) for c in (-1.0, 1.0)])
+@functools.lru_cache(maxsize=8)
+def _geometry(p: int) -> tuple[tuple[tuple[int, int], ...], np.ndarray, np.ndarray, np.ndarray]:
+    """For P parameters: the pairs (i < j), the probe offsets of the local pixel model (in
+    steps: the centre, +-e_k, +-(e_i + e_j)), the 2^P cube corners and the 5^P level offsets."""
+    pairs = tuple(itertools.combinations(range(p), 2))
+    eye = np.eye(p)
+    probes = np.vstack([np.zeros(p), np.repeat(eye, 2, axis=0) * np.tile([1.0, -1.0], p)[:, None]]
+                       + [sgn * (eye[i] + eye[j]) for i, j in pairs for sgn in (1.0, -1.0)])
+    corners = np.array(list(itertools.product((-1.0, 1.0), repeat=p)))
+    offsets = np.stack(np.meshgrid(*([_STEPS] * p), indexing="ij"), axis=-1).reshape(-1, p)
+    return pairs, probes, corners, offsets
 
 
-def _design(offsets_deg: np.ndarray) -> np.ndarray:
-    """Rows (1, d_k, d_k^2, d_i d_j) of the local pixel model for angle offsets d (deg)."""
-    o = np.asarray(offsets_deg, dtype=np.float64)
-    cross = [o[:, i] * o[:, j] for i, j in _PAIRS]
+def _design(offsets: np.ndarray) -> np.ndarray:
+    """Rows (1, d_k, d_k^2, d_i d_j) of the local pixel model for offsets d (K, P), search units."""
+    o = np.asarray(offsets, dtype=np.float64)
+    pairs = _geometry(o.shape[1])[0]
+    cross = [o[:, i] * o[:, j] for i, j in pairs]
     return np.column_stack([np.ones(len(o)), o, o * o] + cross).astype(np.float32)
 
 
-def _local_models(x: np.ndarray, step_deg: float) -> np.ndarray:
-    """(..., 10, N) coefficients of the second-order Taylor model from pixel coordinates
-    (..., 13, N) at the _PROBES offsets times ``step_deg`` (central differences); NaN for
-    a point that any probe puts behind the camera or beyond the lens model."""
-    h = float(step_deg)
+def _local_models(x: np.ndarray, step: float) -> np.ndarray:
+    """(..., 1 + 2P + P(P-1)/2, N) coefficients of the second-order Taylor model from pixel
+    coordinates (..., 1 + 2P + P(P-1), N) at the probe offsets times ``step`` (central
+    differences); NaN for a point that any probe puts behind the camera or beyond the lens model."""
+    h = float(step)
+    n_probe = x.shape[-2]
+    p = next(q for q in range(1, 16) if 1 + 2 * q + q * (q - 1) == n_probe)
+    pairs = _geometry(p)[0]
     x0 = x[..., :1, :]
-    plus, minus = x[..., 1:7:2, :], x[..., 2:7:2, :]
+    plus, minus = x[..., 1:1 + 2 * p:2, :], x[..., 2:1 + 2 * p:2, :]
     grad = (plus - minus) * np.float32(0.5 / h)
     half_curv = (plus + minus - 2 * x0) * np.float32(0.5 / (h * h))  # (1/2) d2x/dk2
-    i, j = np.array(_PAIRS).T
-    pair = (x[..., 7::2, :] + x[..., 8::2, :] - 2 * x0) * np.float32(1.0 / (h * h))  # (H_ii + H_jj + 2 H_ij)
-    cross = pair * np.float32(0.5) - half_curv[..., i, :] - half_curv[..., j, :]
-    m = np.concatenate([x0, grad, half_curv, cross], axis=-2)
+    parts = [x0, grad, half_curv]
+    if pairs:
+        i, j = np.array(pairs).T
+        pair = (x[..., 1 + 2 * p::2, :] + x[..., 2 + 2 * p::2, :] - 2 * x0) * np.float32(1.0 / (h * h))
+        parts.append(pair * np.float32(0.5) - half_curv[..., i, :] - half_curv[..., j, :])  # H_ij
+    m = np.concatenate(parts, axis=-2)
     bad = ~np.isfinite(x).all(axis=-2, keepdims=True)
     if bad.any():
         m = np.where(bad, np.float32(np.nan), m)
     return m
 
 
-def local_pixel_model(points32: np.ndarray, centre_deg, step_deg: float, camera: Camera):
-    """Per-point second-order model of the pixel position near ``centre_deg``: u = A @ mu,
-    v = A @ mv with A = :func:`_design` of the angle offsets (deg) and mu, mv (10, N), from
-    exact projections at the centre, +-``step_deg`` on each axis and on each pair of axes
-    (the search's model, :func:`_fit_models`, without its check). A coordinate that a probe
-    could not give (behind the camera, beyond the lens model) is NaN."""
-    models, _ = _fit_models(points32, np.asarray(centre_deg, dtype=float)[None], step_deg, camera, np.inf)
+def local_pixel_model(points32: np.ndarray, centre, step: float, camera: CameraModel,
+                      pose: PoseModel = ATTITUDE) -> tuple[np.ndarray, np.ndarray]:
+    """Per-point second-order model of the pixel position near ``centre`` (search units, which
+    for the drone are degrees): u = A @ mu, v = A @ mv with A = :func:`_design` of the offsets
+    and mu, mv (M, N), from exact projections at the centre, +-``step`` on each axis and on
+    each pair of axes (the search's model, :func:`_fit_models`, without its check). A
+    coordinate that a probe could not give (behind the camera, beyond the lens model) is NaN."""
+    models, _ = _fit_models(points32, np.asarray(centre, dtype=float)[None], step, camera, np.inf, pose)
     return models[0, 0], models[1, 0]
 
 
-def _fit_models(points32: np.ndarray, centres: np.ndarray, step_deg: float, camera: Camera, tol_px: float):
-    """Local pixel models about each centre (P, 3) with the given step, (2, P, 10, N), and
-    whether each is within ``tol_px`` of exact projection at the 8 corners of its
-    +-step cube (none of them a probe) for every point those corners put in the photo."""
-    n_probe = len(_PROBES)
-    probe = np.concatenate([centres[:, None, :] + step_deg * _PROBES[None],
-                            centres[:, None, :] + step_deg * _CORNERS[None]], axis=1)  # (P, 13 + 8, 3)
-    u, v = _pixels(points32, np.radians(probe.reshape(-1, 3)), camera, cull_box=False)
+def _fit_models(points32: np.ndarray, centres: np.ndarray, step: float, camera: CameraModel, tol_px: float,
+                pose: PoseModel = ATTITUDE):
+    """Local pixel models about each centre (Q, P) in search units with the given step,
+    (2, Q, M, N), and whether each is within ``tol_px`` of exact projection at the 2^P corners
+    of its +-step cube (none of them a probe) for every point those corners put in the photo."""
+    _, probes, corners, _ = _geometry(centres.shape[1])
+    n_probe = len(probes)
+    probe = np.concatenate([centres[:, None, :] + step * probes[None],
+                            centres[:, None, :] + step * corners[None]], axis=1)  # (Q, probes + corners, P)
+    u, v = pixels(camera, pose, points32, probe.reshape(-1, centres.shape[1]) * np.asarray(pose.scale))
     x = np.stack([u, v]).reshape(2, len(centres), len(probe[0]), -1)
-    models = _local_models(x[:, :, :n_probe], step_deg)
-    exact_c = x[:, :, n_probe:]  # (2, P, 8, N) the corners, projected exactly
+    models = _local_models(x[:, :, :n_probe], step)
+    exact_c = x[:, :, n_probe:]  # (2, Q, corners, N) the corners, projected exactly
     with np.errstate(invalid="ignore"):
-        err2 = ((_design(step_deg * _CORNERS) @ models - exact_c) ** 2).sum(axis=0)  # (P, 8, N)
-        inside = ((exact_c[0] >= 0) & (exact_c[0] <= camera.width_px - 1)
-                  & (exact_c[1] >= 0) & (exact_c[1] <= camera.height_px - 1))
+        err2 = ((_design(step * corners) @ models - exact_c) ** 2).sum(axis=0)  # (Q, corners, N)
+        inside = in_image(exact_c[0], exact_c[1], camera.width_px, camera.height_px)
         err2 = np.where(inside, err2, 0.0)  # NaN (a point the model drops) stays where it is in the photo
         good = err2.max(axis=(1, 2)) <= tol_px ** 2  # NaN fails
     return models, good
 
 
-def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, out_cost, params: SearchParams):
-    """S of a level's candidates (each within +-sigma of its parent, ``owner``).
+def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, out_cost, params: SearchParams,
+                 pose: PoseModel = ATTITUDE):
+    """S of a level's candidates (each within +-sigma of its parent, ``owner``), all in search units.
 
     Exact projection; or (robust, ``local_model``) from local pixel models
     (:func:`local_pixel_model`) checked by :func:`_fit_models` at ``local_tol_px``: one
     model about the best parent spanning every candidate when it holds, else one per
     parent (step sigma), else exact projection for that parent's candidates.
     """
+    scale = np.asarray(pose.scale)
     if params.method != "robust" or not params.local_model or not len(points32):
-        return score_angles(points32, cand, camera, dist, radius, out_cost)
+        return score_params(points32, cand * scale, camera, dist, radius, out_cost, pose)
     parents = np.asarray(parents, dtype=np.float64)
     l2 = np.float32(radius) ** 2
     reach = float(np.abs(cand - parents[0]).max())
     if len(parents) > 1 and reach > sigma:
-        models, good = _fit_models(points32, parents[:1], reach, camera, params.local_tol_px)
+        models, good = _fit_models(points32, parents[:1], reach, camera, params.local_tol_px, pose)
         if good[0]:
             a = _design(cand - parents[0])
             return _cost_sums(dist, a @ models[0, 0], a @ models[1, 0], l2, out_cost)
-    models, good = _fit_models(points32, parents, sigma, camera, params.local_tol_px)
+    models, good = _fit_models(points32, parents, sigma, camera, params.local_tol_px, pose)
     us, vs, rows = [], [], []
     exact = np.zeros(len(cand), dtype=bool)
     for j in range(len(parents)):
@@ -396,28 +333,29 @@ def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, ou
     if rows:
         s[np.concatenate(rows)] = _cost_sums(dist, np.vstack(us), np.vstack(vs), l2, out_cost)
     if exact.any():
-        s[exact] = score_angles(points32, cand[exact], camera, dist, radius, out_cost)
+        s[exact] = score_params(points32, cand[exact] * scale, camera, dist, radius, out_cost, pose)
     return s
 
 
 _STEPS = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
-_OFFSETS = np.stack(np.meshgrid(_STEPS, _STEPS, _STEPS, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
-def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
-           initial_deg: tuple[float, float, float], params: SearchParams = SearchParams(),
+def search(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap,
+           initial: tuple[float, ...], params: SearchParams = SearchParams(),
            uncertainty_px: np.ndarray | None = None,
-           refit: Callable[..., tuple[np.ndarray, np.ndarray] | None] | None = None) -> Iterator[Iteration]:
+           refit: Callable[..., tuple[np.ndarray, np.ndarray] | None] | None = None,
+           pose: PoseModel = ATTITUDE) -> Iterator[Iteration]:
     """Run the coarse-to-fine search, yielding one :class:`Iteration` per level.
 
     ``points_enu``: densified shoreline (N, 3) in the camera's local level frame;
-    ``camera``: the pinhole camera of the undistorted edge map.
+    ``camera``: the camera model whose pixels the edge map is in; ``initial``: the starting
+    parameters of ``pose`` (the drone's yaw, pitch, roll in degrees by default).
     ``uncertainty_px``: optional position uncertainty of each point (e.g. the modelled
     sides of a pier of nominal width). With the robust method a point takes part in a
     level only if its uncertainty is below half the level's radius, unless fewer than
     ``min_certain_fraction`` of the points would remain (a scene of piers only).
     ``refit``: optional hook called after each level but the last as
-    ``refit(best_angles_deg, radius_px, next_radius_px)``; it may return new
+    ``refit(best_params, radius_px, next_radius_px)``; it may return new
     ``(points_enu, uncertainty_px)`` of the same shape (e.g. structure sides moved to
     widths estimated at the best angles, :class:`shoreviz.structures.WidthFit`).
     """
@@ -426,7 +364,10 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
         raise ValueError("points_enu must be (N, 3)")
     dist = edge_map.distance_px
     r_nom_deg = camera.r_nom_deg
-    init = np.asarray(initial_deg, dtype=float)
+    scale = np.asarray(pose.scale, dtype=float)
+    init = np.asarray(initial, dtype=float) / scale  # search units
+    n_par = len(init)
+    offsets = _geometry(n_par)[3]
     parents = init[None, :]
     mode = params.out_of_frame_mode
     w, h = camera.width_px, camera.height_px
@@ -441,9 +382,9 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
 
     pool_pts, pool_unc = in_pool(pts), in_pool(uncertainty_px)
     masks = robust and params.drop_unseen and len(pts)
-    def pool_pixels(angles_deg):  # (off-photo points need not be NaN for the masks)
-        u, v = _pixels(pool_pts, np.radians(np.asarray(angles_deg, dtype=float)[None]), camera, cull_box=False)
-        return u[0], v[0]
+
+    def pool_pixels(at):  # at: search units
+        return pixels_at(camera, pose, pool_pts, np.asarray(at, dtype=float) * scale)
 
     if masks:
         u_prev, v_prev = pool_pixels(init)
@@ -451,14 +392,16 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
     for i, sigma in enumerate(levels, start=1):
         radius = params.radius_factor * sigma / r_nom_deg
         out_cost = out_of_frame_cost(mode, dist, radius, neutral=edge_map.neutral if mode == "neutral" else None)
-        cand = (parents[:, None, :] + sigma * _OFFSETS[None, :, :]).reshape(-1, 3)
-        owner = np.repeat(np.arange(len(parents)), len(_OFFSETS))  # the parent each candidate comes from
+        cand = (parents[:, None, :] + sigma * offsets[None, :, :]).reshape(-1, n_par)
+        owner = np.repeat(np.arange(len(parents)), len(offsets))  # the parent each candidate comes from
         if len(parents) > 1:  # candidates of neighbouring parents coincide on the level's lattice
             lattice = np.rint((cand - init) / (sigma / 2.0)).astype(np.int64)
             lattice -= lattice.min(axis=0)
             span = lattice.max(axis=0) + 1
-            _, first = np.unique((lattice[:, 0] * span[1] + lattice[:, 1]) * span[2] + lattice[:, 2],
-                                 return_index=True)
+            key = lattice[:, 0]
+            for k in range(1, n_par):
+                key = key * span[k] + lattice[:, k]
+            _, first = np.unique(key, return_index=True)
             first = np.sort(first)
             cand, owner = cand[first], owner[first]
         idx = None  # indices into the pool of the points scored at this level (None: all)
@@ -472,7 +415,7 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
                 if params.common_support:
                     # score every candidate on the same points: those in the photo for all of
                     # them (a shift of up to sigma in pitch and roll, a rotation of sigma in
-                    # yaw about the centre), so that no candidate gains by moving chart points
+                    # yaw - or heading - about the image centre), so that no candidate gains by moving chart points
                     # that find no edge out of the photo, or chart points into it to match clutter
                     reach = (math.sqrt(2.0) * sigma / r_nom_deg
                              + math.radians(sigma) * np.hypot(u_prev - w / 2.0, v_prev - h / 2.0))
@@ -493,19 +436,20 @@ def search(points_enu: np.ndarray, camera: Camera, edge_map: EdgeMap,
             if stride > 1:
                 idx = np.arange(0, n_level, stride) if idx is None else idx[::stride]
         level_pts = pool_pts if idx is None else pool_pts[idx]
-        s = _score_level(level_pts, parents, cand, owner, sigma, camera, dist, radius, out_cost, params)
+        s = _score_level(level_pts, parents, cand, owner, sigma, camera, dist, radius, out_cost, params, pose)
         order = np.argsort(s, kind="stable")
         parents = cand[order[: params.n_keep]]
         best = parents[0]
         if masks:
             u_prev, v_prev = pool_pixels(best)
+        best_params = tuple(map(float, best * scale))
         yield Iteration(
-            index=i, sigma_deg=sigma, radius_px=radius,
-            yaw_deg=float(best[0]), pitch_deg=float(best[1]), roll_deg=float(best[2]), out_cost=out_cost,
-            candidates=np.column_stack([cand, s]), points_enu=pts, camera=camera, distance_px=dist,
+            index=i, sigma_deg=sigma, radius_px=radius, best=best_params, out_cost=out_cost,
+            candidates=np.column_stack([cand * scale, s]), points_enu=pts, camera=camera, distance_px=dist,
+            pose=pose,
         )
         if refit is not None and i < len(levels):
-            new = refit(tuple(map(float, best)), radius, params.radius_factor * levels[i] / r_nom_deg)
+            new = refit(best_params, radius, params.radius_factor * levels[i] / r_nom_deg)
             if new is not None:  # structure sides moved by a few px: u_prev still serves the masks
                 pts = np.asarray(new[0], dtype=np.float32)
                 pool_pts, pool_unc = in_pool(pts), in_pool(new[1])

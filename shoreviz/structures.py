@@ -28,7 +28,8 @@ import numpy as np
 from shapely.geometry import LineString
 from shapely.ops import unary_union
 
-from .camera import Camera
+from .cameras.pose import ATTITUDE, pixels_at
+from .cameras.base import CameraModel
 from .projection import ShorePoints, densify
 from .score import lookup_distance
 
@@ -250,7 +251,7 @@ class WidthEstimate:
     n_samples: int
 
 
-def estimate_width(structure: LineStructure, angles_deg, camera: Camera, distance_px: np.ndarray,
+def estimate_width(structure: LineStructure, angles_deg, camera: CameraModel, distance_px: np.ndarray,
                    gsd_m: float, tolerance_px: float, params: WidthParams = WidthParams()) -> WidthEstimate | None:
     """The width whose two sides best match the photo's edges at ``angles_deg``.
 
@@ -268,14 +269,13 @@ def estimate_width(structure: LineStructure, angles_deg, camera: Camera, distanc
 
 def _scan(structures, samples, grids, angles_deg, camera, distance_px, tol, min_samples):
     """Score each structure's half-width grid: [(score (H,), support (H,), n (H,))] or None."""
-    from .search import project_angles
 
     pts = []
     for st, idx, half in zip(structures, samples, grids):
         off = np.concatenate([half, -half])  # (2H,) signed offsets: left side, then right side
         n3 = np.column_stack([st.normal_en[idx], np.zeros(len(idx))])
         pts.append((st.centre_enu[idx][None, :, :] + off[:, None, None] * n3[None]).reshape(-1, 3))
-    u, v = project_angles(np.vstack(pts), *angles_deg, camera)
+    u, v = pixels_at(camera, ATTITUDE, np.vstack(pts), angles_deg)
     d_all = lookup_distance(distance_px, u, v)
     out, at = [], 0
     for idx, half in zip(samples, grids):
@@ -298,10 +298,9 @@ def _scan(structures, samples, grids, angles_deg, camera, distance_px, tol, min_
     return out
 
 
-def estimate_widths(structures, angles_deg, camera: Camera, distance_px: np.ndarray, gsd_m: float,
+def estimate_widths(structures, angles_deg, camera: CameraModel, distance_px: np.ndarray, gsd_m: float,
                     tolerance_px: float, params: WidthParams = WidthParams()) -> list[WidthEstimate | None]:
     """:func:`estimate_width` of several structures, with one projection per stage for all."""
-    from .search import project_angles
 
     out: list[WidthEstimate | None] = [None] * len(structures)
     if not len(structures):
@@ -310,7 +309,7 @@ def estimate_widths(structures, angles_deg, camera: Camera, distance_px: np.ndar
     # are worth a width grid
     thin = [np.arange(0, len(st.centre_enu), max(1, len(st.centre_enu) // (4 * params.max_samples)))
             for st in structures]
-    u, v = project_angles(np.vstack([st.centre_enu[i] for st, i in zip(structures, thin)]), *angles_deg, camera)
+    u, v = pixels_at(camera, ATTITUDE, np.vstack([st.centre_enu[i] for st, i in zip(structures, thin)]), angles_deg)
     seen = np.isfinite(lookup_distance(distance_px, u, v))
     todo, samples, views, at = [], [], [], 0
     for k, idx in enumerate(thin):
@@ -361,7 +360,7 @@ class WidthFit:
     widths after each call, for the recording.
     """
 
-    def __init__(self, model: StructureModel, camera: Camera, distance_px: np.ndarray, gsd_m: float,
+    def __init__(self, model: StructureModel, camera: CameraModel, distance_px: np.ndarray, gsd_m: float,
                  params: WidthParams = WidthParams()):
         self.model, self.camera, self.distance_px = model, camera, distance_px
         self.gsd_m, self.params = gsd_m, params

@@ -4,7 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.camera import FC6310R, FC6310R_DEWARP, Camera, parse_dewarp_data, read_camera_file
+from shoreviz.cameras import FC6310R, FC6310R_DEWARP, FrameCamera, parse_dewarp_data, read_camera_file
 from shoreviz.errors import CameraError
 
 
@@ -63,11 +63,9 @@ def test_fov_culling_prevents_fold_back():
     assert 0 <= u[0] < FC6310R.width_px  # the fold-back the culling exists for
     xmin, xmax, ymin, ymax = FC6310R.fov_bounds()
     assert xmax < 1.8 and xmin > -1.8
-    from shoreviz.projection import project
-
     pts = np.array([[1.8 * 100, 0.0, -100.0]])  # ENU point seen at x = 1.8 at nadir
-    pr = project(pts, np.array([[1, 0, 0], [0, 1, 0], [0, 0, -1.0]]), FC6310R, distort=True)
-    assert not pr.valid[0]
+    u, v = FC6310R.project(pts, np.array([[[1, 0, 0], [0, 1, 0], [0, 0, -1.0]]]))
+    assert not FC6310R.in_frame(u[0], v[0])[0]
 
 
 def test_camera_file(tmp_path):
@@ -75,7 +73,7 @@ def test_camera_file(tmp_path):
     p.write_text(json.dumps({"fx": 1000, "fy": 1001, "cx": 1, "cy": -1, "k1": 0.1, "width": 800, "height": 600}))
     d = read_camera_file(p)
     assert d["fx_px"] == 1000 and d["k1"] == 0.1 and d["width_px"] == 800
-    cam = Camera(**d)
+    cam = FrameCamera(**d)
     assert cam.principal_point_px == (401.0, 299.0)
     t = tmp_path / "cam.txt"
     t.write_text(FC6310R_DEWARP)
@@ -87,4 +85,4 @@ def test_camera_file(tmp_path):
     with pytest.raises(CameraError):
         read_camera_file(tmp_path / "missing.json")
     with pytest.raises(CameraError):
-        Camera(10, 10, -1.0, 1.0)
+        FrameCamera(10, 10, -1.0, 1.0)

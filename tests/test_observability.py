@@ -1,17 +1,17 @@
 import numpy as np
 
-from shoreviz.camera import Camera
+from shoreviz.cameras import ATTITUDE, pixels_at
+from shoreviz.cameras import FrameCamera
 from shoreviz.observability import describe, observability
 from shoreviz.projection import densify
-from shoreviz.search import project_angles
 
-CAM = Camera(3000, 2000, 2500.0, 2500.0)
+CAM = FrameCamera(3000, 2000, 2500.0, 2500.0)
 ANG = (30.0, 1.0, -2.0)
 
 
 def _run(lines, noise=0.4, seed=0):
     pts = densify(lines, 0.05)
-    u, v = project_angles(pts.enu_m, *ANG, CAM)
+    u, v = pixels_at(CAM, ATTITUDE, pts.enu_m, ANG)
     ok = np.isfinite(u) & (u >= 0) & (u < CAM.width_px) & (v >= 0) & (v < CAM.height_px)
     d = np.abs(np.random.default_rng(seed).normal(0, noise, len(u))).astype(np.float32)
     d[~ok] = np.nan

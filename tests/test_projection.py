@@ -1,9 +1,9 @@
 import cv2
 import numpy as np
 
-from shoreviz.camera import FC6310R
+from shoreviz.cameras import FC6310R
 from shoreviz.frames import LocalFrame, camera_from_enu
-from shoreviz.projection import densify, ground_sample_distance_m, lines_to_enu, polylines_px, project
+from shoreviz.projection import densify, ground_sample_distance_m, lines_to_enu, polylines_px
 
 
 def test_densify_spacing_and_ends():
@@ -25,22 +25,23 @@ def test_project_matches_cv2_project_points():
     pts = np.column_stack([rng.uniform(-60, 60, 300), rng.uniform(-40, 40, 300), np.full(300, -100.0)])
     yaw, pitch, roll = 33.0, 2.0, -1.5
     r = camera_from_enu(yaw, pitch, roll)
-    pr = project(pts, r, FC6310R, distort=True)
+    u, v = FC6310R.project(pts, r[None])
+    ok = FC6310R.in_frame(u[0], v[0])
     # OpenCV's vision frame: x right, y down, z forward = diag(1, -1, 1) @ our rows
     r_cv = np.diag([1.0, -1.0, 1.0]) @ r
     rvec, _ = cv2.Rodrigues(r_cv)
     ref, _ = cv2.projectPoints(pts, rvec, np.zeros(3), FC6310R.matrix, FC6310R.dist_coeffs)
     ref = ref.reshape(-1, 2)
-    ok = pr.valid
     assert ok.sum() > 100
-    assert np.allclose(np.column_stack([pr.u_px[ok], pr.v_px[ok]]), ref[ok], atol=1e-6)
+    assert np.allclose(np.column_stack([u[0][ok], v[0][ok]]), ref[ok], atol=1e-6)
 
 
 def test_behind_camera_dropped_and_polylines():
     pts = np.array([[0.0, 0.0, -100.0], [1.0, 0.0, -100.0], [0.0, 0.0, 50.0], [2.0, 0.0, -100.0], [3.0, 0, -100.0]])
-    pr = project(pts, camera_from_enu(0, 0, 0), FC6310R)
-    assert list(pr.valid) == [True, True, False, True, True]
-    strips = polylines_px(pr, np.zeros(5, dtype=np.int32))
+    u, v = FC6310R.project(pts, camera_from_enu(0, 0, 0)[None])
+    valid = FC6310R.in_frame(u[0], v[0])
+    assert list(valid) == [True, True, False, True, True]
+    strips = polylines_px(u[0], v[0], valid, np.zeros(5, dtype=np.int32))
     assert len(strips) == 2
 
 

@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 import shapely
 
-from shoreviz.camera import FC6310R, Camera
+from shoreviz.cameras import ATTITUDE, pixels, pixels_at
+from shoreviz.cameras import FC6310R, FrameCamera
 from shoreviz.edges import EdgeMap, blur, detect_edges, distance_field
 from shoreviz.projection import densify
 from shoreviz.refine import RefineParams, refine
-from shoreviz.search import _pixels, project_angles
 
-CAM = Camera(2400, 1600, 2000.0, 2000.0)
+CAM = FrameCamera(2400, 1600, 2000.0, 2000.0)
 TRUTH = (40.0, 1.2, -0.8)
 
 
@@ -27,7 +27,7 @@ def _render(poly, angles):
     """Draw the land polygon supersampled 8x (unbiased edges), return the photo and chart points."""
     ring = np.asarray(poly.exterior.coords)
     pts = densify([np.column_stack([ring, np.full(len(ring), -100.0)])], 0.05)
-    u, v = project_angles(pts.enu_m, *angles, CAM)
+    u, v = pixels_at(CAM, ATTITUDE, pts.enu_m, angles)
     s = 8
     big = np.full((CAM.height_px * s, CAM.width_px * s), 60, np.uint8)
     ok = np.isfinite(u)
@@ -54,7 +54,7 @@ def test_refine_recovers_sub_step_offsets(photo):
     start = np.array(TRUTH) + [0.012, -0.009, 0.01]  # within one grid step of the truth
     r = refine(pts.enu_m, CAM, em, tuple(start))
     assert r is not None and r.converged
-    err = np.array(r.angles_deg) - TRUTH
+    err = np.array(r.solution) - TRUTH
     assert np.all(np.abs(err) < 0.003), err  # 0.003 deg = 0.1 px at f = 2000 px
     assert r.rms_px < 0.3
 
@@ -78,7 +78,7 @@ def test_distorted_projection_matches_cv2():
     rng = np.random.default_rng(4)
     pts = np.column_stack([rng.uniform(-60, 60, 400), rng.uniform(-40, 40, 400), np.full(400, -100.0)])
     ang = np.array([[25.0, 1.5, -2.0]])
-    u, v = _pixels(pts.astype(np.float32), np.radians(ang), FC6310R)
+    u, v = pixels(FC6310R, ATTITUDE, pts.astype(np.float32), ang)
     from shoreviz.frames import camera_from_enu
 
     r_cv = np.diag([1.0, -1.0, 1.0]) @ camera_from_enu(*ang[0])
@@ -94,7 +94,7 @@ def test_points_outside_the_view_never_land_inside():
     xx, yy = np.meshgrid(g, g)
     x, y = xx.ravel(), yy.ravel()
     pts = np.column_stack([x * 100.0, -y * 100.0, np.full(len(x), -100.0)])  # nadir: x right, y down
-    u, v = _pixels(pts.astype(np.float32), np.radians([[0.0, 0.0, 0.0]]), FC6310R)
+    u, v = pixels(FC6310R, ATTITUDE, pts.astype(np.float32), [[0.0, 0.0, 0.0]])
     inside = np.isfinite(u[0]) & (u[0] >= 0) & (u[0] < FC6310R.width_px) & (v[0] >= 0) & (v[0] < FC6310R.height_px)
     # the truth: a point is in the photo iff its distorted projection (without fold-back) is
     xb, yb = FC6310R.normalized_from_pixel(np.array([0.0, FC6310R.width_px - 1.0]), np.array([0.0, 0.0]))

@@ -4,12 +4,13 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.camera import Camera
+from shoreviz.cameras import ATTITUDE, pixels, pixels_at
+from shoreviz.cameras import FrameCamera
 from shoreviz.edges import EdgeMap, distance_field
 from shoreviz.projection import densify
-from shoreviz.search import SearchParams, project_angles, search
+from shoreviz.search import SearchParams, search
 
-CAM = Camera(1500, 1000, 1000.0, 1000.0)
+CAM = FrameCamera(1500, 1000, 1000.0, 1000.0)
 
 
 def _scene(seed):
@@ -24,7 +25,7 @@ def _scene(seed):
 
 
 def _edges(points, angles, clutter_rng=None):
-    u, v = project_angles(points, *angles, CAM)
+    u, v = pixels_at(CAM, ATTITUDE, points, angles)
     img = np.zeros((CAM.height_px, CAM.width_px), np.uint8)
     ok = np.isfinite(u)
     img[np.clip(np.rint(v[ok]).astype(int), 0, CAM.height_px - 1), np.clip(np.rint(u[ok]).astype(int), 0, CAM.width_px - 1)] = 255
@@ -83,11 +84,11 @@ def _plain_nearest(field, u, v):
     return np.where(inside & (d >= 0), d, np.nan)
 
 
-def test_score_angles_equals_the_plain_sum():
+def test_score_params_equals_the_plain_sum():
     """The vectorised scorer (remap gather, chunks) gives sum(min(d, l)^2) per candidate, with the
     out-of-frame cost for points off the photo or on pixels without image content."""
     from shoreviz.score import scores
-    from shoreviz.search import score_angles
+    from shoreviz.search import score_params
 
     pts, rng = _scene(3)
     em = _edges(pts, (10.0, 0.5, -0.5), rng)
@@ -95,10 +96,10 @@ def test_score_angles_equals_the_plain_sum():
     dist[:, :200] = -1.0  # no image content on the left (as off-photo)
     cands = np.array([(10.0, 0.5, -0.5)]) + rng.uniform(-8, 8, (37, 3))  # many points leave the photo
     p32 = pts[::7].astype(np.float32)
-    got = score_angles(p32, cands, CAM, dist, 25.0, 300.0, chunk=5)
+    got = score_params(p32, cands, CAM, dist, 25.0, 300.0, chunk=5)
     want = []
     for c in cands:
-        u, v = project_angles(p32, *c, CAM)
+        u, v = pixels_at(CAM, ATTITUDE, p32, c)
         want.append(scores(_plain_nearest(dist, u, v)[None, :], 25.0, 300.0)[0])
     assert np.allclose(got, want, rtol=1e-5)
     assert len(set(np.round(want, 3))) > 30  # the candidates differ (the test is not vacuous)
@@ -123,13 +124,15 @@ def test_read_nearest_any_size():
 
 
 # a distorted camera like the paper's (barrel distortion, decentring), so the model is not trivial
-DIST_CAM = Camera(1500, 1000, 1000.0, 1000.0, k1=-0.12, k2=0.05, k3=-0.01, p1=0.001, p2=-0.0005)
+DIST_CAM = FrameCamera(1500, 1000, 1000.0, 1000.0, k1=-0.12, k2=0.05, k3=-0.01, p1=0.001, p2=-0.0005)
 
 
 def test_local_pixel_model_is_second_order():
     """The per-point local model reproduces the exact projection to a small fraction of a pixel at
     fine steps, and its error shrinks like sigma^3 (it omits only third-order terms)."""
-    from shoreviz.search import _CORNERS, _design, _pixels, local_pixel_model
+    from shoreviz.search import _design, _geometry, local_pixel_model
+
+    corners = _geometry(3)[2]
 
     pts, rng = _scene(5)
     p32 = pts[::5].astype(np.float32)
@@ -137,8 +140,8 @@ def test_local_pixel_model_is_second_order():
     worst = []
     for sigma in (4.0, 2.0, 1.0, 0.5, 0.1):
         mu, mv = local_pixel_model(p32, centre, sigma, DIST_CAM)
-        offs = np.vstack([sigma * _CORNERS, rng.uniform(-sigma, sigma, (40, 3))])
-        ue, ve = _pixels(p32, np.radians(centre + offs), DIST_CAM, cull_box=False)
+        offs = np.vstack([sigma * corners, rng.uniform(-sigma, sigma, (40, 3))])
+        ue, ve = pixels(DIST_CAM, ATTITUDE, p32, centre + offs)
         a = _design(offs)
         inside = (ue >= 0) & (ue < DIST_CAM.width_px) & (ve >= 0) & (ve < DIST_CAM.height_px)
         assert inside.sum() > 0.5 * inside.size
@@ -154,21 +157,23 @@ def test_level_scores_from_the_local_model_match_exact_projection(sigma):
     """_score_level with the local model gives the exact projection's scores up to the odd point
     read at a neighbouring pixel, ranks alike, and falls back to exact projection where the model
     misses its tolerance."""
-    from shoreviz.search import _OFFSETS, _score_level, score_angles
+    from shoreviz.search import _geometry, _score_level, score_params
+
+    offsets = _geometry(3)[3]
 
     pts, rng = _scene(6)
     truth = np.array([20.0, 1.0, -1.0])
-    u, v = project_angles(pts, *truth, DIST_CAM)
+    u, v = pixels_at(DIST_CAM, ATTITUDE, pts, truth)
     img = np.zeros((DIST_CAM.height_px, DIST_CAM.width_px), np.uint8)
     ok = np.isfinite(u) & (u >= 0) & (u <= DIST_CAM.width_px - 1) & (v >= 0) & (v <= DIST_CAM.height_px - 1)
     img[np.rint(v[ok]).astype(int), np.rint(u[ok]).astype(int)] = 255
     dist = distance_field(img)
     parents = truth + sigma * rng.uniform(-1, 1, (3, 3))
-    cand = (parents[:, None, :] + sigma * _OFFSETS[None]).reshape(-1, 3)
-    owner = np.repeat(np.arange(3), len(_OFFSETS))
+    cand = (parents[:, None, :] + sigma * offsets[None]).reshape(-1, 3)
+    owner = np.repeat(np.arange(3), len(offsets))
     p32 = pts[::9].astype(np.float32)
     radius = 0.75 * sigma / DIST_CAM.r_nom_deg
-    want = score_angles(p32, cand, DIST_CAM, dist, radius, 50.0)
+    want = score_params(p32, cand, DIST_CAM, dist, radius, 50.0)
     assert np.ptp(want) > 0.1 * want.min()  # the candidates differ
     got = _score_level(p32, parents, cand, owner, sigma, DIST_CAM, dist, radius, 50.0, SearchParams())
     assert not np.array_equal(got, want)  # the model was used

@@ -7,16 +7,17 @@ import numpy as np
 import pytest
 import shapely
 
-from shoreviz.camera import Camera
+from shoreviz.cameras import ATTITUDE, pixels_at
+from shoreviz.cameras import FrameCamera
 from shoreviz.chart import ShorelineFeature
 from shoreviz.edges import EdgeMap, blur, detect_edges, distance_field
 from shoreviz.refine import refine
-from shoreviz.search import SearchParams, project_angles, search
+from shoreviz.search import SearchParams, search
 from shoreviz.structures import (NOMINAL_SIDE_UNCERTAINTY, NOMINAL_WIDTH_M, WidthFit, WidthParams, estimate_width,
                                  estimate_widths,
                                  is_two_sided, model_structures)
 
-CAM = Camera(2400, 1600, 2000.0, 2000.0)  # 100 m up: 5 cm per pixel
+CAM = FrameCamera(2400, 1600, 2000.0, 2000.0)  # 100 m up: 5 cm per pixel
 DZ = -100.0
 GSD = 100.0 / 2000.0
 TRUTH = (25.0, 0.8, -0.6)
@@ -37,7 +38,7 @@ def _render(polygons, angles, rng_seed=0):
     big = np.full((CAM.height_px * s, CAM.width_px * s), 50, np.uint8)
     for poly, grey in polygons:
         ring = np.asarray(shapely.Polygon(poly).exterior.segmentize(0.2).coords)
-        u, v = project_angles(_enu(ring), *angles, CAM)
+        u, v = pixels_at(CAM, ATTITUDE, _enu(ring), angles)
         ok = np.isfinite(u)
         hi = np.round(((np.column_stack([u[ok], v[ok]]) + 0.5) * s - 0.5) * 16).astype(np.int32)
         cv2.fillPoly(big, [hi], grey, lineType=cv2.LINE_8, shift=4)
@@ -149,7 +150,7 @@ def _search_and_refine(em, model, params: WidthParams):
     p = fit.points()
     assert len(last.points_enu) == len(p)  # the side points moved, not their number
     r = refine(p.enu_m, CAM, em, (last.yaw_deg, last.pitch_deg, last.roll_deg), uncertainty_px=p.uncertainty_m / GSD)
-    return fit, last, np.array(r.angles_deg) - TRUTH
+    return fit, last, np.array(r.solution) - TRUTH
 
 
 def test_search_with_width_fit_recovers_angles_and_widths(harbour):

@@ -40,8 +40,8 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ..projection import Projected, polylines_px
-from ..search import project_angles
+from ..cameras import ATTITUDE, in_image, pixels_at
+from ..projection import polylines_px
 
 APP_ID = "shoreviz"
 COLORS = {
@@ -114,8 +114,7 @@ class Recorder:
     def _log_line(self, entity: str, u, v, color, static: bool = False):
         s = self._setup
         w, h = s.camera.width_px, s.camera.height_px
-        valid = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
-        strips = polylines_px(Projected(u, v, valid), s.points.line_id)
+        strips = polylines_px(u, v, in_image(u, v, w, h), s.points.line_id)
         self.rec.log(entity, rr.LineStrips2D(strips, colors=color, radii=rr.Radius.ui_points(1.5)), static=static)
 
     # -- observer interface --------------------------------------------------------------
@@ -174,7 +173,7 @@ class Recorder:
         rec.log("photo/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
                                            draw_order=1.0), static=True)
         self._camera = edge_map.camera_for(setup.camera)
-        u, v = project_angles(setup.points.enu_m, *setup.initial_deg, self._camera)
+        u, v = pixels_at(self._camera, ATTITUDE, setup.points.enu_m, setup.initial_deg)
         self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
         sh = setup.shape
         if sh.simplified_enu:
@@ -183,7 +182,7 @@ class Recorder:
             cam = self._camera
             for xy in sh.simplified_enu:
                 dense = np.vstack([np.linspace(a, b, 50) for a, b in zip(xy[:-1], xy[1:])])
-                u, v = project_angles(np.column_stack([dense, np.full(len(dense), dz)]), *setup.initial_deg, cam)
+                u, v = pixels_at(cam, ATTITUDE, np.column_stack([dense, np.full(len(dense), dz)]), setup.initial_deg)
                 ok = np.isfinite(u)
                 if ok.sum() >= 2:
                     strips.append(np.column_stack([u[ok], v[ok]]).astype(np.float32))
@@ -234,7 +233,7 @@ class Recorder:
             cam = self._camera
             strips = []
             for c in it.candidates:
-                u, v = project_angles(pts, *c[:3], cam)
+                u, v = pixels_at(cam, ATTITUDE, pts, c[:3])
                 ok = np.isfinite(u) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
                 strips.append(np.column_stack([u[ok], v[ok]]).astype(np.float32))
             for j, s in enumerate(strips):
@@ -262,7 +261,7 @@ class Recorder:
         if result.refinement is not None and result.correction_deg is not None:
             for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), result.correction_deg):
                 rec.log(f"corrections/refined/{name}", rr.Scalars(float(value)))
-            u, v = project_angles(result.points.enu_m, *result.corrected_deg, self._camera)
+            u, v = pixels_at(self._camera, ATTITUDE, result.points.enu_m, result.corrected_deg)
             self._log_line("photo/enc/refined", u, v, COLORS["refined"])
         self._log_structures(result)
         obs = result.observability

@@ -25,7 +25,8 @@ import shapely
 from shapely.geometry import LineString, Polygon, box
 from shapely.ops import unary_union
 
-from ..camera import FC6310R, Camera
+from ..cameras import ATTITUDE, in_image, pixels, pixels_at
+from ..cameras import FC6310R, FrameCamera
 from ..frames import LocalFrame, camera_from_enu, dji_from_paper
 from ..io import atomic_write_bytes
 from ..structures import is_two_sided
@@ -35,7 +36,7 @@ from .xmp import insert_xmp
 
 @dataclass(frozen=True)
 class Pose:
-    """Camera position (WGS84, ellipsoidal height) and attitude (paper convention)."""
+    """FrameCamera position (WGS84, ellipsoidal height) and attitude (paper convention)."""
 
     lat_deg: float
     lon_deg: float
@@ -85,7 +86,7 @@ class SimulatedPhoto:
     path: str
     truth: Pose
     reported: Pose
-    camera: Camera
+    camera: FrameCamera
     shore_height_m: float
     dewarp_flag: int
 
@@ -110,7 +111,7 @@ def _to_enu(geom, frame: LocalFrame, height_m: float):
     return shapely.transform(geom, f)
 
 
-def _canvas(camera: Camera, margin_px: int = 8):
+def _canvas(camera: FrameCamera, margin_px: int = 8):
     """Pinhole canvas covering the distorted photo's field of view: (size, offset)."""
     if camera.has_distortion and not camera.image_is_undistorted:
         xmin, xmax, ymin, ymax = camera.fov_bounds(margin_px=4.0)
@@ -137,7 +138,7 @@ class _Painter:
 
     SHIFT = 3
 
-    def __init__(self, camera: Camera, r_cam: np.ndarray, dz_m: float, size, offset):
+    def __init__(self, camera: FrameCamera, r_cam: np.ndarray, dz_m: float, size, offset):
         self.camera, self.r, self.dz = camera, r_cam, dz_m
         self.size, self.offset = size, offset
         self.img = np.zeros((size[1], size[0], 3), np.uint8)
@@ -209,7 +210,7 @@ def _random_points_in(geom, n, rng):
 
 
 # --------------------------------------------------------------------------- rendering
-def render(scene: Scene, camera: Camera, pose: Pose, params: RenderParams = RenderParams(),
+def render(scene: Scene, camera: FrameCamera, pose: Pose, params: RenderParams = RenderParams(),
            rng: np.random.Generator | None = None) -> np.ndarray:
     """Render the scene as seen by ``camera`` at ``pose``: a BGR image of the photo's size."""
     rng = np.random.default_rng(0) if rng is None else rng
@@ -364,7 +365,7 @@ def _clutter(painter: _Painter, land, structs, rng: np.random.Generator, region,
                 painter.fill(spot, (255, 255, 255))
 
 
-def _warp_to_photo(canvas: np.ndarray, camera: Camera, offset, grid_px: int = 16) -> np.ndarray:
+def _warp_to_photo(canvas: np.ndarray, camera: FrameCamera, offset, grid_px: int = 16) -> np.ndarray:
     """Resample the pinhole canvas to the (distorted) photo's pixels."""
     w, h = camera.width_px, camera.height_px
     if not camera.has_distortion or camera.image_is_undistorted:
@@ -384,7 +385,7 @@ def _warp_to_photo(canvas: np.ndarray, camera: Camera, offset, grid_px: int = 16
 
 
 # --------------------------------------------------------------------------- writing
-def dji_tags(camera: Camera, reported: Pose, shore_height_m: float, dewarp_flag: int = 0) -> dict[str, str]:
+def dji_tags(camera: FrameCamera, reported: Pose, shore_height_m: float, dewarp_flag: int = 0) -> dict[str, str]:
     gy, gp, gr = dji_from_paper(*reported.angles())
     return {
         "GpsLatitude": f"{reported.lat_deg:+.9f}",
@@ -408,7 +409,7 @@ def dji_tags(camera: Camera, reported: Pose, shore_height_m: float, dewarp_flag:
     }
 
 
-def write_photo(path, image: np.ndarray, camera: Camera, reported: Pose, shore_height_m: float,
+def write_photo(path, image: np.ndarray, camera: FrameCamera, reported: Pose, shore_height_m: float,
                 dewarp_flag: int = 0, quality: int = 92) -> None:
     ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
     if not ok:
@@ -419,7 +420,7 @@ def write_photo(path, image: np.ndarray, camera: Camera, reported: Pose, shore_h
 
 
 def simulate_photo(path, scene: Scene, truth: Pose, ins_error_deg=(0.0, 0.0, 0.0),
-                   camera: Camera = FC6310R, dewarp_flag: int = 0, params: RenderParams = RenderParams(),
+                   camera: FrameCamera = FC6310R, dewarp_flag: int = 0, params: RenderParams = RenderParams(),
                    seed: int = 0) -> SimulatedPhoto:
     """Render ``scene`` at the true pose and write a DJI JPEG whose angles carry INS errors."""
     rng = np.random.default_rng(seed)
@@ -539,7 +540,7 @@ def scene_from_chart(chart_path, bbox, shore_height_m: float, seed: int = 0) -> 
 
 
 def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), tilt_max_deg: float = 5.0,
-               shore_height_m: float = 0.0, camera: Camera = FC6310R, min_spread: float = 0.12,
+               shore_height_m: float = 0.0, camera: FrameCamera = FC6310R, min_spread: float = 0.12,
                max_tries: int = 400, min_structures: int = 0, min_structure_m: float = 20.0) -> list[Pose]:
     """True poses over an S-57 cell whose view holds a well-spread, non-straight shoreline.
 
@@ -555,7 +556,7 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
     5-95% of it.
     """
     from ..chart import read_coverage, read_land, read_shoreline
-    from ..projection import densify, lines_to_enu, project
+    from ..projection import densify, lines_to_enu
 
     rng = np.random.default_rng(seed)
     sh = read_shoreline(chart_path)
@@ -588,8 +589,9 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
         pts = densify(lines_to_enu(lines, frame, shore_height_m), 0.5)
         if len(pts) < 50:
             continue
-        pr = project(pts.enu_m, camera_from_enu(*pose.angles()), camera.undistorted())
-        uv = np.column_stack([pr.u_px[pr.valid], pr.v_px[pr.valid]])
+        u, v = pixels(camera.undistorted(), ATTITUDE, pts.enu_m, pose.angles())
+        valid = in_image(u[0], v[0], camera.width_px, camera.height_px)
+        uv = np.column_stack([u[0][valid], v[0][valid]])
         if len(uv) < 200:
             continue
         ev = np.linalg.eigvalsh(np.cov(uv.T))
@@ -615,7 +617,7 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
     return poses
 
 
-def _view_polygon(camera: Camera, pose: Pose, shore_height_m: float, frame: LocalFrame):
+def _view_polygon(camera: FrameCamera, pose: Pose, shore_height_m: float, frame: LocalFrame):
     """The photo's ground footprint as a lon/lat polygon."""
     from ..pipeline import footprint_enu
 
@@ -687,11 +689,10 @@ def simulate_chart_views(chart_path, poses, folder, seed: int = 0, ins_error_max
     return out
 
 
-def structures_in_view(scene: Scene, pose: Pose, camera: Camera = FC6310R, min_in_view: float = 0.0) -> dict:
+def structures_in_view(scene: Scene, pose: Pose, camera: FrameCamera = FC6310R, min_in_view: float = 0.0) -> dict:
     """{LNAM: (true width m, wholly in view)} of the scene's line structures that have at
     least ``min_in_view`` of their outline inside the photo at ``pose`` (a feature of several
     parts is wholly in view when all its parts are)."""
-    from ..search import project_angles
 
     frame = LocalFrame(pose.lat_deg, pose.lon_deg, pose.alt_m)
     dz = scene.shore_height_m - pose.alt_m
@@ -703,7 +704,7 @@ def structures_in_view(scene: Scene, pose: Pose, camera: Camera = FC6310R, min_i
         xy = np.asarray(g.exterior.segmentize(1.0).coords) if g.geom_type == "Polygon" else np.zeros((0, 2))
         if not len(xy):
             continue
-        u, v = project_angles(np.column_stack([xy, np.full(len(xy), dz)]), *pose.angles(), camera)
+        u, v = pixels_at(camera, ATTITUDE, np.column_stack([xy, np.full(len(xy), dz)]), pose.angles())
         inside = np.isfinite(u) & (u >= 0) & (u <= camera.width_px - 1) & (v >= 0) & (v <= camera.height_px - 1)
         if inside.mean() > min_in_view or (min_in_view == 0.0 and inside.any()):
             whole = bool(inside.all()) and out.get(s.name, (0.0, True))[1]  # every part of the feature

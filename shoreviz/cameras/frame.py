@@ -1,4 +1,14 @@
-"""Camera model: pinhole + Brown distortion (OpenCV's 5-coefficient model).
+"""The drone's frame camera: pinhole + Brown distortion (OpenCV's 5-coefficient model).
+
+:class:`FrameCamera` is the first implementation of :class:`shoreviz.cameras.base.CameraModel`
+and the one place where a drone pixel is computed: :meth:`FrameCamera.project` (local points
+through K rotations to pixels, the search's hot path) and :meth:`FrameCamera.pixel_from_normalized`
+both apply the Brown model through :meth:`FrameCamera.distort_normalized`.
+
+Culling (one policy): a point behind the camera, or beyond the radius up to which the radial
+polynomial is monotonic (beyond it, it folds points back into the image), is NaN; every
+other point gets its distorted pixel, which lies outside the photo when the point is outside
+the field of view (use :meth:`FrameCamera.in_frame`).
 
 DJI writes the calibration as ``DewarpData = "date;fx,fy,cx,cy,k1,k2,p1,p2,k3"`` with
 fx, fy in pixels and cx, cy the principal point's offsets from the image centre.
@@ -14,6 +24,7 @@ pinhole parameters but ``image_is_undistorted`` tells the edge step not to undis
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass, replace
@@ -21,13 +32,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import CameraError
+from ..errors import CameraError
+from .base import in_image
 
 DIST_NAMES = ("k1", "k2", "p1", "p2", "k3")
 
 
 @dataclass(frozen=True)
-class Camera:
+class FrameCamera:
+    """Pinhole camera with Brown distortion (a :class:`~shoreviz.cameras.base.CameraModel`)."""
+
     width_px: int
     height_px: int
     fx_px: float
@@ -77,7 +91,7 @@ class Camera:
     def r_nom_deg(self) -> float:
         return math.degrees(self.r_nom_rad)
 
-    def undistorted(self) -> "Camera":
+    def undistorted(self) -> FrameCamera:
         """The pinhole camera of the undistorted image (same matrix, no distortion)."""
         return replace(self, k1=0.0, k2=0.0, p1=0.0, p2=0.0, k3=0.0, image_is_undistorted=True)
 
@@ -91,13 +105,94 @@ class Camera:
         u0, v0 = self.principal_point_px
         return u0 + self.fx_px * x, v0 + self.fy_px * y
 
-    def distort_normalized(self, x, y):
-        """Brown model (OpenCV's): only valid inside the field of view, see :meth:`fov_bounds`."""
-        r2 = x * x + y * y
-        radial = 1.0 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3))
-        xd = x * radial + 2.0 * self.p1 * x * y + self.p2 * (r2 + 2.0 * x * x)
-        yd = y * radial + self.p1 * (r2 + 2.0 * y * y) + 2.0 * self.p2 * x * y
-        return xd, yd
+    def distort_normalized(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Brown model (OpenCV's) on normalised coordinates, in their dtype (float32 or float64).
+
+        xd = x radial + 2 p1 x y + p2 (r2 + 2 x^2) and yd = y radial + p1 (r2 + 2 y^2) + 2 p2 x y,
+        computed as xd = x t + p2 r2, yd = y t + p1 r2 with t = radial + 2 p2 x + 2 p1 y (fewer
+        passes). Only valid within the monotonic radius, see :meth:`project`.
+        """
+        f = np.asarray(x).dtype.type if np.asarray(x).dtype in (np.float32, np.float64) else np.float64
+        x = np.asarray(x, dtype=f)
+        y = np.asarray(y, dtype=f)
+        k1, k2, k3, p1, p2 = f(self.k1), f(self.k2), f(self.k3), f(self.p1), f(self.p2)
+        r2 = x * x
+        r2 += y * y
+        t = r2 * k3
+        t += k2
+        t *= r2
+        t += k1
+        t *= r2
+        t += 1
+        t += x * (2 * p2)
+        t += y * (2 * p1)
+        xd = x * t
+        xd += r2 * p2
+        t *= y
+        t += r2 * p1
+        return xd, t
+
+    @functools.cached_property
+    def monotonic_r2(self) -> float:
+        """Squared normalised radius up to which the radial polynomial is monotonic."""
+        r = np.linspace(0.0, 4.0, 40001)
+        r2 = r * r
+        rd = r * (1 + r2 * (self.k1 + r2 * (self.k2 + r2 * self.k3)))
+        falling = np.flatnonzero(np.diff(rd) <= 0)
+        r_mono = r[falling[0]] if len(falling) else r[-1]
+        return float(r_mono) ** 2
+
+    @property
+    def lens_distorts(self) -> bool:
+        """Whether this camera's pixels are distorted ones (Brown model applied in :meth:`project`)."""
+        return self.has_distortion and not self.image_is_undistorted
+
+    def project(self, points_local: np.ndarray, rotations: np.ndarray,
+                centres: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels (K, N) of local points (N, 3) under rotations (K, 3, 3) camera_from_local.
+
+        The points' dtype sets the arithmetic: float32 (the search) or float64. NaN behind the
+        camera and beyond the monotonic radius (culled *before* distortion); pixels of the
+        undistorted image for a pinhole camera, of the original photo for a distorted one (the
+        chart is projected through the lens, the paper's conclusion 5).
+        """
+        pts = np.asarray(points_local)
+        if pts.dtype not in (np.float32, np.float64):
+            pts = pts.astype(np.float64)
+        f = pts.dtype.type
+        r = np.array(rotations, dtype=np.float64).reshape(-1, 3, 3)
+        r[:, 1] *= -1.0  # image y points down: negate the camera's y row once, not every point
+        k = len(r)
+        c = (r.astype(f).reshape(3 * k, 3) @ pts.T).reshape(k, 3, -1)  # one GEMM for all poses
+        if centres is not None:
+            c -= (r @ np.asarray(centres, dtype=np.float64).reshape(k, 3, 1)).astype(f)
+        c3 = c[:, 2]
+        u0, v0 = self.principal_point_px
+        nan = f(np.nan)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inv = np.reciprocal(c3)
+            np.copyto(inv, nan, where=c3 <= 1e-6)
+            x = c[:, 0] * inv
+            y = c[:, 1] * inv
+            if self.lens_distorts:
+                out = (x * x + y * y) > self.monotonic_r2
+                np.copyto(x, nan, where=out)
+                x, y = self.distort_normalized(x, y)
+            x *= f(self.fx_px)
+            x += f(u0)
+            y *= f(self.fy_px)
+            y += f(v0)
+        return x, y
+
+    def ray(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Unit directions (N, 3) in the camera frame (x right, y image-up, z optical axis) of pixels."""
+        x, y = self.normalized_from_pixel(np.ravel(u), np.ravel(v), undistort=self.lens_distorts)
+        d = np.column_stack([x, -y, np.ones_like(x)])
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+    def in_frame(self, u: np.ndarray, v: np.ndarray, margin_px: float = 0.0) -> np.ndarray:
+        """True where a pixel lies on the photo (:func:`shoreviz.cameras.base.in_image`)."""
+        return in_image(u, v, self.width_px, self.height_px, margin_px)
 
     def normalized_from_pixel(self, u, v, undistort: bool = True):
         """Normalised undistorted coordinates of (distorted) pixels."""
@@ -195,7 +290,7 @@ def read_camera_file(path: str | Path) -> dict:
 
 
 # The paper's camera (DJI Phantom 4 RTK, FC6310R), NOTES section 2.
-FC6310R = Camera(
+FC6310R = FrameCamera(
     width_px=5472, height_px=3648, fx_px=3670.0, fy_px=3663.45, cx_px=-2.89, cy_px=-0.88,
     k1=-0.262391, k2=0.111511, p1=0.000859802, p2=-0.000259255, k3=-0.0396721,
 )

@@ -1,0 +1,74 @@
+"""What the matcher varies, and the one entry point from a pose to pixels.
+
+:class:`AttitudePose` is the drone's: yaw, pitch and roll in the paper's convention
+(:func:`shoreviz.frames.camera_from_enu_batch`, eq. 6-8), the camera at the origin of its
+local frame (the RTK position is taken as given). Other pose models (the ship's heading and
+position) implement the same :class:`~shoreviz.cameras.base.PoseModel` Protocol.
+
+:func:`pixels` is where every pixel of the matcher is computed: a pose model turns
+parameters into rotations and centres, a camera model turns those into pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..frames import camera_from_enu_batch
+from .base import CameraModel, PoseModel
+
+
+@dataclass(frozen=True)
+class AttitudePose:
+    """Yaw, pitch, roll (deg, the paper's convention) of a camera at the local origin."""
+
+    names: tuple[str, ...] = ("yaw", "pitch", "roll")
+    units: tuple[str, ...] = ("deg", "deg", "deg")
+    scale: tuple[float, ...] = (1.0, 1.0, 1.0)
+
+    def poses(self, params: np.ndarray) -> tuple[np.ndarray, None]:
+        """camera_from_enu rotations (K, 3, 3) of angle triples (K, 3) in degrees; no centres."""
+        a = np.radians(np.asarray(params, dtype=np.float64).reshape(-1, 3))
+        return camera_from_enu_batch(a[:, 0], a[:, 1], a[:, 2]), None
+
+
+ATTITUDE = AttitudePose()
+
+
+def pixels(camera: CameraModel, pose: PoseModel, points_local: np.ndarray,
+           params: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (K, N) of local points (N, 3) at K parameter vectors (K, P) of ``pose``.
+
+    NaN where the camera cannot image a point; the points' dtype (float32 or float64) sets
+    the arithmetic.
+    """
+    rotations, centres = pose.poses(np.atleast_2d(np.asarray(params, dtype=np.float64)))
+    return camera.project(points_local, rotations, centres)
+
+
+def pixels_at(camera: CameraModel, pose: PoseModel, points_local: np.ndarray,
+              params) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (N,) of local points at one parameter vector (see :func:`pixels`), in float32."""
+    u, v = pixels(camera, pose, np.asarray(points_local, dtype=np.float32), np.asarray(params, dtype=np.float64))
+    return u[0], v[0]
+
+
+def normal_jacobian(camera: CameraModel, pose: PoseModel, points_local: np.ndarray, params,
+                    nx: np.ndarray, ny: np.ndarray, step: float = 1e-3) -> np.ndarray:
+    """(N, P) derivatives of each point's pixel position along the unit normal (nx, ny), in px
+    per unit of each parameter (central differences of ``step`` search units, i.e.
+    ``step * scale[k]`` in the parameter's unit)."""
+    a = np.asarray(params, dtype=float)
+    scale = np.asarray(pose.scale, dtype=float)
+    pts = np.asarray(points_local, dtype=np.float32)
+    cols = []
+    for k in range(len(a)):
+        h = step * scale[k]
+        dp, dm = a.copy(), a.copy()
+        dp[k] += h
+        dm[k] -= h
+        up, vp = pixels_at(camera, pose, pts, dp)
+        um, vm = pixels_at(camera, pose, pts, dm)
+        cols.append((nx * (up.astype(float) - um) + ny * (vp.astype(float) - vm)) / (2 * h))
+    return np.column_stack(cols)
