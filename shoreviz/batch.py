@@ -42,7 +42,9 @@ from typing import Callable, Iterable, Sequence
 from . import __version__
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
 from .errors import InputError, ShorevizError
-from .pipeline import CorrectParams, Overrides, correct
+from .params import CorrectParams
+from .pipeline import correct
+from .resolve import Overrides
 from .io import atomic_write_bytes
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")

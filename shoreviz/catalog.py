@@ -22,10 +22,11 @@ import numpy as np
 import shapely
 
 from .chart import chart_bounds, read_coverage, read_dataset_info
-from .errors import ChartError, MetadataError
-from .frames import LocalFrame
+from .errors import ChartError
 from .metadata import read_metadata
-from .pipeline import CorrectParams, Overrides, footprint_enu, resolve_camera, resolve_pose
+from .params import CorrectParams
+from .resolve import Overrides, camera_at_photo
+from .view import footprint_enu
 
 CATALOG_NAME = "CATALOG.031"
 
@@ -97,16 +98,11 @@ def open_catalog(source: str | os.PathLike) -> tuple[Cell, ...]:
 def photo_footprint(photo: str | os.PathLike, params: CorrectParams, overrides: Overrides = Overrides()
                     ) -> shapely.Polygon:
     """The photo's ground footprint at its initial angles, on the shoreline's height, in lon/lat."""
-    meta = read_metadata(photo)
-    (lat, lon, alt), initial, _ = resolve_pose(meta, overrides)
-    camera = resolve_camera(meta, overrides)
     shore_h = params.resolved_shore_height_m()
-    if alt <= shore_h + 1.0:
-        raise MetadataError(f"{photo}: camera altitude {alt:.2f} m is not above the shoreline height {shore_h:.2f} m")
-    frame = LocalFrame(lat, lon, alt, params.frame)
-    dz = shore_h - alt
-    fp = footprint_enu(camera, initial, dz)
-    fp_lat, fp_lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
+    at = camera_at_photo(read_metadata(photo), overrides, shore_h, params.frame)
+    dz = shore_h - at.frame.h_m
+    fp = footprint_enu(at.camera, at.initial_deg, dz)
+    fp_lat, fp_lon, _ = at.frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
     return shapely.Polygon(np.column_stack([fp_lon, fp_lat])).buffer(0)
 
 

@@ -65,7 +65,6 @@ __all__ = [
     "parse_dji_xmp",
     "jpeg_size",
     "read_metadata",
-    "insert_xmp",
 ]
 
 DJI_NS = "http://www.dji.com/drone-dji/1.0/"

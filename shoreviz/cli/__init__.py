@@ -75,7 +75,7 @@ def _angle_table(result, console: Console, truth=None):
                       f"{last.n_seeking} chart points found, mean d_min {last.d_min_mean_px:.2f} px; "
                       f"{result.timings_s.get('total', float('nan')):.2f} s", highlight=False)
     if result.observability is not None:
-        sd = result.observability.std_deg
+        sd = result.observability.std
         console.print("std (deg): " + ", ".join(f"{n} {s:.4f}" for n, s in zip(("yaw", "pitch", "roll"), sd)),
                       highlight=False)
     seen = [w for w in result.structures if w.in_view]
@@ -145,7 +145,8 @@ def correct(
 def _correct_inputs(o: dict):
     """(CorrectParams, Overrides) from the values of ``correct``'s options, by parameter name."""
     from ..edges import EdgeParams
-    from ..pipeline import CorrectParams, Overrides
+    from ..params import CorrectParams
+    from ..resolve import Overrides
     from ..refine import RefineParams
     from ..search import SearchParams
     from ..structures import WidthParams
@@ -219,7 +220,9 @@ def check_shape_cmd(
     json_out: Optional[str] = typer.Option(None, "--json", help="Write the measures as JSON to PATH or '-'."),
 ):
     """Before any photo exists: is the charted shoreline in view too straight to trust?"""
-    from ..pipeline import CorrectParams, Overrides, plan_view, shape_warning
+    from ..params import CorrectParams
+    from ..resolve import Overrides
+    from ..view import plan_view, shape_warning
 
     if photo is None:
         pitch = 0.0 if pitch is None else pitch
@@ -308,7 +311,8 @@ def demo(
     """Generate a harbour chart and a photo of it, correct the photo, print true vs corrected angles."""
     import numpy as np
 
-    from ..pipeline import CorrectParams, Overrides
+    from ..params import CorrectParams
+    from ..resolve import Overrides
     from ..synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
 
     console = Console()

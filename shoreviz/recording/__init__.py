@@ -41,6 +41,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ..cameras import ATTITUDE, in_image, pixels_at
+from ..pipeline import BaseObserver
 from ..projection import polylines_px
 
 APP_ID = "shoreviz"
@@ -93,7 +94,7 @@ def _thin(a: np.ndarray, n_max: int) -> np.ndarray:
     return a[:: int(np.ceil(len(a) / n_max))]
 
 
-class Recorder:
+class Recorder(BaseObserver):
     """Writes a Rerun recording of one ``correct`` run (an observer of the pipeline)."""
 
     def __init__(self, path: str | Path, record_all_candidates: bool = False, jpeg_quality: int = 70,
@@ -266,7 +267,7 @@ class Recorder:
         self._log_structures(result)
         obs = result.observability
         if obs is not None:
-            for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std_deg):
+            for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std):
                 rec.log(f"std/{name}", rr.Scalars(float(value) if np.isfinite(value) else float("nan")))
             rec.log("std/eigen_ratio", rr.Scalars(float(obs.eigen_ratio)))
         for w in result.warnings:

@@ -619,7 +619,7 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
 
 def _view_polygon(camera: FrameCamera, pose: Pose, shore_height_m: float, frame: LocalFrame):
     """The photo's ground footprint as a lon/lat polygon."""
-    from ..pipeline import footprint_enu
+    from ..view import footprint_enu
 
     dz = shore_height_m - pose.alt_m
     fp = footprint_enu(camera, pose.angles(), dz)

@@ -1,0 +1,62 @@
+"""The parameters of a correction (``shoreviz correct``'s options), in one frozen dataclass."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from .edges import EdgeParams
+from .errors import InputError
+from .frames import FRAMES
+from .observability import ObservabilityParams
+from .refine import RefineParams
+from .search import SearchParams
+from .shape import ShapeParams
+from .structures import STRUCTURE_MODELS, WidthParams
+
+
+@dataclass(frozen=True)
+class CorrectParams:
+    """Everything ``correct`` can be told; each step's own parameters nested."""
+
+    shore_height_m: float | None = None  # ellipsoidal height of the charted shoreline
+    geoid_height_m: float | None = None  # or: geoid height ...
+    water_level_m: float = 0.0  # ... plus the water level above the geoid
+    features: tuple[str, ...] | None = None  # None: the chart's default shoreline
+    frame: str = "geodetic"
+    search: SearchParams = field(default_factory=SearchParams)
+    edges: EdgeParams = field(default_factory=EdgeParams)
+    structures: str = "two-sided"  # line-charted piers: "two-sided" or "centre" (see structures.py)
+    widths: WidthParams = field(default_factory=WidthParams)  # estimating their widths from the photo
+    shape: ShapeParams = field(default_factory=ShapeParams)
+    refine: RefineParams = field(default_factory=RefineParams)
+    observability: ObservabilityParams = field(default_factory=ObservabilityParams)
+    keep_image: bool = False  # keep the undistorted photo in the result (for display)
+
+    def __post_init__(self):
+        if self.frame not in FRAMES:
+            raise InputError(f"--frame must be one of {', '.join(FRAMES)}, not {self.frame!r}")
+        if self.structures not in STRUCTURE_MODELS:
+            raise InputError(f"--structures must be one of {', '.join(STRUCTURE_MODELS)}, not {self.structures!r}")
+
+    def resolved_edges(self) -> EdgeParams:
+        """Edge parameters with the method's defaults: the paper undistorts the photo and uses
+        exact distances; the robust method projects the chart through the lens instead and
+        uses OpenCV's 5x5 distance mask (<= 2% error)."""
+        paper = self.search.method == "paper"
+        e = self.edges
+        return dataclasses.replace(
+            e, undistort=paper if e.undistort is None else e.undistort,
+            exact_distance=paper if e.exact_distance is None else e.exact_distance)
+
+    def resolved_shore_height_m(self) -> float:
+        """The shoreline's ellipsoidal height from --shore-height or --geoid-height (+ water level)."""
+        if self.shore_height_m is not None and self.geoid_height_m is not None:
+            raise InputError("give either --shore-height or --geoid-height, not both")
+        if self.shore_height_m is not None:
+            return float(self.shore_height_m)
+        if self.geoid_height_m is not None:
+            return float(self.geoid_height_m) + float(self.water_level_m)
+        raise InputError(
+            "the shoreline's ellipsoidal height is required: give --shore-height M, or "
+            "--geoid-height M [--water-level M] (1 m of error scales the projected line by ~1% at 100 m)")

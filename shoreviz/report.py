@@ -1,0 +1,119 @@
+"""The result of ``correct`` and its JSON form (the README's contract)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import __version__
+from .cameras import FrameCamera
+from .chart import Shoreline
+from .edges import EdgeMap
+from .frames import LocalFrame, dji_from_paper, wrap_deg
+from .metadata import PhotoMetadata
+from .observability import Observability
+from .params import CorrectParams
+from .projection import ShorePoints
+from .refine import Refinement
+from .search import Iteration
+from .shape import ShapeReport
+from .status import Status, Warning_
+from .structures import StructureModel, StructureWidth
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Everything the search needs, resolved from the inputs (all but the photo's pixels)."""
+
+    photo: str
+    chart: str
+    metadata: PhotoMetadata
+    camera: FrameCamera
+    frame: LocalFrame
+    initial_deg: tuple[float, float, float]
+    shore_height_m: float
+    shoreline: Shoreline
+    points: ShorePoints  # at the initial (chart or nominal) structure widths
+    n_in_view: int
+    footprint_lonlat: np.ndarray  # (M, 2) ground polygon at the initial angles
+    structure_model: StructureModel
+    shape: ShapeReport
+    warnings: tuple[Warning_, ...]
+    timings_s: dict
+
+
+@dataclass(frozen=True, eq=False)
+class CorrectionResult:
+    """The outcome of ``correct``: status, trace, answer, diagnostics; :meth:`as_dict` is the JSON."""
+
+    setup: Setup
+    status: Status
+    iterations: tuple[Iteration, ...]
+    corrected_deg: tuple[float, float, float] | None
+    warnings: tuple[Warning_, ...]
+    timings_s: dict
+    edge_map: EdgeMap | None = None
+    params: CorrectParams | None = None
+    observability: Observability | None = None
+    refinement: Refinement | None = None
+    points: ShorePoints | None = None  # the chart points of the answer (structure sides at their final widths)
+    structures: tuple[StructureWidth, ...] = ()  # final structure widths
+    width_history: tuple[tuple[StructureWidth, ...], ...] = ()  # widths after each estimate
+
+    @property
+    def correction_deg(self) -> tuple[float, float, float] | None:
+        """corrected - initial, yaw wrapped to -180..180."""
+        if self.corrected_deg is None:
+            return None
+        return difference_deg(self.corrected_deg, self.setup.initial_deg)
+
+    @property
+    def exit_code(self) -> int:
+        """The command's exit code (README): 0 with a correction, 3 without."""
+        return Status(self.status).exit_code
+
+    def as_dict(self) -> dict:
+        """The JSON contract of the README ("Writing the result")."""
+        s = self.setup
+        out = {
+            "photo": s.photo,
+            "chart": s.chart,
+            "status": str(self.status),
+            "initial": _angles(s.initial_deg),
+            "corrected": _angles(self.corrected_deg),
+            "correction": _angles(self.correction_deg),
+            "corrected_gimbal": _angles(dji_from_paper(*self.corrected_deg) if self.corrected_deg else None),
+            "iterations": [it.as_dict() for it in self.iterations],
+            "warnings": [w.as_dict() for w in self.warnings],
+            "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
+            "position": {"lat_deg": s.frame.lat_deg, "lon_deg": s.frame.lon_deg, "alt_m": s.frame.h_m},
+            "shore_height_m": s.shore_height_m,
+            "camera": {"width_px": s.camera.width_px, "height_px": s.camera.height_px,
+                       "fx_px": s.camera.fx_px, "fy_px": s.camera.fy_px, "cx_px": s.camera.cx_px,
+                       "cy_px": s.camera.cy_px, "r_nom_deg": s.camera.r_nom_deg,
+                       "image_is_undistorted": s.camera.image_is_undistorted},
+            "shoreline": {"features": list(s.shoreline.requested), "n_lines": len(s.shoreline.features),
+                          "n_points": len(s.points), "n_in_view": s.n_in_view,
+                          "spacing_m": s.points.spacing_m,
+                          "structure_model": str(self.params.structures) if self.params else None},
+            "structures": [w.as_dict() for w in self.structures],
+            "shape": s.shape.as_dict(),
+            "std_deg": self.observability.std_dict() if self.observability else None,
+            "observability": self.observability.as_dict() if self.observability else None,
+            "refinement": self.refinement.as_dict() if self.refinement else None,
+            "method": str(self.params.search.method) if self.params else None,
+            "version": __version__,
+        }
+        return out
+
+
+def _angles(a) -> dict | None:
+    if a is None:
+        return None
+    return {"yaw_deg": float(a[0]), "pitch_deg": float(a[1]), "roll_deg": float(a[2])}
+
+
+def difference_deg(a, b) -> tuple[float, float, float]:
+    """a - b of two (yaw, pitch, roll) triples, yaw wrapped to -180..180."""
+    return (float(wrap_deg(a[0] - b[0])), float(a[1] - b[1]), float(a[2] - b[2]))

@@ -1,0 +1,138 @@
+"""From a photo's metadata (and the user's overrides) to the camera, its position and its angles.
+
+:func:`camera_at_photo` is the one place where metadata -> pose -> camera -> altitude check
+happens; ``correct``, ``check-shape`` and the chart catalogue all use it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .cameras import FC6310R, FrameCamera, parse_dewarp_data, read_camera_file
+from .errors import MetadataError
+from .frames import LocalFrame, paper_from_dji, wrap_deg
+from .metadata import PhotoMetadata
+from .status import Warning_
+
+
+@dataclass(frozen=True)
+class Overrides:
+    """Values given on the command line; they win over the photo's metadata.
+
+    Angles use the paper's convention (pitch 0 = nadir); see README.
+    """
+
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    alt_m: float | None = None
+    yaw_deg: float | None = None
+    pitch_deg: float | None = None
+    roll_deg: float | None = None
+    camera_file: str | None = None
+
+
+@dataclass(frozen=True)
+class PhotoPose:
+    """A photo's camera, local frame (at its position) and initial angles (paper convention)."""
+
+    metadata: PhotoMetadata
+    camera: FrameCamera
+    frame: LocalFrame
+    initial_deg: tuple[float, float, float]
+    warnings: tuple[Warning_, ...]
+
+
+def resolve_pose(meta: PhotoMetadata, ov: Overrides) -> tuple[tuple[float, float, float],
+                                                              tuple[float, float, float], list[Warning_]]:
+    """((lat, lon, alt), (yaw, pitch, roll) in the paper's convention, warnings)."""
+    name = meta.path
+    warnings: list[Warning_] = []
+
+    missing: list[tuple[str, str]] = []
+
+    def need(value, field_name, flag):
+        if value is None:
+            missing.append((field_name, flag))
+            return float("nan")
+        return float(value)
+
+    lat = ov.lat_deg if ov.lat_deg is not None else meta.lat_deg
+    lon = ov.lon_deg if ov.lon_deg is not None else meta.lon_deg
+    alt = ov.alt_m if ov.alt_m is not None else meta.alt_m
+    lat = need(lat, "latitude (GpsLatitude)", "--lat")
+    lon = need(lon, "longitude (GpsLongtitude)", "--lon")
+    alt = need(alt, "altitude (AbsoluteAltitude)", "--alt")
+    gy, gp, gr = meta.gimbal_yaw_deg, meta.gimbal_pitch_deg, meta.gimbal_roll_deg
+    if None not in (gy, gp, gr):
+        yaw, pitch, roll, flipped = paper_from_dji(gy, gp, gr)
+        if flipped:
+            warnings.append(Warning_("gimbal_flipped", f"gimbal roll {gr:+.2f} deg reported with the yaw turned "
+                                     f"half round; normalised to yaw {yaw:.2f}, pitch {pitch:.2f}, roll {roll:.2f}"))
+    else:
+        yaw = pitch = roll = None
+    yaw = ov.yaw_deg if ov.yaw_deg is not None else yaw
+    pitch = ov.pitch_deg if ov.pitch_deg is not None else pitch
+    roll = ov.roll_deg if ov.roll_deg is not None else roll
+    yaw = need(yaw, "yaw (GimbalYawDegree)", "--yaw")
+    pitch = need(pitch, "pitch (GimbalPitchDegree)", "--pitch (paper convention: 0 = nadir)")
+    roll = need(roll, "roll (GimbalRollDegree)", "--roll")
+    if missing:
+        raise MetadataError(f"{name}: no {', '.join(m[0] for m in missing)} in the photo's metadata; "
+                            f"give {' '.join(m[1] for m in missing)}")
+    if not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        raise MetadataError(f"{name}: position out of range (lat {lat}, lon {lon})")
+    if meta.rtk_flag is not None and meta.rtk_flag != 50 and ov.lat_deg is None:
+        warnings.append(Warning_("no_rtk_fix", f"RtkFlag = {meta.rtk_flag} (50 = fixed): the position may be "
+                                 "metres off, which no angle correction can absorb"))
+    return (lat, lon, alt), (float(wrap_deg(yaw)), pitch, roll), warnings
+
+
+def resolve_camera(meta: PhotoMetadata, ov: Overrides) -> FrameCamera:
+    """The photo's camera: DewarpData, else CalibratedFocalLength/OpticalCenter, then --camera FILE."""
+    name = meta.path
+    kw: dict = {}
+    if meta.dewarp_data:
+        kw.update(parse_dewarp_data(meta.dewarp_data, source=f"{name}: DewarpData"))
+    elif meta.calibrated_focal_length_px:
+        f = meta.calibrated_focal_length_px
+        kw.update(fx_px=f, fy_px=f)
+        if meta.width_px and meta.calibrated_optical_center_x_px is not None:
+            kw["cx_px"] = meta.calibrated_optical_center_x_px - meta.width_px / 2.0
+        if meta.height_px and meta.calibrated_optical_center_y_px is not None:
+            kw["cy_px"] = meta.calibrated_optical_center_y_px - meta.height_px / 2.0
+    if ov.camera_file:
+        kw.update(read_camera_file(ov.camera_file))
+    if "fx_px" not in kw:
+        raise MetadataError(f"{name}: no camera calibration (DewarpData) in the photo's metadata; "
+                            "give one with --camera FILE (JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3)")
+    kw.setdefault("width_px", meta.width_px)
+    kw.setdefault("height_px", meta.height_px)
+    if kw["width_px"] is None or kw["height_px"] is None:
+        raise MetadataError(f"{name}: image size unknown; give width and height in the --camera file")
+    if meta.width_px and (kw["width_px"], kw["height_px"]) != (meta.width_px, meta.height_px):
+        raise MetadataError(f"{name}: image is {meta.width_px}x{meta.height_px} but the camera file is for "
+                            f"{kw['width_px']}x{kw['height_px']}")
+    if meta.dewarp_flag == 1:
+        kw["image_is_undistorted"] = True
+    return FrameCamera(**kw)
+
+
+def camera_at_photo(meta: PhotoMetadata, overrides: Overrides, shore_height_m: float, frame_kind: str = "geodetic",
+                    default_camera: FrameCamera | None = None) -> PhotoPose:
+    """Pose, camera and local frame of a photo (or a planned pose), with the altitude check.
+
+    ``default_camera``: used when the metadata has no calibration and no --camera file is
+    given (planning without a photo: the paper's FC6310R).
+    """
+    (lat, lon, alt), initial, warnings = resolve_pose(meta, overrides)
+    if default_camera is not None and overrides.camera_file is None:
+        camera = default_camera
+    else:
+        camera = resolve_camera(meta, overrides)
+    if alt <= shore_height_m + 1.0:
+        raise MetadataError(f"{meta.path}: camera altitude {alt:.2f} m is not above the shoreline height "
+                            f"{shore_height_m:.2f} m; check AbsoluteAltitude (barometric on non-RTK models) or give --alt")
+    return PhotoPose(meta, camera, LocalFrame(lat, lon, alt, frame_kind), initial, tuple(warnings))
+
+
+PLANNING_CAMERA = FC6310R  # the camera of a planned pose without a --camera file (the paper's)
