@@ -1,0 +1,370 @@
+"""``locate``: a ship's heading (and position) from one panoramic mirror-camera image.
+
+The visible chart lines (:mod:`shoreviz.panorama`) are matched to the image's Canny edges
+with the project's generic matcher (:func:`shoreviz.search.search`,
+:func:`shoreviz.refine.refine`, :mod:`shoreviz.observability`) on the mirror camera
+(:class:`shoreviz.cameras.mirror.MirrorCamera`) and the ship's pose model
+(:class:`shoreviz.ship.ShipPose`):
+
+1. heading over +-``sigma_max_deg`` (10 deg), coarse to fine, then refined;
+2. with ``solve="heading,position"``: heading, east and north together, the position
+   within +-``sigma_max_deg * metres_per_deg`` (100 m), then refined.
+
+Status: ``ok``; ``degenerate`` (an answer, but one direction of the solved quantities is
+weakly determined: a single straight shore, far coast - the observability says which);
+``ambiguous`` (an answer, but another heading far from it matches almost as well);
+``no_shoreline`` (too few chart points on the usable ring); ``failed`` (no edges, poor
+match). Exit codes as ``correct``: 0 when an answer is given (ok, degenerate, ambiguous),
+3 otherwise; bad input raises :class:`shoreviz.errors.InputError` (exit 2).
+
+Observers (a recorder) get ``on_setup(setup)``, ``on_edges(edge_map, setup)``,
+``on_iteration(iteration, setup)`` and ``on_result(result)``, as for ``correct``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .cameras.mirror import MirrorCamera
+from .edges import EdgeMap, EdgeParams, decode_photo, edge_map_from_image
+from .errors import InputError, PhotoError
+from .frames import wrap_deg
+from .observability import Observability, ObservabilityParams, from_jacobian, observability
+from .panorama import ChartScene, PanoramaParams, ShipState, chart_scene, read_mask
+from .refine import Refinement, RefineParams, inliers, refine
+from .search import Iteration, SearchParams, score_params, search, sigma_levels_deg
+from .ship import SOLVE_CHOICES, ShipPose
+from .status import Warning_
+
+__all__ = ["STATUSES", "LocateParams", "LocateResult", "LocateSetup", "locate"]
+
+STATUSES = ("ok", "degenerate", "ambiguous", "no_shoreline", "failed")
+MIN_POINTS = 20
+
+
+@dataclass(frozen=True)
+class LocateParams:
+    """Settings of :func:`locate`. ``sigma_max_deg`` of the search is the heading range (deg);
+    the position range is ``sigma_max_deg * metres_per_deg`` metres."""
+
+    panorama: PanoramaParams = field(default_factory=PanoramaParams)
+    solve: str = "heading"
+    search: SearchParams = field(default_factory=lambda: SearchParams(sigma_max_deg=10.0))
+    edges: EdgeParams = field(default_factory=lambda: EdgeParams(canny_low=60.0, canny_high=120.0))
+    refine: RefineParams = field(default_factory=RefineParams)
+    observability: ObservabilityParams = field(default_factory=ObservabilityParams)
+    metres_per_deg: float = 10.0
+    mask: str | None = None  # ship-structure mask PNG (non-zero = ship)
+    max_position_std_m: float = 2.5  # a solved position with a larger std is flagged degenerate
+    ambiguity_ratio: float = 0.9  # a rival heading whose score gain is >= this x the best's: ambiguous
+    ambiguity_separation_deg: float = 1.5
+    ambiguity_radius_px: float = 3.0  # the heading profile's neighbourhood radius
+    keep_image: bool = False
+
+    def __post_init__(self):
+        if self.solve not in SOLVE_CHOICES:
+            raise InputError(f"--solve must be one of {', '.join(SOLVE_CHOICES)}, not {self.solve!r}")
+        if not self.metres_per_deg > 0:
+            raise InputError("metres per degree must be positive")
+
+    @property
+    def solve_position(self) -> bool:
+        """Whether the position is solved as well as the heading."""
+        return self.solve == "heading,position"
+
+
+@dataclass(frozen=True, eq=False)
+class LocateSetup:
+    """The resolved inputs: image, camera, initial state, the chart as seen from it."""
+
+    image: str
+    chart: str
+    camera: MirrorCamera
+    initial: ShipState
+    scene: ChartScene
+    n_points: int
+    n_in_view: int
+    mask: np.ndarray | None
+    warnings: tuple[Warning_, ...]
+    timings_s: dict
+
+
+@dataclass(frozen=True, eq=False)
+class LocateResult:
+    """What :func:`locate` found (see the module docstring for the statuses)."""
+
+    setup: LocateSetup
+    status: str
+    corrected: ShipState | None
+    iterations: tuple[tuple[str, Iteration], ...]  # (stage, iteration)
+    warnings: tuple[Warning_, ...]
+    timings_s: dict
+    params: LocateParams
+    edge_map: EdgeMap | None = None
+    observability: Observability | None = None
+    refinement: Refinement | None = None
+    offset_m: tuple[float, float] = (0.0, 0.0)  # corrected position - initial, east and north (local frame)
+    rival_heading_deg: float | None = None
+
+    @property
+    def exit_code(self) -> int:
+        """0 when an answer is given (ok, degenerate, ambiguous), 3 otherwise."""
+        return 0 if self.status in ("ok", "degenerate", "ambiguous") else 3
+
+    @property
+    def correction(self) -> dict | None:
+        """Corrected - initial: heading (deg, wrapped), east and north (m)."""
+        if self.corrected is None:
+            return None
+        return {"heading_deg": float(wrap_deg(self.corrected.heading_deg - self.setup.initial.heading_deg)),
+                "east_m": self.offset_m[0], "north_m": self.offset_m[1]}
+
+    def as_dict(self) -> dict:
+        """The JSON report."""
+        s = self.setup
+
+        def state(st: ShipState | None):
+            return None if st is None else {"heading_deg": st.heading_deg, "lat": st.lat_deg, "lon": st.lon_deg}
+
+        obs = self.observability
+        return {
+            "image": s.image, "chart": s.chart, "status": self.status, "solve": self.params.solve,
+            "initial": state(s.initial), "corrected": state(self.corrected), "correction": self.correction,
+            "std": obs.std_dict() if obs is not None else None,
+            "observability": obs.as_dict() if obs is not None else None,
+            "iterations": [{"stage": stage, **it.as_dict()} for stage, it in self.iterations],
+            "refinement": self.refinement.as_dict() if self.refinement is not None else None,
+            "rival_heading_deg": self.rival_heading_deg,
+            "warnings": [w.as_dict() for w in self.warnings],
+            "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
+            "height_m": s.initial.height_m, "pitch_deg": s.initial.pitch_deg, "roll_deg": s.initial.roll_deg,
+            "shore_height_m": s.scene.shore_height_m, "horizon_m": s.scene.horizon_m,
+            "camera": s.camera.as_dict(),
+            "shoreline": {"features": sorted({ln.feature for ln in s.scene.lines}), "n_points": s.n_points,
+                          "n_in_view": s.n_in_view},
+            "version": __version__,
+        }
+
+
+def _notify(observers: Sequence[object], method: str, *args) -> None:
+    for ob in observers:
+        f = getattr(ob, method, None)
+        if f is not None:
+            f(*args)
+
+
+def prepare(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: ShipState,
+            params: LocateParams = LocateParams()) -> tuple[LocateSetup, np.ndarray]:
+    """Decode and check the image, read the chart, decide what is visible: (setup, grey image)."""
+    t: dict = {}
+    t0 = time.perf_counter()
+    grey = decode_photo(image)
+    h, w = grey.shape[:2]
+    if (w, h) != (camera.width_px, camera.height_px):
+        raise PhotoError(f"{image}: image is {w}x{h}, not a panorama of the given size "
+                         f"{camera.width_px}x{camera.height_px} (--size)")
+    mask = read_mask(params.mask, camera) if params.mask else None
+    t["decode"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    reach = params.search.sigma_max_deg * params.metres_per_deg if params.solve_position else 0.0
+    pp = dataclasses.replace(params.panorama, reach_m=max(params.panorama.reach_m, 2.0 * reach))
+    scene = chart_scene(chart, initial, camera, pp)
+    t["chart"] = time.perf_counter() - t0
+    if scene.n_visible == 0:
+        raise InputError(f"{chart}: no charted coast in view from ({initial.lat_deg:.6f}, {initial.lon_deg:.6f}) "
+                         f"within {scene.range_m / 1000:.1f} km (the horizon of a camera "
+                         f"{initial.height_m - scene.shore_height_m:.1f} m above the water)")
+    pts = scene.points()
+    u, v = camera.project(pts.enu_m, initial.rotation()[None])
+    inview = camera.in_frame(u[0], v[0])
+    if mask is not None:
+        from .panorama import _masked
+
+        inview &= ~_masked(mask, u[0].astype(float), v[0].astype(float))
+    return LocateSetup(str(image), str(chart), camera, initial, scene, len(pts), int(inview.sum()), mask,
+                       (), t), grey
+
+
+def _heading_profile(points32: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, at: tuple[float, ...],
+                     pose: ShipPose, radius_px: float, span_deg: float, step_deg: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+    """Scores of the answer's points at headings ``at[0] +- span`` (other parameters fixed)."""
+    hd = at[0] + np.arange(-span_deg, span_deg + step_deg / 2, step_deg)
+    grid = np.tile(np.asarray(at, dtype=float), (len(hd), 1))
+    grid[:, 0] = hd
+    out_cost = edge_map.neutral(radius_px)
+    return hd, score_params(points32, grid, camera, edge_map.distance_px, radius_px, out_cost, pose=pose)
+
+
+def _rival(hd: np.ndarray, s: np.ndarray, best_deg: float, neutral_total: float, sep_deg: float,
+           ratio: float) -> float | None:
+    """A heading >= sep from the best whose score gain over the neutral total is >= ratio x the best's."""
+    i_best = int(np.argmin(np.abs(hd - best_deg)))
+    gain_best = neutral_total - s[i_best]
+    if gain_best <= 0:
+        return None
+    far = np.abs(hd - best_deg) >= sep_deg
+    if not far.any():
+        return None
+    # local minima only: a rival is a basin of its own, not the flank of the best one
+    interior = np.zeros_like(far)
+    interior[1:-1] = (s[1:-1] <= s[:-2]) & (s[1:-1] <= s[2:])
+    cand = np.flatnonzero(far & interior)
+    if not len(cand):
+        return None
+    j = cand[np.argmin(s[cand])]
+    return float(hd[j]) if neutral_total - s[j] >= ratio * gain_best else None
+
+
+def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: ShipState,
+           params: LocateParams = LocateParams(), observers: Sequence[object] = ()) -> LocateResult:
+    """Heading (and with ``params.solve = "heading,position"`` the position) of the ship from one panorama."""
+    t_start = time.perf_counter()
+    setup, grey = prepare(image, chart, camera, initial, params)
+    _notify(observers, "on_setup", setup)
+    timings = dict(setup.timings_s)
+    warnings = list(setup.warnings)
+    if setup.n_in_view < MIN_POINTS:
+        warnings.append(Warning_("no_shoreline", f"only {setup.n_in_view} visible chart points fall on the usable "
+                                 "ring of the mirror (outside the ship mask)"))
+        timings["total"] = time.perf_counter() - t_start
+        result = LocateResult(setup, "no_shoreline", None, (), tuple(warnings), timings, params)
+        _notify(observers, "on_result", result)
+        return result
+    t0 = time.perf_counter()
+    valid = camera.ring_mask()
+    if setup.mask is not None:
+        valid &= ~setup.mask
+    edge_map = edge_map_from_image(grey, params.edges, valid=valid, keep_image=params.keep_image)
+    timings.update(edge_map.timings_s)
+    timings["edges_total"] = time.perf_counter() - t0
+    _notify(observers, "on_edges", edge_map, setup)
+    pts = setup.scene.points()
+    points32 = pts.enu_m.astype(np.float32)
+    iterations: list[tuple[str, Iteration]] = []
+
+    def run(stage: str, pose: ShipPose, start: tuple[float, ...]) -> tuple[Iteration, tuple[float, ...], Refinement | None]:
+        t1 = time.perf_counter()
+        last = None
+        for it in search(pts.enu_m, camera, edge_map, start, params.search, pose=pose):
+            iterations.append((stage, it))
+            last = it
+            _notify(observers, "on_iteration", it, setup)
+        timings[f"search_{stage}"] = time.perf_counter() - t1
+        assert last is not None
+        answer = last.best
+        ref = None
+        if params.refine.enabled:
+            t1 = time.perf_counter()
+            ref = refine(pts.enu_m, camera, edge_map, answer, params.refine, pose=pose)
+            if ref is not None:
+                n_grid = inliers(pts.enu_m, camera, edge_map, answer, params.refine, pose=pose)
+                n_ref = inliers(pts.enu_m, camera, edge_map, ref.solution, params.refine, pose=pose)
+                shift = np.abs((np.asarray(ref.solution) - np.asarray(answer)) / np.asarray(pose.scale))
+                if n_ref >= params.refine.min_inlier_ratio * n_grid and shift.max() <= params.refine.max_shift_deg:
+                    answer = ref.solution
+                else:
+                    warnings.append(Warning_("refine_rejected", f"{stage}: kept the grid answer (refinement moved "
+                                             f"{shift.max():.3f} search units, {n_ref} vs {n_grid} inliers)"))
+                    ref = None
+            timings[f"refine_{stage}"] = time.perf_counter() - t1
+        return last, tuple(map(float, answer)), ref
+
+    pose_h = ShipPose(False, initial.pitch_deg, initial.roll_deg, params.metres_per_deg)
+    last, answer, ref = run("heading", pose_h, (initial.heading_deg,))
+    pose = pose_h
+    if params.solve_position:
+        pose = ShipPose(True, initial.pitch_deg, initial.roll_deg, params.metres_per_deg)
+        last, answer, ref = run("position", pose, (answer[0], 0.0, 0.0))
+    status, more = _assess(edge_map, [it for _, it in iterations], params, camera, answer, initial, pose)
+    warnings.extend(more)
+    # observability of the solved quantities, at the answer
+    t0 = time.perf_counter()
+    obs = None
+    if status == "ok":
+        d = last.d_min_px
+        obs = observability(last.points_enu, pts.line_id, camera, answer, last.found, d, params.observability,
+                            grid_step_deg=last.sigma_deg / 2.0, pose=pose)
+        if obs is not None and ref is not None:
+            lsq = from_jacobian(ref.jacobian, ref.residuals_px, ref.spacing_px, params.observability, 0.0,
+                                ref.weights, pose=pose)
+            if lsq is not None:
+                obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
+    timings["observability"] = time.perf_counter() - t0
+    rival = None
+    if status == "ok":
+        if obs is not None and obs.weak:
+            status = "degenerate"
+            warnings.append(Warning_("weakly_observable", (
+                f"this image does not determine {obs.weakest_words}: the smallest eigenvalue of the normal matrix is "
+                f"{obs.eigen_ratio:.1e} of the largest (< {params.observability.min_eigen_ratio:g}); std "
+                + ", ".join(f"{k} {v:.3g}" for k, v in obs.std_dict().items() if v is not None))))
+        elif obs is not None and params.solve_position and max(obs.std[1:]) > params.max_position_std_m:
+            status = "degenerate"
+            warnings.append(Warning_("weak_position", (
+                f"the position is weakly determined along {obs.weakest_words}: std east {obs.std[1]:.2f} m, north "
+                f"{obs.std[2]:.2f} m (> {params.max_position_std_m:g} m); a single shore or a far coast fixes "
+                "bearings but hardly the range")))
+        # another heading that fits almost as well?
+        radius = params.ambiguity_radius_px
+        hd, sc = _heading_profile(points32, camera, edge_map, answer, pose, radius, params.search.sigma_max_deg)
+        neutral_total = float(len(points32)) * edge_map.neutral(radius)
+        rival = _rival(hd, sc, answer[0], neutral_total, params.ambiguity_separation_deg, params.ambiguity_ratio)
+        if rival is not None and status == "ok":
+            status = "ambiguous"
+            warnings.append(Warning_("ambiguous", (
+                f"heading {float(wrap_deg(rival)):.2f} deg matches almost as well as {float(wrap_deg(answer[0])):.2f}"
+                f" deg (score gain >= {params.ambiguity_ratio:g} of the best at {radius:.1f} px): repeated "
+                "structures or clutter; check with another image")))
+    corrected = None
+    offset = (0.0, 0.0)
+    if status in ("ok", "degenerate", "ambiguous"):
+        lat, lon = initial.lat_deg, initial.lon_deg
+        if params.solve_position:
+            offset = (float(answer[1]), float(answer[2]))
+            la, lo, _ = setup.scene.frame.geodetic_from_enu(np.array([[offset[0], offset[1], 0.0]]))
+            lat, lon = float(la[0]), float(lo[0])
+        corrected = dataclasses.replace(initial, lat_deg=lat, lon_deg=lon,
+                                        heading_deg=float(np.mod(answer[0], 360.0)))
+    timings["total"] = time.perf_counter() - t_start
+    result = LocateResult(setup, status, corrected, tuple(iterations), tuple(warnings), timings, params, edge_map,
+                          obs, ref, offset, rival)
+    _notify(observers, "on_result", result)
+    return result
+
+
+def _assess(edge_map: EdgeMap, its: list[Iteration], params: LocateParams, camera: MirrorCamera,
+            answer: tuple[float, ...], initial: ShipState, pose: ShipPose) -> tuple[str, list[Warning_]]:
+    """Status before observability: edges found, chart points in view, match quality, search limits."""
+    warnings = []
+    last = its[-1]
+    if edge_map.n_edges == 0:
+        return "failed", [Warning_("no_edges", "no edges detected in the image (Canny thresholds "
+                                   f"{params.edges.canny_low:g}/{params.edges.canny_high:g})")]
+    if last.n_seeking < MIN_POINTS:
+        return "failed", [Warning_("no_shoreline", f"the best pose puts only {last.n_seeking} chart points on "
+                                   "the usable ring")]
+    ref = min(its, key=lambda it: abs(it.radius_px - 4.0))
+    frac = ref.n_found / ref.n_seeking if ref.n_seeking else 0.0
+    if frac < 0.15:
+        return "failed", [Warning_("low_match", f"only {100 * frac:.0f}% of the chart points in view have an "
+                                   f"edge within {ref.radius_px:.1f} px at sigma {ref.sigma_deg:.3g} deg")]
+    if frac < 0.5:
+        warnings.append(Warning_("low_match", f"only {100 * frac:.0f}% of the chart points in view have an edge "
+                                 f"within {ref.radius_px:.1f} px: check the chart, heights and image"))
+    reach = sum(sigma_levels_deg(params.search.sigma_max_deg, camera.r_nom_deg))
+    d_h = float(wrap_deg(answer[0] - initial.heading_deg))
+    if abs(d_h) > 0.95 * reach:
+        warnings.append(Warning_("search_limit", f"the heading correction {d_h:+.2f} deg is at the edge of the "
+                                 f"search range (+-{reach:.2f} deg)"))
+    if len(answer) == 3 and math.hypot(answer[1], answer[2]) > 0.95 * reach * params.metres_per_deg:
+        warnings.append(Warning_("search_limit", f"the position correction ({answer[1]:+.1f}, {answer[2]:+.1f}) m "
+                                 "is at the edge of the search range"))
+    return "ok", warnings
