@@ -57,13 +57,17 @@ class LocateParams:
 
     panorama: PanoramaParams = field(default_factory=PanoramaParams)
     solve: str = "heading"
-    search: SearchParams = field(default_factory=lambda: SearchParams(sigma_max_deg=10.0))
+    # common_support off: the matcher's common-support box assumes a frame camera (points near the
+    # image border leave the photo); the mirror's ring lies well inside the image
+    search: SearchParams = field(default_factory=lambda: SearchParams(sigma_max_deg=10.0, common_support=False))
     edges: EdgeParams = field(default_factory=lambda: EdgeParams(canny_low=60.0, canny_high=120.0))
     refine: RefineParams = field(default_factory=RefineParams)
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
     metres_per_deg: float = 10.0
     mask: str | None = None  # ship-structure mask PNG (non-zero = ship)
     max_position_std_m: float = 2.5  # a solved position with a larger std is flagged degenerate
+    probe_offset_m: float = 10.0  # the position is refined again from 4 starts this far off the answer ...
+    max_position_spread_m: float = 3.0  # ... and flagged degenerate when they end further apart than this
     ambiguity_ratio: float = 0.9  # a rival heading whose score gain is >= this x the best's: ambiguous
     ambiguity_separation_deg: float = 1.5
     ambiguity_radius_px: float = 3.0  # the heading profile's neighbourhood radius
@@ -113,6 +117,7 @@ class LocateResult:
     refinement: Refinement | None = None
     offset_m: tuple[float, float] = (0.0, 0.0)  # corrected position - initial, east and north (local frame)
     rival_heading_deg: float | None = None
+    position_spread_m: float | None = None  # how far refinements from probe starts end from the answer
 
     @property
     def exit_code(self) -> int:
@@ -142,7 +147,7 @@ class LocateResult:
             "observability": obs.as_dict() if obs is not None else None,
             "iterations": [{"stage": stage, **it.as_dict()} for stage, it in self.iterations],
             "refinement": self.refinement.as_dict() if self.refinement is not None else None,
-            "rival_heading_deg": self.rival_heading_deg,
+            "rival_heading_deg": self.rival_heading_deg, "position_spread_m": self.position_spread_m,
             "warnings": [w.as_dict() for w in self.warnings],
             "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
             "height_m": s.initial.height_m, "pitch_deg": s.initial.pitch_deg, "roll_deg": s.initial.roll_deg,
@@ -285,6 +290,11 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
         last, answer, ref = run("position", pose, (answer[0], 0.0, 0.0))
     status, more = _assess(edge_map, [it for _, it in iterations], params, camera, answer, initial, pose)
     warnings.extend(more)
+    spread = None
+    if params.solve_position and status == "ok" and params.refine.enabled:
+        t0 = time.perf_counter()
+        spread = _position_spread(pts.enu_m, camera, edge_map, answer, pose, params)
+        timings["position_probe"] = time.perf_counter() - t0
     # observability of the solved quantities, at the answer
     t0 = time.perf_counter()
     obs = None
@@ -306,6 +316,12 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                 f"this image does not determine {obs.weakest_words}: the smallest eigenvalue of the normal matrix is "
                 f"{obs.eigen_ratio:.1e} of the largest (< {params.observability.min_eigen_ratio:g}); std "
                 + ", ".join(f"{k} {v:.3g}" for k, v in obs.std_dict().items() if v is not None))))
+        elif spread is not None and spread > params.max_position_spread_m:
+            status = "degenerate"
+            warnings.append(Warning_("weak_position", (
+                f"the position is not pinned down: refined again from {params.probe_offset_m:g} m off the answer it "
+                f"ends up to {spread:.1f} m away (> {params.max_position_spread_m:g} m); the match cannot tell these "
+                "positions apart (a single shore, a far or featureless coast)")))
         elif obs is not None and params.solve_position and max(obs.std[1:]) > params.max_position_std_m:
             status = "degenerate"
             warnings.append(Warning_("weak_position", (
@@ -335,9 +351,24 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                                         heading_deg=float(np.mod(answer[0], 360.0)))
     timings["total"] = time.perf_counter() - t_start
     result = LocateResult(setup, status, corrected, tuple(iterations), tuple(warnings), timings, params, edge_map,
-                          obs, ref, offset, rival)
+                          obs, ref, offset, rival, spread)
     _notify(observers, "on_result", result)
     return result
+
+
+def _position_spread(points: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, answer: tuple[float, ...],
+                     pose: ShipPose, params: LocateParams) -> float | None:
+    """Largest distance (m) from the answer of a refinement started ``probe_offset_m`` east, west,
+    north or south of it: a flat basin (weak position) lets them stop far apart."""
+    d = params.probe_offset_m
+    worst = 0.0
+    for de, dn in ((d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)):
+        start = (answer[0], answer[1] + de, answer[2] + dn)
+        ref = refine(points, camera, edge_map, start, params.refine, pose=pose)
+        if ref is None:
+            return None
+        worst = max(worst, math.hypot(ref.solution[1] - answer[1], ref.solution[2] - answer[2]))
+    return worst
 
 
 def _assess(edge_map: EdgeMap, its: list[Iteration], params: LocateParams, camera: MirrorCamera,

@@ -307,8 +307,13 @@ def demo(
     seed: int = typer.Option(7, "--seed", help="Random seed of the scene's clutter and INS errors."),
     recording: Path = typer.Option(Path("recordings") / "demo.rrd", "--recording", help="Rerun recording to leave."),
     no_recording: bool = typer.Option(False, "--no-recording"),
+    ship: bool = typer.Option(False, "--ship", help="The ship case: a generated bay, a mirror panorama, heading and position located."),
 ):
     """Generate a harbour chart and a photo of it, correct the photo, print true vs corrected angles."""
+    if ship:
+        from .ship import run_ship_demo
+
+        raise typer.Exit(run_ship_demo(out, seed, None if no_recording else recording.with_name("demo_ship.rrd")))
     import numpy as np
 
     from ..params import CorrectParams
@@ -535,3 +540,5 @@ def _fail_plain(message: str, code: int):
 
 if __name__ == "__main__":
     main()
+
+from . import ship  # noqa: E402,F401

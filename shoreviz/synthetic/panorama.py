@@ -38,7 +38,7 @@ from ..frames import LocalFrame
 from ..io import atomic_write_bytes, atomic_write_text
 from ..panorama import Occluders, ShipState, _bbox_around, _to_xy, earth_radius_m, horizon_distance_m
 
-__all__ = ["DEMO_CAMERA", "PanoRenderParams", "SimulatedPanorama", "pick_ship_views", "render_panorama_image",
+__all__ = ["DEMO_CAMERA", "DEMO_ORIGIN", "ship_demo_case", "write_demo_chart", "PanoRenderParams", "SimulatedPanorama", "pick_ship_views", "render_panorama_image",
            "simulate_panorama"]
 
 DEMO_CAMERA = MirrorCamera(0.0281, 0.0234, 2252.0, 1600, 1600, inner_px=70.0)
@@ -362,3 +362,36 @@ def pick_ship_views(chart: str | Path, n: int, seed: int = 0, distance_m=(150.0,
             continue
         out.append(state)
     return out
+
+
+DEMO_ORIGIN = (54.53, 18.56)
+"""The demo bay's origin (off Gdynia, the seed's port): the ship's position."""
+
+_DEMO_LAND_XY = (
+    [(-3000, -3000), (-900, -3000), (-700, -1800), (-1000, -900), (-800, -300), (-1100, 300), (-850, 1000),
+     (-950, 1800), (-600, 2400), (-3000, 3000)],
+    [(200, 2800), (300, 1200), (420, 1150), (520, 1250), (450, 2800)],
+    [(1400, -200), (1900, -500), (2300, 0), (2100, 600), (1600, 500)],
+    [(-600, -3000), (-500, -1600), (200, -1300), (900, -1700), (1500, -1500), (3000, -2200), (3000, -3000)],
+)
+
+
+def write_demo_chart(path: str | Path, origin: tuple[float, float] = DEMO_ORIGIN) -> tuple[Path, tuple[float, float]]:
+    """Write the demo bay (a wiggly mainland, a mole, an island, a south shore) as GeoJSON land
+    polygons about ``origin``; returns (path, origin)."""
+    frame = LocalFrame(origin[0], origin[1], 0.0)
+    feats = []
+    for ring in _DEMO_LAND_XY:
+        xy = np.asarray(ring + [ring[0]], dtype=float)
+        lat, lon, _ = frame.geodetic_from_enu(np.column_stack([xy, np.zeros(len(xy))]))
+        feats.append({"type": "Feature", "properties": {"name": "land"},
+                      "geometry": {"type": "Polygon", "coordinates": [np.column_stack([lon, lat]).tolist()]}})
+    path = Path(path)
+    atomic_write_text(path, json.dumps({"type": "FeatureCollection", "features": feats}))
+    return path, origin
+
+
+def ship_demo_case(path: str | Path, rng: np.random.Generator) -> tuple[Path, ShipState]:
+    """The demo bay written to ``path`` and a true ship state in it (random heading, camera 12-20 m up)."""
+    chart, origin = write_demo_chart(path)
+    return chart, ShipState(origin[0], origin[1], float(rng.uniform(12, 20)), float(rng.uniform(0, 360)))

@@ -1,0 +1,324 @@
+"""Ship commands: ``panorama``, ``simulate-panorama``, ``locate`` (and the ship demo)."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from ..errors import InputError
+from . import _fail, _features, _write_json, app, err_console
+
+_SIZE_HELP = "Image size W,H in pixels."
+
+
+def _pair(value: Optional[str], flag: str, cast=float):
+    if value is None:
+        return None
+    try:
+        parts = [cast(x) for x in value.split(",")]
+    except ValueError:
+        raise InputError(f"{flag} must be two numbers 'A,B', not {value!r}") from None
+    if len(parts) != 2:
+        raise InputError(f"{flag} must be two numbers 'A,B', not {value!r}")
+    return tuple(parts)
+
+
+def _need(**values):
+    missing = [f"--{k.replace('_', '-')}" for k, v in values.items() if v is None]
+    if missing:
+        raise InputError(f"missing parameters: give {' '.join(missing)}")
+
+
+def _camera(a, b, f, size, centre, mirror_image, camera_below, rim_px, inner_px, image_size=None):
+    from ..cameras.mirror import MirrorCamera
+
+    _need(mirror_a=a, mirror_b=b, focal_px=f)
+    wh = _pair(size, "--size", int) if size is not None else image_size
+    if wh is None:
+        raise InputError("missing parameters: give --size W,H")
+    cx, cy = _pair(centre, "--centre") or (0.0, 0.0)
+    try:
+        return MirrorCamera(a, b, f, int(wh[0]), int(wh[1]), cx, cy, mirror_image, camera_below, rim_px, inner_px)
+    except ValueError as e:
+        raise InputError(f"mirror camera: {e}") from None
+
+
+def _state(lat, lon, height, heading, pitch, roll):
+    from ..panorama import ShipState
+
+    _need(lat=lat, lon=lon, height=height, heading=heading)
+    return ShipState(lat, lon, height, heading % 360.0, pitch, roll)
+
+
+def _pano_params(shore_height, geoid_height, water_level, features, refraction, marks=False):
+    from ..panorama import PanoramaParams
+
+    p = PanoramaParams(shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
+                       features=_features(features), refraction_k=refraction, marks=marks)
+    p.resolved_shore_height_m()
+    return p
+
+
+_CAMERA_OPTS = dict(
+    mirror_a=typer.Option(None, "--mirror-a", help="Mirror semi-axis a (m)."),
+    mirror_b=typer.Option(None, "--mirror-b", help="Mirror semi-axis b (m)."),
+    focal_px=typer.Option(None, "--focal-px", help="Focal length of the camera at the second focus (px)."),
+)
+
+
+@app.command()
+def panorama(
+    chart: Path = typer.Option(..., "--chart", help="S-57 cell or OGR vector file."),
+    lat: Optional[float] = typer.Option(None, "--lat", help="Ship (camera) latitude (deg)."),
+    lon: Optional[float] = typer.Option(None, "--lon", help="Ship longitude (deg)."),
+    height: Optional[float] = typer.Option(None, "--height", help="Ellipsoidal height of the mirror's viewpoint (m)."),
+    heading: Optional[float] = typer.Option(None, "--heading", help="Heading (deg, clockwise from true north)."),
+    pitch: float = typer.Option(0.0, "--pitch", help="IMU pitch (deg, bow up > 0)."),
+    roll: float = typer.Option(0.0, "--roll", help="IMU roll (deg, starboard down > 0)."),
+    shore_height: Optional[float] = typer.Option(None, "--shore-height", help="Ellipsoidal height of the water line (m)."),
+    geoid_height: Optional[float] = typer.Option(None, "--geoid-height", help="Geoid height (m); water line = geoid + water level."),
+    water_level: float = typer.Option(0.0, "--water-level"),
+    mirror_a: Optional[float] = _CAMERA_OPTS["mirror_a"],
+    mirror_b: Optional[float] = _CAMERA_OPTS["mirror_b"],
+    focal_px: Optional[float] = _CAMERA_OPTS["focal_px"],
+    size: Optional[str] = typer.Option(None, "--size", help=_SIZE_HELP),
+    centre: Optional[str] = typer.Option(None, "--centre", help="Image centre offset cx,cy (px) from W/2,H/2."),
+    mirror_image: bool = typer.Option(False, "--mirror-image", help="The camera's image is mirrored (left-right)."),
+    camera_below: bool = typer.Option(False, "--camera-below", help="The camera looks up at the mirror (nadir at the centre)."),
+    rim_px: Optional[float] = typer.Option(None, "--rim-px", help="Image radius of the mirror rim (default: inscribed circle)."),
+    inner_px: float = typer.Option(0.0, "--inner-px", help="Radius of the unusable centre disc (px)."),
+    features: Optional[str] = typer.Option(None, "--features", help="Chart features (S-57 COALNE,SLCONS default; LNDARE)."),
+    marks: bool = typer.Option(False, "--marks", help="Also draw navigation marks (LIGHTS, BCNxxx, BOYxxx)."),
+    refraction: float = typer.Option(0.0, "--refraction-k", help="Refraction coefficient k (0 = geometric horizon)."),
+    mask: Optional[Path] = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
+    out: Optional[Path] = typer.Option(None, "--out", help="PNG of the panorama (Fig. 5b); <out>.mercator.png gets Fig. 5a."),
+    json_out: Optional[str] = typer.Option(None, "--json", help="Write lines (feature, lonlat, uv), xi, gamma to PATH or '-'."),
+    recording: Optional[Path] = typer.Option(None, "--recording", help="Rerun recording of both views."),
+):
+    """Render the chart as the ship's panoramic mirror camera sees it (seed Fig. 5b), and in Mercator (5a)."""
+    import cv2
+
+    from ..io import atomic_write_bytes
+    from ..panorama import chart_scene, read_mask, render_mercator, render_panorama
+    from ..panorama import panorama as make
+
+    cam = _camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px)
+    state = _state(lat, lon, height, heading, pitch, roll)
+    params = _pano_params(shore_height, geoid_height, water_level, features, refraction, marks)
+    m = read_mask(mask, cam) if mask else None
+    scene = chart_scene(chart, state, cam, params)
+    if scene.n_visible == 0:
+        raise InputError(f"{chart}: no charted coast in view from ({state.lat_deg:.6f}, {state.lon_deg:.6f}) within "
+                         f"{scene.range_m / 1000:.1f} km")
+    pano = make(scene, cam, m)
+    img = render_panorama(pano, m)
+    merc = render_mercator(scene)
+    if out is not None:
+        atomic_write_bytes(out, cv2.imencode(".png", img)[1].tobytes())
+        atomic_write_bytes(out.with_name(out.stem + ".mercator.png"), cv2.imencode(".png", merc)[1].tobytes())
+    if json_out:
+        _write_json(json_out, pano.as_dict())
+    if recording is not None:
+        from ..recording.ship import record_panorama
+
+        record_panorama(recording, pano, img, merc)
+    con = err_console if json_out == "-" else Console()
+    con.print(f"{len(pano.polylines)} visible chart lines ({sum(len(uv) for _, _, uv in pano.polylines)} points), "
+              f"{len(pano.marks)} marks; horizon {scene.horizon_m / 1000:.1f} km; xi {cam.xi:.4f}, gamma "
+              f"{cam.gamma_px:.1f} px" + (f"; wrote {out}" if out else ""), highlight=False)
+
+
+@app.command("simulate-panorama")
+def simulate_panorama_cmd(
+    out: Path = typer.Argument(..., help="JPEG to write (OUT.truth.json and OUT.mask.png beside it)."),
+    chart: Optional[Path] = typer.Option(None, "--chart", help="S-57 cell or OGR file to render (default: the demo bay)."),
+    lat: Optional[float] = typer.Option(None, "--lat"),
+    lon: Optional[float] = typer.Option(None, "--lon"),
+    height: float = typer.Option(15.0, "--height", help="Camera height above the water line (m)."),
+    heading: float = typer.Option(0.0, "--heading"),
+    pitch: float = typer.Option(0.0, "--pitch"),
+    roll: float = typer.Option(0.0, "--roll"),
+    shore_height: float = typer.Option(0.0, "--shore-height", help="Ellipsoidal height of the water line (m)."),
+    heading_error: float = typer.Option(2.0, "--heading-error", help="Error (deg) added to the reported heading."),
+    position_error: str = typer.Option("0,0", "--position-error", help="Error E,N (m) added to the reported position."),
+    mirror_a: float = typer.Option(0.0281, "--mirror-a"),
+    mirror_b: float = typer.Option(0.0234, "--mirror-b"),
+    focal_px: float = typer.Option(2252.0, "--focal-px"),
+    size: str = typer.Option("1600,1600", "--size", help=_SIZE_HELP),
+    inner_px: float = typer.Option(70.0, "--inner-px"),
+    clutter: bool = typer.Option(True, "--clutter/--no-clutter", help="Other ships and sun glint."),
+    seed: int = typer.Option(0, "--seed"),
+):
+    """Render a synthetic panoramic mirror-camera image of a charted coast, with its truth."""
+    from ..synthetic.panorama import PanoRenderParams, simulate_panorama, write_demo_chart
+
+    cam = _camera(mirror_a, mirror_b, focal_px, size, None, False, False, None, inner_px)
+    if chart is None:
+        chart, origin = write_demo_chart(Path(out).with_name(Path(out).stem + ".chart.geojson"))
+        lat = origin[0] if lat is None else lat
+        lon = origin[1] if lon is None else lon
+    state = _state(lat, lon, shore_height + height, heading, pitch, roll)
+    err = _pair(position_error, "--position-error")
+    sim = simulate_panorama(out, chart, state, shore_height, cam, heading_error, err,
+                            PanoRenderParams(clutter=clutter), seed=seed)
+    r = sim.reported
+    Console().print(f"wrote {out}, {Path(out).stem}.truth.json{', ' + str(sim.mask) if sim.mask else ''}; reported "
+                    f"heading {r.heading_deg:.3f}, lat {r.lat_deg:.7f}, lon {r.lon_deg:.7f}", highlight=False)
+
+
+def _result_table(result, console: Console, truth=None) -> None:
+    s, c = result.setup.initial, result.corrected
+    t = Table(title=f"{Path(result.setup.image).name}: status [bold]{result.status}[/]")
+    for col in ("quantity", "initial", "corrected", "correction", "std"):
+        t.add_column(col, justify="left" if col == "quantity" else "right")
+    if truth is not None:
+        t.add_column("true", justify="right")
+        t.add_column("error", justify="right")
+    std = result.observability.std_dict() if result.observability is not None else {}
+    d = result.correction or {}
+    rows = [("heading (deg)", s.heading_deg, c.heading_deg if c else None, d.get("heading_deg"), std.get("heading_deg"))]
+    if result.params.solve_position:
+        rows += [("east (m)", 0.0, d.get("east_m"), d.get("east_m"), std.get("east_m")),
+                 ("north (m)", 0.0, d.get("north_m"), d.get("north_m"), std.get("north_m"))]
+    for i, (name, a, b, dd, sd) in enumerate(rows):
+        row = [name, f"{a:.4f}", "-" if b is None else f"{b:.4f}", "-" if dd is None else f"{dd:+.4f}",
+               "-" if sd is None else f"{sd:.4f}"]
+        if truth is not None:
+            tv = truth[i]
+            err = None if b is None else ((b - tv + 180.0) % 360.0 - 180.0 if i == 0 else b - tv)
+            row += [f"{tv:.4f}", "-" if err is None else f"{err:+.4f}"]
+        t.add_row(*row)
+    console.print(t)
+    for w in result.warnings:
+        console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
+    console.print(f"{len(result.iterations)} iterations, {result.timings_s.get('total', float('nan')):.2f} s",
+                  highlight=False)
+
+
+def run_locate(image, chart, camera, state, params, rec_path):
+    """``locate`` with a :class:`ShipRecorder` when ``rec_path`` is set; no partial file on failure."""
+    from ..locate import locate
+
+    if rec_path is None:
+        return locate(image, chart, camera, state, params)
+    from ..recording.ship import ShipRecorder
+
+    recorder = ShipRecorder(rec_path)
+    try:
+        return locate(image, chart, camera, state, params, observers=[recorder])
+    finally:
+        recorder.close(keep=False)
+
+
+@app.command()
+def locate(
+    image: Path = typer.Argument(..., help="Panoramic mirror-camera image."),
+    chart: Path = typer.Option(..., "--chart", help="S-57 cell or OGR vector file."),
+    lat: Optional[float] = typer.Option(None, "--lat", help="Reported latitude (deg)."),
+    lon: Optional[float] = typer.Option(None, "--lon", help="Reported longitude (deg)."),
+    height: Optional[float] = typer.Option(None, "--height", help="Ellipsoidal height of the mirror's viewpoint (m)."),
+    heading: Optional[float] = typer.Option(None, "--heading", help="Reported heading (deg, clockwise from north)."),
+    pitch: float = typer.Option(0.0, "--pitch"),
+    roll: float = typer.Option(0.0, "--roll"),
+    shore_height: Optional[float] = typer.Option(None, "--shore-height"),
+    geoid_height: Optional[float] = typer.Option(None, "--geoid-height"),
+    water_level: float = typer.Option(0.0, "--water-level"),
+    mirror_a: Optional[float] = _CAMERA_OPTS["mirror_a"],
+    mirror_b: Optional[float] = _CAMERA_OPTS["mirror_b"],
+    focal_px: Optional[float] = _CAMERA_OPTS["focal_px"],
+    size: Optional[str] = typer.Option(None, "--size", help=_SIZE_HELP + " Default: the image's; checked when given."),
+    centre: Optional[str] = typer.Option(None, "--centre"),
+    mirror_image: bool = typer.Option(False, "--mirror-image"),
+    camera_below: bool = typer.Option(False, "--camera-below"),
+    rim_px: Optional[float] = typer.Option(None, "--rim-px"),
+    inner_px: float = typer.Option(0.0, "--inner-px"),
+    mask: Optional[Path] = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
+    solve: str = typer.Option("heading", "--solve", help="heading, or heading,position (+-100 m)."),
+    sigma_max: float = typer.Option(10.0, "--sigma-max", help="Heading search range (deg); position +- 10 m per deg."),
+    features: Optional[str] = typer.Option(None, "--features"),
+    refraction: float = typer.Option(0.0, "--refraction-k"),
+    canny_low: float = typer.Option(60.0, "--canny-low"),
+    canny_high: float = typer.Option(120.0, "--canny-high"),
+    json_out: Optional[str] = typer.Option(None, "--json", help="Write the result as JSON to PATH or '-'."),
+    recording: Optional[Path] = typer.Option(None, "--recording", help="Rerun recording (default: recordings/<image stem>.rrd)."),
+    no_recording: bool = typer.Option(False, "--no-recording"),
+    quiet: bool = typer.Option(False, "--quiet", "-q"),
+):
+    """A ship's heading (and position) from one panoramic image matched to the chart; every iteration recorded."""
+    import cv2
+
+    from ..edges import EdgeParams
+    from ..locate import LocateParams
+    from ..search import SearchParams
+
+    probe = cv2.imread(str(image), cv2.IMREAD_UNCHANGED) if image.is_file() else None
+    if probe is None:
+        raise InputError(f"{image}: not a readable image")
+    cam = _camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px,
+                  image_size=(probe.shape[1], probe.shape[0]))
+    del probe
+    state = _state(lat, lon, height, heading, pitch, roll)
+    try:
+        params = LocateParams(panorama=_pano_params(shore_height, geoid_height, water_level, features, refraction),
+                              solve=solve.replace(" ", ""), search=SearchParams(sigma_max_deg=sigma_max, common_support=False),
+                              edges=EdgeParams(canny_low=canny_low, canny_high=canny_high),
+                              mask=str(mask) if mask else None, keep_image=not no_recording)
+    except ValueError as e:
+        _fail(str(e))
+    rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")
+    result = run_locate(image, chart, cam, state, params, rec_path)
+    if json_out:
+        _write_json(json_out, result.as_dict())
+    if not quiet:
+        con = err_console if json_out == "-" else Console()
+        _result_table(result, con)
+        if rec_path is not None:
+            con.print(f"recording: {rec_path}  (open it with: shoreviz view {rec_path})", highlight=False)
+    raise typer.Exit(result.exit_code)
+
+
+def run_ship_demo(out: Optional[Path], seed: int, recording: Optional[Path]) -> int:
+    """``shoreviz demo --ship``: a generated bay, a simulated panorama, heading and position located."""
+    import numpy as np
+
+    from ..locate import LocateParams
+    from ..panorama import PanoramaParams
+    from ..synthetic.panorama import DEMO_CAMERA, simulate_panorama, ship_demo_case
+
+    console = Console()
+    tmp = None
+    if out is None:
+        tmp = tempfile.TemporaryDirectory(prefix="shoreviz-ship-demo-")
+        folder = Path(tmp.name)
+    else:
+        folder = out
+        folder.mkdir(parents=True, exist_ok=True)
+    try:
+        rng = np.random.default_rng(seed)
+        chart, truth = ship_demo_case(folder / "demo_bay.geojson", rng)
+        herr = float(rng.uniform(-5, 5))
+        perr = (float(rng.uniform(-30, 30)), float(rng.uniform(-30, 30)))
+        image = folder / "demo_panorama.jpg"
+        console.print(f"rendering a {DEMO_CAMERA.width_px} x {DEMO_CAMERA.height_px} mirror panorama of a generated "
+                      f"bay; reported heading off by {herr:+.2f} deg, position by ({perr[0]:+.1f}, {perr[1]:+.1f}) m")
+        sim = simulate_panorama(image, chart, truth, 0.0, DEMO_CAMERA, herr, perr, seed=seed)
+        console.print(f"shoreviz locate {image.name} --chart {chart.name} --solve heading,position ...", highlight=False)
+        params = LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve="heading,position", mask=sim.mask,
+                              keep_image=recording is not None)
+        result = run_locate(image, chart, DEMO_CAMERA, sim.reported, params, recording)
+        true_off = (-perr[0], -perr[1])
+        _result_table(result, console, truth=(truth.heading_deg, *true_off))
+        if recording is not None:
+            console.print(f"recording: {recording}  (open it with: shoreviz view {recording})", highlight=False)
+        if out is not None:
+            _write_json(str(folder / "demo_panorama.json"), result.as_dict())
+            console.print(f"kept the chart, image and result in {folder}", highlight=False)
+        return result.exit_code
+    finally:
+        if tmp is not None:
+            tmp.cleanup()

@@ -1,0 +1,118 @@
+"""``locate`` end to end on simulated panoramas, its statuses and its bad-input errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from shoreviz.errors import InputError, PhotoError
+from shoreviz.frames import LocalFrame
+from shoreviz.locate import LocateParams, locate
+from shoreviz.panorama import PanoramaParams, ShipState
+from shoreviz.synthetic.panorama import DEMO_CAMERA, DEMO_ORIGIN, simulate_panorama, write_demo_chart
+
+ROOT = Path(__file__).resolve().parents[1]
+PARAMS = PanoramaParams(shore_height_m=0.0)
+
+
+@pytest.fixture(scope="module")
+def bay(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("bay")
+    chart, origin = write_demo_chart(folder / "bay.geojson")
+    truth = ShipState(origin[0], origin[1], 16.0, 57.3)
+    sim = simulate_panorama(folder / "pano.jpg", chart, truth, 0.0, DEMO_CAMERA, heading_error_deg=4.2,
+                            position_error_m=(0.0, 0.0), seed=3)
+    return folder, chart, truth, sim
+
+
+def test_locate_heading(bay):
+    folder, chart, truth, sim = bay
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, LocateParams(panorama=PARAMS, mask=sim.mask))
+    assert r.status == "ok", r.warnings
+    err = (r.corrected.heading_deg - truth.heading_deg + 180) % 360 - 180
+    assert abs(err) < 0.1
+    d = json.loads(json.dumps(r.as_dict()))
+    assert d["correction"]["heading_deg"] == pytest.approx(-4.2, abs=0.1)
+    assert d["std"]["heading_deg"] > 0 and d["observability"]["weak"] is False
+    assert len(d["iterations"]) == 7 and {"n_seeking", "n_found", "d_min_mean_px", "score", "heading_deg"} <= set(
+        d["iterations"][0])
+    assert d["corrected"]["lat"] == pytest.approx(truth.lat_deg)
+    assert r.exit_code == 0
+
+
+def test_locate_recording(bay, tmp_path):
+    from shoreviz.cli.ship import run_locate
+
+    folder, chart, truth, sim = bay
+    rec = tmp_path / "ship.rrd"
+    r = run_locate(sim.image, chart, DEMO_CAMERA, sim.reported, LocateParams(panorama=PARAMS, mask=sim.mask,
+                                                                          keep_image=True), rec)
+    assert r.status == "ok" and rec.is_file() and rec.stat().st_size > 10_000
+    assert not list(tmp_path.glob(".*.tmp"))
+    from rerun.chunk import RrdReader
+
+    store = RrdReader(rec).store()
+    chunks = store.stream().filter(content="/stats/n_found", has_timeline="iteration").to_chunks()
+    assert chunks
+
+
+@pytest.mark.slow
+def test_locate_position(bay, tmp_path):
+    """Heading and position: within 5 m where the status says the position is determined."""
+    folder, chart, truth, _ = bay
+    sim = simulate_panorama(tmp_path / "p.jpg", chart, truth, 0.0, DEMO_CAMERA, heading_error_deg=-2.5,
+                            position_error_m=(22.0, -17.0), seed=5)
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported,
+               LocateParams(panorama=PARAMS, mask=sim.mask, solve="heading,position"))
+    assert r.status in ("ok", "degenerate")
+    frame = LocalFrame(sim.reported.lat_deg, sim.reported.lon_deg, sim.reported.height_m)
+    want = frame.enu_from_geodetic(truth.lat_deg, truth.lon_deg, truth.height_m).reshape(3)
+    err_m = float(np.hypot(r.offset_m[0] - want[0], r.offset_m[1] - want[1]))
+    if r.status == "ok":
+        assert err_m < 5.0
+    assert {"heading_deg", "east_m", "north_m"} == set(r.as_dict()["std"])
+
+
+def test_bad_inputs(bay, tmp_path):
+    folder, chart, truth, sim = bay
+    small = tmp_path / "small.jpg"
+    cv2.imwrite(str(small), np.zeros((100, 120, 3), np.uint8))
+    with pytest.raises(PhotoError, match="not a panorama of the given size"):
+        locate(small, chart, DEMO_CAMERA, sim.reported, LocateParams(panorama=PARAMS))
+    frame = LocalFrame(DEMO_ORIGIN[0], DEMO_ORIGIN[1], 0.0)
+    lat, lon, _ = frame.geodetic_from_enu(np.array([[-2000.0, 0.0, 0.0]]))  # inside the western land
+    with pytest.raises(InputError, match="on land"):
+        locate(sim.image, chart, DEMO_CAMERA, ShipState(float(lat[0]), float(lon[0]), 16.0, 0.0),
+               LocateParams(panorama=PARAMS))
+    with pytest.raises(InputError, match="no charted coast in view"):
+        locate(sim.image, chart, DEMO_CAMERA, sim.reported,
+               LocateParams(panorama=PanoramaParams(shore_height_m=0.0, max_range_m=200.0)))
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "shoreviz", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=120)
+
+
+def test_cli_errors_one_line(bay, tmp_path):
+    folder, chart, truth, sim = bay
+    base = ["locate", sim.image, "--chart", str(chart), "--shore-height", "0", "--mirror-a", "0.0281",
+            "--mirror-b", "0.0234", "--focal-px", "2252", "--no-recording", "-q"]
+    r = _cli(*base)  # no position, height, heading
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "--lat" in r.stderr
+    rep = sim.reported
+    args = base + ["--lat", str(rep.lat_deg), "--lon", str(rep.lon_deg), "--height", "16", "--heading",
+                   str(rep.heading_deg)]
+    r = _cli(*args, "--size", "1000,1000")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "not a panorama" in r.stderr
+    out = tmp_path / "r.json"
+    r = _cli(*args, "--mask", str(sim.mask), "--json", str(out))
+    assert r.returncode == 0, r.stderr
+    d = json.loads(out.read_text())
+    assert d["status"] == "ok" and abs((d["corrected"]["heading_deg"] - truth.heading_deg + 180) % 360 - 180) < 0.1
