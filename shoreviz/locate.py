@@ -59,9 +59,14 @@ class LocateParams:
     solve: str = "heading"
     # common_support off: the matcher's common-support box assumes a frame camera (points near the
     # image border leave the photo); the mirror's ring lies well inside the image
-    search: SearchParams = field(default_factory=lambda: SearchParams(sigma_max_deg=10.0, common_support=False))
+    # keep_best 25: a coast seen as an arc round the horizon hardly constrains the heading at the
+    # coarse radii (it slides along itself); carrying many basins to the fine levels, where the
+    # coast's ends and piers decide, costs little in one dimension (measured: bench_locate)
+    search: SearchParams = field(default_factory=lambda: SearchParams(sigma_max_deg=10.0, common_support=False,
+                                                                      keep_best=25))
+    position_keep_best: int = 8  # candidates kept per level of the heading + position search
     edges: EdgeParams = field(default_factory=lambda: EdgeParams(canny_low=60.0, canny_high=120.0))
-    refine: RefineParams = field(default_factory=RefineParams)
+    refine: RefineParams = field(default_factory=lambda: RefineParams(search_px=1.5))
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
     metres_per_deg: float = 10.0
     mask: str | None = None  # ship-structure mask PNG (non-zero = ship)
@@ -70,7 +75,8 @@ class LocateParams:
     max_position_spread_m: float = 3.0  # ... and flagged degenerate when they end further apart than this
     ambiguity_ratio: float = 0.9  # a rival heading whose score gain is >= this x the best's: ambiguous
     ambiguity_separation_deg: float = 1.5
-    ambiguity_radius_px: float = 3.0  # the heading profile's neighbourhood radius
+    ambiguity_radius_px: float = 1.0  # the heading profile's neighbourhood radius (on the points across rotation)
+    ambiguity_min_points: int = 60  # fewer points across the rotation: too few to judge (observability speaks)
     keep_image: bool = False
 
     def __post_init__(self):
@@ -199,13 +205,36 @@ def prepare(image: str | Path, chart: str | Path, camera: MirrorCamera, initial:
 
 
 def _heading_profile(points32: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, at: tuple[float, ...],
-                     pose: ShipPose, radius_px: float, span_deg: float, step_deg: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
+                     pose: ShipPose, radius_px: float, span_deg: float,
+                     step_deg: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
     """Scores of the answer's points at headings ``at[0] +- span`` (other parameters fixed)."""
     hd = at[0] + np.arange(-span_deg, span_deg + step_deg / 2, step_deg)
     grid = np.tile(np.asarray(at, dtype=float), (len(hd), 1))
     grid[:, 0] = hd
     out_cost = edge_map.neutral(radius_px)
     return hd, score_params(points32, grid, camera, edge_map.distance_px, radius_px, out_cost, pose=pose)
+
+
+def _across_rotation(points: np.ndarray, line_id: np.ndarray, camera: MirrorCamera, pose: ShipPose,
+                     at: tuple[float, ...], min_cos: float = 0.5) -> np.ndarray:
+    """(N,) bool: points whose projected chart line runs across the rotation about the image
+    centre (|cos| of the angle between the line's normal and the tangential direction >= min_cos).
+    A heading change slides the other points along their own line: they cannot tell headings apart."""
+    rot, centres = pose.poses(np.asarray([at], dtype=float))
+    u, v = camera.project(points, rot, centres)
+    u, v = u[0].astype(float), v[0].astype(float)
+    n = len(u)
+    nxt = np.minimum(np.arange(n) + 1, n - 1)
+    prv = np.maximum(np.arange(n) - 1, 0)
+    nxt = np.where(line_id[nxt] == line_id, nxt, np.arange(n))
+    prv = np.where(line_id[prv] == line_id, prv, np.arange(n))
+    tu, tv = u[nxt] - u[prv], v[nxt] - v[prv]
+    u0, v0 = camera.centre_px
+    ru, rv = u - u0, v - v0
+    # the tangential direction is (-rv, ru); the line normal is (-tv, tu)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.abs(-tv * -rv + tu * ru) / (np.hypot(tu, tv) * np.hypot(ru, rv))
+    return np.nan_to_num(c, nan=0.0) >= min_cos
 
 
 def _rival(hd: np.ndarray, s: np.ndarray, best_deg: float, neutral_total: float, sep_deg: float,
@@ -253,12 +282,19 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     _notify(observers, "on_edges", edge_map, setup)
     pts = setup.scene.points()
     points32 = pts.enu_m.astype(np.float32)
+    # a pier's half width in pixels at its distance (tangential scale ~ 1 / r_nom per radian): the
+    # matcher leaves such uncertain points out of the fine levels and of the refinement
+    dist_m = np.maximum(np.hypot(pts.enu_m[:, 0], pts.enu_m[:, 1]), 1.0)
+    unc_px = pts.uncertainty_m / dist_m / math.radians(camera.r_nom_deg)
     iterations: list[tuple[str, Iteration]] = []
 
-    def run(stage: str, pose: ShipPose, start: tuple[float, ...]) -> tuple[Iteration, tuple[float, ...], Refinement | None]:
+    def run(stage: str, pose: ShipPose,
+            start: tuple[float, ...]) -> tuple[Iteration, tuple[float, ...], Refinement | None]:
         t1 = time.perf_counter()
         last = None
-        for it in search(pts.enu_m, camera, edge_map, start, params.search, pose=pose):
+        sp = params.search if stage == "heading" else dataclasses.replace(params.search,
+                                                                           keep_best=params.position_keep_best)
+        for it in search(pts.enu_m, camera, edge_map, start, sp, uncertainty_px=unc_px, pose=pose):
             iterations.append((stage, it))
             last = it
             _notify(observers, "on_iteration", it, setup)
@@ -268,10 +304,10 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
         ref = None
         if params.refine.enabled:
             t1 = time.perf_counter()
-            ref = refine(pts.enu_m, camera, edge_map, answer, params.refine, pose=pose)
+            ref = refine(pts.enu_m, camera, edge_map, answer, params.refine, uncertainty_px=unc_px, pose=pose)
             if ref is not None:
-                n_grid = inliers(pts.enu_m, camera, edge_map, answer, params.refine, pose=pose)
-                n_ref = inliers(pts.enu_m, camera, edge_map, ref.solution, params.refine, pose=pose)
+                n_grid = inliers(pts.enu_m, camera, edge_map, answer, params.refine, unc_px, pose=pose)
+                n_ref = inliers(pts.enu_m, camera, edge_map, ref.solution, params.refine, unc_px, pose=pose)
                 shift = np.abs((np.asarray(ref.solution) - np.asarray(answer)) / np.asarray(pose.scale))
                 if n_ref >= params.refine.min_inlier_ratio * n_grid and shift.max() <= params.refine.max_shift_deg:
                     answer = ref.solution
@@ -293,7 +329,7 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     spread = None
     if params.solve_position and status == "ok" and params.refine.enabled:
         t0 = time.perf_counter()
-        spread = _position_spread(pts.enu_m, camera, edge_map, answer, pose, params)
+        spread = _position_spread(pts.enu_m, unc_px, camera, edge_map, answer, pose, params)
         timings["position_probe"] = time.perf_counter() - t0
     # observability of the solved quantities, at the answer
     t0 = time.perf_counter()
@@ -330,9 +366,12 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                 "bearings but hardly the range")))
         # another heading that fits almost as well?
         radius = params.ambiguity_radius_px
-        hd, sc = _heading_profile(points32, camera, edge_map, answer, pose, radius, params.search.sigma_max_deg)
-        neutral_total = float(len(points32)) * edge_map.neutral(radius)
-        rival = _rival(hd, sc, answer[0], neutral_total, params.ambiguity_separation_deg, params.ambiguity_ratio)
+        informative = _across_rotation(pts.enu_m, pts.line_id, camera, pose, answer)
+        if informative.sum() >= params.ambiguity_min_points:
+            sub = points32[informative]
+            hd, sc = _heading_profile(sub, camera, edge_map, answer, pose, radius, params.search.sigma_max_deg)
+            neutral_total = float(len(sub)) * edge_map.neutral(radius)
+            rival = _rival(hd, sc, answer[0], neutral_total, params.ambiguity_separation_deg, params.ambiguity_ratio)
         if rival is not None and status == "ok":
             status = "ambiguous"
             warnings.append(Warning_("ambiguous", (
@@ -356,7 +395,7 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     return result
 
 
-def _position_spread(points: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, answer: tuple[float, ...],
+def _position_spread(points: np.ndarray, unc_px: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, answer: tuple[float, ...],
                      pose: ShipPose, params: LocateParams) -> float | None:
     """Largest distance (m) from the answer of a refinement started ``probe_offset_m`` east, west,
     north or south of it: a flat basin (weak position) lets them stop far apart."""
@@ -364,7 +403,7 @@ def _position_spread(points: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap
     worst = 0.0
     for de, dn in ((d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)):
         start = (answer[0], answer[1] + de, answer[2] + dn)
-        ref = refine(points, camera, edge_map, start, params.refine, pose=pose)
+        ref = refine(points, camera, edge_map, start, params.refine, uncertainty_px=unc_px, pose=pose)
         if ref is None:
             return None
         worst = max(worst, math.hypot(ref.solution[1] - answer[1], ref.solution[2] - answer[2]))

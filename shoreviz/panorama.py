@@ -99,6 +99,7 @@ class PanoramaParams:
     frame: str = "geodetic"
     occlusion_tolerance_m: float = 1.0
     reach_m: float = 0.0  # read the chart this much further (a position search moves the camera)
+    pier_half_width_m: float = 1.5  # line-charted SLCONS: the image edges lie about this far either side
 
     def __post_init__(self):
         if not (0.0 <= self.refraction_k < 1.0):
@@ -168,7 +169,8 @@ class Occluders:
             self._order = np.zeros(0, np.int64)
             return
         b1 = np.arctan2(s[:, 0, 0], s[:, 0, 1])
-        db = np.arctan2(np.sin(np.arctan2(s[:, 1, 0], s[:, 1, 1]) - b1), np.cos(np.arctan2(s[:, 1, 0], s[:, 1, 1]) - b1))
+        b2 = np.arctan2(s[:, 1, 0], s[:, 1, 1])
+        db = np.arctan2(np.sin(b2 - b1), np.cos(b2 - b1))
         lo = np.minimum(b1, b1 + db)
         hi = np.maximum(b1, b1 + db)
         first = np.floor(lo / w).astype(np.int64)
@@ -252,6 +254,7 @@ class ChartLine:
     enu_m: np.ndarray  # (M, 3) local, with curvature (and refraction) in
     visible: np.ndarray  # (M,) bool: within the horizon and first over water
     beyond_horizon: np.ndarray  # (M,) bool
+    uncertainty_m: float = 0.0  # where the image edge may lie off the line: a pier's half width
 
 
 @dataclass(frozen=True, eq=False)
@@ -288,7 +291,8 @@ class ChartScene:
         if not pts:
             return ShorePoints(np.zeros((0, 3)), np.zeros(0, np.int32), 1.0, np.zeros(0))
         enu = np.vstack(pts)
-        return ShorePoints(enu, np.concatenate(ids), 1.0, np.zeros(len(enu)))
+        unc = np.concatenate([np.full(int(ln.visible.sum()), ln.uncertainty_m) for ln in self.lines])
+        return ShorePoints(enu, np.concatenate(ids), 1.0, unc)
 
     @property
     def n_visible(self) -> int:
@@ -344,7 +348,7 @@ def _read_marks(chart: str, bbox, frame: LocalFrame, h: float) -> list[tuple[str
     if not is_s57(chart):
         return []
     out = []
-    for name, gtype in pyogrio.list_layers(chart):
+    for name, _gtype in pyogrio.list_layers(chart):
         name = str(name)
         if not name.startswith(MARK_PREFIXES):
             continue
@@ -358,7 +362,7 @@ def _read_marks(chart: str, bbox, frame: LocalFrame, h: float) -> list[tuple[str
             raise ChartError(f"{chart}: cannot read layer {name} ({' '.join(str(exc).split())})") from exc
         if wkb is None:
             continue
-        vals = dict(zip((str(f) for f in meta["fields"]), values))
+        vals = dict(zip((str(f) for f in meta["fields"]), values, strict=False))
         for i, g in enumerate(shapely.from_wkb(wkb)):
             if g is None or g.is_empty:
                 continue
@@ -413,7 +417,9 @@ def chart_scene(chart: str | Path, state: ShipState, camera: MirrorCamera,
         vis = (~beyond) & (d <= rng)
         if vis.any():
             vis[vis] = ~occluders.hidden(enu[vis, :2], params.occlusion_tolerance_m)
-        lines.append(ChartLine(f.feature, ll, _refract(enu, params.refraction_k, radius), vis, beyond))
+        # a pier charted as one line shows as two edges, its sides (NOTES section 4)
+        unc = params.pier_half_width_m if (f.feature == "SLCONS" and not f.from_polygon) else 0.0
+        lines.append(ChartLine(f.feature, ll, _refract(enu, params.refraction_k, radius), vis, beyond, unc))
     marks = []
     if params.marks:
         for cls, nm, lon, lat, hgt in _read_marks(chart, bbox, frame, shore_h):
@@ -470,7 +476,7 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     if not mask.any():
         return []
     d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
 
 
 def panorama(scene: ChartScene, camera: MirrorCamera, mask: np.ndarray | None = None) -> Panorama:
@@ -542,7 +548,8 @@ def render_panorama(pano: Panorama, mask: np.ndarray | None = None, thickness: i
         d = np.array([nu[0, 0] - u0, nv[0, 0] - v0])
         d /= max(np.linalg.norm(d), 1e-9)
         p = (u0 + d * cam.horizon_radius_px * 0.85).astype(int)
-        cv2.putText(img, "N", (int(p[0]) - 8, int(p[1]) + 8), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 160), 2, cv2.LINE_AA)
+        cv2.putText(img, "N", (int(p[0]) - 8, int(p[1]) + 8), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 160), 2,
+                    cv2.LINE_AA)
     cv2.line(img, (int(u0), int(v0 - cam.horizon_radius_px * 0.7)), (int(u0), int(v0 - cam.horizon_radius_px * 0.95)),
              (0, 0, 0), 2, cv2.LINE_AA)
     for feature, _ll, uv in pano.polylines:

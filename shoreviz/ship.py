@@ -23,7 +23,7 @@ the camera's height does not change.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -48,12 +48,14 @@ def observer_from_enu(heading_deg, pitch_deg: float = 0.0, roll_deg: float = 0.0
     return np.stack([star, bow, up], axis=1)
 
 
-@dataclass(frozen=True)
+@dataclass
 class ShipPose:
     """PoseModel of a ship's panoramic camera: ("heading",) or ("heading", "east", "north").
 
     ``scale`` is the units per search degree: (1, 10, 10) lets the first search level
     (sigma 10 deg) span +-100 m. ``pitch_deg``/``roll_deg`` are the IMU's (fixed, not solved).
+    (Not frozen: the PoseModel Protocol declares ``names``, ``units``, ``scale`` as plain attributes;
+    they are derived once from ``solve_position`` and ``metres_per_deg``.)
     """
 
     solve_position: bool = False
@@ -61,17 +63,15 @@ class ShipPose:
     roll_deg: float = 0.0
     metres_per_deg: float = 10.0
 
-    @property
-    def names(self) -> tuple[str, ...]:
-        return ("heading", "east", "north") if self.solve_position else ("heading",)
+    names: tuple[str, ...] = field(init=False)
+    units: tuple[str, ...] = field(init=False)
+    scale: tuple[float, ...] = field(init=False)
 
-    @property
-    def units(self) -> tuple[str, ...]:
-        return ("deg", "m", "m") if self.solve_position else ("deg",)
-
-    @property
-    def scale(self) -> tuple[float, ...]:
-        return (1.0, self.metres_per_deg, self.metres_per_deg) if self.solve_position else (1.0,)
+    def __post_init__(self):
+        pos = self.solve_position
+        self.names = ("heading", "east", "north") if pos else ("heading",)
+        self.units = ("deg", "m", "m") if pos else ("deg",)
+        self.scale = (1.0, self.metres_per_deg, self.metres_per_deg) if pos else (1.0,)
 
     def poses(self, params: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Rotations (K, 3, 3) camera_from_local and centres (K, 3) (None without position)."""

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import tempfile
 from pathlib import Path
-from typing import Optional
 
 import typer
 from rich.console import Console
@@ -16,7 +15,7 @@ from . import _fail, _features, _write_json, app, err_console
 _SIZE_HELP = "Image size W,H in pixels."
 
 
-def _pair(value: Optional[str], flag: str, cast=float):
+def _pair(value: str | None, flag: str, cast=float):
     if value is None:
         return None
     try:
@@ -74,31 +73,31 @@ _CAMERA_OPTS = dict(
 @app.command()
 def panorama(
     chart: Path = typer.Option(..., "--chart", help="S-57 cell or OGR vector file."),
-    lat: Optional[float] = typer.Option(None, "--lat", help="Ship (camera) latitude (deg)."),
-    lon: Optional[float] = typer.Option(None, "--lon", help="Ship longitude (deg)."),
-    height: Optional[float] = typer.Option(None, "--height", help="Ellipsoidal height of the mirror's viewpoint (m)."),
-    heading: Optional[float] = typer.Option(None, "--heading", help="Heading (deg, clockwise from true north)."),
+    lat: float | None = typer.Option(None, "--lat", help="Ship (camera) latitude (deg)."),
+    lon: float | None = typer.Option(None, "--lon", help="Ship longitude (deg)."),
+    height: float | None = typer.Option(None, "--height", help="Ellipsoidal height of the mirror's viewpoint (m)."),
+    heading: float | None = typer.Option(None, "--heading", help="Heading (deg, clockwise from true north)."),
     pitch: float = typer.Option(0.0, "--pitch", help="IMU pitch (deg, bow up > 0)."),
     roll: float = typer.Option(0.0, "--roll", help="IMU roll (deg, starboard down > 0)."),
-    shore_height: Optional[float] = typer.Option(None, "--shore-height", help="Ellipsoidal height of the water line (m)."),
-    geoid_height: Optional[float] = typer.Option(None, "--geoid-height", help="Geoid height (m); water line = geoid + water level."),
+    shore_height: float | None = typer.Option(None, "--shore-height", help="Ellipsoidal height of the water line (m)."),
+    geoid_height: float | None = typer.Option(None, "--geoid-height", help="Geoid height (m); water line = geoid + water level."),
     water_level: float = typer.Option(0.0, "--water-level"),
-    mirror_a: Optional[float] = _CAMERA_OPTS["mirror_a"],
-    mirror_b: Optional[float] = _CAMERA_OPTS["mirror_b"],
-    focal_px: Optional[float] = _CAMERA_OPTS["focal_px"],
-    size: Optional[str] = typer.Option(None, "--size", help=_SIZE_HELP),
-    centre: Optional[str] = typer.Option(None, "--centre", help="Image centre offset cx,cy (px) from W/2,H/2."),
+    mirror_a: float | None = _CAMERA_OPTS["mirror_a"],
+    mirror_b: float | None = _CAMERA_OPTS["mirror_b"],
+    focal_px: float | None = _CAMERA_OPTS["focal_px"],
+    size: str | None = typer.Option(None, "--size", help=_SIZE_HELP),
+    centre: str | None = typer.Option(None, "--centre", help="Image centre offset cx,cy (px) from W/2,H/2."),
     mirror_image: bool = typer.Option(False, "--mirror-image", help="The camera's image is mirrored (left-right)."),
     camera_below: bool = typer.Option(False, "--camera-below", help="The camera looks up at the mirror (nadir at the centre)."),
-    rim_px: Optional[float] = typer.Option(None, "--rim-px", help="Image radius of the mirror rim (default: inscribed circle)."),
+    rim_px: float | None = typer.Option(None, "--rim-px", help="Image radius of the mirror rim (default: inscribed circle)."),
     inner_px: float = typer.Option(0.0, "--inner-px", help="Radius of the unusable centre disc (px)."),
-    features: Optional[str] = typer.Option(None, "--features", help="Chart features (S-57 COALNE,SLCONS default; LNDARE)."),
+    features: str | None = typer.Option(None, "--features", help="Chart features (S-57 COALNE,SLCONS default; LNDARE)."),
     marks: bool = typer.Option(False, "--marks", help="Also draw navigation marks (LIGHTS, BCNxxx, BOYxxx)."),
     refraction: float = typer.Option(0.0, "--refraction-k", help="Refraction coefficient k (0 = geometric horizon)."),
-    mask: Optional[Path] = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
-    out: Optional[Path] = typer.Option(None, "--out", help="PNG of the panorama (Fig. 5b); <out>.mercator.png gets Fig. 5a."),
-    json_out: Optional[str] = typer.Option(None, "--json", help="Write lines (feature, lonlat, uv), xi, gamma to PATH or '-'."),
-    recording: Optional[Path] = typer.Option(None, "--recording", help="Rerun recording of both views."),
+    mask: Path | None = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
+    out: Path | None = typer.Option(None, "--out", help="PNG of the panorama (Fig. 5b); <out>.mercator.png gets Fig. 5a."),
+    json_out: str | None = typer.Option(None, "--json", help="Write lines (feature, lonlat, uv), xi, gamma to PATH or '-'."),
+    recording: Path | None = typer.Option(None, "--recording", help="Rerun recording of both views."),
 ):
     """Render the chart as the ship's panoramic mirror camera sees it (seed Fig. 5b), and in Mercator (5a)."""
     import cv2
@@ -136,9 +135,9 @@ def panorama(
 @app.command("simulate-panorama")
 def simulate_panorama_cmd(
     out: Path = typer.Argument(..., help="JPEG to write (OUT.truth.json and OUT.mask.png beside it)."),
-    chart: Optional[Path] = typer.Option(None, "--chart", help="S-57 cell or OGR file to render (default: the demo bay)."),
-    lat: Optional[float] = typer.Option(None, "--lat"),
-    lon: Optional[float] = typer.Option(None, "--lon"),
+    chart: Path | None = typer.Option(None, "--chart", help="S-57 cell or OGR file to render (default: the demo bay)."),
+    lat: float | None = typer.Option(None, "--lat"),
+    lon: float | None = typer.Option(None, "--lon"),
     height: float = typer.Option(15.0, "--height", help="Camera height above the water line (m)."),
     heading: float = typer.Option(0.0, "--heading"),
     pitch: float = typer.Option(0.0, "--pitch"),
@@ -219,33 +218,33 @@ def run_locate(image, chart, camera, state, params, rec_path):
 def locate(
     image: Path = typer.Argument(..., help="Panoramic mirror-camera image."),
     chart: Path = typer.Option(..., "--chart", help="S-57 cell or OGR vector file."),
-    lat: Optional[float] = typer.Option(None, "--lat", help="Reported latitude (deg)."),
-    lon: Optional[float] = typer.Option(None, "--lon", help="Reported longitude (deg)."),
-    height: Optional[float] = typer.Option(None, "--height", help="Ellipsoidal height of the mirror's viewpoint (m)."),
-    heading: Optional[float] = typer.Option(None, "--heading", help="Reported heading (deg, clockwise from north)."),
+    lat: float | None = typer.Option(None, "--lat", help="Reported latitude (deg)."),
+    lon: float | None = typer.Option(None, "--lon", help="Reported longitude (deg)."),
+    height: float | None = typer.Option(None, "--height", help="Ellipsoidal height of the mirror's viewpoint (m)."),
+    heading: float | None = typer.Option(None, "--heading", help="Reported heading (deg, clockwise from north)."),
     pitch: float = typer.Option(0.0, "--pitch"),
     roll: float = typer.Option(0.0, "--roll"),
-    shore_height: Optional[float] = typer.Option(None, "--shore-height"),
-    geoid_height: Optional[float] = typer.Option(None, "--geoid-height"),
+    shore_height: float | None = typer.Option(None, "--shore-height"),
+    geoid_height: float | None = typer.Option(None, "--geoid-height"),
     water_level: float = typer.Option(0.0, "--water-level"),
-    mirror_a: Optional[float] = _CAMERA_OPTS["mirror_a"],
-    mirror_b: Optional[float] = _CAMERA_OPTS["mirror_b"],
-    focal_px: Optional[float] = _CAMERA_OPTS["focal_px"],
-    size: Optional[str] = typer.Option(None, "--size", help=_SIZE_HELP + " Default: the image's; checked when given."),
-    centre: Optional[str] = typer.Option(None, "--centre"),
+    mirror_a: float | None = _CAMERA_OPTS["mirror_a"],
+    mirror_b: float | None = _CAMERA_OPTS["mirror_b"],
+    focal_px: float | None = _CAMERA_OPTS["focal_px"],
+    size: str | None = typer.Option(None, "--size", help=_SIZE_HELP + " Default: the image's; checked when given."),
+    centre: str | None = typer.Option(None, "--centre"),
     mirror_image: bool = typer.Option(False, "--mirror-image"),
     camera_below: bool = typer.Option(False, "--camera-below"),
-    rim_px: Optional[float] = typer.Option(None, "--rim-px"),
+    rim_px: float | None = typer.Option(None, "--rim-px"),
     inner_px: float = typer.Option(0.0, "--inner-px"),
-    mask: Optional[Path] = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
+    mask: Path | None = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
     solve: str = typer.Option("heading", "--solve", help="heading, or heading,position (+-100 m)."),
     sigma_max: float = typer.Option(10.0, "--sigma-max", help="Heading search range (deg); position +- 10 m per deg."),
-    features: Optional[str] = typer.Option(None, "--features"),
+    features: str | None = typer.Option(None, "--features"),
     refraction: float = typer.Option(0.0, "--refraction-k"),
     canny_low: float = typer.Option(60.0, "--canny-low"),
     canny_high: float = typer.Option(120.0, "--canny-high"),
-    json_out: Optional[str] = typer.Option(None, "--json", help="Write the result as JSON to PATH or '-'."),
-    recording: Optional[Path] = typer.Option(None, "--recording", help="Rerun recording (default: recordings/<image stem>.rrd)."),
+    json_out: str | None = typer.Option(None, "--json", help="Write the result as JSON to PATH or '-'."),
+    recording: Path | None = typer.Option(None, "--recording", help="Rerun recording (default: recordings/<image stem>.rrd)."),
     no_recording: bool = typer.Option(False, "--no-recording"),
     quiet: bool = typer.Option(False, "--quiet", "-q"),
 ):
@@ -265,7 +264,7 @@ def locate(
     state = _state(lat, lon, height, heading, pitch, roll)
     try:
         params = LocateParams(panorama=_pano_params(shore_height, geoid_height, water_level, features, refraction),
-                              solve=solve.replace(" ", ""), search=SearchParams(sigma_max_deg=sigma_max, common_support=False),
+                              solve=solve.replace(" ", ""), search=SearchParams(sigma_max_deg=sigma_max, common_support=False, keep_best=25),
                               edges=EdgeParams(canny_low=canny_low, canny_high=canny_high),
                               mask=str(mask) if mask else None, keep_image=not no_recording)
     except ValueError as e:
@@ -282,13 +281,13 @@ def locate(
     raise typer.Exit(result.exit_code)
 
 
-def run_ship_demo(out: Optional[Path], seed: int, recording: Optional[Path]) -> int:
+def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
     """``shoreviz demo --ship``: a generated bay, a simulated panorama, heading and position located."""
     import numpy as np
 
     from ..locate import LocateParams
     from ..panorama import PanoramaParams
-    from ..synthetic.panorama import DEMO_CAMERA, simulate_panorama, ship_demo_case
+    from ..synthetic.panorama import DEMO_CAMERA, ship_demo_case, simulate_panorama
 
     console = Console()
     tmp = None

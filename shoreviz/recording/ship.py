@@ -42,7 +42,8 @@ def ship_blueprint() -> rrb.Blueprint:
             rrb.Spatial2DView(origin="image", name="panorama, edges and chart line"),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="stats", contents=["stats/d_min_mean_px", "stats/d_min_std_px",
-                                                             "stats/radius_px"], name="d_min mean and std, radius (px)"),
+                                                             "stats/radius_px"],
+                                   name="d_min mean and std, radius (px)"),
                 rrb.TimeSeriesView(origin="stats", contents=["stats/n_seeking", "stats/n_found"],
                                    name="points seeking and found"),
                 rrb.TimeSeriesView(origin="corrections", name="corrections (deg, m)"),
@@ -88,8 +89,8 @@ class ShipRecorder:
         self.path = Path(path)
         self.jpeg_quality = jpeg_quality
         self.max_points = max_points
-        self.rec: rr.RecordingStream | None = None
-        self._tmp: Path | None = None
+        self.rec: rr.RecordingStream = None  # type: ignore[assignment]  # set by on_setup
+        self._tmp: Path = None  # type: ignore[assignment]
         self._n = 0
         self._series: dict[str, list] = {"iteration": []}
         self.finished = False
@@ -177,7 +178,7 @@ class ShipRecorder:
         rec.log("image/enc/unfound", rr.Points2D(uv[ok & ~it.found][::step], colors=COLORS["unfound"],
                                                  radii=rr.Radius.ui_points(2.0), draw_order=3.0))
         s = setup.initial
-        b = dict(zip(it.pose.names, it.best))
+        b = dict(zip(it.pose.names, it.best, strict=True))
         corr = {"corrections/heading_deg": float(wrap_deg(b["heading"] - s.heading_deg)),
                 "corrections/east_m": b.get("east", 0.0), "corrections/north_m": b.get("north", 0.0)}
         self._series["iteration"].append(self._n)
@@ -220,7 +221,8 @@ class ShipRecorder:
         if c is not None:
             d = result.correction
             text = (f"status {result.status}: heading {c.heading_deg:.4f} deg (correction {d['heading_deg']:+.4f}), "
-                    f"lat {c.lat_deg:.7f}, lon {c.lon_deg:.7f} (east {d['east_m']:+.2f} m, north {d['north_m']:+.2f} m)")
+                    f"lat {c.lat_deg:.7f}, lon {c.lon_deg:.7f} "
+                    f"(east {d['east_m']:+.2f} m, north {d['north_m']:+.2f} m)")
         else:
             text = f"status {result.status}: no answer"
         rec.log("log", rr.TextLog(text, level=rr.TextLogLevel.INFO if result.exit_code == 0 else rr.TextLogLevel.ERROR))

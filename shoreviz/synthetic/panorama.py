@@ -33,13 +33,13 @@ import shapely
 from shapely.ops import nearest_points
 
 from ..cameras.mirror import MirrorCamera
-from ..chart import read_land, read_shoreline, read_structures
+from ..chart import read_land, read_structures
 from ..frames import LocalFrame
 from ..io import atomic_write_bytes, atomic_write_text
 from ..panorama import Occluders, ShipState, _bbox_around, _to_xy, earth_radius_m, horizon_distance_m
 
-__all__ = ["DEMO_CAMERA", "DEMO_ORIGIN", "ship_demo_case", "write_demo_chart", "PanoRenderParams", "SimulatedPanorama", "pick_ship_views", "render_panorama_image",
-           "simulate_panorama"]
+__all__ = ["DEMO_CAMERA", "DEMO_ORIGIN", "PanoRenderParams", "SimulatedPanorama", "pick_ship_views",
+           "render_panorama_image", "ship_demo_case", "simulate_panorama", "write_demo_chart"]
 
 DEMO_CAMERA = MirrorCamera(0.0281, 0.0234, 2252.0, 1600, 1600, inner_px=70.0)
 """NOTES section 7's example mirror (a = 28.1 mm, b = 23.4 mm, f = 2252 px) on a 1600 x 1600 sensor."""
@@ -108,7 +108,7 @@ class _World:
         structs = read_structures(chart, bbox=bbox)
         poly_structs = [shapely.Polygon(f.geometry) for f in structs if f.from_polygon]
         land += [_to_xy(q, self.frame, shore_h) for q in poly_structs if q.is_valid and q.area > 0]
-        piers = []
+        piers: list[shapely.Polygon] = []
         for f in structs:
             if f.from_polygon:
                 continue
@@ -148,7 +148,8 @@ def _classes(world: _World, d_enu: np.ndarray, p: PanoRenderParams):
     def wall_top(d, height):
         return d * t <= -world.h_c - 0.5 * curv * d * d + height
 
-    bins = world.sky_bins[(np.mod(bearing, 2 * np.pi) / (2 * np.pi) * len(world.sky_bins)).astype(int) % len(world.sky_bins)]
+    nb = len(world.sky_bins)
+    bins = world.sky_bins[(np.mod(bearing, 2 * np.pi) / (2 * np.pi) * nb).astype(int) % nb]
     land = np.isfinite(d_l) & (d_l < d_w) & wall_top(d_l, bins)
     cls[land] = 2
     dist[land] = d_l[land]
@@ -222,7 +223,8 @@ def render_panorama_image(chart: str | Path, truth: ShipState, camera: MirrorCam
         img += rng.normal(0.0, p.noise_sigma, img.shape).astype(np.float32)
     img[~ring & ~mask] = 0.0
     out = np.clip(img, 0, 255).astype(np.uint8)
-    colour = cv2.merge([out, np.clip(out * 0.97, 0, 255).astype(np.uint8), np.clip(out * 0.92, 0, 255).astype(np.uint8)])
+    colour = cv2.merge([out, np.clip(out * 0.97, 0, 255).astype(np.uint8),
+                        np.clip(out * 0.92, 0, 255).astype(np.uint8)])
     return colour, mask
 
 

@@ -1,0 +1,82 @@
+"""The panorama simulator measured against physics: its rendered water line lies where eq. 21
+projects the chart line (no anti-aliasing bias), and its files."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from shoreviz.panorama import PanoramaParams, ShipState, chart_scene
+from shoreviz.synthetic.panorama import (
+    DEMO_CAMERA,
+    PanoRenderParams,
+    render_panorama_image,
+    simulate_panorama,
+    write_demo_chart,
+)
+
+
+def edge_offsets(tmp_path, heading=33.0, height=14.0):
+    """Radial offset (px) of the rendered water/land edge from the projected chart line at each
+    visible chart point where the line runs across the radius (land inside, water outside)."""
+    chart, origin = write_demo_chart(tmp_path / "bay.geojson")
+    truth = ShipState(origin[0], origin[1], height, heading)
+    img, _ = render_panorama_image(chart, truth, DEMO_CAMERA, 0.0, PanoRenderParams(), noise_free=True)
+    grey = img[..., 0].astype(np.float32)
+    scene = chart_scene(chart, truth, DEMO_CAMERA, PanoramaParams(shore_height_m=0.0))
+    pts = scene.points()
+    u, v = DEMO_CAMERA.project(pts.enu_m, truth.rotation()[None])
+    u, v = u[0].astype(float), v[0].astype(float)
+    u0, v0 = DEMO_CAMERA.centre_px
+    r = np.hypot(u - u0, v - v0)
+    du, dv = (u - u0) / r, (v - v0) / r
+    # the line's direction in the image: keep points where it runs within 15 deg of tangential
+    tu = np.gradient(u)
+    tv = np.gradient(v)
+    same = np.concatenate([[False], pts.line_id[1:] == pts.line_id[:-1]]) & np.concatenate(
+        [pts.line_id[:-1] == pts.line_id[1:], [False]])
+    cosang = np.abs(tu * du + tv * dv) / np.maximum(np.hypot(tu, tv), 1e-9)
+    keep = same & (cosang < np.sin(np.radians(15))) & DEMO_CAMERA.in_frame(u, v)
+    offs = []
+    t = np.arange(-4.0, 4.01, 0.05)
+    for i in np.flatnonzero(keep)[::5]:
+        su = (u[i] + t * du[i]).astype(np.float32)
+        sv = (v[i] + t * dv[i]).astype(np.float32)
+        prof = cv2.remap(grey, su[None], sv[None], cv2.INTER_LINEAR)[0]
+        inner, outer = prof[0], prof[-1]
+        if not (inner > 150 and outer < 80):  # land inside, water outside: a clean water line
+            continue
+        half = 0.5 * (inner + outer)
+        k = np.flatnonzero((prof[:-1] >= half) & (prof[1:] < half))
+        if len(k) != 1:
+            continue
+        k = k[0]
+        offs.append(t[k] + (prof[k] - half) / (prof[k] - prof[k + 1]) * (t[k + 1] - t[k]))
+    return np.asarray(offs)
+
+
+def test_water_line_where_the_chart_projects(tmp_path):
+    offs = edge_offsets(tmp_path)
+    assert len(offs) > 200
+    # measured on the demo bay: mean and std of the rendered edge minus the projected line
+    print(f"water line offset: mean {offs.mean():+.3f} px, std {offs.std():.3f} px, n {len(offs)}")
+    assert abs(offs.mean()) < 0.1
+    assert offs.std() < 0.35
+
+
+def test_simulate_files(tmp_path):
+    chart, origin = write_demo_chart(tmp_path / "bay.geojson")
+    truth = ShipState(origin[0], origin[1], 15.0, 10.0)
+    sim = simulate_panorama(tmp_path / "p.jpg", chart, truth, 0.0, DEMO_CAMERA, heading_error_deg=1.5,
+                            position_error_m=(5.0, -3.0), seed=1)
+    img = cv2.imread(sim.image)
+    assert img.shape == (DEMO_CAMERA.height_px, DEMO_CAMERA.width_px, 3)
+    assert img[0, 0].max() < 10  # outside the mirror rim: black
+    d = json.loads((tmp_path / "p.truth.json").read_text())
+    assert d["truth"]["heading_deg"] == pytest.approx(10.0)
+    assert d["reported"]["heading_deg"] == pytest.approx(11.5)
+    mask = cv2.imread(d["mask"], cv2.IMREAD_GRAYSCALE)
+    assert mask.shape == img.shape[:2] and (mask > 0).mean() > 0.01
