@@ -65,6 +65,7 @@ class LocateParams:
     search: SearchParams = field(default_factory=lambda: SearchParams(sigma_max_deg=10.0, common_support=False,
                                                                       keep_best=25))
     position_keep_best: int = 8  # candidates kept per level of the heading + position search
+    position_heading_scale: float = 0.2  # heading range of the position stage: +- sigma_max * this (2 deg)
     edges: EdgeParams = field(default_factory=lambda: EdgeParams(canny_low=60.0, canny_high=120.0))
     refine: RefineParams = field(default_factory=lambda: RefineParams(search_px=1.5))
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
@@ -74,7 +75,7 @@ class LocateParams:
     probe_offset_m: float = 10.0  # the position is refined again from 4 starts this far off the answer ...
     max_position_spread_m: float = 3.0  # ... and flagged degenerate when they end further apart than this
     ambiguity_ratio: float = 0.9  # a rival heading whose score gain is >= this x the best's: ambiguous
-    ambiguity_separation_deg: float = 1.5
+    ambiguity_separation_deg: float = 0.5
     ambiguity_radius_px: float = 1.0  # the heading profile's neighbourhood radius (on the points across rotation)
     ambiguity_min_points: int = 60  # fewer points across the rotation: too few to judge (observability speaks)
     keep_image: bool = False
@@ -322,7 +323,8 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     last, answer, ref = run("heading", pose_h, (initial.heading_deg,))
     pose = pose_h
     if params.solve_position:
-        pose = ShipPose(True, initial.pitch_deg, initial.roll_deg, params.metres_per_deg)
+        pose = ShipPose(True, initial.pitch_deg, initial.roll_deg, params.metres_per_deg,
+                        params.position_heading_scale)
         last, answer, ref = run("position", pose, (answer[0], 0.0, 0.0))
     status, more = _assess(edge_map, [it for _, it in iterations], params, camera, answer, initial, pose)
     warnings.extend(more)

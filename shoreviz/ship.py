@@ -62,6 +62,7 @@ class ShipPose:
     pitch_deg: float = 0.0
     roll_deg: float = 0.0
     metres_per_deg: float = 10.0
+    heading_scale: float = 1.0  # heading degrees per search degree (with the position: a narrower heading range)
 
     names: tuple[str, ...] = field(init=False)
     units: tuple[str, ...] = field(init=False)
@@ -71,7 +72,8 @@ class ShipPose:
         pos = self.solve_position
         self.names = ("heading", "east", "north") if pos else ("heading",)
         self.units = ("deg", "m", "m") if pos else ("deg",)
-        self.scale = (1.0, self.metres_per_deg, self.metres_per_deg) if pos else (1.0,)
+        h = self.heading_scale
+        self.scale = (h, self.metres_per_deg, self.metres_per_deg) if pos else (h,)
 
     def poses(self, params: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Rotations (K, 3, 3) camera_from_local and centres (K, 3) (None without position)."""
