@@ -397,8 +397,8 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     return result
 
 
-def _position_spread(points: np.ndarray, unc_px: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, answer: tuple[float, ...],
-                     pose: ShipPose, params: LocateParams) -> float | None:
+def _position_spread(points: np.ndarray, unc_px: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap,
+                     answer: tuple[float, ...], pose: ShipPose, params: LocateParams) -> float | None:
     """Largest distance (m) from the answer of a refinement started ``probe_offset_m`` east, west,
     north or south of it: a flat basin (weak position) lets them stop far apart."""
     d = params.probe_offset_m
