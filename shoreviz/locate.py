@@ -76,6 +76,9 @@ class LocateParams:
     max_position_spread_m: float = 3.0  # ... and flagged degenerate when they end further apart than this
     ambiguity_ratio: float = 0.9  # a rival heading whose score gain is >= this x the best's: ambiguous
     ambiguity_separation_deg: float = 0.5
+    # the median chart point must lie this far outside the sea horizon circle, or the water line merges
+    # with the horizon and the skyline edges (calibrated on bench_locate --seed 11, see NOTES-ship.md)
+    min_horizon_separation_px: float = 2.0
     ambiguity_radius_px: float = 1.0  # the heading profile's neighbourhood radius (on the points across rotation)
     ambiguity_min_points: int = 60  # fewer points across the rotation: too few to judge (observability speaks)
     keep_image: bool = False
@@ -366,6 +369,14 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                 f"the position is weakly determined along {obs.weakest_words}: std east {obs.std[1]:.2f} m, north "
                 f"{obs.std[2]:.2f} m (> {params.max_position_std_m:g} m); a single shore or a far coast fixes "
                 "bearings but hardly the range")))
+        sep = _horizon_separation_px(setup.scene, camera)
+        if sep < params.min_horizon_separation_px and status == "ok":
+            status = "degenerate"
+            warnings.append(Warning_("near_horizon", (
+                f"the charted coast in view lies a median {sep:.1f} px outside the sea horizon (< "
+                f"{params.min_horizon_separation_px:g} px; median distance "
+                f"{float(np.median(np.hypot(pts.enu_m[:, 0], pts.enu_m[:, 1]))) / 1000:.1f} km): its water line "
+                "merges with the horizon and the skyline, and the match cannot place it reliably")))
         # another heading that fits almost as well?
         radius = params.ambiguity_radius_px
         informative = _across_rotation(pts.enu_m, pts.line_id, camera, pose, answer)
@@ -395,6 +406,21 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                           obs, ref, offset, rival, spread)
     _notify(observers, "on_result", result)
     return result
+
+
+def _horizon_separation_px(scene: ChartScene, camera: MirrorCamera) -> float:
+    """Median radial distance (px) of the visible chart points outside the sea horizon: their apparent
+    depression minus the horizon's dip sqrt(2 h (1 - k) / R), at the camera's radial scale near the horizon."""
+    from .panorama import earth_radius_m
+
+    pts = scene.points().enu_m
+    if not len(pts):
+        return 0.0
+    h_c = scene.state.height_m - scene.shore_height_m
+    k = scene.params.refraction_k
+    dip = math.degrees(math.sqrt(2.0 * max(h_c, 0.0) * (1.0 - k) / earth_radius_m(scene.state.lat_deg)))
+    dep = np.degrees(np.arctan2(-pts[:, 2], np.hypot(pts[:, 0], pts[:, 1])))
+    return float(np.median(dep - dip) / camera.r_nom_deg)
 
 
 def _position_spread(points: np.ndarray, unc_px: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap,
