@@ -27,6 +27,8 @@ from shoreviz.chart import (
 )
 from shoreviz.errors import ChartError
 
+from conftest import need
+
 ENC = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "enc"
 MD = ENC / "US5MD1MC" / "US5MD1MC.000"
 WA = ENC / "US5WA22M" / "US5WA22M.000"
@@ -41,8 +43,7 @@ NOWHERE = (10.0, 10.0, 10.01, 10.01)
 
 
 def _need(path: Path) -> None:
-    if not path.exists():
-        pytest.skip(f"shared chart {path} not available")
+    need(path)  # skips, or fails under CI, when the shared chart is missing
 
 
 def _raw(path: Path, layer: str, columns, **overrides):

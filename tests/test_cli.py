@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 from shoreviz.synthetic import insert_xmp
 from shoreviz.synthetic import write_geojson
 
-from conftest import MD, PHOTOS, need
+from conftest import MD, PHOTOS, need, undecodable_copy
 
 
 def run(*args, cwd=None):
@@ -154,6 +155,7 @@ def test_simulate_then_correct(tmp_path):
 
     chart = tmp_path / "demo.geojson"
     write_geojson(chart, demo_scene()[1])
+    before = photo.read_bytes()
     code, out, err = run("correct", photo, "--chart", chart, "--shore-height", truth["shore_height_m"], "--json", "-",
                          "-q")
     assert code == 0, err
@@ -161,4 +163,33 @@ def test_simulate_then_correct(tmp_path):
     for k, v in (("yaw_deg", 30.0), ("pitch_deg", 1.0), ("roll_deg", -1.0)):
         assert abs(data["corrected"][k] - v) < 0.05
     # the input photo was not modified
-    assert photo.read_bytes() == photo.read_bytes()
+    assert photo.read_bytes() == before
+
+
+def test_undecodable_photo_leaves_no_recording(tmp_path):
+    """Metadata and chart are fine, so the recording is opened; then the pixels do not decode:
+    one line naming the photo, exit 2, and nothing left in the recording's folder."""
+    from shoreviz.camera import FC6310R, Camera
+    from shoreviz.synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo
+
+    c, s = FC6310R, 4  # the drone camera at a quarter size: a fast photo
+    small = Camera(c.width_px // s, c.height_px // s, c.fx_px / s, c.fy_px / s, c.cx_px / s, c.cy_px / s,
+                   c.k1, c.k2, c.p1, c.p2, c.k3)
+    scene, lines = demo_scene()
+    chart = tmp_path / "demo.geojson"
+    write_geojson(chart, lines)
+    truth = Pose(DEMO_ORIGIN[0], DEMO_ORIGIN[1], DEMO_GEOID_HEIGHT_M + 100.0, 60.0, -1.0, 2.0)
+    good = simulate_photo(tmp_path / "good.jpg", scene, truth, (1.1, 0.6, -0.7), seed=3, camera=small).path
+    good = Path(good)
+    out = tmp_path / "recordings"
+    code, _, err = run("correct", good, "--chart", chart, "--shore-height", DEMO_GEOID_HEIGHT_M, "--recording",
+                       out / "good.rrd", "-q")
+    assert code == 0, err
+    assert [p.name for p in out.iterdir()] == ["good.rrd"]  # the control: a good photo leaves its recording
+    bad = undecodable_copy(good, tmp_path / "pixels.jpg")
+    before = bad.read_bytes()
+    code, _, err = run("correct", bad, "--chart", chart, "--shore-height", DEMO_GEOID_HEIGHT_M, "--recording",
+                       out / "pixels.rrd")
+    _one_line_error(code, err, 2, "pixels.jpg")
+    assert [p.name for p in out.iterdir()] == ["good.rrd"]
+    assert bad.read_bytes() == before

@@ -26,6 +26,8 @@ from shoreviz.metadata import (
 )
 from shoreviz.synthetic import insert_xmp
 
+from conftest import need
+
 PHOTOS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "photos"
 
 DEWARP = (
@@ -35,10 +37,7 @@ DEWARP = (
 
 
 def _photo(name: str) -> Path:
-    path = PHOTOS / name
-    if not path.is_file():
-        pytest.skip(f"shared photo not found: {path}")
-    return path
+    return need(PHOTOS / name)  # skips, or fails under CI, when the shared photo is missing
 
 
 def _tiny_jpeg(width: int = 16, height: int = 8) -> bytes:

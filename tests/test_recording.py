@@ -1,12 +1,17 @@
 """Recordings read back with rerun.chunk.RrdReader: one entry per iteration, values equal to the JSON."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
+from shoreviz.camera import FC6310R, Camera
 from shoreviz.pipeline import CorrectParams, correct
 from shoreviz.recording import Recorder
 from shoreviz.synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
+
+from conftest import undecodable_copy
 
 STATS = ("d_min_mean_px", "d_min_std_px", "n_seeking", "n_found", "score")
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")
@@ -93,18 +98,97 @@ def test_static_layers_present(recorded):
     assert logs, "no log entries"
 
 
-def test_failed_run_leaves_no_file(tmp_path):
-    from shoreviz.errors import ShorevizError
+def _quarter_camera() -> Camera:
+    """The FC6310R at a quarter of its size (same field of view and lens): a fast demo photo."""
+    c, s = FC6310R, 4
+    return Camera(c.width_px // s, c.height_px // s, c.fx_px / s, c.fy_px / s, c.cx_px / s, c.cy_px / s,
+                  c.k1, c.k2, c.p1, c.p2, c.k3)
 
-    target = tmp_path / "x.rrd"
+
+def _small_demo(d):
+    """A quarter-size demo photo (valid metadata and pixels) and its chart."""
+    scene, lines = demo_scene()
+    chart = d / "demo.geojson"
+    write_geojson(chart, lines)
+    truth = Pose(DEMO_ORIGIN[0], DEMO_ORIGIN[1], DEMO_GEOID_HEIGHT_M + 100.0, 60.0, -1.0, 2.0)
+    sp = simulate_photo(d / "photo.jpg", scene, truth, (1.1, 0.6, -0.7), seed=3, camera=_quarter_camera())
+    return Path(sp.path), chart
+
+
+class _FailAtIteration:
+    """An observer that raises at iteration ``n`` of the search, after the Recorder has logged it,
+    and notes which temporary recordings existed at that moment."""
+
+    def __init__(self, folder: Path, n: int = 2):
+        self.folder, self.n, self.seen = folder, n, 0
+        self.tmp_at_failure: list[str] = []
+
+    def on_iteration(self, it, setup):
+        self.seen += 1
+        if self.seen == self.n:
+            self.tmp_at_failure = [p.name for p in self.folder.glob(".*.tmp")]
+            raise RuntimeError("boom in the middle of the search")
+
+
+def _run_and_drop(rec: Recorder, *args, **kwargs):
+    """The commands' pattern: run with the recorder, drop the recording unless it finished."""
+    try:
+        return correct(*args, **kwargs)
+    finally:
+        rec.close(keep=False)
+
+
+def test_failed_run_leaves_no_file(tmp_path):
+    """A run that fails in the middle of the search, with the recording open and half written:
+    neither the recording nor its temporary file remains."""
+    photo, chart = _small_demo(tmp_path)
+    out = tmp_path / "out"
+    target = out / "x.rrd"
     rec = Recorder(target)
-    bad = tmp_path / "bad.jpg"
-    bad.write_bytes(b"not a jpeg")
-    with pytest.raises(ShorevizError):
-        correct(bad, tmp_path / "none.geojson", CorrectParams(shore_height_m=0.0), observers=[rec])
-    rec.close(keep=False)
+    bomb = _FailAtIteration(out, n=2)
+    with pytest.raises(RuntimeError, match="boom"):
+        _run_and_drop(rec, photo, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M, keep_image=True),
+                      observers=[rec, bomb])
+    assert bomb.seen == 2
+    assert len(bomb.tmp_at_failure) == 1, \
+        "the recording was not open when the run failed: this test would not test the cleanup"
     assert not target.exists()
-    assert not list(tmp_path.glob(".*.tmp"))
+    assert not list(out.iterdir()), list(out.iterdir())
+
+
+def test_undecodable_photo_leaves_no_file(tmp_path):
+    """Valid metadata, pixels that do not decode: the recording is opened (setup) before the photo is
+    decoded; the PhotoError names the file, and no recording or temporary file remains."""
+    from shoreviz.errors import PhotoError
+
+    photo, chart = _small_demo(tmp_path)
+    bad = undecodable_copy(photo, tmp_path / "bad.jpg")
+    out = tmp_path / "out"
+    target = out / "x.rrd"
+    rec = Recorder(target)
+    opened = []
+
+    class _Watch:  # after the Recorder's on_setup: the temporary file exists
+        def on_setup(self, setup):
+            opened.extend(out.glob(".*.tmp"))
+
+    with pytest.raises(PhotoError, match="bad.jpg"):
+        _run_and_drop(rec, bad, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M), observers=[rec, _Watch()])
+    assert len(opened) == 1, "the recording was not open when the photo failed to decode"
+    assert not target.exists()
+    assert not list(out.iterdir()), list(out.iterdir())
+
+
+def test_finished_run_keeps_file(tmp_path):
+    """The same pattern on a run that finishes: the recording is in place and no temporary file remains."""
+    photo, chart = _small_demo(tmp_path)
+    out = tmp_path / "out"
+    target = out / "x.rrd"
+    rec = Recorder(target)
+    result = _run_and_drop(rec, photo, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M, keep_image=True),
+                           observers=[rec])
+    assert result.status == "ok"
+    assert [p.name for p in out.iterdir()] == ["x.rrd"] and target.stat().st_size > 10_000
 
 
 def test_structure_widths_recorded(recorded):
