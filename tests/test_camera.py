@@ -88,3 +88,91 @@ def test_camera_file(tmp_path):
         read_camera_file(tmp_path / "missing.json")
     with pytest.raises(CameraError):
         Camera(10, 10, -1.0, 1.0)
+
+
+# --------------------------------------------------------------------------- properties (hypothesis)
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def _radial(r):
+    c = FC6310R
+    return r * (1.0 + c.k1 * r**2 + c.k2 * r**4 + c.k3 * r**6)
+
+
+# The FC6310R's radial Brown function r_d = r (1 + k1 r^2 + k2 r^4 + k3 r^6) rises to 0.88958 at r = 1.275 and
+# then falls: pixels whose distorted normalised radius is larger are the image of no direction at all, and
+# near that maximum cv2.undistortPoints' fixed point converges too slowly for 1e-6 px. Those are only the
+# far corners: the properties below hold on the image within this distorted radius (99.92% of its pixels).
+RD_INVERTIBLE = 0.88
+
+
+def _distorted_radius(u, v):
+    c = FC6310R
+    u0, v0 = c.principal_point_px
+    return np.hypot((np.asarray(u) - u0) / c.fx_px, (np.asarray(v) - v0) / c.fy_px)
+
+
+def test_fc6310r_corners_are_the_image_of_no_direction():
+    """Why the round trips below leave out the far corners: the Brown polynomial cannot reach them."""
+    rd_max = _radial(_R).max()
+    assert 1.27 < R_MONOTONIC < 1.28
+    assert 0.885 < rd_max < 0.8896
+    corner = _distorted_radius(0.0, 0.0)
+    assert corner > rd_max  # pixel (0, 0): no direction maps there
+    w, h = FC6310R.width_px, FC6310R.height_px
+    uu, vv = np.meshgrid(np.arange(0, w, 8.0), np.arange(0, h, 8.0))
+    assert (_distorted_radius(uu, vv) > RD_INVERTIBLE).mean() < 1e-3
+
+
+@st.composite
+def _pixel_in_image(draw):
+    w, h = FC6310R.width_px, FC6310R.height_px
+    u = draw(st.floats(0.0, w - 1.0, allow_nan=False))
+    v = draw(st.floats(0.0, h - 1.0, allow_nan=False))
+    return u, v
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(_pixel_in_image(), min_size=1, max_size=50))
+def test_pixel_normalized_pixel_round_trip(pixels):
+    """pixel -> normalized_from_pixel -> pixel_from_normalized is the same pixel within 1e-6 px."""
+    u, v = np.array(pixels).T
+    keep = _distorted_radius(u, v) <= RD_INVERTIBLE
+    u, v = u[keep], v[keep]
+    x, y = FC6310R.normalized_from_pixel(u, v)
+    u2, v2 = FC6310R.pixel_from_normalized(x, y)
+    assert np.all(np.hypot(u2 - u, v2 - v) < 1e-6)
+
+
+_FOV = FC6310R.fov_bounds(margin_px=0.0)
+_R = np.linspace(0.0, 3.0, 300_001)
+R_MONOTONIC = float(_R[np.argmax(_radial(_R))])  # 1.275: beyond it the Brown polynomial folds back
+
+
+@st.composite
+def _direction_in_view(draw):
+    """A unit direction in the camera frame (x right, y down, z forward) whose pixel is on the image."""
+    xmin, xmax, ymin, ymax = _FOV
+    x = draw(st.floats(xmin, xmax, allow_nan=False))
+    y = draw(st.floats(ymin, ymax, allow_nan=False))
+    d = np.array([x, y, 1.0])
+    return d / np.linalg.norm(d)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(_direction_in_view(), min_size=1, max_size=50))
+def test_direction_pixel_direction_round_trip(directions):
+    """A direction in the field of view -> its pixel -> back is the same direction (to 1e-9 rad, about
+    4e-6 px at the FC6310R's 3670 px focal length)."""
+    d = np.array(directions)
+    u, v = FC6310R.pixel_from_normalized(d[:, 0] / d[:, 2], d[:, 1] / d[:, 2])
+    w, h = FC6310R.width_px, FC6310R.height_px
+    on = (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1) & (_distorted_radius(u, v) <= RD_INVERTIBLE)
+    on &= np.hypot(d[:, 0], d[:, 1]) / d[:, 2] < R_MONOTONIC  # (the box's corners reach past the fold)
+    d, u, v = d[on], u[on], v[on]
+    x, y = FC6310R.normalized_from_pixel(u, v)
+    back = np.stack([x, y, np.ones_like(x)], axis=-1)
+    back /= np.linalg.norm(back, axis=-1, keepdims=True)
+    angle = np.arccos(np.clip(np.sum(back * d, axis=-1), -1.0, 1.0))
+    assert np.all(np.linalg.norm(back - d, axis=-1) < 1e-9), angle.max()
