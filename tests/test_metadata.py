@@ -440,3 +440,82 @@ def test_photo_metadata_is_frozen_and_hashable() -> None:
     assert a == b and hash(a) == hash(b)
     with pytest.raises(dataclasses.FrozenInstanceError):
         a.lat_deg = 2.0  # type: ignore[misc]
+
+
+# ----------------------------------------------------------------- properties (hypothesis)
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from shoreviz.metadata import _FLOAT_FIELDS, _INT_FIELDS  # noqa: E402  (the tags read_metadata parses)
+
+_NUMERIC_TAGS = {t for tags in _FLOAT_FIELDS.values() for t in tags} | set(_INT_FIELDS.values())
+_TAG_NAME = st.from_regex(r"\A[A-Za-z_][A-Za-z0-9_.\-]{0,24}\Z").filter(lambda n: n not in _NUMERIC_TAGS)
+
+
+def _xml_char(c: str) -> bool:
+    """A character XML 1.0 can carry (https://www.w3.org/TR/xml/#charsets)."""
+    o = ord(c)
+    return o in (0x9, 0xA, 0xD) or 0x20 <= o <= 0xD7FF or 0xE000 <= o <= 0xFFFD or o >= 0x10000
+
+
+# any XML character, with the special ones (& < > " ' and whitespace) often
+_TEXT = st.text(st.one_of(st.sampled_from('&<>"\' \t\n\r;=/:?'), st.characters().filter(_xml_char)), max_size=30)
+
+
+def _signed(x: float, style: str) -> str:
+    return {"fixed2": f"{x:+.2f}", "fixed8": f"{x:+.8f}", "repr": repr(x), "exp": f"{x:+.6e}", "g": f"{x:g}"}[style]
+
+
+_STYLE = st.sampled_from(["fixed2", "fixed8", "repr", "exp", "g"])
+_FLOAT_RANGE = {"lat_deg": 90.0, "lon_deg": 180.0}  # read_metadata rejects positions out of range
+
+
+@st.composite
+def _numeric_tags(draw):
+    """drone-dji numeric tags as DJI writes them (signs, fixed or exponent notation) and the values they mean."""
+    tags, want = {}, {}
+    for field_name in draw(st.lists(st.sampled_from(sorted(_FLOAT_FIELDS)), unique=True, max_size=8)):
+        bound = _FLOAT_RANGE.get(field_name, 1e6)
+        x = draw(st.floats(-bound, bound, allow_nan=False))
+        text = _signed(x, draw(_STYLE))
+        tag = draw(st.sampled_from(_FLOAT_FIELDS[field_name]))
+        if field_name == "lon_deg":  # one spelling only: DJI's wins when both are given
+            tags.pop("GpsLongtitude", None), tags.pop("GpsLongitude", None)
+        tags[tag] = text
+        want[field_name] = float(text)
+    for field_name in draw(st.lists(st.sampled_from(sorted(_INT_FIELDS)), unique=True, max_size=2)):
+        n = draw(st.integers(-1000, 1000))
+        text = draw(st.sampled_from([str(n), f"{n:+d}", f"{n}.0"]))
+        tags[_INT_FIELDS[field_name]] = text
+        want[field_name] = n
+    return tags, want
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(text_tags=st.dictionaries(_TAG_NAME, _TEXT, max_size=6), numeric=_numeric_tags(),
+       make=st.none() | _TEXT, model=st.none() | _TEXT)
+def test_xmp_write_read_round_trip(tmp_path: Path, text_tags, numeric, make, model) -> None:
+    """insert_xmp then read_metadata / parse_dji_xmp gives back every tag: any XML text (special
+    characters included), signed numbers in any notation, Make and Model. Values come back stripped of
+    surrounding whitespace (parse_dji_xmp strips them)."""
+    num_tags, want = numeric
+    tags = {**text_tags, **num_tags}
+    jpeg = insert_xmp(_tiny_jpeg(), tags, make=make, model=model)
+    packet = read_xmp_packet(jpeg)
+    assert packet is not None
+    parsed = parse_dji_xmp(packet)
+    expect = {k: v.strip() for k, v in tags.items()}
+    for key, value in (("tiff:Make", make), ("tiff:Model", model)):
+        if value is not None:
+            expect[key] = value.strip()
+    assert parsed == expect
+
+    path = tmp_path / "xmp.jpg"
+    path.write_bytes(jpeg)
+    md = read_metadata(path)
+    assert dict(md.tags) == {k: v.strip() for k, v in tags.items()}
+    assert md.make == ((make or "").strip() or None) and md.model == ((model or "").strip() or None)
+    for field_name in [*_FLOAT_FIELDS, *_INT_FIELDS]:
+        assert getattr(md, field_name) == want.get(field_name), field_name
+    assert md.dewarp_data == (tags.get("DewarpData", "").strip() or None)
+    assert (md.width_px, md.height_px) == (16, 8)
