@@ -213,11 +213,8 @@ def _correct(task: PhotoTask, chart: str):
         return correct(task.photo, chart, task.params, task.overrides)
     from .recording import Recorder
 
-    recorder = Recorder(task.recording_path, record_all_candidates=task.record_all_candidates)
-    try:
+    with Recorder(task.recording_path, record_all_candidates=task.record_all_candidates) as recorder:
         return correct(task.photo, chart, task.params, task.overrides, observers=[recorder])
-    finally:
-        recorder.close(keep=False)  # no-op when the run finished (the file is already in place)
 
 
 def _no_result(task: PhotoTask, status: str, chart: str | None, message: str, t0: float) -> dict:

@@ -12,7 +12,7 @@ from .observability import ObservabilityParams
 from .refine import RefineParams
 from .search import SearchParams
 from .shape import ShapeParams
-from .structures import STRUCTURE_MODELS, WidthParams
+from .structures import STRUCTURE_MODELS, Structures, WidthParams
 
 
 @dataclass(frozen=True)
@@ -26,7 +26,7 @@ class CorrectParams:
     frame: str = "geodetic"
     search: SearchParams = field(default_factory=SearchParams)
     edges: EdgeParams = field(default_factory=EdgeParams)
-    structures: str = "two-sided"  # line-charted piers: "two-sided" or "centre" (see structures.py)
+    structures: Structures = Structures.TWO_SIDED  # line-charted piers (see structures.py)
     widths: WidthParams = field(default_factory=WidthParams)  # estimating their widths from the photo
     shape: ShapeParams = field(default_factory=ShapeParams)
     refine: RefineParams = field(default_factory=RefineParams)
@@ -38,6 +38,7 @@ class CorrectParams:
             raise InputError(f"--frame must be one of {', '.join(FRAMES)}, not {self.frame!r}")
         if self.structures not in STRUCTURE_MODELS:
             raise InputError(f"--structures must be one of {', '.join(STRUCTURE_MODELS)}, not {self.structures!r}")
+        object.__setattr__(self, "structures", Structures(self.structures))
 
     def resolved_edges(self) -> EdgeParams:
         """Edge parameters with the method's defaults: the paper undistorts the photo and uses

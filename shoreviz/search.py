@@ -33,6 +33,7 @@ import itertools
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from enum import Enum
 
 import numpy as np
 
@@ -41,12 +42,26 @@ from .cameras.pose import ATTITUDE, pixels, pixels_at
 from .edges import EdgeMap, read_nearest
 from .score import OUT_OF_FRAME, MatchStats, lookup_distance, match_stats, out_of_frame_cost
 
-METHODS = ("robust", "paper")
+
+
+class Method(str, Enum):
+    """The search method: ``robust`` (the default) or ``paper`` (the literal Algorithm 1)."""
+
+    ROBUST = "robust"
+    PAPER = "paper"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+METHODS = tuple(m.value for m in Method)
 
 
 @dataclass(frozen=True)
 class SearchParams:
-    method: str = "robust"
+    """Settings of the coarse-to-fine search (README, "Commands" and "Past the paper")."""
+
+    method: Method = Method.ROBUST
     sigma_max_deg: float = 3.0
     radius_factor: float = 0.75
     keep_best: int = 4
@@ -66,7 +81,8 @@ class SearchParams:
 
     def __post_init__(self):
         if self.method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, not {self.method!r}")
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, not {self.method!r}")
+        object.__setattr__(self, "method", Method(self.method))
         if not self.sigma_max_deg > 0:
             raise ValueError("sigma_max_deg must be positive")
         if not self.radius_factor > 0:

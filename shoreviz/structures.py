@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, replace
+from enum import Enum
 
 import numpy as np
 from shapely.geometry import LineString
@@ -33,7 +34,19 @@ from .cameras.base import CameraModel
 from .projection import ShorePoints, densify
 from .score import lookup_distance
 
-STRUCTURE_MODELS = ("two-sided", "centre")
+
+
+class Structures(str, Enum):
+    """How line-charted structures standing out into the water are modelled."""
+
+    TWO_SIDED = "two-sided"  # their two sides, at HORWID or a width estimated from the photo
+    CENTRE = "centre"  # the charted line, as the paper
+
+    def __str__(self) -> str:
+        return self.value
+
+
+STRUCTURE_MODELS = tuple(m.value for m in Structures)
 
 # S-57 CATSLC: 1 breakwater, 2 groyne, 3 mole, 4 pier, 5 promenade pier, 6 wharf, 7 training wall,
 # 8 rip rap, 9 revetment, 10 sea wall, 11 landing steps, 12 ramp, 13 slipway, 14 fender,

@@ -125,3 +125,32 @@ def plan_view(chart: str | Path, photo: str | Path | None = None, params: Correc
     at = camera_at_photo(meta, overrides, shore_h, params.frame, PLANNING_CAMERA if photo is None else None)
     view = chart_view(chart, at.frame, at.camera, at.initial_deg, shore_h, params, source=meta.path)
     return view, at.frame, at.camera, at.initial_deg
+
+
+@dataclass(frozen=True, eq=False)
+class PlanShape:
+    """The shape check of a photo's or a planned pose's view (``shoreviz check-shape``)."""
+
+    photo: str | None
+    chart: str
+    frame: LocalFrame
+    initial_deg: tuple[float, float, float]
+    shape: ShapeReport
+    threshold: float
+    warning: Warning_ | None
+
+    def as_dict(self) -> dict:
+        """The JSON of ``check-shape --json``."""
+        return {"photo": self.photo, "chart": self.chart,
+                "position": {"lat_deg": self.frame.lat_deg, "lon_deg": self.frame.lon_deg, "alt_m": self.frame.h_m},
+                "angles": dict(zip(("yaw_deg", "pitch_deg", "roll_deg"), self.initial_deg)),
+                "shape": self.shape.as_dict(), "threshold": self.threshold,
+                "warnings": [self.warning.as_dict()] if self.warning else []}
+
+
+def plan_shape(chart: str | Path, photo: str | Path | None = None, params: CorrectParams = CorrectParams(),
+               overrides: Overrides = Overrides()) -> PlanShape:
+    """The shape check before any photo exists (or of a photo's initial view): see :func:`plan_view`."""
+    view, frame, _, initial = plan_view(chart, photo, params, overrides)
+    return PlanShape(str(photo) if photo else None, str(chart), frame, initial, view.shape,
+                     params.shape.straight_spread, shape_warning(view.shape, params))

@@ -301,6 +301,14 @@ class Recorder(BaseObserver):
             rows.append(f"| {w.index} | {w.catslc} | {w.name or '-'} | {w.width_m:.2f} | {w.source} | {sup} | {seen} |")
         rec.log("structures", rr.TextDocument("\n".join(rows), media_type="text/markdown"), static=True)
 
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        # a run that finished has moved its complete file into place already; any other end
+        # (an exception, an interrupted run) leaves no file
+        self.close(keep=False)
+
     def close(self, keep: bool = True):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
         if self.rec is None or self.finished:

@@ -6,6 +6,7 @@ apart from its pipeline).
 
 - :mod:`.drone`: harbour scenes (from an S-57 cell or the built-in demo harbour), views,
   and the renderer of 20 MP DJI photos with INS-perturbed angles.
+- :mod:`.demo`: the embedded default scenario of ``shoreviz demo``.
 - :mod:`.xmp`: DJI XMP writing (the library only reads XMP).
 """
 
@@ -30,10 +31,11 @@ from .drone import (
     write_geojson,
     write_photo,
 )
+from .demo import DemoCase, demo_case, scene_for
 from .xmp import insert_xmp
 
 __all__ = [
-    "DEMO_GEOID_HEIGHT_M", "DEMO_ORIGIN", "Pose", "RenderParams", "Scene", "SimulatedPhoto", "Structure",
+    "DEMO_GEOID_HEIGHT_M", "DEMO_ORIGIN", "DemoCase", "demo_case", "scene_for", "Pose", "RenderParams", "Scene", "SimulatedPhoto", "Structure",
     "demo_scene", "insert_xmp", "pick_views", "render", "scene_from_chart", "simulate_chart_views",
     "simulate_flight_photo", "simulate_photo", "straight_scene", "structures_in_view", "two_sided_lines",
     "write_geojson", "write_photo",

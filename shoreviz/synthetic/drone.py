@@ -36,7 +36,7 @@ from .xmp import insert_xmp
 
 @dataclass(frozen=True)
 class Pose:
-    """FrameCamera position (WGS84, ellipsoidal height) and attitude (paper convention)."""
+    """Camera position (WGS84, ellipsoidal height) and attitude (paper convention)."""
 
     lat_deg: float
     lon_deg: float

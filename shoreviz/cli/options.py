@@ -1,0 +1,93 @@
+"""Options shared by several commands, defined once (Annotated aliases), and their parsing.
+
+``correct`` and ``batch`` take the same correction options: each is declared here once and
+both commands list it, so a new option is one alias plus one line in each command and in
+:func:`correct_inputs`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from ..edges import EdgeParams
+from ..errors import InputError
+from ..params import CorrectParams
+from ..refine import RefineParams
+from ..resolve import Overrides
+from ..search import SearchParams
+from ..structures import WidthParams
+
+Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
+ShoreHeight = Annotated[Optional[float], typer.Option("--shore-height", help="Ellipsoidal height (m) of the charted shoreline.")]
+GeoidHeight = Annotated[Optional[float], typer.Option("--geoid-height", help="Geoid height (m) at the site; shoreline = geoid + water level.")]
+WaterLevel = Annotated[float, typer.Option("--water-level", help="Water level above the geoid (m), with --geoid-height.")]
+JsonOut = Annotated[Optional[str], typer.Option("--json", help="Write the result as JSON to PATH, or '-' for stdout.")]
+Features = Annotated[Optional[str], typer.Option("--features", help="Comma-separated shoreline features: S-57 COALNE,SLCONS (default) or LNDARE (land border without cell edges); layer names for other files.")]
+MethodOpt = Annotated[str, typer.Option("--method", help="robust (default) or paper (the literal Algorithm 1).")]
+SigmaMax = Annotated[float, typer.Option("--sigma-max", help="Largest expected angle error (deg): the first search level.")]
+RadiusFactor = Annotated[float, typer.Option("--radius-factor", help="Neighbourhood radius l = factor * sigma / r_nom (eq. 17).")]
+KeepBest = Annotated[int, typer.Option("--keep-best", help="Candidates kept per level (robust method).")]
+StructuresOpt = Annotated[str, typer.Option("--structures", help="Line-charted piers and breakwaters off the land border: two-sided (their two sides, at the chart's HORWID or a width estimated from the photo) or centre (the charted line, as the paper).")]
+NominalWidths = Annotated[bool, typer.Option("--nominal-widths", help="Two-sided structures at the nominal width of their CATSLC instead of a width estimated from the photo.")]
+Frame = Annotated[str, typer.Option("--frame", help="Local level frame: geodetic (ellipsoid normal) or geocentric (the paper's eq. 3-5).")]
+Lat = Annotated[Optional[float], typer.Option("--lat", help="Camera latitude (deg), overrides the metadata.")]
+Lon = Annotated[Optional[float], typer.Option("--lon", help="Camera longitude (deg).")]
+Alt = Annotated[Optional[float], typer.Option("--alt", help="Camera ellipsoidal height (m).")]
+Yaw = Annotated[Optional[float], typer.Option("--yaw", help="Yaw (deg): azimuth of image-up.")]
+Pitch = Annotated[Optional[float], typer.Option("--pitch", help="Pitch (deg), paper convention: 0 = nadir (DJI gimbal pitch + 90).")]
+Roll = Annotated[Optional[float], typer.Option("--roll", help="Roll (deg), > 0 = right side down.")]
+CameraFile = Annotated[Optional[Path], typer.Option("--camera", help="Camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 (and width, height), or a DewarpData string.")]
+BlurSigma = Annotated[float, typer.Option("--blur-sigma", help="Gaussian blur sigma (px) before Canny.")]
+CannyLow = Annotated[float, typer.Option("--canny-low", help="Canny hysteresis: low threshold.")]
+CannyHigh = Annotated[float, typer.Option("--canny-high", help="Canny hysteresis: high threshold.")]
+SobelAperture = Annotated[int, typer.Option("--sobel-aperture", help="Sobel kernel size used by Canny (3, 5 or 7).")]
+NoRecording = Annotated[bool, typer.Option("--no-recording", help="Do not write a recording.")]
+RecordAll = Annotated[bool, typer.Option("--record-all-candidates", help="Also record the projected line of every candidate (large files; deep debugging).")]
+NoRefine = Annotated[bool, typer.Option("--no-refine", help="Keep the pure brute-force answer (no continuous refinement).")]
+Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
+
+
+def parse_features(value: str | None) -> tuple[str, ...] | None:
+    """``--features A,B`` as a tuple of names (None: the chart's default)."""
+    if value is None:
+        return None
+    names = tuple(v.strip() for v in value.split(",") if v.strip())
+    if not names:
+        raise InputError("--features needs at least one name")
+    return names
+
+
+def overrides(lat: float | None, lon: float | None, alt: float | None, yaw: float | None, pitch: float | None,
+              roll: float | None, camera: Path | None) -> Overrides:
+    """The metadata overrides given on the command line."""
+    return Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
+                     camera_file=str(camera) if camera else None)
+
+
+def correct_inputs(*, shore_height: float | None, geoid_height: float | None, water_level: float,
+                   features: str | None, method: str, sigma_max: float, radius_factor: float, keep_best: int,
+                   structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
+                   canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
+                   keep_image: bool) -> CorrectParams:
+    """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
+    try:
+        params = CorrectParams(
+            shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
+            features=parse_features(features), frame=frame, structures=structures,  # type: ignore[arg-type]
+            search=SearchParams(method=method, sigma_max_deg=sigma_max, radius_factor=radius_factor,  # type: ignore[arg-type]
+                                keep_best=keep_best),
+            edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
+                             sobel_aperture=sobel_aperture, undistort=undistort),
+            refine=RefineParams(enabled=not no_refine),
+            widths=WidthParams(estimate=not nominal_widths),
+            keep_image=keep_image,
+        )
+    except InputError:
+        raise
+    except ValueError as e:
+        raise InputError(str(e)) from None
+    params.resolved_shore_height_m()
+    return params
