@@ -26,8 +26,8 @@ from ..reference import parse_point, reference_for_photo, update_reference_csv
 from ..report import CorrectionResult
 from ..resolve import Overrides
 from ..view import plan_shape
-from . import app, console_for, err_console, fail, write_json
 from . import options as o
+from .app import app, console_for, err_console, fail, write_json
 
 
 def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, float, float] | None = None) -> None:

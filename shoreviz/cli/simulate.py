@@ -13,7 +13,7 @@ import typer
 from rich.console import Console
 
 from ..synthetic import Pose, RenderParams, demo_case, scene_for, simulate_photo
-from . import app, fail, write_json
+from .app import app, fail, write_json
 from ..params import CorrectParams
 from ..resolve import Overrides
 from .drone import angle_table, run_recorded

@@ -1,0 +1,75 @@
+"""The import graph the README's "Layout" describes: no cycles (lazy imports included), the
+simulator outside the library, each heavy UI library in one package."""
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1] / "shoreviz"
+
+
+def _modules() -> dict[str, Path]:
+    mods = {}
+    for p in ROOT.rglob("*.py"):
+        parts = p.relative_to(ROOT.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        mods[name] = p
+    return mods
+
+
+def _imports(mods: dict[str, Path]) -> dict[str, set[str]]:
+    """Every import of every module, at any depth of the code (lazy imports too)."""
+    out: dict[str, set[str]] = {}
+    for m, p in mods.items():
+        pkg = m if p.name == "__init__.py" else m.rsplit(".", 1)[0]
+        found: set[str] = set()
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
+                    target = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                subs = [f"{target}.{a.name}" for a in node.names if f"{target}.{a.name}" in mods]
+                found.update(subs if len(subs) == len(node.names) else [target, *subs])
+            elif isinstance(node, ast.Import):
+                found.update(a.name for a in node.names)
+        out[m] = found
+    return out
+
+
+def test_no_import_cycles():
+    mods = _modules()
+    graph = {m: {d for d in deps if d in mods and d != m} for m, deps in _imports(mods).items()}
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(v: str) -> None:
+        state[v] = 1
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if state.get(w) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(w):] + [w]))
+            if w not in state:
+                visit(w)
+        stack.pop()
+        state[v] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m)
+
+
+def test_the_simulator_stays_outside_the_library():
+    imports = _imports(_modules())
+    users = sorted(m for m, deps in imports.items() if not m.startswith("shoreviz.synthetic")
+                   and any(d == "shoreviz.synthetic" or d.startswith("shoreviz.synthetic.") for d in deps))
+    assert all(m.startswith("shoreviz.cli.") for m in users), users
+    # within the CLI, only the simulate/demo commands' modules
+    assert set(users) <= {"shoreviz.cli.simulate", "shoreviz.cli.ship"}, users
+
+
+def test_heavy_libraries_are_imported_in_one_place():
+    imports = _imports(_modules())
+    for lib, home in (("rerun", "shoreviz.recording"), ("typer", "shoreviz.cli")):
+        users = sorted(m for m, deps in imports.items() if any(d == lib or d.startswith(lib + ".") for d in deps))
+        assert users and all(m == home or m.startswith(home + ".") for m in users), (lib, users)
