@@ -169,11 +169,11 @@ def test_simulate_then_correct(tmp_path):
 def test_undecodable_photo_leaves_no_recording(tmp_path):
     """Metadata and chart are fine, so the recording is opened; then the pixels do not decode:
     one line naming the photo, exit 2, and nothing left in the recording's folder."""
-    from shoreviz.camera import FC6310R, Camera
+    from shoreviz.cameras import FC6310R, FrameCamera
     from shoreviz.synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo
 
     c, s = FC6310R, 4  # the drone camera at a quarter size: a fast photo
-    small = Camera(c.width_px // s, c.height_px // s, c.fx_px / s, c.fy_px / s, c.cx_px / s, c.cy_px / s,
+    small = FrameCamera(c.width_px // s, c.height_px // s, c.fx_px / s, c.fy_px / s, c.cx_px / s, c.cy_px / s,
                    c.k1, c.k2, c.p1, c.p2, c.k3)
     scene, lines = demo_scene()
     chart = tmp_path / "demo.geojson"

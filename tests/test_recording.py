@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from shoreviz.camera import FC6310R, Camera
+from shoreviz.cameras import FC6310R, FrameCamera
 from shoreviz.pipeline import CorrectParams, correct
 from shoreviz.recording import Recorder
 from shoreviz.synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
@@ -98,10 +98,10 @@ def test_static_layers_present(recorded):
     assert logs, "no log entries"
 
 
-def _quarter_camera() -> Camera:
+def _quarter_camera() -> FrameCamera:
     """The FC6310R at a quarter of its size (same field of view and lens): a fast demo photo."""
     c, s = FC6310R, 4
-    return Camera(c.width_px // s, c.height_px // s, c.fx_px / s, c.fy_px / s, c.cx_px / s, c.cy_px / s,
+    return FrameCamera(c.width_px // s, c.height_px // s, c.fx_px / s, c.fy_px / s, c.cx_px / s, c.cy_px / s,
                   c.k1, c.k2, c.p1, c.p2, c.k3)
 
 
