@@ -174,3 +174,114 @@ def test_direction_pixel_direction_round_trip(directions):
     back /= np.linalg.norm(back, axis=-1, keepdims=True)
     angle = np.arccos(np.clip(np.sum(back * d, axis=-1), -1.0, 1.0))
     assert np.all(np.linalg.norm(back - d, axis=-1) < 1e-9), angle.max()
+
+
+# ---------------------------------------------------- FrameCamera.project / ray (the CameraModel interface)
+from shoreviz.cameras import ATTITUDE, CameraModel  # noqa: E402
+
+PINHOLE = FC6310R.undistorted()
+
+
+def _invertible(camera: FrameCamera, u, v):
+    """Pixels on the image where the camera's model is invertible (see RD_INVERTIBLE)."""
+    on = camera.in_frame(u, v)
+    return on & (_distorted_radius(u, v) <= RD_INVERTIBLE) if camera.lens_distorts else on
+
+
+_ANGLES = st.tuples(st.floats(-180, 180), st.floats(-90, 90), st.floats(-180, 180))
+_CENTRE = st.tuples(*[st.floats(-500, 500)] * 3)
+
+
+@st.composite
+def _poses(draw, max_k=3):
+    """K poses: rotations camera_from_local (the drone's yaw/pitch/roll) and camera centres (local m)."""
+    angles = np.array(draw(st.lists(_ANGLES, min_size=1, max_size=max_k)))
+    rotations, _ = ATTITUDE.poses(angles)
+    centres = np.array(draw(st.lists(_CENTRE, min_size=len(angles), max_size=len(angles))))
+    return rotations, centres
+
+
+def test_frame_camera_is_a_camera_model():
+    assert isinstance(FC6310R, CameraModel) and isinstance(PINHOLE, CameraModel)
+
+
+@pytest.mark.parametrize("camera", [FC6310R, PINHOLE], ids=["brown", "pinhole"])
+@settings(max_examples=60, deadline=None)
+@given(directions=st.lists(_direction_in_view(), min_size=1, max_size=40), poses=_poses(),
+       ranges=st.lists(st.floats(1.0, 3000.0), min_size=40, max_size=40))
+def test_project_then_ray_gives_the_direction(camera, directions, poses, ranges):
+    """Local points seen in given camera-frame directions under K poses: project -> ray returns each
+    direction (1e-9), for every pose of the batch; the pixels are float64 for float64 points."""
+    rotations, centres = poses
+    d = np.array(directions)  # (N, 3), x right, y down, z forward (see _direction_in_view)
+    d_cam = d * np.array([1.0, -1.0, 1.0])  # the camera frame of the interface: y image-up
+    s = np.array(ranges[: len(d)])[:, None]
+    pts = centres[0] + (s * d_cam) @ rotations[0]  # the points as pose 0 sees them: c + R^T (s d)
+    u, v = camera.project(pts, rotations, centres)
+    assert u.shape == v.shape == (len(rotations), len(d)) and u.dtype == np.float64
+    for k in range(len(rotations)):  # every pose: the direction it sees each point in, computed plainly
+        c = (pts - centres[k]) @ rotations[k].T
+        want = c / np.linalg.norm(c, axis=1, keepdims=True)
+        front = c[:, 2] > 1e-6
+        assert np.all(np.isnan(u[k][~front]))  # behind the camera: no pixel
+        keep = front & _invertible(camera, u[k], v[k])
+        if k == 0:
+            assert front.all()  # pose 0 sees every point in front of it, by construction
+        if keep.any():
+            back = camera.ray(u[k][keep], v[k][keep])
+            assert np.all(np.linalg.norm(back - want[keep], axis=1) < 1e-9)
+
+
+@pytest.mark.parametrize("camera", [FC6310R, PINHOLE], ids=["brown", "pinhole"])
+@settings(max_examples=60, deadline=None)
+@given(pixels=st.lists(_pixel_in_image(), min_size=1, max_size=40), poses=_poses(max_k=1),
+       ranges=st.lists(st.floats(1.0, 3000.0), min_size=40, max_size=40))
+def test_ray_then_project_gives_the_pixel(camera, pixels, poses, ranges):
+    """A pixel -> its ray -> a local point on it (any pose, any range) -> project: the same pixel
+    within 1e-6 px."""
+    rotations, centres = poses
+    u, v = np.array(pixels).T
+    keep = _invertible(camera, u, v)
+    u, v = u[keep], v[keep]
+    d = camera.ray(u, v)
+    assert d.shape == (len(u), 3) and np.allclose(np.linalg.norm(d, axis=1), 1.0)
+    pts = centres[0] + (np.array(ranges[: len(u)])[:, None] * d) @ rotations[0]
+    u2, v2 = camera.project(pts, rotations, centres)
+    assert np.all(np.hypot(u2[0] - u, v2[0] - v) < 1e-6)
+
+
+@settings(max_examples=40, deadline=None)
+@given(directions=st.lists(_direction_in_view(), min_size=1, max_size=40), poses=_poses(),
+       ranges=st.lists(st.floats(1.0, 3000.0), min_size=40, max_size=40))
+def test_project_float32_agrees_with_float64(directions, poses, ranges):
+    """The search's float32 arithmetic, for the drone's poses (the camera at the local origin):
+    within 0.01 px of float64 on and near the photo."""
+    rotations, _ = poses
+    d = np.array(directions) * np.array([1.0, -1.0, 1.0])
+    pts = (np.array(ranges[: len(d)])[:, None] * d) @ rotations[0]
+    u64, v64 = FC6310R.project(pts, rotations)
+    u32, v32 = FC6310R.project(pts.astype(np.float32), rotations)
+    assert u32.dtype == np.float32
+    near = FC6310R.in_frame(u64, v64, margin_px=100.0)
+    assert np.array_equal(np.isnan(u32[near]), np.isnan(u64[near]))
+    assert np.all(np.abs(u32[near] - u64[near]) < 0.01) and np.all(np.abs(v32[near] - v64[near]) < 0.01)
+
+
+def test_project_culls_behind_and_beyond_the_monotonic_radius():
+    """One culling policy: NaN behind the camera and beyond the radius where the Brown polynomial
+    folds back (a point there would otherwise land inside the photo); in_frame is False at NaN."""
+    r_mono = np.sqrt(FC6310R.monotonic_r2)
+    assert abs(r_mono - R_MONOTONIC) < 1e-3
+    eye = np.eye(3)[None]
+    pts = np.array([[0.0, 0.0, 10.0], [0.0, 0.0, -10.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0],
+                    [0.99 * r_mono, 0.0, 1.0], [1.01 * r_mono, 0.0, 1.0], [1.6, 0.0, 1.0]])
+    u, v = FC6310R.project(pts, eye)
+    assert np.isfinite(u[0, [0, 4]]).all() and np.isnan(u[0, [1, 2, 3, 5, 6]]).all()
+    assert not FC6310R.in_frame(u[0], v[0])[[1, 2, 3, 5, 6]].any()
+    # without the cull, the far point would fold back into the photo
+    xd, _ = FC6310R.distort_normalized(np.array([1.6]), np.array([0.0]))
+    u_fold = FC6310R.principal_point_px[0] + FC6310R.fx_px * xd[0]
+    assert 0 <= u_fold <= FC6310R.width_px - 1
+    # the pinhole camera has no fold: only the points behind are culled
+    u, _ = PINHOLE.project(pts, eye)
+    assert np.isnan(u[0, [1, 2, 3]]).all() and np.isfinite(u[0, [0, 4, 5, 6]]).all()
