@@ -22,8 +22,7 @@ import pytest
 
 from shoreviz.batch import COLUMNS, summary_row
 from shoreviz.frames import wrap_deg
-from shoreviz.synthetic import insert_xmp
-from shoreviz.synthetic import pick_views, simulate_flight_photo
+from shoreviz.synthetic import insert_xmp, pick_views, simulate_flight_photo
 
 from conftest import ENC, MD, WA, need
 
@@ -54,7 +53,7 @@ def flight(tmp_path_factory):
             err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
             jobs.append((chart, pose, err, photos / f"{chart.stem}_{i:02d}.jpg", seed + i))
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
-        truth = dict(zip((j[3].name for j in jobs), pool.map(simulate_flight_photo, jobs)))
+        truth = dict(zip((j[3].name for j in jobs), pool.map(simulate_flight_photo, jobs), strict=True))
     _small_photo(bad / "far.jpg", 10.0, 10.0)  # outside every chart
     (bad / "notes.jpg").write_text("not a photo")
     data = (photos / jobs[0][3].name).read_bytes()
@@ -96,6 +95,7 @@ def _as_csv_row(row):
     return {k: "" if row[k] is None else str(row[k]) for k in COLUMNS}
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_each_photo_picks_its_cell_and_is_corrected(flight, first_run):
     _, _, _, truth = flight
     out, p = first_run
@@ -113,6 +113,7 @@ def test_each_photo_picks_its_cell_and_is_corrected(flight, first_run):
     assert "US5MD1MC.000 (band 5, 1:12,000)" in p.stdout and "US5WA22M.000 (band 5, 1:15,000)" in p.stdout
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_bad_photos_get_statuses_not_a_crash(first_run):
     out, p = first_run
     results = _results(out)
@@ -125,6 +126,7 @@ def test_bad_photos_get_statuses_not_a_crash(first_run):
     assert "Traceback" not in p.stderr + p.stdout
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_summary_matches_the_results(flight, first_run):
     out, _ = first_run
     results = _results(out)
@@ -143,6 +145,7 @@ def test_summary_matches_the_results(flight, first_run):
                                                          abs=0.01)
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_second_run_skips_the_done_photos(flight, first_run):
     root, photos, bad, _ = flight
     out, _ = first_run
@@ -158,6 +161,7 @@ def test_second_run_skips_the_done_photos(flight, first_run):
     assert len(_summary_rows(out)) == 15
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_other_options_do_not_mix_with_the_results(flight, first_run):
     root, photos, bad, _ = flight
     out, _ = first_run
@@ -170,6 +174,7 @@ def _temporary(out):
     return [f for f in out.rglob("*") if f.name.startswith(".") or f.suffix == ".tmp"]
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_sigint_leaves_complete_files_and_resumes(flight, first_run):
     root, photos, _, _ = flight
     out = root / "interrupted"
@@ -207,6 +212,7 @@ def test_sigint_leaves_complete_files_and_resumes(flight, first_run):
         assert data["corrected"] == first[stem]["corrected"], stem  # resumed or not, the same answer
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_dask_local_cluster_gives_the_same_summary(flight, first_run, tmp_path):
     from dask import distributed  # the test command installs the extra
     root, photos, bad, _ = flight

@@ -221,7 +221,8 @@ def test_project_then_ray_gives_the_direction(camera, directions, poses, ranges)
     assert u.shape == v.shape == (len(rotations), len(d)) and u.dtype == np.float64
     for k in range(len(rotations)):  # every pose: the direction it sees each point in, computed plainly
         c = (pts - centres[k]) @ rotations[k].T
-        want = c / np.linalg.norm(c, axis=1, keepdims=True)
+        with np.errstate(invalid="ignore"):  # a point at pose k's centre has no direction (and no pixel)
+            want = c / np.linalg.norm(c, axis=1, keepdims=True)
         front = c[:, 2] > 1e-6
         assert np.all(np.isnan(u[k][~front]))  # behind the camera: no pixel
         keep = front & _invertible(camera, u[k], v[k])

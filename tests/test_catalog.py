@@ -8,9 +8,8 @@ from pyproj import Geod
 
 from shoreviz.catalog import Cell, list_cells, open_catalog, photo_footprint, read_cell, select_cell
 from shoreviz.errors import ChartError
-from shoreviz.synthetic import insert_xmp
 from shoreviz.pipeline import CorrectParams
-from shoreviz.synthetic import write_geojson
+from shoreviz.synthetic import insert_xmp, write_geojson
 
 from conftest import ENC, MD, WA, need
 

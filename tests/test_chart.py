@@ -50,7 +50,7 @@ def _raw(path: Path, layer: str, columns, **overrides):
     """Read a layer straight through pyogrio: geometries and {field: values}."""
     options = {**S57_OPEN_OPTIONS, **overrides}
     meta, _, wkb, fields = raw_read(str(path), layer=layer, columns=columns, **options)
-    return shapely.from_wkb(wkb), dict(zip(meta["fields"], fields))
+    return shapely.from_wkb(wkb), dict(zip(meta["fields"], fields, strict=True))
 
 
 # --------------------------------------------------------------------------- S-57 cells
@@ -126,7 +126,9 @@ def test_updates_applied_on_us5wa22m():
     assert mine[0].equals(applied_g[a])
     assert not mine[0].equals(ignored_g[b])
 
-    count = lambda **o: pyogrio.read_info(str(WA), layer="DEPARE", **{**S57_OPEN_OPTIONS, **o})["features"]
+    def count(**o):
+        return pyogrio.read_info(str(WA), layer="DEPARE", **{**S57_OPEN_OPTIONS, **o})["features"]
+
     assert (count(), count(UPDATES="IGNORE")) == (364, 365)
 
 

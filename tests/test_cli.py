@@ -9,8 +9,7 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.synthetic import insert_xmp
-from shoreviz.synthetic import write_geojson
+from shoreviz.synthetic import insert_xmp, write_geojson
 
 from conftest import MD, PHOTOS, need, undecodable_copy
 

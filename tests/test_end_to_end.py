@@ -13,10 +13,20 @@ import pytest
 from shoreviz.frames import wrap_deg
 from shoreviz.metadata import read_metadata
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.synthetic import (DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, pick_views, scene_from_chart,
-                               simulate_photo, write_geojson)
+from shoreviz.synthetic import (
+    DEMO_GEOID_HEIGHT_M,
+    DEMO_ORIGIN,
+    Pose,
+    demo_scene,
+    pick_views,
+    scene_from_chart,
+    simulate_photo,
+    write_geojson,
+)
 
 from conftest import MD, WA, need
+
+pytestmark = pytest.mark.slow  # 20 MP simulated photos over both charts, end to end
 
 N_PER_CHART = 10
 TOL_DEG = 0.05

@@ -8,11 +8,14 @@ widths) with boats moored 0.3-1.5 m alongside, clutter on, INS errors up to 2/1/
 import numpy as np
 import pytest
 
-from conftest import MD, WA, need
 from shoreviz.frames import wrap_deg
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.synthetic import pick_views, simulate_chart_views, structures_in_view
 from shoreviz.structures import WidthParams
+from shoreviz.synthetic import pick_views, simulate_chart_views, structures_in_view
+
+from conftest import MD, WA, need
+
+pytestmark = pytest.mark.slow  # harbour scenes rendered at 20 MP over both charts
 
 N_PER_CHART = 10
 

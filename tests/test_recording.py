@@ -7,7 +7,7 @@ import pytest
 from rerun.chunk import RrdReader
 
 from shoreviz.cameras import FC6310R, FrameCamera
-from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.pipeline import BaseObserver, CorrectParams, correct
 from shoreviz.recording import Recorder
 from shoreviz.synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
 
@@ -115,7 +115,7 @@ def _small_demo(d):
     return Path(sp.path), chart
 
 
-class _FailAtIteration:
+class _FailAtIteration(BaseObserver):
     """An observer that raises at iteration ``n`` of the search, after the Recorder has logged it,
     and notes which temporary recordings existed at that moment."""
 
@@ -130,25 +130,16 @@ class _FailAtIteration:
             raise RuntimeError("boom in the middle of the search")
 
 
-def _run_and_drop(rec: Recorder, *args, **kwargs):
-    """The commands' pattern: run with the recorder, drop the recording unless it finished."""
-    try:
-        return correct(*args, **kwargs)
-    finally:
-        rec.close(keep=False)
-
-
 def test_failed_run_leaves_no_file(tmp_path):
     """A run that fails in the middle of the search, with the recording open and half written:
     neither the recording nor its temporary file remains."""
     photo, chart = _small_demo(tmp_path)
     out = tmp_path / "out"
     target = out / "x.rrd"
-    rec = Recorder(target)
     bomb = _FailAtIteration(out, n=2)
-    with pytest.raises(RuntimeError, match="boom"):
-        _run_and_drop(rec, photo, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M, keep_image=True),
-                      observers=[rec, bomb])
+    with pytest.raises(RuntimeError, match="boom"), Recorder(target) as rec:  # as the commands use it
+        correct(photo, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M, keep_image=True),
+                observers=[rec, bomb])
     assert bomb.seen == 2
     assert len(bomb.tmp_at_failure) == 1, \
         "the recording was not open when the run failed: this test would not test the cleanup"
@@ -165,28 +156,27 @@ def test_undecodable_photo_leaves_no_file(tmp_path):
     bad = undecodable_copy(photo, tmp_path / "bad.jpg")
     out = tmp_path / "out"
     target = out / "x.rrd"
-    rec = Recorder(target)
     opened = []
 
-    class _Watch:  # after the Recorder's on_setup: the temporary file exists
+    class _Watch(BaseObserver):  # after the Recorder's on_setup: the temporary file exists
         def on_setup(self, setup):
             opened.extend(out.glob(".*.tmp"))
 
-    with pytest.raises(PhotoError, match="bad.jpg"):
-        _run_and_drop(rec, bad, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M), observers=[rec, _Watch()])
+    with pytest.raises(PhotoError, match="bad.jpg"), Recorder(target) as rec:
+        correct(bad, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M), observers=[rec, _Watch()])
     assert len(opened) == 1, "the recording was not open when the photo failed to decode"
     assert not target.exists()
     assert not list(out.iterdir()), list(out.iterdir())
 
 
 def test_finished_run_keeps_file(tmp_path):
-    """The same pattern on a run that finishes: the recording is in place and no temporary file remains."""
+    """The same use on a run that finishes: the recording is in place and no temporary file remains."""
     photo, chart = _small_demo(tmp_path)
     out = tmp_path / "out"
     target = out / "x.rrd"
-    rec = Recorder(target)
-    result = _run_and_drop(rec, photo, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M, keep_image=True),
-                           observers=[rec])
+    with Recorder(target) as rec:
+        result = correct(photo, chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M, keep_image=True),
+                         observers=[rec])
     assert result.status == "ok"
     assert [p.name for p in out.iterdir()] == ["x.rrd"] and target.stat().st_size > 10_000
 

@@ -32,7 +32,7 @@ def zigzag(n_per=2, teeth=8, amp=6.0):
     ys = np.where(np.arange(teeth + 1) % 2 == 0, -amp, amp)
     pts = np.column_stack([xs, ys])
     out = [pts[0]]
-    for p, q in zip(pts[:-1], pts[1:]):
+    for p, q in zip(pts[:-1], pts[1:], strict=True):
         for s in np.linspace(0, 1, n_per)[1:]:
             out.append(p + s * (q - p))
     return [np.array(out)]
@@ -43,7 +43,7 @@ def densify(lines, factor):
     out = []
     for xy in lines:
         pts = [xy[0]]
-        for p, q in zip(xy[:-1], xy[1:]):
+        for p, q in zip(xy[:-1], xy[1:], strict=True):
             for s in np.linspace(0, 1, factor + 1)[1:]:
                 pts.append(p + s * (q - p))
         out.append(np.array(pts))
