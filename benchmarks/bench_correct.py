@@ -125,7 +125,8 @@ def main(argv=None):
                 zs.append(e / np.asarray(r.observability.std_deg))
             for store, val in zip(res["robust"], (r.timings_s, wall, e, curved)):
                 store.append(val)
-            line = f"{Path(sp.path).name:<16}{str(curved):>7}{r.status:>12}{wall:>7.2f}{r.timings_s.get('search', 0):>9.3f}"
+            line = (f"{Path(sp.path).name:<16}{str(curved):>7}{r.status:>12}{wall:>7.2f}"
+                    f"{r.timings_s.get('search', 0):>9.3f}")
             if not args.no_paper:
                 rp, wp, ep = run(sp, chart, paper)
                 for store, val in zip(res["paper"], (rp.timings_s, wp, ep, curved)):
@@ -166,7 +167,8 @@ def main(argv=None):
               f"(+{100 * statistics.median(rec_cost) / statistics.median(res['robust'][1]):.0f}%), "
               f"{max(rrd_mb):.1f} MB max over {len(rrd_mb)} photos")
     if peaks:
-        print(f"peak resident memory of one `shoreviz correct` process: {max(peaks):.0f} MB (max over {len(peaks)} photos)")
+        print(f"peak resident memory of one `shoreviz correct` process: {max(peaks):.0f} MB "
+              f"(max over {len(peaks)} photos)")
     print()
     if zs:
         z = np.abs(np.array(zs))

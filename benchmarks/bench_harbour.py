@@ -27,8 +27,8 @@ import numpy as np
 
 from shoreviz.frames import wrap_deg
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.synthetic import RenderParams, pick_views, simulate_chart_views, structures_in_view
 from shoreviz.structures import WidthParams
+from shoreviz.synthetic import RenderParams, pick_views, simulate_chart_views, structures_in_view
 
 ROOT = Path(__file__).resolve().parents[1]
 ENC = ROOT.parent / "shared" / "data" / "enc"

@@ -20,7 +20,8 @@ def assess(setup: Setup, edge_map: EdgeMap, its: list[Iteration], params: Correc
         return Status.FAILED, [Warning_("no_edges", "no edges detected in the photo (Canny thresholds "
                                    f"{params.edges.canny_low:g}/{params.edges.canny_high:g})")]
     if last.n_seeking < MIN_POINTS_IN_VIEW:
-        return Status.FAILED, [Warning_("no_shoreline", f"the best pose puts only {last.n_seeking} chart points in view")]
+        return Status.FAILED, [Warning_("no_shoreline",
+                                        f"the best pose puts only {last.n_seeking} chart points in view")]
     # match quality at a radius where edge position noise does not matter (~8 px)
     ref = min(its, key=lambda it: abs(it.radius_px - 8.0))
     ref_frac = ref.n_found / ref.n_seeking if ref.n_seeking else 0.0

@@ -33,19 +33,19 @@ import os
 import signal
 import time
 from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
 
 from . import __version__
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
 from .errors import InputError, ShorevizError
+from .io import atomic_write_bytes
 from .params import CorrectParams
 from .pipeline import correct
 from .resolve import Overrides
-from .io import atomic_write_bytes
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
 CORRECTED = ("ok", "degenerate")  # a correction was computed (exit code 0 of correct)
@@ -277,7 +277,8 @@ def _run_pool(tasks: Sequence[PhotoTask], jobs: int, on_row: Callable[[dict], No
 
 def _run_dask(tasks: Sequence[PhotoTask], scheduler: str, on_row: Callable[[dict], None]) -> None:
     try:
-        from dask.distributed import Client, as_completed as dask_completed
+        from dask.distributed import Client
+        from dask.distributed import as_completed as dask_completed
     except ImportError:
         raise InputError("--executor dask needs the optional extra: pip install 'shoreviz[dask]'") from None
     try:

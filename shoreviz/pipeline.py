@@ -117,8 +117,9 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     timings = timer.timings_s
     warnings = list(setup.warnings)
     if setup.n_in_view < MIN_POINTS_IN_VIEW:
+        features = ", ".join(setup.shoreline.requested)
         warnings.append(Warning_("no_shoreline", f"no charted shoreline in view ({setup.n_in_view} chart points "
-                                 f"in the photo at the initial angles; features {', '.join(setup.shoreline.requested)})"))
+                                 f"in the photo at the initial angles; features {features})"))
         timings["total"] = time.perf_counter() - t_start
         result = CorrectionResult(setup, Status.NO_SHORELINE, (), None, tuple(warnings), timings, None, params)
         for ob in observers:

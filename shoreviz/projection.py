@@ -27,7 +27,7 @@ class ShorePoints:
     def __len__(self) -> int:
         return int(self.enu_m.shape[0])
 
-    def subset(self, mask_or_index) -> "ShorePoints":
+    def subset(self, mask_or_index) -> ShorePoints:
         unc = None if self.uncertainty_m is None else self.uncertainty_m[mask_or_index]
         return ShorePoints(self.enu_m[mask_or_index], self.line_id[mask_or_index], self.spacing_m, unc)
 

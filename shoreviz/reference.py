@@ -32,8 +32,8 @@ import numpy as np
 
 from .errors import InputError
 from .frames import LocalFrame, nadir_from_enu, reference_pitch_roll_deg, wrap_deg
-from .metadata import read_metadata
 from .io import atomic_write_bytes
+from .metadata import read_metadata
 
 CSV_COLUMNS = ("photo", "yaw_deg", "pitch_deg", "roll_deg")
 

@@ -45,7 +45,8 @@ class RefineParams:
     max_uncertainty_px: float = 1.0
     max_shift_deg: float = 1.0  # sanity bound on how far the refinement may move the grid answer
     min_certain_fraction: float = 0.3
-    min_inlier_ratio: float = 0.99  # keep the refined answer if its inliers >= this x the grid answer's (a walk into a wrong basin loses far more)
+    # keep the refined answer if its inliers >= this x the grid answer's (a walk into a wrong basin loses far more)
+    min_inlier_ratio: float = 0.99
     max_points: int = 20_000  # evenly thinned beyond this (20k sub-pixel matches fix 3 angles well)
 
 
@@ -213,7 +214,7 @@ def refine(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap, start
     spacing = 1.0
     it = 0
     prev_cost = np.inf
-    for it in range(1, params.max_iterations + 1):
+    for it in range(1, params.max_iterations + 1):  # noqa: B007 (the count is reported)
         u, v = pixels_at(camera, pose, pts, a)
         idx = np.flatnonzero(in_image(u, v, edges.w, edges.h, margin_px=-1.0))
         eu, ev = _associate(edges, u[idx], v[idx], window, params.search_px, edge_map.distance_px)

@@ -131,7 +131,8 @@ def camera_at_photo(meta: PhotoMetadata, overrides: Overrides, shore_height_m: f
         camera = resolve_camera(meta, overrides)
     if alt <= shore_height_m + 1.0:
         raise MetadataError(f"{meta.path}: camera altitude {alt:.2f} m is not above the shoreline height "
-                            f"{shore_height_m:.2f} m; check AbsoluteAltitude (barometric on non-RTK models) or give --alt")
+                            f"{shore_height_m:.2f} m; check AbsoluteAltitude (barometric on non-RTK models) "
+                            "or give --alt")
     return PhotoPose(meta, camera, LocalFrame(lat, lon, alt, frame_kind), initial, tuple(warnings))
 
 

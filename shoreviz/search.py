@@ -33,7 +33,7 @@ import itertools
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
@@ -43,15 +43,11 @@ from .edges import EdgeMap, read_nearest
 from .score import OUT_OF_FRAME, MatchStats, lookup_distance, match_stats, out_of_frame_cost
 
 
-
-class Method(str, Enum):
+class Method(StrEnum):
     """The search method: ``robust`` (the default) or ``paper`` (the literal Algorithm 1)."""
 
     ROBUST = "robust"
     PAPER = "paper"
-
-    def __str__(self) -> str:
-        return self.value
 
 
 METHODS = tuple(m.value for m in Method)

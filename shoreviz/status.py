@@ -3,19 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 
-class Status(str, Enum):
+class Status(StrEnum):
     """What a result means (README, exit codes): ``ok`` and ``degenerate`` give a correction."""
 
     OK = "ok"
     DEGENERATE = "degenerate"
     NO_SHORELINE = "no_shoreline"
     FAILED = "failed"
-
-    def __str__(self) -> str:
-        return self.value
 
     @property
     def exit_code(self) -> int:

@@ -23,27 +23,23 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, replace
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 from shapely.geometry import LineString
 from shapely.ops import unary_union
 
-from .cameras.pose import ATTITUDE, pixels_at
 from .cameras.base import CameraModel
+from .cameras.pose import ATTITUDE, pixels_at
 from .projection import ShorePoints, densify
 from .score import lookup_distance
 
 
-
-class Structures(str, Enum):
+class Structures(StrEnum):
     """How line-charted structures standing out into the water are modelled."""
 
     TWO_SIDED = "two-sided"  # their two sides, at HORWID or a width estimated from the photo
     CENTRE = "centre"  # the charted line, as the paper
-
-    def __str__(self) -> str:
-        return self.value
 
 
 STRUCTURE_MODELS = tuple(m.value for m in Structures)
@@ -341,7 +337,7 @@ def estimate_widths(structures, angles_deg, camera: CameraModel, distance_px: np
     grids = [np.arange(st.bounds_m[0] / 2.0, st.bounds_m[1] / 2.0 + step_c / 2, step_c) for st in sts]
     coarse = _scan(sts, samples, grids, angles_deg, camera, distance_px, tol_c, params.min_samples)
     picks = []
-    for half, res in zip(grids, coarse):
+    for res in coarse:
         if res is None:
             picks.append(None)
             continue

@@ -19,13 +19,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from conftest import ENC, MD, WA, need
 
 from shoreviz.batch import COLUMNS, summary_row
 from shoreviz.frames import wrap_deg
-from shoreviz.synthetic import insert_xmp
-from shoreviz.synthetic import pick_views, simulate_flight_photo
-
-from conftest import ENC, MD, WA, need
+from shoreviz.synthetic import insert_xmp, pick_views, simulate_flight_photo
 
 N_PER_CHART = 6
 

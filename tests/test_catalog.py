@@ -4,15 +4,13 @@ import cv2
 import numpy as np
 import pytest
 import shapely
+from conftest import ENC, MD, WA, need
 from pyproj import Geod
 
 from shoreviz.catalog import Cell, list_cells, open_catalog, photo_footprint, read_cell, select_cell
 from shoreviz.errors import ChartError
-from shoreviz.synthetic import insert_xmp
 from shoreviz.pipeline import CorrectParams
-from shoreviz.synthetic import write_geojson
-
-from conftest import ENC, MD, WA, need
+from shoreviz.synthetic import insert_xmp, write_geojson
 
 
 def test_folder_of_cells_lists_base_cells_only():

@@ -125,7 +125,8 @@ def test_updates_applied_on_us5wa22m():
     assert mine[0].equals(applied_g[a])
     assert not mine[0].equals(ignored_g[b])
 
-    count = lambda **o: pyogrio.read_info(str(WA), layer="DEPARE", **{**S57_OPEN_OPTIONS, **o})["features"]
+    def count(**o):
+        return pyogrio.read_info(str(WA), layer="DEPARE", **{**S57_OPEN_OPTIONS, **o})["features"]
     assert (count(), count(UPDATES="IGNORE")) == (364, 365)
 
 

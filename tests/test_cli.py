@@ -7,11 +7,9 @@ import sys
 import cv2
 import numpy as np
 import pytest
-
-from shoreviz.synthetic import insert_xmp
-from shoreviz.synthetic import write_geojson
-
 from conftest import MD, PHOTOS, need
+
+from shoreviz.synthetic import insert_xmp, write_geojson
 
 
 def run(*args, cwd=None):

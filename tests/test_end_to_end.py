@@ -9,14 +9,21 @@ import json
 
 import numpy as np
 import pytest
+from conftest import MD, WA, need
 
 from shoreviz.frames import wrap_deg
 from shoreviz.metadata import read_metadata
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.synthetic import (DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, pick_views, scene_from_chart,
-                               simulate_photo, write_geojson)
-
-from conftest import MD, WA, need
+from shoreviz.synthetic import (
+    DEMO_GEOID_HEIGHT_M,
+    DEMO_ORIGIN,
+    Pose,
+    demo_scene,
+    pick_views,
+    scene_from_chart,
+    simulate_photo,
+    write_geojson,
+)
 
 N_PER_CHART = 10
 TOL_DEG = 0.05

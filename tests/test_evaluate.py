@@ -54,7 +54,8 @@ def example(tmp_path):
         (results / "results" / f"{name[:-4]}.json").write_text(json.dumps(data))
     (results / "summary.json").write_text(json.dumps({"n_photos": 6, "counts": {"ok": 4}}))  # not a result
     refs = tmp_path / "refs.csv"
-    refs.write_text("photo,yaw_deg,pitch_deg,roll_deg\n" + "".join(f"{n},{y},{p},{r}\n" for n, (y, p, r) in REFS.items()))
+    rows = "".join(f"{n},{y},{p},{r}\n" for n, (y, p, r) in REFS.items())
+    refs.write_text("photo,yaw_deg,pitch_deg,roll_deg\n" + rows)
     return results, refs
 
 

@@ -4,9 +4,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pyproj import Transformer
 
-from shoreviz.frames import (LocalFrame, angles_from_camera_rotation, camera_from_enu, camera_from_enu_batch,
-                             dji_from_paper, ecef_from_geodetic, enu_from_ecef_rotation, geocentric_latitude_deg,
-                             nadir_from_enu, paper_from_dji, reference_pitch_roll_deg)
+from shoreviz.frames import (
+    LocalFrame,
+    angles_from_camera_rotation,
+    camera_from_enu,
+    camera_from_enu_batch,
+    dji_from_paper,
+    ecef_from_geodetic,
+    enu_from_ecef_rotation,
+    geocentric_latitude_deg,
+    nadir_from_enu,
+    paper_from_dji,
+    reference_pitch_roll_deg,
+)
 
 lat_s = st.floats(-89.0, 89.0)
 lon_s = st.floats(-180.0, 180.0)

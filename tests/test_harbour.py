@@ -7,12 +7,12 @@ widths) with boats moored 0.3-1.5 m alongside, clutter on, INS errors up to 2/1/
 
 import numpy as np
 import pytest
-
 from conftest import MD, WA, need
+
 from shoreviz.frames import wrap_deg
 from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.synthetic import pick_views, simulate_chart_views, structures_in_view
 from shoreviz.structures import WidthParams
+from shoreviz.synthetic import pick_views, simulate_chart_views, structures_in_view
 
 N_PER_CHART = 10
 

@@ -1,7 +1,6 @@
 import numpy as np
 
-from shoreviz.cameras import ATTITUDE, pixels_at
-from shoreviz.cameras import FrameCamera
+from shoreviz.cameras import ATTITUDE, FrameCamera, pixels_at
 from shoreviz.observability import describe, observability
 from shoreviz.projection import densify
 

@@ -10,8 +10,8 @@ import pytest
 
 from shoreviz.errors import InputError
 from shoreviz.frames import LocalFrame, camera_from_enu, wrap_deg
-from shoreviz.synthetic import insert_xmp
 from shoreviz.reference import read_references, reference_angles, reference_for_photo, update_reference_csv
+from shoreviz.synthetic import insert_xmp
 
 
 def _ground_point(frame: LocalFrame, direction, ground_h: float):

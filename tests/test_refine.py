@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 import shapely
 
-from shoreviz.cameras import ATTITUDE, pixels, pixels_at
-from shoreviz.cameras import FC6310R, FrameCamera
+from shoreviz.cameras import ATTITUDE, FC6310R, FrameCamera, pixels, pixels_at
 from shoreviz.edges import EdgeMap, blur, detect_edges, distance_field
 from shoreviz.projection import densify
 from shoreviz.refine import RefineParams, refine

@@ -4,8 +4,7 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.cameras import ATTITUDE, pixels, pixels_at
-from shoreviz.cameras import FrameCamera
+from shoreviz.cameras import ATTITUDE, FrameCamera, pixels, pixels_at
 from shoreviz.edges import EdgeMap, distance_field
 from shoreviz.projection import densify
 from shoreviz.search import SearchParams, search
@@ -28,7 +27,8 @@ def _edges(points, angles, clutter_rng=None):
     u, v = pixels_at(CAM, ATTITUDE, points, angles)
     img = np.zeros((CAM.height_px, CAM.width_px), np.uint8)
     ok = np.isfinite(u)
-    img[np.clip(np.rint(v[ok]).astype(int), 0, CAM.height_px - 1), np.clip(np.rint(u[ok]).astype(int), 0, CAM.width_px - 1)] = 255
+    rows = np.clip(np.rint(v[ok]).astype(int), 0, CAM.height_px - 1)
+    img[rows, np.clip(np.rint(u[ok]).astype(int), 0, CAM.width_px - 1)] = 255
     if clutter_rng is not None:
         for _ in range(30):
             x, y = clutter_rng.integers(0, CAM.width_px), clutter_rng.integers(0, CAM.height_px)

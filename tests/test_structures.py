@@ -7,15 +7,21 @@ import numpy as np
 import pytest
 import shapely
 
-from shoreviz.cameras import ATTITUDE, pixels_at
-from shoreviz.cameras import FrameCamera
+from shoreviz.cameras import ATTITUDE, FrameCamera, pixels_at
 from shoreviz.chart import ShorelineFeature
 from shoreviz.edges import EdgeMap, blur, detect_edges, distance_field
 from shoreviz.refine import refine
 from shoreviz.search import SearchParams, search
-from shoreviz.structures import (NOMINAL_SIDE_UNCERTAINTY, NOMINAL_WIDTH_M, WidthFit, WidthParams, estimate_width,
-                                 estimate_widths,
-                                 is_two_sided, model_structures)
+from shoreviz.structures import (
+    NOMINAL_SIDE_UNCERTAINTY,
+    NOMINAL_WIDTH_M,
+    WidthFit,
+    WidthParams,
+    estimate_width,
+    estimate_widths,
+    is_two_sided,
+    model_structures,
+)
 
 CAM = FrameCamera(2400, 1600, 2000.0, 2000.0)  # 100 m up: 5 cm per pixel
 DZ = -100.0

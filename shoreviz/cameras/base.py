@@ -75,9 +75,20 @@ class PoseModel(Protocol):
     sigma deg varies parameter k over +-sigma * scale[k] (1 for angles).
     """
 
-    names: tuple[str, ...]
-    units: tuple[str, ...]
-    scale: tuple[float, ...]
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Parameter names, e.g. ("yaw", "pitch", "roll")."""
+        ...
+
+    @property
+    def units(self) -> tuple[str, ...]:
+        """Their units ("deg" or "m"): JSON keys are ``<name>_<unit>``."""
+        ...
+
+    @property
+    def scale(self) -> tuple[float, ...]:
+        """Units of each parameter per search degree."""
+        ...
 
     def poses(self, params: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
         """Rotations (K, 3, 3) camera_from_local and centres (K, 3) or None for params (K, P)."""

@@ -228,7 +228,8 @@ def parse_dewarp_data(text: str, source: str = "DewarpData") -> dict[str, float]
     parts = [p.strip() for p in body.split(",") if p.strip()]
     names = ("fx_px", "fy_px", "cx_px", "cy_px") + DIST_NAMES
     if len(parts) != len(names):
-        raise CameraError(f"{source}: DewarpData must hold 9 numbers (fx,fy,cx,cy,k1,k2,p1,p2,k3), got {len(parts)}: {text!r}")
+        raise CameraError(f"{source}: DewarpData must hold 9 numbers (fx,fy,cx,cy,k1,k2,p1,p2,k3), "
+                          f"got {len(parts)}: {text!r}")
     try:
         values = [float(p) for p in parts]
     except ValueError:

@@ -12,10 +12,10 @@ from typing import Annotated, Optional
 import typer
 from rich.console import Console
 
-from ..synthetic import Pose, RenderParams, demo_case, scene_for, simulate_photo
-from .app import app, fail, write_json
 from ..params import CorrectParams
 from ..resolve import Overrides
+from ..synthetic import Pose, RenderParams, demo_case, scene_for, simulate_photo
+from .app import app, fail, write_json
 from .drone import angle_table, run_recorded
 
 

@@ -205,7 +205,8 @@ class Recorder(BaseObserver):
         rec.log("photo/enc/unfound", rr.Points2D(_thin(unfound, self.max_line_points), colors=COLORS["unfound"],
                                                  radii=rr.Radius.ui_points(2.0), draw_order=3.0))
         centres = _thin(found if len(found) else uv[seeking], 12)[:12]
-        rec.log("photo/enc/radius", rr.Ellipses2D(centers=centres, half_sizes=[[it.radius_px, it.radius_px]] * len(centres),
+        half = [[it.radius_px, it.radius_px]] * len(centres)
+        rec.log("photo/enc/radius", rr.Ellipses2D(centers=centres, half_sizes=half,
                                                   colors=COLORS["radius"], line_radii=rr.Radius.ui_points(1.0)))
         sh = setup.shape
         init = setup.initial_deg
@@ -324,9 +325,9 @@ class Recorder(BaseObserver):
 
 def open_viewer(path: str | Path, web: bool = False, web_port: int = 9090, grpc_port: int = 9876) -> int:
     """Open a recording in the native viewer, or serve it to the web viewer on localhost."""
+    import shutil
     import subprocess
     import sys
-    import shutil
 
     exe = shutil.which("rerun")
     base = [exe] if exe else [sys.executable, "-m", "rerun"]
@@ -360,7 +361,8 @@ def record_evaluation(path: str | Path, evaluation) -> None:
         for i, p in enumerate(photos):
             rec.set_time("photo", sequence=i)
             rec.log("log", rr.TextLog(f"{p['photo']}: status {p['status']}"))
-        rows = ["| angle | kind | n | min abs (deg) | max abs (deg) | mean (deg) | std (deg) |", "|---|---|---|---|---|---|---|"]
+        rows = ["| angle | kind | n | min abs (deg) | max abs (deg) | mean (deg) | std (deg) |",
+                "|---|---|---|---|---|---|---|"]
         for st in evaluation.stats:
             vals = ["-" if v is None else f"{v:.4f}" for v in (st.min_abs_deg, st.max_abs_deg, st.mean_deg, st.std_deg)]
             rows.append(f"| {st.angle} | {st.kind} | {st.n} | " + " | ".join(vals) + " |")

@@ -10,6 +10,7 @@ apart from its pipeline).
 - :mod:`.xmp`: DJI XMP writing (the library only reads XMP).
 """
 
+from .demo import DemoCase, demo_case, scene_for
 from .drone import (
     DEMO_GEOID_HEIGHT_M,
     DEMO_ORIGIN,
@@ -31,11 +32,11 @@ from .drone import (
     write_geojson,
     write_photo,
 )
-from .demo import DemoCase, demo_case, scene_for
 from .xmp import insert_xmp
 
 __all__ = [
-    "DEMO_GEOID_HEIGHT_M", "DEMO_ORIGIN", "DemoCase", "demo_case", "scene_for", "Pose", "RenderParams", "Scene", "SimulatedPhoto", "Structure",
+    "DEMO_GEOID_HEIGHT_M", "DEMO_ORIGIN", "DemoCase", "demo_case", "scene_for", "Pose", "RenderParams", "Scene",
+    "SimulatedPhoto", "Structure",
     "demo_scene", "insert_xmp", "pick_views", "render", "scene_from_chart", "simulate_chart_views",
     "simulate_flight_photo", "simulate_photo", "straight_scene", "structures_in_view", "two_sided_lines",
     "write_geojson", "write_photo",

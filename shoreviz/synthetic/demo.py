@@ -7,7 +7,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .drone import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, Scene, demo_scene, scene_from_chart, simulate_photo, write_geojson
+from .drone import (
+    DEMO_GEOID_HEIGHT_M,
+    DEMO_ORIGIN,
+    Pose,
+    Scene,
+    demo_scene,
+    scene_from_chart,
+    simulate_photo,
+    write_geojson,
+)
 
 
 @dataclass(frozen=True)

@@ -25,13 +25,11 @@ import shapely
 from shapely.geometry import LineString, Polygon, box
 from shapely.ops import unary_union
 
-from ..cameras import ATTITUDE, in_image, pixels, pixels_at
-from ..cameras import FC6310R, FrameCamera
+from ..cameras import ATTITUDE, FC6310R, FrameCamera, in_image, pixels, pixels_at
 from ..frames import LocalFrame, camera_from_enu, dji_from_paper
 from ..io import atomic_write_bytes
 from ..structures import is_two_sided
 from .xmp import insert_xmp
-
 
 
 @dataclass(frozen=True)
@@ -48,7 +46,7 @@ class Pose:
     def angles(self) -> tuple[float, float, float]:
         return self.yaw_deg, self.pitch_deg, self.roll_deg
 
-    def with_angles(self, yaw_deg, pitch_deg, roll_deg) -> "Pose":
+    def with_angles(self, yaw_deg, pitch_deg, roll_deg) -> Pose:
         return replace(self, yaw_deg=float(yaw_deg), pitch_deg=float(pitch_deg), roll_deg=float(roll_deg))
 
 
@@ -255,7 +253,7 @@ def render(scene: Scene, camera: FrameCamera, pose: Pose, params: RenderParams =
     a = (mask.astype(np.float32) / 255.0)[..., None]
     painter.img[:] = np.clip(painter.img * (1 - a) + land_img * a, 0, 255).astype(np.uint8)
     del land_img, a, mask
-    for g, kind in structs:
+    for g, _kind in structs:
         grey = rng.uniform(140, 200)
         painter.fill(g, (grey * 0.95, grey, grey))
     if params.clutter:
@@ -339,7 +337,8 @@ def _clutter(painter: _Painter, land, structs, rng: np.random.Generator, region,
     if alongside and not piers.is_empty:
         berths += [(piers, 0.3, 1.5)] * int(rng.integers(3, 10))
     if not shore.is_empty:
-        berths += [(shore, 0.3, 1.5)] * int(rng.integers(1, 4)) * alongside + [(shore, 2.0, 6.0)] * int(rng.integers(1, 4))
+        berths += ([(shore, 0.3, 1.5)] * int(rng.integers(1, 4)) * alongside
+                   + [(shore, 2.0, 6.0)] * int(rng.integers(1, 4)))
     free = water.buffer(-0.2)
     for line, gap_lo, gap_hi in berths:
         for _ in range(6):  # a few tries: harbours are crowded
