@@ -152,7 +152,7 @@ def _claim_out_dir(opts: BatchOptions) -> None:
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
+    out: dict = {}
     for k, v in d.items():
         out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
     return out
@@ -253,7 +253,8 @@ def _run_pool(tasks: Sequence[PhotoTask], jobs: int, on_row: Callable[[dict], No
 
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
                                initializer=_init_worker, initargs=(max(1, (os.cpu_count() or 1) // jobs),))
-    queue, running = list(reversed(tasks)), {}
+    queue: list[PhotoTask] = list(reversed(tasks))
+    running: dict = {}
     try:
         while queue or running:
             while queue and len(running) < jobs:
@@ -328,7 +329,7 @@ def run_batch(photos: Sequence[str | os.PathLike], opts: BatchOptions,
 
     try:
         if opts.executor == "dask":
-            _run_dask(tasks, opts.scheduler, ran)
+            _run_dask(tasks, str(opts.scheduler), ran)
         elif opts.jobs == 1:
             for task in tasks:
                 ran(process_photo(task))

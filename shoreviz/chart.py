@@ -514,6 +514,7 @@ def _s57_land_border(chart: _Chart, bbox: BBox | None) -> list[ShorelineFeature]
             border = shapely.intersection(border, shapely.box(*_grow(bbox, 10 * EDGE_TOLERANCE)))
         if edge_zone is not None:
             border = shapely.difference(border, edge_zone)
+        assert tree is not None  # polygons is not empty here
         neighbours = [j for j in tree.query(polygon, predicate="intersects") if j != k]
         if neighbours:
             shared = shapely.union_all([polygons[j][1].boundary for j in neighbours])

@@ -175,7 +175,7 @@ def distance_field(edges: np.ndarray, valid: np.ndarray | None = None, exact: bo
 
     ``exact=False`` uses OpenCV's 5x5 mask: at most 2% relative error, about 1.6x faster.
     """
-    src = cv2.compare(edges, 0, cv2.CMP_EQ)  # 255 off the edges, 0 on them
+    src = cv2.compare(edges, 0, cv2.CMP_EQ)  # type: ignore[call-overload]  # 255 off the edges, 0 on them
     if cv2.countNonZero(src) == src.size:
         d = np.full(edges.shape, np.float32(np.hypot(*edges.shape)), dtype=np.float32)
     else:

@@ -54,6 +54,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
+from typing import Any
 
 from shoreviz.errors import MetadataError, PhotoError
 
@@ -398,8 +399,8 @@ def _to_int(value: str, tag: str, name: str) -> int:
     return int(number)
 
 
-def _fields_from_tags(tags: Mapping[str, str], name: str) -> dict[str, object]:
-    values: dict[str, object] = {}
+def _fields_from_tags(tags: Mapping[str, str], name: str) -> dict[str, Any]:
+    values: dict[str, Any] = {}
     for field_name, candidates in _FLOAT_FIELDS.items():
         for tag in candidates:
             if tags.get(tag):
@@ -437,7 +438,7 @@ def read_metadata(path: str | os.PathLike) -> PhotoMetadata:
     sos_end = next((e for m, _, e in segments if m == _SOS), None)
     if sos_end is None or data.find(_EOI, sos_end) < 0:
         raise PhotoError(f"{name}: truncated JPEG (no end-of-image marker)")
-    exif: dict[str, object] = next(
+    exif: dict[str, Any] = next(
         (
             _exif_info(data, s, e)
             for m, s, e in segments

@@ -22,14 +22,15 @@ class ShorePoints:
     enu_m: np.ndarray  # (N, 3) float64
     line_id: np.ndarray  # (N,) int32: index of the source line, for drawing polylines
     spacing_m: float
-    uncertainty_m: np.ndarray | None = None  # (N,) position uncertainty (modelled structure sides)
+    uncertainty_m: np.ndarray  # (N,) position uncertainty (modelled structure sides; 0 elsewhere)
 
     def __len__(self) -> int:
         return int(self.enu_m.shape[0])
 
     def subset(self, mask_or_index) -> ShorePoints:
-        unc = None if self.uncertainty_m is None else self.uncertainty_m[mask_or_index]
-        return ShorePoints(self.enu_m[mask_or_index], self.line_id[mask_or_index], self.spacing_m, unc)
+        """The points selected by a mask or an index array."""
+        return ShorePoints(self.enu_m[mask_or_index], self.line_id[mask_or_index], self.spacing_m,
+                           self.uncertainty_m[mask_or_index])
 
 
 def lines_to_enu(lines_lonlat, frame: LocalFrame, height_m: float) -> list[np.ndarray]:
@@ -50,7 +51,8 @@ def densify(lines_enu: list[np.ndarray], step_m: float, uncertainty_m=None) -> S
     """
     if step_m <= 0:
         raise ValueError("step_m must be positive")
-    pts, ids = [], []
+    pts: list[np.ndarray] = []
+    ids: list[np.ndarray] = []
     for i, line in enumerate(lines_enu):
         seg = np.diff(line, axis=0)
         length = np.linalg.norm(seg, axis=1)
@@ -64,9 +66,9 @@ def densify(lines_enu: list[np.ndarray], step_m: float, uncertainty_m=None) -> S
         ids.append(np.full(len(p), i, dtype=np.int32))
     if not pts:
         return ShorePoints(np.zeros((0, 3)), np.zeros(0, dtype=np.int32), step_m, np.zeros(0))
-    ids = np.concatenate(ids)
-    unc = np.asarray(uncertainty_m, dtype=float)[ids] if uncertainty_m is not None else np.zeros(len(ids))
-    return ShorePoints(np.vstack(pts), ids, step_m, unc)
+    line_id = np.concatenate(ids)
+    unc = np.asarray(uncertainty_m, dtype=float)[line_id] if uncertainty_m is not None else np.zeros(len(line_id))
+    return ShorePoints(np.vstack(pts), line_id, step_m, unc)
 
 
 def ground_sample_distance_m(camera: FrameCamera, height_above_shore_m: float) -> float:
@@ -78,7 +80,7 @@ def polylines_px(u_px: np.ndarray, v_px: np.ndarray, valid: np.ndarray, line_id:
                  max_gap: int = 1) -> list[np.ndarray]:
     """Split projected points (u, v) into drawable (M, 2) strips at invalid points and line breaks."""
     ok = valid
-    strips = []
+    strips: list[np.ndarray] = []
     if not np.any(ok):
         return strips
     idx = np.flatnonzero(ok)

@@ -88,7 +88,7 @@ def reference_angles(camera: Point, center: Point, yaw_ref_deg: float | None = N
     yaw = float(wrap_deg(yaw_ref_deg)) if axis is None else yaw_from_axis_point_deg(c, local.enu_from_geodetic(*axis))
     xyz = nadir_from_enu(yaw) @ c
     pitch, roll = reference_pitch_roll_deg(xyz, literal=literal)
-    return yaw, pitch, roll, tuple(float(v) for v in xyz)
+    return yaw, pitch, roll, (float(xyz[0]), float(xyz[1]), float(xyz[2]))
 
 
 def reference_for_photo(photo: str | os.PathLike, center: Point, yaw_ref_deg: float | None = None,
@@ -101,7 +101,7 @@ def reference_for_photo(photo: str | os.PathLike, center: Point, yaw_ref_deg: fl
     if missing:
         raise InputError(f"{photo}: no {', '.join(missing)} in the photo's metadata: the reference angles need "
                          "the camera position")
-    camera = (float(meta.lat_deg), float(meta.lon_deg), float(meta.alt_m))
+    camera = (float(meta.lat_deg), float(meta.lon_deg), float(meta.alt_m))  # type: ignore[arg-type]
     yaw, pitch, roll, xyz = reference_angles(camera, center, yaw_ref_deg, axis, frame, literal)
     return ReferenceAngles(str(photo), yaw, pitch, roll, "given" if axis is None else "axis point", camera, xyz)
 
@@ -134,12 +134,12 @@ def read_references(path: str | os.PathLike) -> dict[str, tuple[float, float, fl
     for row in reader:
         name = Path(row["photo"].strip()).name
         try:
-            angles = tuple(float(row[c]) for c in CSV_COLUMNS[1:])
+            yaw, pitch, roll = (float(row[c]) for c in CSV_COLUMNS[1:])
         except (TypeError, ValueError):
             raise InputError(f"{p}, line {reader.line_num}: angles must be numbers ({row})") from None
         if name in refs:
             raise InputError(f"{p}, line {reader.line_num}: a second reference for {name}")
-        refs[name] = angles
+        refs[name] = (yaw, pitch, roll)
     return refs
 
 
@@ -150,7 +150,7 @@ def update_reference_csv(path: str | os.PathLike, ref: ReferenceAngles) -> None:
     if p.exists():
         read_references(p)  # a file this cannot read is not overwritten
         reader = csv.DictReader(io.StringIO(p.read_text(encoding="utf-8-sig")))
-        columns += [c for c in reader.fieldnames if c not in columns]
+        columns += [c for c in (reader.fieldnames or ()) if c not in columns]
         rows = [r for r in reader if Path(r["photo"].strip()).name != Path(ref.photo).name]
     rows.append({"photo": Path(ref.photo).name, "yaw_deg": repr(ref.yaw_deg), "pitch_deg": repr(ref.pitch_deg),
                  "roll_deg": repr(ref.roll_deg)})

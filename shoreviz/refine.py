@@ -249,6 +249,7 @@ def refine(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap, start
         if np.max(np.abs(step) / scale) < params.tolerance_deg:
             converged = True
             break
+    assert jac is not None and res is not None and wts is not None  # the loop ran at least once
     rms = float(np.sqrt(np.sum(wts * res * res) / max(np.sum(wts), 1e-12)))
     return Refinement(start=tuple(map(float, start)), solution=tuple(map(float, a)), n_iterations=it,
                       n_points=int(len(res)), rms_px=rms, converged=converged, jacobian=jac, residuals_px=res,

@@ -63,7 +63,10 @@ def resolve_pose(meta: PhotoMetadata, ov: Overrides) -> tuple[tuple[float, float
     lon = need(lon, "longitude (GpsLongtitude)", "--lon")
     alt = need(alt, "altitude (AbsoluteAltitude)", "--alt")
     gy, gp, gr = meta.gimbal_yaw_deg, meta.gimbal_pitch_deg, meta.gimbal_roll_deg
-    if None not in (gy, gp, gr):
+    yaw: float | None
+    pitch: float | None
+    roll: float | None
+    if gy is not None and gp is not None and gr is not None:
         yaw, pitch, roll, flipped = paper_from_dji(gy, gp, gr)
         if flipped:
             warnings.append(Warning_("gimbal_flipped", f"gimbal roll {gr:+.2f} deg reported with the yaw turned "

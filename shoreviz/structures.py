@@ -92,10 +92,12 @@ class LineStructure:
 
     @property
     def nominal_width_m(self) -> float:
-        return NOMINAL_WIDTH_M.get(self.catslc, DEFAULT_WIDTH_M)
+        return DEFAULT_WIDTH_M if self.catslc is None else NOMINAL_WIDTH_M.get(self.catslc, DEFAULT_WIDTH_M)
 
     @property
     def bounds_m(self) -> tuple[float, float]:
+        if self.catslc is None:
+            return DEFAULT_WIDTH_BOUNDS_M
         return WIDTH_BOUNDS_M.get(self.catslc, DEFAULT_WIDTH_BOUNDS_M)
 
 
@@ -150,7 +152,7 @@ class StructureModel:
             c, nrm = np.zeros((0, 3)), np.zeros((0, 2))
         first = int(self.fixed.line_id.max()) + 1 if len(self.fixed) else 0
         ids = np.concatenate([self.fixed.line_id, first + 2 * sid, first + 2 * sid + 1]).astype(np.int32)
-        fixed_unc = self.fixed.uncertainty_m if self.fixed.uncertainty_m is not None else np.zeros(len(self.fixed))
+        fixed_unc = self.fixed.uncertainty_m
         return c, np.column_stack([nrm, np.zeros(len(nrm))]), sid, ids, fixed_unc
 
     def points(self, widths: tuple[StructureWidth, ...] | None = None) -> ShorePoints:
@@ -336,7 +338,7 @@ def estimate_widths(structures, angles_deg, camera: CameraModel, distance_px: np
     step_c = tol_c / params.steps_per_tolerance * gsd_m
     grids = [np.arange(st.bounds_m[0] / 2.0, st.bounds_m[1] / 2.0 + step_c / 2, step_c) for st in sts]
     coarse = _scan(sts, samples, grids, angles_deg, camera, distance_px, tol_c, params.min_samples)
-    picks = []
+    picks: list[int | None] = []
     for res in coarse:
         if res is None:
             picks.append(None)
@@ -354,9 +356,9 @@ def estimate_widths(structures, angles_deg, camera: CameraModel, distance_px: np
         fine = _scan(sts, samples, grids, angles_deg, camera, distance_px, tol, params.min_samples)
         picks = [None if (j is None or res is None) else int(np.argmin(res[0])) for j, res in zip(picks, fine)]
         coarse = fine
-    for k, half, res, j, view in zip(todo, grids, coarse, picks, views):
-        if j is not None:
-            out[k] = WidthEstimate(float(2.0 * half[j]), float(res[1][j]), view, int(res[2][j]))
+    for k, half, res, pick, view in zip(todo, grids, coarse, picks, views):
+        if pick is not None and res is not None:
+            out[k] = WidthEstimate(float(2.0 * half[pick]), float(res[1][pick]), view, int(res[2][pick]))
     return out
 
 

@@ -114,6 +114,7 @@ class Recorder(BaseObserver):
     # -- helpers -----------------------------------------------------------------------
     def _log_line(self, entity: str, u, v, color, static: bool = False):
         s = self._setup
+        assert s is not None and self.rec is not None  # on_setup came first
         w, h = s.camera.width_px, s.camera.height_px
         strips = polylines_px(u, v, in_image(u, v, w, h), s.points.line_id)
         self.rec.log(entity, rr.LineStrips2D(strips, colors=color, radii=rr.Radius.ui_points(1.5)), static=static)
@@ -312,7 +313,7 @@ class Recorder(BaseObserver):
 
     def close(self, keep: bool = True):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
-        if self.rec is None or self.finished:
+        if self.rec is None or self.finished or self._tmp is None:
             return
         self.rec.flush()
         self.rec.disconnect()

@@ -267,7 +267,7 @@ def render(scene: Scene, camera: FrameCamera, pose: Pose, params: RenderParams =
         out = cv2.GaussianBlur(out, (0, 0), 0.6)
     if params.noise_sigma > 0:
         noise = np.empty(out.shape, np.int16)
-        cv2.randn(noise, 0, params.noise_sigma)
+        cv2.randn(noise, 0, params.noise_sigma)  # type: ignore[call-overload]
         out = np.clip(out.astype(np.int16) + noise, 0, 255).astype(np.uint8)
     return out
 
@@ -465,7 +465,7 @@ def demo_scene(lat_deg: float = DEMO_ORIGIN[0], lon_deg: float = DEMO_ORIGIN[1],
         shore_height_m=shore_height_m, name="demo harbour",
     )
     border = LineString(lonlat(land_xy[1:-1]))
-    chart = [(border, {"kind": "coastline"})]
+    chart: list[tuple[LineString, dict[str, object]]] = [(border, {"kind": "coastline"})]
     chart += [(LineString(lonlat(p)), {"kind": "pier", "CATSLC": 4}) for p in piers]
     chart += [(LineString(bw_lonlat.exterior.coords), {"kind": "breakwater"})]
     return scene, chart
@@ -523,7 +523,8 @@ def scene_from_chart(chart_path, bbox, shore_height_m: float, seed: int = 0) -> 
     from ..chart import read_land
 
     rng = np.random.default_rng(seed)
-    structs, widths = [], {}
+    structs: list = []
+    widths: dict = {}
     for f, kind in _structure_kinds(chart_path, bbox):
         g, name, cat = f.geometry, f.attributes.get("LNAM"), f.attributes.get("CATSLC")
         if kind == "polygon":
@@ -588,7 +589,7 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
         pts = densify(lines_to_enu(lines, frame, shore_height_m), 0.5)
         if len(pts) < 50:
             continue
-        u, v = pixels(camera.undistorted(), ATTITUDE, pts.enu_m, pose.angles())
+        u, v = pixels(camera.undistorted(), ATTITUDE, pts.enu_m, np.array(pose.angles()))
         valid = in_image(u[0], v[0], camera.width_px, camera.height_px)
         uv = np.column_stack([u[0][valid], v[0][valid]])
         if len(uv) < 200:
@@ -695,7 +696,7 @@ def structures_in_view(scene: Scene, pose: Pose, camera: FrameCamera = FC6310R, 
 
     frame = LocalFrame(pose.lat_deg, pose.lon_deg, pose.alt_m)
     dz = scene.shore_height_m - pose.alt_m
-    out = {}
+    out: dict = {}
     for s in scene.structures:
         if s.name is None or s.geometry.geom_type not in ("LineString", "MultiLineString") or s.width_m <= 0.5:
             continue
