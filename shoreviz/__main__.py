@@ -1,3 +1,5 @@
+"""``python -m shoreviz``: the command line."""
+
 from .cli import main
 
 main()

@@ -59,6 +59,8 @@ COLUMNS = (("file", "status", "chart")
 
 @dataclass(frozen=True)
 class BatchOptions:
+    """What ``batch`` was asked: charts, output folder, correction options, recording, parallelism."""
+
     charts: str
     out_dir: str
     params: CorrectParams
@@ -93,6 +95,8 @@ class PhotoTask:
 
 @dataclass(frozen=True)
 class BatchReport:
+    """The outcome of a batch: the summary rows, summary.json's content, and whether it was interrupted."""
+
     rows: tuple[dict, ...]  # one summary row per photo with a result, in photo order
     summary: dict  # the content of summary.json
     interrupted: bool

@@ -41,6 +41,7 @@ class Cell:
     scale: int | None = None
 
     def describe(self) -> str:
+        """The cell in a few words: name, usage band, scale."""
         parts = [f"band {self.usage_band}"] if self.usage_band else []
         if self.scale:
             parts.append(f"1:{self.scale:,}")
@@ -49,6 +50,8 @@ class Cell:
 
 @dataclass(frozen=True)
 class Selection:
+    """The cell chosen for a photo and how much of the photo's footprint it covers."""
+
     cell: Cell
     covered_fraction: float  # of the footprint's area; 1.0 when the cell contains it
 

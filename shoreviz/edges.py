@@ -24,6 +24,8 @@ OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistor
 
 @dataclass(frozen=True)
 class EdgeParams:
+    """Edge detection settings (the paper's defaults: blur 1, Canny 150/225, Sobel 3)."""
+
     blur_sigma_px: float = 1.0
     canny_low: float = 150.0
     canny_high: float = 225.0
@@ -44,6 +46,8 @@ class EdgeParams:
 
 @dataclass(frozen=True, eq=False)
 class EdgeMap:
+    """A photo's Canny edges, their distance field and validity mask (and, for display, the image)."""
+
     edges: np.ndarray  # uint8 (H, W), 255 on edge pixels (undistorted image)
     distance_px: np.ndarray  # float32 (H, W): distance to the nearest edge; OUTSIDE off-image
     valid: np.ndarray  # bool (H, W): pixel has image content
@@ -63,10 +67,12 @@ class EdgeMap:
 
     @property
     def n_edges(self) -> int:
+        """Number of edge pixels."""
         return int(np.count_nonzero(self.edges))
 
     @property
     def shape(self) -> tuple[int, int]:
+        """(H, W) of the edge map."""
         return self.edges.shape
 
 
@@ -87,6 +93,7 @@ class NeutralCost:
         self._cum = np.concatenate([[0.0], np.cumsum(np.square(d, dtype=np.float64))])
 
     def __call__(self, radius_px: float) -> float:
+        """E[min(d, l)^2] over the photo for l = ``radius_px``."""
         n = len(self._d)
         if n == 0:
             return float(radius_px) ** 2
@@ -128,6 +135,7 @@ def undistort_image(img: np.ndarray, camera: FrameCamera) -> tuple[np.ndarray, n
 
 
 def blur(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
+    """Grey conversion (if needed) and the Gaussian blur Canny sees."""
     if grey.ndim == 3:
         grey = cv2.cvtColor(grey, cv2.COLOR_BGR2GRAY)
     if params.blur_sigma_px > 0:

@@ -33,6 +33,8 @@ STAT_COLUMNS = ("angle", "kind", "n", "min_abs_deg", "max_abs_deg", "mean_deg", 
 
 @dataclass(frozen=True)
 class AngleStats:
+    """Table 3 statistics of one angle's differences from the reference (source or corrected)."""
+
     angle: str
     kind: str  # "source" or "corrected"
     n: int
@@ -42,11 +44,14 @@ class AngleStats:
     std_deg: float | None
 
     def as_dict(self) -> dict:
+        """The JSON form."""
         return {c: getattr(self, c) for c in STAT_COLUMNS}
 
 
 @dataclass(frozen=True)
 class Evaluation:
+    """The accuracy analysis of a batch against reference angles (the paper's Table 3)."""
+
     stats: tuple[AngleStats, ...]
     photos: tuple[dict, ...]  # per joined photo: name, status, source and corrected differences
     statuses: tuple[str, ...]  # the statuses counted in the statistics
@@ -57,12 +62,14 @@ class Evaluation:
     n_unreferenced: int  # results without a reference
 
     def as_dict(self) -> dict:
+        """The JSON form: statistics and per-photo differences."""
         return {"stats": [s.as_dict() for s in self.stats], "photos": list(self.photos),
                 "statuses": list(self.statuses), "n_joined": self.n_joined, "n_within": self.n_within,
                 "tolerance_deg": self.tolerance_deg, "no_result": list(self.no_result),
                 "n_unreferenced": self.n_unreferenced}
 
     def stats_csv(self) -> str:
+        """The statistics as CSV text."""
         buf = io.StringIO()
         w = csv.DictWriter(buf, fieldnames=STAT_COLUMNS, lineterminator="\n")
         w.writeheader()
@@ -111,6 +118,7 @@ def _differences(angles: dict | None, ref) -> dict | None:
 
 def evaluate(results_dir: str | os.PathLike, references: str | os.PathLike, statuses=("ok",),
              tolerance_deg: float = 0.1) -> Evaluation:
+    """Join a results folder with a reference CSV and compute Table 3 for the given statuses."""
     results = load_results(results_dir)
     refs = read_references(references)
     photos = []

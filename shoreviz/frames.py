@@ -103,10 +103,12 @@ class LocalFrame:
 
     @property
     def rotation(self) -> np.ndarray:
+        """ENU-from-ECEF rotation (rows East, North, Up) of this frame."""
         return enu_from_ecef_rotation(self.lat_deg, self.lon_deg, self.h_m, self.frame)
 
     @property
     def origin_ecef(self) -> np.ndarray:
+        """The frame's origin in ECEF metres."""
         return ecef_from_geodetic(self.lat_deg, self.lon_deg, self.h_m)
 
     def enu_from_geodetic(self, lat_deg, lon_deg, h_m) -> np.ndarray:

@@ -74,6 +74,7 @@ class StageTimer:
 
     @contextmanager
     def __call__(self, stage: str) -> Iterator[None]:
+        """Time the block as ``stage``."""
         t0 = time.perf_counter()
         try:
             yield

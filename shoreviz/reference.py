@@ -42,6 +42,8 @@ Point = tuple[float, float, float]  # latitude (deg), longitude (deg), ellipsoid
 
 @dataclass(frozen=True)
 class ReferenceAngles:
+    """Reference yaw, pitch and roll of a photo from photopoints (eq. 21-22)."""
+
     photo: str
     yaw_deg: float
     pitch_deg: float
@@ -51,6 +53,7 @@ class ReferenceAngles:
     center_nadir_m: Point  # Z_OP in the nadir frame of the reference yaw (x right, y up, z up)
 
     def as_dict(self) -> dict:
+        """The JSON form."""
         return {"photo": self.photo, "reference": {"yaw_deg": self.yaw_deg, "pitch_deg": self.pitch_deg,
                                                    "roll_deg": self.roll_deg},
                 "yaw_from": self.yaw_from,

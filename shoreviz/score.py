@@ -37,6 +37,7 @@ def neutral_cost(distance_px: np.ndarray, radius_px: float, stride: int = 4) -> 
 
 
 def out_of_frame_cost(mode: str, distance_px: np.ndarray, radius_px: float, neutral=None) -> float:
+    """The cost of a chart point outside the photo: neutral (expected truncated cost), 0 or l^2."""
     if mode == "neutral":
         return neutral(radius_px) if neutral is not None else neutral_cost(distance_px, radius_px)
     if mode == "drop":
@@ -55,6 +56,8 @@ def scores(d: np.ndarray, radius_px: float, out_cost: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class MatchStats:
+    """The paper's per-iteration statistics of one pose: S, d_min mean/std, points seeking and found."""
+
     score: float
     n_points: int
     n_seeking: int  # chart points inside the photo

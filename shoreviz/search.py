@@ -92,12 +92,14 @@ class SearchParams:
 
     @property
     def out_of_frame_mode(self) -> str:
+        """The out-of-frame rule in force: neutral for robust, drop for paper, unless set."""
         if self.out_of_frame is not None:
             return self.out_of_frame
         return "neutral" if self.method == "robust" else "drop"
 
     @property
     def n_keep(self) -> int:
+        """Candidates kept per level: 1 for the paper method."""
         return 1 if self.method == "paper" else self.keep_best
 
 

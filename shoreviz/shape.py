@@ -40,6 +40,8 @@ NO_LINE = "no shoreline in the footprint"
 
 @dataclass(frozen=True)
 class ShapeParams:
+    """Settings of the shape check (RDP tolerance, straightness threshold)."""
+
     tolerance_px: float = 6.0  # RDP tolerance, in pixels at nadir (converted to metres by the GSD)
     min_tolerance_m: float = 0.2
     resample_px: float = 4.0
@@ -50,6 +52,8 @@ class ShapeParams:
 
 @dataclass(frozen=True, eq=False)
 class ShapeReport:
+    """How straight the charted shoreline in view is: RDP bends, snake energy, direction spread."""
+
     length_m: float
     tolerance_m: float
     n_lines: int
@@ -66,6 +70,7 @@ class ShapeReport:
     simplified_enu: tuple = field(default=(), repr=False)  # (M, 2) arrays, local metres
 
     def as_dict(self) -> dict:
+        """The JSON form."""
         return {
             "length_m": self.length_m, "tolerance_m": self.tolerance_m, "n_lines": self.n_lines,
             "n_vertices": self.n_vertices, "n_bends": self.n_bends,

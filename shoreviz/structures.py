@@ -92,10 +92,12 @@ class LineStructure:
 
     @property
     def nominal_width_m(self) -> float:
+        """The nominal width of this CATSLC (m)."""
         return DEFAULT_WIDTH_M if self.catslc is None else NOMINAL_WIDTH_M.get(self.catslc, DEFAULT_WIDTH_M)
 
     @property
     def bounds_m(self) -> tuple[float, float]:
+        """The widths (m) the photo estimate may take for this CATSLC."""
         if self.catslc is None:
             return DEFAULT_WIDTH_BOUNDS_M
         return WIDTH_BOUNDS_M.get(self.catslc, DEFAULT_WIDTH_BOUNDS_M)
@@ -116,6 +118,7 @@ class StructureWidth:
     in_view: float | None = None  # fraction of the centre line inside the photo (last estimate)
 
     def as_dict(self) -> dict:
+        """The JSON form (README: ``structures``)."""
         return {"feature": self.index, "catslc": self.catslc, "name": self.name, "width_m": self.width_m,
                 "source": self.source, "nominal_width_m": self.nominal_width_m,
                 "side_uncertainty_m": self.side_uncertainty_m, "support": self.support, "in_view": self.in_view}
@@ -238,6 +241,8 @@ def model_structures(features, lines_enu: list[np.ndarray], land_borders_enu: li
 # --------------------------------------------------------------------------- width estimation
 @dataclass(frozen=True)
 class WidthParams:
+    """Settings of the width estimation from the photo."""
+
     estimate: bool = True  # estimate widths from the photo (else nominal / chart widths)
     min_support: float = 0.5  # fraction of side samples in view with an edge within the tolerance
     min_samples: int = 12  # centre samples in view, on each side, needed for an estimate
@@ -256,6 +261,8 @@ class WidthParams:
 
 @dataclass(frozen=True)
 class WidthEstimate:
+    """A width estimated from the photo, its edge support, share in view and samples."""
+
     width_m: float
     support: float
     in_view: float
@@ -379,6 +386,7 @@ class WidthFit:
         self.history: list[tuple[StructureWidth, ...]] = []
 
     def points(self) -> ShorePoints:
+        """The chart points with every structure's sides at its current width."""
         return self.model.points(self.widths)
 
     def update(self, angles_deg, tolerance_px: float, next_radius_px: float | None = None) -> bool:

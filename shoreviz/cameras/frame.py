@@ -63,23 +63,28 @@ class FrameCamera:
 
     @property
     def principal_point_px(self) -> tuple[float, float]:
+        """(u0, v0) = (W/2 + cx, H/2 + cy) in OpenCV pixel coordinates."""
         return self.width_px / 2.0 + self.cx_px, self.height_px / 2.0 + self.cy_px
 
     @property
     def matrix(self) -> np.ndarray:
+        """OpenCV's camera matrix K."""
         u0, v0 = self.principal_point_px
         return np.array([[self.fx_px, 0.0, u0], [0.0, self.fy_px, v0], [0.0, 0.0, 1.0]])
 
     @property
     def dist_coeffs(self) -> np.ndarray:
+        """OpenCV's distortion vector (k1, k2, p1, p2, k3)."""
         return np.array([self.k1, self.k2, self.p1, self.p2, self.k3])
 
     @property
     def has_distortion(self) -> bool:
+        """Whether any distortion coefficient is non-zero."""
         return bool(np.any(self.dist_coeffs != 0.0))
 
     @property
     def focal_px(self) -> float:
+        """Mean focal length (px)."""
         return 0.5 * (self.fx_px + self.fy_px)
 
     @property
@@ -89,6 +94,7 @@ class FrameCamera:
 
     @property
     def r_nom_deg(self) -> float:
+        """Angle of one pixel at the centre (eq. 19), degrees."""
         return math.degrees(self.r_nom_rad)
 
     def undistorted(self) -> FrameCamera:

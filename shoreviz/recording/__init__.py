@@ -121,6 +121,7 @@ class Recorder(BaseObserver):
 
     # -- observer interface --------------------------------------------------------------
     def on_setup(self, setup):
+        """Static data: the parameters, the initial chart line, the map."""
         self._setup = setup
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._tmp = self.path.with_name(f".{self.path.name}.{uuid.uuid4().hex[:8]}.tmp")
@@ -162,6 +163,7 @@ class Recorder(BaseObserver):
         rec.log("params", rr.TextDocument("\n".join(params), media_type="text/markdown"), static=True)
 
     def on_edges(self, edge_map, setup):
+        """The photo and its edges."""
         rec = self.rec
         img = edge_map.image
         if img is not None:
@@ -192,6 +194,7 @@ class Recorder(BaseObserver):
                                                               radii=rr.Radius.ui_points(1.0)), static=True)
 
     def on_iteration(self, it, setup):
+        """One level: the best line, found/unfound points, radius, statistics, corrections, candidates."""
         rec = self.rec
         rec.set_time("iteration", sequence=it.index)
         self._log_line("photo/enc/best", it.line_u_px, it.line_v_px, COLORS["best"])
@@ -254,6 +257,7 @@ class Recorder(BaseObserver):
         self._series = {"iteration": []}
 
     def on_result(self, result):
+        """The answer: refined line, std, structures, warnings; then the file is completed."""
         rec = self.rec
         if rec is None:
             return
@@ -341,6 +345,7 @@ def open_viewer(path: str | Path, web: bool = False, web_port: int = 9090, grpc_
 
 
 def web_url(web_port: int = 9090, grpc_port: int = 9876) -> str:
+    """The address of the web viewer serving a recording on localhost."""
     return f"http://127.0.0.1:{web_port}?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A{grpc_port}%2Fproxy"
 
 

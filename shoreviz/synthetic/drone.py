@@ -44,9 +44,11 @@ class Pose:
     roll_deg: float
 
     def angles(self) -> tuple[float, float, float]:
+        """(yaw, pitch, roll) in degrees, paper convention."""
         return self.yaw_deg, self.pitch_deg, self.roll_deg
 
     def with_angles(self, yaw_deg, pitch_deg, roll_deg) -> Pose:
+        """The same position with other angles."""
         return replace(self, yaw_deg=float(yaw_deg), pitch_deg=float(pitch_deg), roll_deg=float(roll_deg))
 
 
@@ -62,6 +64,8 @@ class Structure:
 
 @dataclass(frozen=True)
 class Scene:
+    """Land, structures and water of a synthetic harbour, at one shoreline height."""
+
     land: tuple  # shapely Polygons, lon/lat
     structures: tuple = ()
     shore_height_m: float = 0.0  # ellipsoidal height of the water line
@@ -70,6 +74,8 @@ class Scene:
 
 @dataclass(frozen=True)
 class RenderParams:
+    """Settings of the synthetic photo renderer (clutter, noise, JPEG quality, boats)."""
+
     clutter: bool = True
     noise_sigma: float = 4.0
     jpeg_quality: int = 92
@@ -81,6 +87,8 @@ class RenderParams:
 
 @dataclass(frozen=True)
 class SimulatedPhoto:
+    """A rendered photo on disk, with its true and reported poses."""
+
     path: str
     truth: Pose
     reported: Pose
@@ -89,6 +97,7 @@ class SimulatedPhoto:
     dewarp_flag: int
 
     def as_dict(self) -> dict:
+        """The truth JSON written beside the photo."""
         t, r = self.truth, self.reported
         return {
             "photo": self.path, "shore_height_m": self.shore_height_m, "dewarp_flag": self.dewarp_flag,
@@ -385,6 +394,7 @@ def _warp_to_photo(canvas: np.ndarray, camera: FrameCamera, offset, grid_px: int
 
 # --------------------------------------------------------------------------- writing
 def dji_tags(camera: FrameCamera, reported: Pose, shore_height_m: float, dewarp_flag: int = 0) -> dict[str, str]:
+    """The drone-dji XMP tags of a reported pose (as a DJI camera writes them)."""
     gy, gp, gr = dji_from_paper(*reported.angles())
     return {
         "GpsLatitude": f"{reported.lat_deg:+.9f}",
@@ -410,6 +420,7 @@ def dji_tags(camera: FrameCamera, reported: Pose, shore_height_m: float, dewarp_
 
 def write_photo(path, image: np.ndarray, camera: FrameCamera, reported: Pose, shore_height_m: float,
                 dewarp_flag: int = 0, quality: int = 92) -> None:
+    """Encode an image as JPEG with DJI XMP and write it atomically."""
     ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
     if not ok:
         raise RuntimeError("JPEG encoding failed")
