@@ -73,3 +73,12 @@ def test_heavy_libraries_are_imported_in_one_place():
     for lib, home in (("rerun", "shoreviz.recording"), ("typer", "shoreviz.cli")):
         users = sorted(m for m, deps in imports.items() if any(d == lib or d.startswith(lib + ".") for d in deps))
         assert users and all(m == home or m.startswith(home + ".") for m in users), (lib, users)
+
+
+def test_readme_layout_is_generated_from_the_current_code():
+    import subprocess
+    import sys
+
+    tool = ROOT.parent / "tools" / "readme_layout.py"
+    p = subprocess.run([sys.executable, str(tool), "--check"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
