@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import numpy as np
 
 from .cameras import FrameCamera
 from .errors import PhotoError
+from .timing import StageTimer
 
 OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
 
@@ -201,43 +201,39 @@ def edge_map_from_image(image: np.ndarray, params: EdgeParams = EdgeParams(), va
     the border of the no-data region is not taken as an edge. ``undistorted`` records
     whether the pixels are pinhole pixels (see :meth:`EdgeMap.camera_for`).
     """
-    t = {}
-    t0 = time.perf_counter()
-    blurred = blur(image, params)
-    edges = detect_edges(image, params, blurred=blurred)
-    if valid is not None and not valid.all():
-        # the border of the no-data region is not an edge of the scene
-        inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
-        edges[~inner] = 0
-        valid = inner
-    elif valid is None:
-        valid = np.ones(image.shape[:2], dtype=bool)
-    t["edges"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    dist = distance_field(edges, valid, exact=params.exact_distance is not False)
-    t["distance_field"] = time.perf_counter() - t0
+    timer = StageTimer()
+    with timer("edges"):
+        blurred = blur(image, params)
+        edges = detect_edges(image, params, blurred=blurred)
+        if valid is not None and not valid.all():
+            # the border of the no-data region is not an edge of the scene
+            inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+            edges[~inner] = 0
+            valid = inner
+        elif valid is None:
+            valid = np.ones(image.shape[:2], dtype=bool)
+    with timer("distance_field"):
+        dist = distance_field(edges, valid, exact=params.exact_distance is not False)
     return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=image if keep_image else None,
-                   blurred=blurred, undistorted=undistorted, timings_s=t)
+                   blurred=blurred, undistorted=undistorted, timings_s=timer.timings_s)
 
 
 def prepare_photo(path: str | Path, camera: FrameCamera, params: EdgeParams = EdgeParams(),
                   keep_image: bool = False) -> EdgeMap:
     """Decode, undistort, detect edges and build the distance field of one photo."""
-    t = {}
-    t0 = time.perf_counter()
-    img = decode_photo(path)
-    t["decode"] = time.perf_counter() - t0
+    timer = StageTimer()
+    with timer("decode"):
+        img = decode_photo(path)
     h, w = img.shape[:2]
     if (w, h) != (camera.width_px, camera.height_px):
         raise PhotoError(f"{path}: image is {w}x{h} but the camera is calibrated for "
                          f"{camera.width_px}x{camera.height_px}")
-    t0 = time.perf_counter()
-    if params.undistort is not False:
-        und, valid = undistort_image(img, camera)
-    else:
-        und, valid = img, np.ones(img.shape[:2], dtype=bool)
-    t["undistort"] = time.perf_counter() - t0
+    with timer("undistort"):
+        if params.undistort is not False:
+            und, valid = undistort_image(img, camera)
+        else:
+            und, valid = img, np.ones(img.shape[:2], dtype=bool)
     em = edge_map_from_image(und, params, valid, keep_image=keep_image,
                              undistorted=params.undistort is not False or camera.image_is_undistorted
                              or not camera.has_distortion)
-    return dataclasses.replace(em, timings_s={**t, **em.timings_s})
+    return dataclasses.replace(em, timings_s={**timer.timings_s, **em.timings_s})

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
@@ -31,6 +30,7 @@ from .resolve import Overrides, camera_at_photo
 from .search import Iteration, search
 from .status import Status, Warning_
 from .structures import WidthFit
+from .timing import StageTimer
 from .view import chart_view, shape_warning
 
 
@@ -64,22 +64,6 @@ class BaseObserver:
 
     def on_result(self, result: CorrectionResult) -> None:
         """Ignored."""
-
-
-class StageTimer:
-    """Wall time of named stages: ``with timer("search"): ...``; ``timings_s`` holds them."""
-
-    def __init__(self, timings_s: dict[str, float] | None = None):
-        self.timings_s: dict[str, float] = {} if timings_s is None else timings_s
-
-    @contextmanager
-    def __call__(self, stage: str) -> Iterator[None]:
-        """Time the block as ``stage``."""
-        t0 = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.timings_s[stage] = time.perf_counter() - t0
 
 
 def prepare(photo: str | Path, chart: str | Path, params: CorrectParams = CorrectParams(),
