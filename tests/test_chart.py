@@ -9,6 +9,7 @@ import numpy as np
 import pyogrio
 import pytest
 import shapely
+from conftest import need
 from pyogrio.raw import read as raw_read
 from pyogrio.raw import write as raw_write
 
@@ -26,8 +27,6 @@ from shoreviz.chart import (
     read_structures,
 )
 from shoreviz.errors import ChartError
-
-from conftest import need
 
 ENC = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "enc"
 MD = ENC / "US5MD1MC" / "US5MD1MC.000"
@@ -128,7 +127,6 @@ def test_updates_applied_on_us5wa22m():
 
     def count(**o):
         return pyogrio.read_info(str(WA), layer="DEPARE", **{**S57_OPEN_OPTIONS, **o})["features"]
-
     assert (count(), count(UPDATES="IGNORE")) == (364, 365)
 
 

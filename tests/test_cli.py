@@ -8,10 +8,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from conftest import MD, PHOTOS, need, undecodable_copy
 
 from shoreviz.synthetic import insert_xmp, write_geojson
-
-from conftest import MD, PHOTOS, need, undecodable_copy
 
 
 def run(*args, cwd=None):

@@ -1,7 +1,6 @@
 """The shared-data guard itself: a skip for a developer without ../shared/data, a failure under CI."""
 
 import pytest
-
 from conftest import need
 
 

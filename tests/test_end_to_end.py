@@ -9,6 +9,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import MD, WA, need
 
 from shoreviz.frames import wrap_deg
 from shoreviz.metadata import read_metadata
@@ -23,8 +24,6 @@ from shoreviz.synthetic import (
     simulate_photo,
     write_geojson,
 )
-
-from conftest import MD, WA, need
 
 pytestmark = pytest.mark.slow  # 20 MP simulated photos over both charts, end to end
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from conftest import need
 
 from shoreviz.errors import MetadataError, PhotoError
 from shoreviz.metadata import (
@@ -25,8 +26,6 @@ from shoreviz.metadata import (
     read_xmp_packet,
 )
 from shoreviz.synthetic import insert_xmp
-
-from conftest import need
 
 PHOTOS = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "photos"
 

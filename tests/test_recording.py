@@ -4,14 +4,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import undecodable_copy
 from rerun.chunk import RrdReader
 
 from shoreviz.cameras import FC6310R, FrameCamera
 from shoreviz.pipeline import BaseObserver, CorrectParams, correct
 from shoreviz.recording import Recorder
 from shoreviz.synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
-
-from conftest import undecodable_copy
 
 STATS = ("d_min_mean_px", "d_min_std_px", "n_seeking", "n_found", "score")
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")

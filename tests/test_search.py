@@ -28,8 +28,7 @@ def _edges(points, angles, clutter_rng=None):
     img = np.zeros((CAM.height_px, CAM.width_px), np.uint8)
     ok = np.isfinite(u)
     rows = np.clip(np.rint(v[ok]).astype(int), 0, CAM.height_px - 1)
-    cols = np.clip(np.rint(u[ok]).astype(int), 0, CAM.width_px - 1)
-    img[rows, cols] = 255
+    img[rows, np.clip(np.rint(u[ok]).astype(int), 0, CAM.width_px - 1)] = 255
     if clutter_rng is not None:
         for _ in range(30):
             x, y = clutter_rng.integers(0, CAM.width_px), clutter_rng.integers(0, CAM.height_px)

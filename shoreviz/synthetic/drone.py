@@ -25,13 +25,11 @@ import shapely
 from shapely.geometry import LineString, Polygon, box
 from shapely.ops import unary_union
 
-from ..cameras import ATTITUDE, in_image, pixels, pixels_at
-from ..cameras import FC6310R, FrameCamera
+from ..cameras import ATTITUDE, FC6310R, FrameCamera, in_image, pixels, pixels_at
 from ..frames import LocalFrame, camera_from_enu, dji_from_paper
 from ..io import atomic_write_bytes
 from ..structures import is_two_sided
 from .xmp import insert_xmp
-
 
 
 @dataclass(frozen=True)
@@ -46,9 +44,11 @@ class Pose:
     roll_deg: float
 
     def angles(self) -> tuple[float, float, float]:
+        """(yaw, pitch, roll) in degrees, paper convention."""
         return self.yaw_deg, self.pitch_deg, self.roll_deg
 
-    def with_angles(self, yaw_deg, pitch_deg, roll_deg) -> "Pose":
+    def with_angles(self, yaw_deg, pitch_deg, roll_deg) -> Pose:
+        """The same position with other angles."""
         return replace(self, yaw_deg=float(yaw_deg), pitch_deg=float(pitch_deg), roll_deg=float(roll_deg))
 
 
@@ -64,6 +64,8 @@ class Structure:
 
 @dataclass(frozen=True)
 class Scene:
+    """Land, structures and water of a synthetic harbour, at one shoreline height."""
+
     land: tuple  # shapely Polygons, lon/lat
     structures: tuple = ()
     shore_height_m: float = 0.0  # ellipsoidal height of the water line
@@ -72,6 +74,8 @@ class Scene:
 
 @dataclass(frozen=True)
 class RenderParams:
+    """Settings of the synthetic photo renderer (clutter, noise, JPEG quality, boats)."""
+
     clutter: bool = True
     noise_sigma: float = 4.0
     jpeg_quality: int = 92
@@ -83,6 +87,8 @@ class RenderParams:
 
 @dataclass(frozen=True)
 class SimulatedPhoto:
+    """A rendered photo on disk, with its true and reported poses."""
+
     path: str
     truth: Pose
     reported: Pose
@@ -91,6 +97,7 @@ class SimulatedPhoto:
     dewarp_flag: int
 
     def as_dict(self) -> dict:
+        """The truth JSON written beside the photo."""
         t, r = self.truth, self.reported
         return {
             "photo": self.path, "shore_height_m": self.shore_height_m, "dewarp_flag": self.dewarp_flag,
@@ -255,7 +262,7 @@ def render(scene: Scene, camera: FrameCamera, pose: Pose, params: RenderParams =
     a = (mask.astype(np.float32) / 255.0)[..., None]
     painter.img[:] = np.clip(painter.img * (1 - a) + land_img * a, 0, 255).astype(np.uint8)
     del land_img, a, mask
-    for g, kind in structs:
+    for g, _kind in structs:
         grey = rng.uniform(140, 200)
         painter.fill(g, (grey * 0.95, grey, grey))
     if params.clutter:
@@ -269,7 +276,7 @@ def render(scene: Scene, camera: FrameCamera, pose: Pose, params: RenderParams =
         out = cv2.GaussianBlur(out, (0, 0), 0.6)
     if params.noise_sigma > 0:
         noise = np.empty(out.shape, np.int16)
-        cv2.randn(noise, 0, params.noise_sigma)
+        cv2.randn(noise, 0, params.noise_sigma)  # type: ignore[call-overload]
         out = np.clip(out.astype(np.int16) + noise, 0, 255).astype(np.uint8)
     return out
 
@@ -339,7 +346,8 @@ def _clutter(painter: _Painter, land, structs, rng: np.random.Generator, region,
     if alongside and not piers.is_empty:
         berths += [(piers, 0.3, 1.5)] * int(rng.integers(3, 10))
     if not shore.is_empty:
-        berths += [(shore, 0.3, 1.5)] * int(rng.integers(1, 4)) * alongside + [(shore, 2.0, 6.0)] * int(rng.integers(1, 4))
+        berths += ([(shore, 0.3, 1.5)] * int(rng.integers(1, 4)) * alongside
+                   + [(shore, 2.0, 6.0)] * int(rng.integers(1, 4)))
     free = water.buffer(-0.2)
     for line, gap_lo, gap_hi in berths:
         for _ in range(6):  # a few tries: harbours are crowded
@@ -386,6 +394,7 @@ def _warp_to_photo(canvas: np.ndarray, camera: FrameCamera, offset, grid_px: int
 
 # --------------------------------------------------------------------------- writing
 def dji_tags(camera: FrameCamera, reported: Pose, shore_height_m: float, dewarp_flag: int = 0) -> dict[str, str]:
+    """The drone-dji XMP tags of a reported pose (as a DJI camera writes them)."""
     gy, gp, gr = dji_from_paper(*reported.angles())
     return {
         "GpsLatitude": f"{reported.lat_deg:+.9f}",
@@ -411,6 +420,7 @@ def dji_tags(camera: FrameCamera, reported: Pose, shore_height_m: float, dewarp_
 
 def write_photo(path, image: np.ndarray, camera: FrameCamera, reported: Pose, shore_height_m: float,
                 dewarp_flag: int = 0, quality: int = 92) -> None:
+    """Encode an image as JPEG with DJI XMP and write it atomically."""
     ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
     if not ok:
         raise RuntimeError("JPEG encoding failed")
@@ -466,7 +476,7 @@ def demo_scene(lat_deg: float = DEMO_ORIGIN[0], lon_deg: float = DEMO_ORIGIN[1],
         shore_height_m=shore_height_m, name="demo harbour",
     )
     border = LineString(lonlat(land_xy[1:-1]))
-    chart = [(border, {"kind": "coastline"})]
+    chart: list[tuple[LineString, dict[str, object]]] = [(border, {"kind": "coastline"})]
     chart += [(LineString(lonlat(p)), {"kind": "pier", "CATSLC": 4}) for p in piers]
     chart += [(LineString(bw_lonlat.exterior.coords), {"kind": "breakwater"})]
     return scene, chart
@@ -524,7 +534,8 @@ def scene_from_chart(chart_path, bbox, shore_height_m: float, seed: int = 0) -> 
     from ..chart import read_land
 
     rng = np.random.default_rng(seed)
-    structs, widths = [], {}
+    structs: list = []
+    widths: dict = {}
     for f, kind in _structure_kinds(chart_path, bbox):
         g, name, cat = f.geometry, f.attributes.get("LNAM"), f.attributes.get("CATSLC")
         if kind == "polygon":
@@ -589,7 +600,7 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
         pts = densify(lines_to_enu(lines, frame, shore_height_m), 0.5)
         if len(pts) < 50:
             continue
-        u, v = pixels(camera.undistorted(), ATTITUDE, pts.enu_m, pose.angles())
+        u, v = pixels(camera.undistorted(), ATTITUDE, pts.enu_m, np.array(pose.angles()))
         valid = in_image(u[0], v[0], camera.width_px, camera.height_px)
         uv = np.column_stack([u[0][valid], v[0][valid]])
         if len(uv) < 200:
@@ -696,7 +707,7 @@ def structures_in_view(scene: Scene, pose: Pose, camera: FrameCamera = FC6310R, 
 
     frame = LocalFrame(pose.lat_deg, pose.lon_deg, pose.alt_m)
     dz = scene.shore_height_m - pose.alt_m
-    out = {}
+    out: dict = {}
     for s in scene.structures:
         if s.name is None or s.geometry.geom_type not in ("LineString", "MultiLineString") or s.width_m <= 0.5:
             continue
