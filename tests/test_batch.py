@@ -251,3 +251,34 @@ def test_bad_batch_input_is_one_line_exit_2(tmp_path, case):
     assert word in p.stderr
     if case == "no cells":
         assert str(empty) in p.stderr
+
+
+def test_bad_photos_alone_get_statuses_and_a_summary(tmp_path):
+    """The fast tier's batch run: only photos that cannot be corrected (no 20 MP rendering), each with its
+    status and message, no recording, and a summary that matches the results."""
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    _small_photo(bad / "far.jpg", 10.0, 10.0)  # outside every chart
+    (bad / "notes.jpg").write_text("not a photo")
+    data = _small_photo(tmp_path / "inside.jpg", 38.97, -76.48).read_bytes()  # inside US5MD1MC
+    (bad / "truncated.jpg").write_bytes(data[: len(data) // 3])
+    out = tmp_path / "out"
+    p = batch(bad, "--charts", _charts(), "--out", out, "--shore-height", "0")
+    assert p.returncode == 0, p.stderr
+    assert "Traceback" not in p.stderr + p.stdout
+    results = _results(out)
+    assert set(results) == {"far", "notes", "truncated"}
+    assert results["far"]["status"] == "no_chart"
+    assert "no chart cell covers" in results["far"]["warnings"][0]["message"]
+    for stem, words in (("notes", "not a JPEG"), ("truncated", "truncated")):
+        assert results[stem]["status"] == "error"
+        assert stem in results[stem]["warnings"][0]["message"] and words in results[stem]["warnings"][0]["message"]
+        assert not (out / "recordings" / f"{stem}.rrd").exists()
+    rows = _summary_rows(out)
+    assert len(rows) == 3
+    by_file = {Path(r["file"]).stem: r for r in rows}
+    for stem, d in results.items():
+        assert by_file[stem] == _as_csv_row(summary_row(d))
+    s = json.loads((out / "summary.json").read_text())
+    assert s["counts"] == {"no_chart": 1, "error": 2} and s["n_photos"] == s["n_results"] == 3
+    assert s["success_rate"] == 0.0 and s["n_pending"] == 0
