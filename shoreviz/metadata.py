@@ -115,6 +115,11 @@ class PhotoMetadata:
     rtk_std_lon_m: float | None = None
     rtk_std_lat_m: float | None = None
     rtk_std_hgt_m: float | None = None
+    #: EXIF DateTimeOriginal (local camera clock, no zone), with SubSecTimeOriginal appended as
+    #: a decimal fraction when present: ``"2016:06:23 16:31:59"`` or ``"... 16:31:59.25"``.
+    datetime_original: str | None = None
+    #: EXIF GPSAltitude (negative below sea level by GPSAltitudeRef), m; not used for ``alt_m``.
+    exif_gps_alt_m: float | None = None
     #: Every drone-dji tag as its raw string (local name -> value), read-only.
     tags: Mapping[str, str] = field(
         default_factory=lambda: MappingProxyType({}), hash=False, compare=False
@@ -353,6 +358,17 @@ def _exif_info(data: bytes, start: int, end: int) -> dict[str, object]:
                     ref, deg = ascii_(gps[ref_tag]), dms(gps[val_tag])
                     if ref in ("N", "S", "E", "W") and deg is not None:
                         info[key] = -deg if ref == negative else deg
+            if 6 in gps and gps[6][0] == 5 and gps[6][1] == 1:
+                num, den = struct.unpack(bo + "2I", gps[6][2])
+                if den:
+                    below = 5 in gps and gps[5][2][:1] == b"\x01"
+                    info["gps_alt"] = -num / den if below else num / den
+        if 0x8769 in ifd and ifd[0x8769][0] == 4:
+            (exif_offset,) = struct.unpack(bo + "I", ifd[0x8769][2])
+            sub = entries(exif_offset)
+            if 0x9003 in sub and (stamp := ascii_(sub[0x9003])):
+                frac = ascii_(sub[0x9291]) if 0x9291 in sub else None
+                info["datetime_original"] = f"{stamp}.{frac}" if frac and frac.isdigit() else stamp
     except struct.error:
         pass
     return info
@@ -458,6 +474,10 @@ def read_metadata(path: str | os.PathLike) -> PhotoMetadata:
     if lon is not None and not -180.0 <= lon <= 180.0:
         raise MetadataError(f"{name}: longitude out of range: {lon}")
 
+    if "datetime_original" in exif:
+        values["datetime_original"] = exif["datetime_original"]
+    if "gps_alt" in exif:
+        values["exif_gps_alt_m"] = exif["gps_alt"]
     dji_tags = {k: v for k, v in tags.items() if not k.startswith("tiff:")}
     return PhotoMetadata(
         path=name,
