@@ -23,10 +23,8 @@ whatever part of the GNSS error (and of the model's own distortion) is not a sim
 from __future__ import annotations
 
 import argparse
-import glob
 import json
 import math
-import os
 import shutil
 import sys
 import tempfile
@@ -180,7 +178,8 @@ def main() -> int:
     print(f"photos: {len(photos)}; registered {rec.num_reg_images()}; 3-D points {rec.num_points3D()}; "
           f"mean reprojection error {rec.compute_mean_reprojection_error():.3f} px at {args.width} px width; "
           f"focal {list(rec.cameras.values())[0].params[0] * 4000 / args.width:.1f} px at 4000 px")
-    print(f"similarity: scale {s:.5f}, rotation {math.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1))):.3f} deg; "
+    angle = math.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1)))
+    print(f"similarity: scale {s:.5f}, rotation {angle:.3f} deg; "
           f"residual |GNSS - AT| mean {np.mean(list(res.values())):.3f} m, max {max(res.values()):.3f} m")
     print("timings (s): " + ", ".join(f"{k} {v:.1f}" for k, v in timings.items()))
     print(f"\nTable 2 ({result.crs_name}, {len(result.photos)} photos), metres")
@@ -197,10 +196,12 @@ def main() -> int:
         print(f"{'fit_rms_m':12s}" + "".join(f"{f.fit_rms_m:12.3f}" for f in fits))
     if result.time_offset is not None:
         to = result.time_offset
-        print(f"\ncamera-GNSS time offset: {to.offset_ms:.0f} +- {to.std_ms:.0f} ms ({to.velocity_source}, {to.n} photos)")
+        print(f"\ncamera-GNSS time offset: {to.offset_ms:.0f} +- {to.std_ms:.0f} ms ({to.velocity_source}, "
+              f"{to.n} photos)")
     print("\ngimbal minus AT angles (paper convention), deg")
     for a in result.angles:
-        print(f"  {a.angle:10s} mean {a.mean_deg:+.3f}  std {a.std_deg:.3f}  min {a.min_deg:+.3f}  max {a.max_deg:+.3f}")
+        print(f"  {a.angle:10s} mean {a.mean_deg:+.3f}  std {a.std_deg:.3f}  "
+              f"min {a.min_deg:+.3f}  max {a.max_deg:+.3f}")
     for w in result.warnings:
         print("warning:", w)
     print(f"\nmodel: {model_dir}\nthe same through the CLI:\n  python -m shoreviz positions {args.photos}/*.JPG "

@@ -80,7 +80,7 @@ class ExteriorOrientation:
     ecef_m: tuple[float, float, float]
     #: 3x3 rotation, rows = vision camera axes (x right, y down, z forward) in ECEF; None if the
     #: source has positions only.
-    cam_from_ecef: tuple[tuple[float, float, float], ...] | None = field(default=None, compare=False)
+    cam_from_ecef: tuple[tuple[float, ...], ...] | None = field(default=None, compare=False)
 
     def rotation(self) -> np.ndarray | None:
         """``cam_from_ecef`` as a numpy array (or None)."""
@@ -165,7 +165,7 @@ def _geodetic(ecef) -> tuple[float, float, float]:
     return float(np.ravel(lat)[0]), float(np.ravel(lon)[0]), float(np.ravel(h)[0])
 
 
-def _rot_tuple(r: np.ndarray) -> tuple[tuple[float, float, float], ...]:
+def _rot_tuple(r: np.ndarray) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(float(v) for v in row) for row in np.asarray(r, dtype=float))
 
 
@@ -448,8 +448,8 @@ def read_exterior_csv(path: str | os.PathLike, crs: str | CRS | None) -> Exterio
         try:
             photo = Path(row[cols["photo"]].strip()).name
             xyz = np.array([float(row[cols[c]]) for c in ("x", "y", "z")])
-            angles = None if kind is None else [float(row[cols[c]]) for c in
-                                                (("omega", "phi", "kappa") if kind == "opk" else ("yaw", "pitch", "roll"))]
+            names = ("omega", "phi", "kappa") if kind == "opk" else ("yaw", "pitch", "roll")
+            angles = None if kind is None else [float(row[cols[c]]) for c in names]
         except (TypeError, ValueError, AttributeError):
             raise InputError(f"{p}, line {reader.line_num}: x, y, z and the angles must be numbers") from None
         if kind == "opk" and angles is not None:
@@ -457,7 +457,8 @@ def read_exterior_csv(path: str | os.PathLike, crs: str | CRS | None) -> Exterio
         else:
             o = _from_world(photo, xyz, None, world)
             if kind == "ypr" and angles is not None:
-                o = ExteriorOrientation(o.photo, o.ecef_m, _rot_tuple(cam_from_ecef_from_paper_angles(*angles, o.ecef_m)))
+                r = cam_from_ecef_from_paper_angles(angles[0], angles[1], angles[2], o.ecef_m)
+                o = ExteriorOrientation(o.photo, o.ecef_m, _rot_tuple(r))
             ors.append(o)
     if not ors:
         raise InputError(f"{p}: the CSV has no rows")

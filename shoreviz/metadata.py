@@ -51,9 +51,9 @@ import os
 import re
 import struct
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Iterator, Mapping
 
 from shoreviz.errors import MetadataError, PhotoError
 

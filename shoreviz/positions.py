@@ -125,13 +125,13 @@ def _exif_time_s(stamp: str | None) -> float | None:
         return None
     y, mo, d, hh, mm, ss = (int(v) for v in m.groups()[:6])
     try:
-        t = _dt.datetime(y, mo, d, hh, mm, ss, tzinfo=_dt.timezone.utc).timestamp()
+        t = _dt.datetime(y, mo, d, hh, mm, ss, tzinfo=_dt.UTC).timestamp()
     except ValueError:
         return None
     return t + (float(m.group(7)) if m.group(7) else 0.0)
 
 
-_GPS_EPOCH = _dt.datetime(1980, 1, 6, tzinfo=_dt.timezone.utc).timestamp()
+_GPS_EPOCH = _dt.datetime(1980, 1, 6, tzinfo=_dt.UTC).timestamp()
 
 
 def read_trajectory(path: str | os.PathLike, names: list[str]) -> dict[str, float]:
@@ -180,7 +180,7 @@ def read_trajectory(path: str | os.PathLike, names: list[str]) -> dict[str, floa
             except ValueError:
                 raise InputError(f"{p}, line {reader.line_num}: time must be seconds or ISO 8601, not {value!r}") \
                     from None
-            t = (d if d.tzinfo else d.replace(tzinfo=_dt.timezone.utc)).timestamp()
+            t = (d if d.tzinfo else d.replace(tzinfo=_dt.UTC)).timestamp()
         out[name] = t
     return out
 
@@ -202,7 +202,8 @@ def read_gnss_positions(photos, trajectory: str | os.PathLike | None = None) -> 
     for p in paths:
         m = read_metadata(p)
         if m.lat_deg is None or m.lon_deg is None:
-            raise InputError(f"{p}: no GNSS position in the photo (neither DJI XMP GpsLatitude/GpsLongtitude nor EXIF GPS)")
+            raise InputError(f"{p}: no GNSS position in the photo (neither DJI XMP GpsLatitude/GpsLongtitude nor "
+                             "EXIF GPS)")
         h = m.alt_m if m.alt_m is not None else m.exif_gps_alt_m
         if h is None:
             raise InputError(f"{p}: no height in the photo (neither XMP AbsoluteAltitude nor EXIF GPSAltitude)")
@@ -480,6 +481,10 @@ def _velocities_from_centres(t: np.ndarray, c_enu: np.ndarray, max_gap_s: float 
     return v
 
 
+def _t3(v) -> tuple[float, float, float]:
+    return float(v[0]), float(v[1]), float(v[2])
+
+
 def _angle_stats(pairs: list[tuple[tuple[float, float, float], tuple[float, float, float]]]) -> tuple[AngleStats, ...]:
     if not pairs:
         return ()
@@ -521,7 +526,8 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
         stems = {Path(n).stem.lower(): n for n in at}
         g0 = positions[0].photo
         if g0.lower() in lower or Path(g0).stem.lower() in stems:
-            hint = f" (names differ only in case or extension, e.g. {g0!r} and {lower.get(g0.lower()) or stems[Path(g0).stem.lower()]!r})"
+            other = lower.get(g0.lower()) or stems[Path(g0).stem.lower()]
+            hint = f" (names differ only in case or extension, e.g. {g0!r} and {other!r})"
         raise InputError(f"{model.source}: none of the {len(positions)} photos is in the AT model (mismatched names"
                          f"{hint}; the model holds e.g. {', '.join(sorted(at)[:3])})")
     if require_all and only_photos:
@@ -560,7 +566,7 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
         raise InputError(f"--crs {out_crs.to_string()}: the photos lie outside its area of use")
     d = gx - ax
     d_enu = np.array([enu_from_ecef(la, lo) @ (ge - ae)
-                      for la, lo, ge, ae in zip(lat_g, lon_g, gnss_ecef_a, at_ecef)])
+                      for la, lo, ge, ae in zip(lat_g, lon_g, gnss_ecef_a, at_ecef, strict=True)])
 
     warnings: list[str] = []
     times = np.array([g.time_s for g in common], dtype=float) if have_time else None
@@ -592,11 +598,10 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
             pairs.append((g.gimbal_paper_deg, at_deg))
         v = None if vel is None or not np.all(np.isfinite(vel[i])) else tuple(float(x) for x in vel[i])
         rows.append(PhotoComparison(
-            g.photo, i, None if times is None else float(times[i] - times[0]),
-            tuple(float(x) for x in gx[i]), tuple(float(x) for x in ax[i]), tuple(float(x) for x in d[i]),
-            tuple(float(x) for x in d_enu[i]), (float(lat_g[i]), float(lon_g[i]), float(h_g[i])),
-            (float(lat_a[i]), float(lon_a[i]), float(h_a[i])), tuple(float(x) for x in lever_enu[i]),
-            v, g.rtk_flag, g.gimbal_paper_deg, at_deg))  # type: ignore[arg-type]
+            g.photo, i, None if times is None else float(times[i] - times[0]), _t3(gx[i]), _t3(ax[i]), _t3(d[i]),
+            _t3(d_enu[i]), (float(lat_g[i]), float(lon_g[i]), float(h_g[i])),
+            (float(lat_a[i]), float(lon_a[i]), float(h_a[i])), _t3(lever_enu[i]),
+            None if v is None else _t3(v), g.rtk_flag, g.gimbal_paper_deg, at_deg))
     flipped = [r.photo for r in rows if r.gimbal_deg is not None and r.at_deg is not None
                and abs(float(wrap_deg(r.gimbal_deg[0] - r.at_deg[0]))) > 90.0]
     if flipped:

@@ -531,3 +531,4 @@ def _fail_plain(message: str, code: int):
 
 if __name__ == "__main__":
     main()
+from . import positions  # noqa: E402,F401
