@@ -127,6 +127,25 @@ def georegister(rec, gnss_ecef: dict[str, np.ndarray]) -> tuple[float, np.ndarra
     return s, r, t + origin, res
 
 
+def leave_one_out(raw_centres: dict[str, np.ndarray], gnss_ecef: dict[str, np.ndarray]) -> np.ndarray:
+    """GNSS - AT in ENU (n, 3), each photo's AT centre from a similarity fitted to the *other* photos' GNSS."""
+    from shoreviz.exterior import enu_from_ecef
+    from shoreviz.frames import geodetic_from_ecef
+
+    names = sorted(n for n in raw_centres if n in gnss_ecef)
+    src = np.array([raw_centres[n] for n in names])
+    dst = np.array([gnss_ecef[n] for n in names])
+    origin = dst.mean(axis=0)
+    lat, lon, _ = geodetic_from_ecef(origin.reshape(1, 3))
+    enu = enu_from_ecef(float(np.ravel(lat)[0]), float(np.ravel(lon)[0]))
+    out = []
+    for i in range(len(names)):
+        keep = np.arange(len(names)) != i
+        s, r, t = umeyama(src[keep], dst[keep] - origin)
+        out.append(enu @ (dst[i] - origin - (s * r @ src[i] + t)))
+    return np.array(out)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", type=Path, default=Path(tempfile.gettempdir()) / "brighton_at")
@@ -160,6 +179,7 @@ def main() -> int:
             timings["triangulation_total_s"] = time.perf_counter() - t0
         (out / "raw").mkdir(exist_ok=True)
         rec.write_binary(str(out / "raw"))
+    raw_centres = {im.name: np.asarray(im.projection_center()) for im in rec.images.values() if im.has_pose}
     gnss = read_gnss_positions(photos)
     gnss_ecef = {g.photo: ecef_from_crs(WGS84_3D, [[g.lon_deg, g.lat_deg, g.h_m]])[0] for g in gnss}
     s, r, t, res = georegister(rec, gnss_ecef)
@@ -204,6 +224,12 @@ def main() -> int:
               f"min {a.min_deg:+.3f}  max {a.max_deg:+.3f}")
     for w in result.warnings:
         print("warning:", w)
+    loo = leave_one_out(raw_centres, gnss_ecef)
+    print("\nleave-one-out (each photo's GNSS left out of the similarity fit), ENU metres")
+    print(f"{'':10s}" + "".join(f"{a:>10s}" for a in ("dE", "dN", "dU")))
+    print(f"{'mean':10s}" + "".join(f"{v:10.3f}" for v in loo.mean(axis=0)))
+    print(f"{'std':10s}" + "".join(f"{v:10.3f}" for v in loo.std(axis=0, ddof=1)))
+    print(f"{'max abs':10s}" + "".join(f"{v:10.3f}" for v in np.abs(loo).max(axis=0)))
     print(f"\nmodel: {model_dir}\nthe same through the CLI:\n  python -m shoreviz positions {args.photos}/*.JPG "
           f"--at {model_dir} --format colmap --at-crs EPSG:4978 --out {out / 'positions'}")
     return 0

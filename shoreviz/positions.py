@@ -359,6 +359,7 @@ class PhotoComparison:
     rtk_flag: int | None
     gimbal_deg: tuple[float, float, float] | None  # paper convention
     at_deg: tuple[float, float, float] | None  # paper convention, from the AT rotation
+    rtk_std_m: tuple[float, float, float] | None = None  # DJI RtkStd{Lon,Lat,Hgt}
 
 
 @dataclass(frozen=True)
@@ -411,7 +412,7 @@ class PositionsResult:
         w.writerow(["photo", "epoch", "time_s", "gnss_x", "gnss_y", "gnss_z", "at_x", "at_y", "at_z", "dx_m", "dy_m",
                     "dz_m", "de_m", "dn_m", "du_m", "gnss_lat_deg", "gnss_lon_deg", "gnss_h_m", "at_lat_deg",
                     "at_lon_deg", "at_h_m", "rtk_flag", "gimbal_yaw_deg", "gimbal_pitch_deg", "gimbal_roll_deg",
-                    "at_yaw_deg", "at_pitch_deg", "at_roll_deg"])
+                    "at_yaw_deg", "at_pitch_deg", "at_roll_deg", "rtk_std_lon_m", "rtk_std_lat_m", "rtk_std_hgt_m"])
         for p in self.photos:
             def f(v, fmt="{:.4f}"):
                 return "" if v is None else fmt.format(v)
@@ -422,6 +423,7 @@ class PositionsResult:
                     "" if p.rtk_flag is None else p.rtk_flag]
             row += [f(v, "{:.5f}") for v in (p.gimbal_deg or (None,) * 3)]
             row += [f(v, "{:.5f}") for v in (p.at_deg or (None,) * 3)]
+            row += [f(v, "{:.4f}") for v in (p.rtk_std_m or (None,) * 3)]
             w.writerow(row)
         return buf.getvalue()
 
@@ -601,7 +603,7 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
             g.photo, i, None if times is None else float(times[i] - times[0]), _t3(gx[i]), _t3(ax[i]), _t3(d[i]),
             _t3(d_enu[i]), (float(lat_g[i]), float(lon_g[i]), float(h_g[i])),
             (float(lat_a[i]), float(lon_a[i]), float(h_a[i])), _t3(lever_enu[i]),
-            None if v is None else _t3(v), g.rtk_flag, g.gimbal_paper_deg, at_deg))
+            None if v is None else _t3(v), g.rtk_flag, g.gimbal_paper_deg, at_deg, g.rtk_std_m))
     flipped = [r.photo for r in rows if r.gimbal_deg is not None and r.at_deg is not None
                and abs(float(wrap_deg(r.gimbal_deg[0] - r.at_deg[0]))) > 90.0]
     if flipped:
@@ -610,6 +612,9 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
                         "left out of the angle statistics")
         pairs = [(r.gimbal_deg, r.at_deg) for r in rows if r.gimbal_deg is not None and r.at_deg is not None
                  and r.photo not in flipped]
+    no_fix = [r.photo for r in rows if r.rtk_flag is not None and r.rtk_flag != 50]
+    if no_fix:
+        warnings.append(f"RtkFlag is not 50 (fixed) for {len(no_fix)} photo(s): {', '.join(no_fix)}")
     if only_photos:
         warnings.append(f"{len(only_photos)} photo(s) not in the AT model: {', '.join(only_photos)}")
     if only_model:

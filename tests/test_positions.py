@@ -6,6 +6,7 @@ import csv
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -205,8 +206,11 @@ def test_table_functions_match_numpy():
 def test_photos_in_one_source_are_listed_and_require_all():
     rows = _flight(n_strip=4)
     gnss, model = _inputs(rows, drop_from_model=(rows[2]["name"],), extra_in_model=("OTHER.JPG",))
+    gnss[0] = replace(gnss[0], rtk_flag=16, rtk_std_m=(0.5, 0.6, 1.2))
     res = compare_positions(None, model, gnss=gnss)
     assert res.only_in_photos == (rows[2]["name"],) and res.only_in_model == ("OTHER.JPG",)
+    assert any("RtkFlag is not 50" in w and rows[0]["name"] in w for w in res.warnings)
+    assert "0.5000,0.6000,1.2000" in res.positions_csv().splitlines()[1]
     assert len(res.photos) == len(rows) - 1
     js = res.as_dict()
     assert js["only_in_photos"] == [rows[2]["name"]] and js["only_in_model"] == ["OTHER.JPG"]

@@ -137,5 +137,5 @@ def _print_tables(result, con: Console) -> None:
     if result.only_in_model:
         con.print(f"[bold yellow]in the AT model only[/]: {', '.join(result.only_in_model)}", highlight=False)
     for w in result.warnings:
-        if w.startswith(("AT yaw", "not every", "the velocity")):
+        if w.startswith(("AT yaw", "not every", "the velocity", "RtkFlag")):
             con.print(f"[bold yellow]warning[/] {w}", highlight=False)
