@@ -4,7 +4,8 @@ Layout (entity paths):
 
 * timeline ``photo`` (sequence = epoch): ``differences/{dx_m,dy_m,dz_m}`` (GNSS - AT in the output
   CRS), ``regression/{dx_m,dy_m,dz_m}`` (Table 3's line against the epoch at each epoch),
-  ``angles/{yaw,pitch,roll}_deg`` (gimbal - AT, when the model has rotations);
+  ``angles/{yaw,pitch,roll}_deg`` (gimbal - AT, when the model has rotations; not for the photos whose
+  AT yaw is more than 90 deg from the gimbal's, which the log names);
 * static: ``map/gnss`` and ``map/at`` (the projection centres as GeoPoints), ``map/track`` (the
   GNSS track), ``map/differences`` (a GeoLineString from each AT centre to its GNSS centre,
   scaled by ``vector_scale`` so that decimetres show on the map), ``tables`` (Tables 2 and 3, the
@@ -99,7 +100,8 @@ def record_positions(path: str | Path, result, vector_scale: float = 10.0) -> No
             rr.send_columns(f"regression/{axis}", indexes=idx,
                             columns=rr.Scalars.columns(scalars=fit.slope_m_per_unit * seq + fit.intercept_m),
                             recording=rec)
-        with_angles = [p for p in photos if p.gimbal_deg is not None and p.at_deg is not None]
+        with_angles = [p for p in photos if p.gimbal_deg is not None and p.at_deg is not None
+                       and p.photo not in result.angles_excluded]
         if with_angles:
             sa = np.array([p.epoch for p in with_angles], dtype=np.int64)
             g = np.array([p.gimbal_deg for p in with_angles])
