@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Optional
 
 import typer
 from rich.console import Console
 from rich.table import Table
 
-from . import _write_json, app, err_console
+from .app import app, console_for, write_json
 
 
 def _photo_list(photos: list[Path]) -> list[Path]:
@@ -33,23 +33,23 @@ def positions(
     photos: Annotated[list[Path], typer.Argument(help="Photos (JPEG with DJI XMP or EXIF GPS), or folders of them.")],
     at: Annotated[Path, typer.Option("--at", help="AT model: a COLMAP model folder, OpenSfM reconstruction.json, "
                                      "ODM shots.geojson or a CSV.")],
-    fmt: Annotated[str | None, typer.Option("--format", help="colmap | opensfm | odm | csv (default: from the path).")]
+    fmt: Annotated[Optional[str], typer.Option("--format", help="colmap | opensfm | odm | csv (default: from the path).")]
     = None,
-    at_crs: Annotated[str | None, typer.Option("--at-crs", help="CRS of the model's coordinates (COLMAP, CSV; the ODM "
+    at_crs: Annotated[Optional[str], typer.Option("--at-crs", help="CRS of the model's coordinates (COLMAP, CSV; the ODM "
                                                "grid), e.g. EPSG:4978 for ECEF.")] = None,
-    crs: Annotated[str | None, typer.Option("--crs", help="CRS of the output coordinates and DX/DY/DZ (default: the "
+    crs: Annotated[Optional[str], typer.Option("--crs", help="CRS of the output coordinates and DX/DY/DZ (default: the "
                                             "UTM zone; the seed uses EPSG:2178).")] = None,
-    lever_arm: Annotated[str | None, typer.Option("--lever-arm", help="F,R,D metres from the GNSS antenna to the "
+    lever_arm: Annotated[Optional[str], typer.Option("--lever-arm", help="F,R,D metres from the GNSS antenna to the "
                                                   "camera's projection centre, in the aircraft body frame.")] = None,
-    trajectory: Annotated[Path | None, typer.Option("--trajectory", help="Capture times: DJI Timestamp.MRK, or a CSV "
+    trajectory: Annotated[Optional[Path], typer.Option("--trajectory", help="Capture times: DJI Timestamp.MRK, or a CSV "
                                                     "with photo, time.")] = None,
-    out: Annotated[Path | None, typer.Option("--out", help="Folder for positions.csv, table2.csv, table3.csv, "
+    out: Annotated[Optional[Path], typer.Option("--out", help="Folder for positions.csv, table2.csv, table3.csv, "
                                              "positions.json.")] = None,
-    recording: Annotated[Path | None, typer.Option("--recording", help="Write a Rerun recording (series, map, "
+    recording: Annotated[Optional[Path], typer.Option("--recording", help="Write a Rerun recording (series, map, "
                                                    "tables).")] = None,
-    reference_out: Annotated[Path | None, typer.Option("--reference-out", help="Write the AT angles as a reference "
+    reference_out: Annotated[Optional[Path], typer.Option("--reference-out", help="Write the AT angles as a reference "
                                                        "CSV for shoreviz evaluate.")] = None,
-    json_out: Annotated[str | None, typer.Option("--json", help="Write the result as JSON to PATH, or '-' for "
+    json_out: Annotated[Optional[str], typer.Option("--json", help="Write the result as JSON to PATH, or '-' for "
                                                  "stdout.")] = None,
     require_all: Annotated[bool, typer.Option("--require-all", help="Exit 2 if any photo is missing from the model "
                                               "(default: list them and go on).")] = False,
@@ -74,14 +74,14 @@ def positions(
     if reference_out is not None:
         atomic_write_text(reference_out, result.reference_csv())
     if json_out:
-        _write_json(json_out, result.as_dict())
+        write_json(json_out, result.as_dict())
     if recording is not None:
         from ..recording.positions import record_positions
 
         record_positions(recording, result)
     if quiet:
         return
-    con = err_console if json_out == "-" else Console()
+    con = console_for(json_out)
     _print_tables(result, con)
     for name, path in (("tables", out), ("reference angles", reference_out), ("recording", recording)):
         if path is not None:
