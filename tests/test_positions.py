@@ -12,6 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from conftest import PHOTOS, need
 from pyproj import CRS, Transformer
 
 from shoreviz.errors import InputError
@@ -22,6 +23,7 @@ from shoreviz.positions import (
     estimate_time_offset,
     lever_arm_enu,
     parse_lever_arm,
+    read_gnss_positions,
     read_trajectory,
     table2,
     table3,
@@ -340,3 +342,46 @@ def test_cli_bad_inputs(tmp_path):
     _one_line_error(*run("positions", folder, "--at", tmp_path / "nope")[::2], "no such AT model")
     _one_line_error(*run("positions", folder, "--at", model, "--at-crs", "EPSG:4979", "--lever-arm", "1,2")[::2],
                     "--lever-arm")
+
+
+# --------------------------------------------------------------------------- the real flight
+BRIGHTON = PHOTOS / "brighton_beach"
+
+
+def test_brighton_gnss_positions_and_capture_times():
+    photos = sorted(need(BRIGHTON).glob("*.JPG"))
+    gnss = read_gnss_positions(photos)
+    assert len(gnss) == 14
+    assert all(g.source == "exif" and g.time_source == "exif" and g.flight_ypr_deg is not None for g in gnss)
+    assert all(46.84 < g.lat_deg < 46.85 and -92.0 < g.lon_deg < -91.99 for g in gnss)
+    t = [g.time_s for g in gnss]  # the file numbers follow the capture order: 16:31:59 ... 16:33:56
+    assert t == sorted(t) and t[-1] - t[0] == 117.0
+
+
+@pytest.mark.slow
+def test_brighton_triangulation_end_to_end(tmp_path):
+    """pycolmap on the real flight at 600 px: all photos register, the similarity leaves zero-mean
+    differences, and the AT finds the four photos whose pixels were rotated by 180 deg."""
+    import importlib.util
+
+    pytest.importorskip("pycolmap")
+    photos = sorted(need(BRIGHTON).glob("*.JPG"))
+    path = ROOT / "benchmarks" / "triangulate_brighton.py"
+    spec = importlib.util.spec_from_file_location("triangulate_brighton", path)
+    tb = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tb)
+    size = tb.resize_photos(photos, tmp_path / "images", 600)
+    rec, _ = tb.triangulate(tmp_path / "images", tmp_path, size, 4000)
+    assert rec.num_reg_images() == 14
+    from shoreviz.exterior import ECEF as ECEF_CRS
+    from shoreviz.exterior import ecef_from_crs, read_exterior
+
+    gnss = read_gnss_positions(photos)
+    tb.georegister(rec, {g.photo: ecef_from_crs(GEO, [[g.lon_deg, g.lat_deg, g.h_m]])[0] for g in gnss})
+    (tmp_path / "model").mkdir()
+    rec.write_binary(str(tmp_path / "model"))
+    res = compare_positions(photos, read_exterior(tmp_path / "model", "colmap", ECEF_CRS.to_string()))
+    assert len(res.photos) == 14 and not res.only_in_photos and not res.only_in_model
+    for s in res.table2:
+        assert abs(s.mean_m) < 1e-3 and 0.01 < s.std_m < 1.0
+    assert res.angles_excluded == ("DJI_0024.JPG", "DJI_0026.JPG", "DJI_0027.JPG", "DJI_0028.JPG")
