@@ -9,8 +9,8 @@ Layout (entity paths):
 * static: ``map/gnss`` and ``map/at`` (the projection centres as GeoPoints), ``map/track`` (the
   GNSS track), ``map/differences`` (a GeoLineString from each AT centre to its GNSS centre,
   scaled by ``vector_scale`` so that decimetres show on the map), ``tables`` (Tables 2 and 3, the
-  time offset and the angle statistics as markdown), ``log`` (warnings and the photos present in
-  only one source).
+  time offset and the angle statistics as markdown); ``log`` (at photo 0: warnings and the photos
+  present in only one source).
 
 The file is written to a temporary name beside the target and renamed once complete (footer written).
 """
@@ -44,6 +44,7 @@ def blueprint() -> rrb.Blueprint:
                 rrb.MapView(origin="map", name="flight: GNSS (orange), AT (cyan), differences"),
                 rrb.TextDocumentView(origin="tables", name="Tables 2 and 3"),
                 rrb.TextLogView(origin="log", name="log"),
+                row_shares=[2, 3, 1],
             ),
         ),
         rrb.TimePanel(timeline="photo"),
@@ -54,14 +55,15 @@ def _markdown(result) -> str:
     lines = [f"# GNSS - AT, {len(result.photos)} photos ({result.crs_name})", "",
              f"model `{result.model}` ({result.model_format}); lever arm F,R,D = "
              + ", ".join(f"{v:g}" for v in result.lever_arm_frd_m) + " m", "",
-             "## Table 2 (m)", "", "| | DX | DY | DZ |", "|---|---|---|---|"]
+             "## Table 2 (m)", "", "| statistic | DX | DY | DZ |", "|---|---|---|---|"]
     for label, key in (("mean", "mean_m"), ("std (n-1)", "std_m"), ("min", "min_m"), ("max", "max_m"),
                        ("median", "median_m")):
         lines.append(f"| {label} | " + " | ".join(f"{getattr(s, key):.3f}" for s in result.table2) + " |")
     for fits in (result.table3_epoch, result.table3_time):
         if fits is None:
             continue
-        lines += ["", f"## Table 3: line against {fits[0].against}", "", "| | DX | DY | DZ |", "|---|---|---|---|",
+        lines += ["", f"## Table 3: line against {fits[0].against}", "", "| coefficient | DX | DY | DZ |",
+                  "|---|---|---|---|",
                   "| slope | " + " | ".join(f"{f.slope_m_per_unit:.3e}" for f in fits) + " |",
                   "| intercept (m) | " + " | ".join(f"{f.intercept_m:.3f}" for f in fits) + " |",
                   "| fit error RMS (m) | " + " | ".join(f"{f.fit_rms_m:.3f}" for f in fits) + " |"]
@@ -109,6 +111,8 @@ def record_positions(path: str | Path, result, vector_scale: float = 10.0) -> No
             da = g - a
             da[:, 0] = (da[:, 0] + 180.0) % 360.0 - 180.0
             for k, name in enumerate(("yaw_deg", "pitch_deg", "roll_deg")):
+                rec.log(f"angles/{name}", rr.SeriesPoints(names=[name.removesuffix("_deg")], marker_sizes=[3.0]),
+                        static=True)  # points: photos left out leave gaps, not interpolated lines
                 rr.send_columns(f"angles/{name}", indexes=[rr.TimeColumn("photo", sequence=sa)],
                                 columns=rr.Scalars.columns(scalars=da[:, k]), recording=rec)
         gl = np.array([p.gnss_lat_lon_h[:2] for p in photos])
@@ -123,9 +127,10 @@ def record_positions(path: str | Path, result, vector_scale: float = 10.0) -> No
         rec.log("map/differences", rr.GeoLineStrings(lat_lon=vectors, colors=(255, 60, 60),
                                                      radii=rr.Radius.ui_points(2.0)), static=True)
         rec.log("tables", rr.TextDocument(_markdown(result), media_type="text/markdown"), static=True)
-        rec.log("log", rr.TextLog(f"difference vectors on the map are drawn {vector_scale:g} x longer"), static=True)
+        rec.set_time("photo", sequence=0)  # the log view lists entries on the timeline, not static ones
+        rec.log("log", rr.TextLog(f"difference vectors on the map are drawn {vector_scale:g} x longer"))
         for w in result.warnings:
-            rec.log("log", rr.TextLog(w, level="WARN"), static=True)
+            rec.log("log", rr.TextLog(w, level="WARN"))
         rec.flush()
     finally:
         rec.disconnect()
