@@ -54,7 +54,8 @@ def resize_photos(src: list[Path], dst: Path, width: int) -> tuple[int, int]:
     return size
 
 
-def triangulate(images: Path, work: Path, size: tuple[int, int], full_width: int) -> tuple[object, dict]:
+def triangulate(images: Path, work: Path, size: tuple[int, int], full_width: int,
+                refine_principal_point: bool = False) -> tuple[object, dict]:
     """SIFT + exhaustive matching + incremental mapping; returns (largest reconstruction, timings)."""
     import pycolmap
 
@@ -83,6 +84,7 @@ def triangulate(images: Path, work: Path, size: tuple[int, int], full_width: int
     opts = pycolmap.IncrementalPipelineOptions()
     opts.num_threads = 2
     opts.random_seed = 1
+    opts.ba_refine_principal_point = refine_principal_point
     sparse = work / "sparse"
     sparse.mkdir(exist_ok=True)
     recs = pycolmap.incremental_mapping(db, images, sparse, options=opts)
@@ -152,6 +154,8 @@ def main() -> int:
     ap.add_argument("--width", type=int, default=1000, help="resize the photos to this width (px)")
     ap.add_argument("--photos", type=Path, default=PHOTOS)
     ap.add_argument("--reuse", action="store_true", help="reuse OUT/raw (skip the triangulation)")
+    ap.add_argument("--refine-principal-point", action="store_true",
+                    help="let the bundle adjustment move the principal point (COLMAP keeps it fixed by default)")
     args = ap.parse_args()
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -174,7 +178,7 @@ def main() -> int:
             full_w = cv2.imread(str(photos[0]), cv2.IMREAD_REDUCED_GRAYSCALE_8).shape[1] * 8
             size = resize_photos(photos, Path(tmp) / "images", args.width)
             timings["resize_s"] = time.perf_counter() - t0
-            rec, t = triangulate(Path(tmp) / "images", Path(tmp), size, full_w)
+            rec, t = triangulate(Path(tmp) / "images", Path(tmp), size, full_w, args.refine_principal_point)
             timings.update(t)
             timings["triangulation_total_s"] = time.perf_counter() - t0
         (out / "raw").mkdir(exist_ok=True)
@@ -197,7 +201,7 @@ def main() -> int:
 
     print(f"photos: {len(photos)}; registered {rec.num_reg_images()}; 3-D points {rec.num_points3D()}; "
           f"mean reprojection error {rec.compute_mean_reprojection_error():.3f} px at {args.width} px width; "
-          f"focal {list(rec.cameras.values())[0].params[0] * 4000 / args.width:.1f} px at 4000 px")
+          f"camera {next(iter(rec.cameras.values())).params_to_string()} (f, cx, cy, k at {args.width} px)")
     angle = math.degrees(np.arccos(np.clip((np.trace(r) - 1) / 2, -1, 1)))
     print(f"similarity: scale {s:.5f}, rotation {angle:.3f} deg; "
           f"residual |GNSS - AT| mean {np.mean(list(res.values())):.3f} m, max {max(res.values()):.3f} m")
