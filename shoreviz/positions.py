@@ -560,6 +560,9 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
     lat_g, lon_g, h_g = (np.ravel(a) for a in geodetic_from_ecef(gnss_ecef_a))
     lat_a, lon_a, h_a = (np.ravel(a) for a in geodetic_from_ecef(at_ecef))
     out_crs = _utm_crs(float(np.mean(lat_g)), float(np.mean(lon_g))) if crs is None else parse_crs(crs, "--crs")
+    if out_crs.is_geographic:
+        raise InputError(f"--crs {out_crs.to_string()} is geographic (degrees): DX, DY, DZ need a projected or "
+                         "geocentric CRS in metres (e.g. the UTM zone, or EPSG:2178 as in the seed)")
     out3 = out_crs if out_crs.is_geocentric or len(out_crs.axis_info) >= 3 else out_crs.to_3d()
     to_out = Transformer.from_crs(ECEF_CRS, out3, always_xy=True)
     gx = np.column_stack(to_out.transform(gnss_ecef_a[:, 0], gnss_ecef_a[:, 1], gnss_ecef_a[:, 2]))

@@ -218,6 +218,11 @@ def test_photos_in_one_source_are_listed_and_require_all():
     assert js["only_in_photos"] == [rows[2]["name"]] and js["only_in_model"] == ["OTHER.JPG"]
     with pytest.raises(InputError, match="missing from the AT model"):
         compare_positions(None, model, gnss=gnss, require_all=True)
+    with pytest.raises(InputError, match="geographic"):
+        compare_positions(None, model, crs="EPSG:4326", gnss=gnss)
+    ecef = compare_positions(None, model, crs="EPSG:4978", gnss=gnss)  # geocentric output: DX = GNSS - AT in ECEF
+    want = np.array([np.asarray(r["ant"]) - r["c"] for r in rows if r["name"] != rows[2]["name"]])
+    assert np.allclose([p.d_m for p in ecef.photos], want, atol=1e-6)
     _, other = _inputs([dict(r, name=r["name"].lower()) for r in rows])
     with pytest.raises(InputError, match="mismatched names.*case"):
         compare_positions(None, other, gnss=gnss)
