@@ -44,9 +44,11 @@ class Pose:
     roll_deg: float
 
     def angles(self) -> tuple[float, float, float]:
+        """(yaw, pitch, roll) in degrees, paper convention."""
         return self.yaw_deg, self.pitch_deg, self.roll_deg
 
     def with_angles(self, yaw_deg, pitch_deg, roll_deg) -> Pose:
+        """The same position with other angles."""
         return replace(self, yaw_deg=float(yaw_deg), pitch_deg=float(pitch_deg), roll_deg=float(roll_deg))
 
 
@@ -62,6 +64,8 @@ class Structure:
 
 @dataclass(frozen=True)
 class Scene:
+    """Land, structures and water of a synthetic harbour, at one shoreline height."""
+
     land: tuple  # shapely Polygons, lon/lat
     structures: tuple = ()
     shore_height_m: float = 0.0  # ellipsoidal height of the water line
@@ -70,6 +74,8 @@ class Scene:
 
 @dataclass(frozen=True)
 class RenderParams:
+    """Settings of the synthetic photo renderer (clutter, noise, JPEG quality, boats)."""
+
     clutter: bool = True
     noise_sigma: float = 4.0
     jpeg_quality: int = 92
@@ -81,6 +87,8 @@ class RenderParams:
 
 @dataclass(frozen=True)
 class SimulatedPhoto:
+    """A rendered photo on disk, with its true and reported poses."""
+
     path: str
     truth: Pose
     reported: Pose
@@ -89,6 +97,7 @@ class SimulatedPhoto:
     dewarp_flag: int
 
     def as_dict(self) -> dict:
+        """The truth JSON written beside the photo."""
         t, r = self.truth, self.reported
         return {
             "photo": self.path, "shore_height_m": self.shore_height_m, "dewarp_flag": self.dewarp_flag,
@@ -267,7 +276,7 @@ def render(scene: Scene, camera: FrameCamera, pose: Pose, params: RenderParams =
         out = cv2.GaussianBlur(out, (0, 0), 0.6)
     if params.noise_sigma > 0:
         noise = np.empty(out.shape, np.int16)
-        cv2.randn(noise, 0, params.noise_sigma)
+        cv2.randn(noise, 0, params.noise_sigma)  # type: ignore[call-overload]
         out = np.clip(out.astype(np.int16) + noise, 0, 255).astype(np.uint8)
     return out
 
@@ -385,6 +394,7 @@ def _warp_to_photo(canvas: np.ndarray, camera: FrameCamera, offset, grid_px: int
 
 # --------------------------------------------------------------------------- writing
 def dji_tags(camera: FrameCamera, reported: Pose, shore_height_m: float, dewarp_flag: int = 0) -> dict[str, str]:
+    """The drone-dji XMP tags of a reported pose (as a DJI camera writes them)."""
     gy, gp, gr = dji_from_paper(*reported.angles())
     return {
         "GpsLatitude": f"{reported.lat_deg:+.9f}",
@@ -410,6 +420,7 @@ def dji_tags(camera: FrameCamera, reported: Pose, shore_height_m: float, dewarp_
 
 def write_photo(path, image: np.ndarray, camera: FrameCamera, reported: Pose, shore_height_m: float,
                 dewarp_flag: int = 0, quality: int = 92) -> None:
+    """Encode an image as JPEG with DJI XMP and write it atomically."""
     ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
     if not ok:
         raise RuntimeError("JPEG encoding failed")
@@ -465,7 +476,7 @@ def demo_scene(lat_deg: float = DEMO_ORIGIN[0], lon_deg: float = DEMO_ORIGIN[1],
         shore_height_m=shore_height_m, name="demo harbour",
     )
     border = LineString(lonlat(land_xy[1:-1]))
-    chart = [(border, {"kind": "coastline"})]
+    chart: list[tuple[LineString, dict[str, object]]] = [(border, {"kind": "coastline"})]
     chart += [(LineString(lonlat(p)), {"kind": "pier", "CATSLC": 4}) for p in piers]
     chart += [(LineString(bw_lonlat.exterior.coords), {"kind": "breakwater"})]
     return scene, chart
@@ -523,7 +534,8 @@ def scene_from_chart(chart_path, bbox, shore_height_m: float, seed: int = 0) -> 
     from ..chart import read_land
 
     rng = np.random.default_rng(seed)
-    structs, widths = [], {}
+    structs: list = []
+    widths: dict = {}
     for f, kind in _structure_kinds(chart_path, bbox):
         g, name, cat = f.geometry, f.attributes.get("LNAM"), f.attributes.get("CATSLC")
         if kind == "polygon":
@@ -588,7 +600,7 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
         pts = densify(lines_to_enu(lines, frame, shore_height_m), 0.5)
         if len(pts) < 50:
             continue
-        u, v = pixels(camera.undistorted(), ATTITUDE, pts.enu_m, pose.angles())
+        u, v = pixels(camera.undistorted(), ATTITUDE, pts.enu_m, np.array(pose.angles()))
         valid = in_image(u[0], v[0], camera.width_px, camera.height_px)
         uv = np.column_stack([u[0][valid], v[0][valid]])
         if len(uv) < 200:
@@ -695,7 +707,7 @@ def structures_in_view(scene: Scene, pose: Pose, camera: FrameCamera = FC6310R, 
 
     frame = LocalFrame(pose.lat_deg, pose.lon_deg, pose.alt_m)
     dz = scene.shore_height_m - pose.alt_m
-    out = {}
+    out: dict = {}
     for s in scene.structures:
         if s.name is None or s.geometry.geom_type not in ("LineString", "MultiLineString") or s.width_m <= 0.5:
             continue
