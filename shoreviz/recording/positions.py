@@ -132,6 +132,9 @@ def record_positions(path: str | Path, result, vector_scale: float = 10.0) -> No
         for w in result.warnings:
             rec.log("log", rr.TextLog(w, level="WARN"))
         rec.flush()
-    finally:
+    except BaseException:
         rec.disconnect()
+        tmp.unlink(missing_ok=True)  # no half-written recording left behind
+        raise
+    rec.disconnect()  # writes the footer
     os.replace(tmp, path)
