@@ -260,6 +260,21 @@ def run(*args):
     return p.returncode, p.stdout, p.stderr
 
 
+def run_here(capsys, monkeypatch, *args):
+    """The console-script entry point in this process (faster than a subprocess): (code, stdout, stderr)."""
+    from shoreviz.cli import main
+
+    monkeypatch.setattr(sys, "argv", ["shoreviz", *map(str, args)])
+    monkeypatch.setenv("COLUMNS", "200")
+    code = 0
+    try:
+        main()
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else 1
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
 def _one_line_error(code, err, *words):
     assert code == 2, err
     assert "Traceback" not in err
@@ -325,28 +340,33 @@ def test_cli_end_to_end(tmp_path):
     assert chunks
 
 
-def test_cli_bad_inputs(tmp_path):
+def test_cli_bad_inputs(tmp_path, capsys, monkeypatch):
     rows = _flight(n_strip=3)
     folder, _ = _photos(tmp_path, rows)
     model = tmp_path / "eo.csv"
     _model_csv(model, rows)
-    _one_line_error(*run("positions", folder, "--at", model)[::2], "no georeference", "--at-crs")
-    _one_line_error(*run("positions", folder, "--at", model, "--at-crs", "EPSG:4979", "--crs", "EPSG:999999")[::2],
-                    "unknown coordinate reference system")
-    _one_line_error(*run("positions", folder, "--at", model, "--at-crs", "EPSG:99999x")[::2], "--at-crs")
-    bad = tmp_path / "bad.csv"
-    _model_csv(bad, [dict(r, name="X" + r["name"]) for r in rows])
-    _one_line_error(*run("positions", folder, "--at", bad, "--at-crs", "EPSG:4979")[::2], "mismatched names")
+
+    def bad(args, *words):
+        code, _, err = run_here(capsys, monkeypatch, "positions", folder, "--at", *args)
+        _one_line_error(code, err, *words)
+
+    bad([model], "no georeference", "--at-crs")
+    bad([model, "--at-crs", "EPSG:4979", "--crs", "EPSG:999999"], "unknown coordinate reference system")
+    bad([model, "--at-crs", "EPSG:99999x"], "--at-crs")
+    bad([model, "--at-crs", "EPSG:4979", "--crs", "EPSG:4326"], "geographic")
+    wrong = tmp_path / "bad.csv"
+    _model_csv(wrong, [dict(r, name="X" + r["name"]) for r in rows])
+    bad([wrong, "--at-crs", "EPSG:4979"], "mismatched names")
     part = tmp_path / "part.csv"
     _model_csv(part, rows, skip=(rows[0]["name"],))
-    _one_line_error(*run("positions", folder, "--at", part, "--at-crs", "EPSG:4979", "--require-all")[::2],
-                    "missing from the AT model", rows[0]["name"])
+    bad([part, "--at-crs", "EPSG:4979", "--require-all"], "missing from the AT model", rows[0]["name"])
     rec = tmp_path / "reconstruction.json"
     rec.write_text(json.dumps([{"shots": {"a.jpg": {"rotation": [0, 0, 0], "translation": [0, 0, 0]}}}]))
-    _one_line_error(*run("positions", folder, "--at", rec)[::2], "no georeference")
-    _one_line_error(*run("positions", folder, "--at", tmp_path / "nope")[::2], "no such AT model")
-    _one_line_error(*run("positions", folder, "--at", model, "--at-crs", "EPSG:4979", "--lever-arm", "1,2")[::2],
-                    "--lever-arm")
+    bad([rec], "no georeference")
+    bad([tmp_path / "nope"], "no such AT model")
+    bad([model, "--at-crs", "EPSG:4979", "--lever-arm", "1,2"], "--lever-arm")
+    # the installed entry point, once, as a user runs it
+    _one_line_error(*run("positions", folder, "--at", model)[::2], "no georeference")
 
 
 # --------------------------------------------------------------------------- the real flight
