@@ -10,7 +10,10 @@ from rich.console import Console
 from rich.table import Table
 
 from ..errors import InputError
-from . import _fail, _features, _write_json, app, err_console
+from .app import app, err_console
+from .app import fail as _fail
+from .app import write_json as _write_json
+from .options import parse_features as _features
 
 _SIZE_HELP = "Image size W,H in pixels."
 
