@@ -65,7 +65,7 @@ def test_the_simulator_stays_outside_the_library():
                    and any(d == "shoreviz.synthetic" or d.startswith("shoreviz.synthetic.") for d in deps))
     assert all(m.startswith("shoreviz.cli.") for m in users), users
     # within the CLI, only the simulate/demo commands' modules
-    assert set(users) <= {"shoreviz.cli.simulate", "shoreviz.cli.ship"}, users
+    assert set(users) <= {"shoreviz.cli.simulate"}, users
 
 
 def test_heavy_libraries_are_imported_in_one_place():

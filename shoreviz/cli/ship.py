@@ -1,8 +1,7 @@
-"""Ship commands: ``panorama``, ``simulate-panorama``, ``locate`` (and the ship demo)."""
+"""Ship commands: ``panorama`` (the chart as the mirror camera sees it) and ``locate`` (heading and position)."""
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import typer
@@ -15,10 +14,11 @@ from .app import fail as _fail
 from .app import write_json as _write_json
 from .options import parse_features as _features
 
-_SIZE_HELP = "Image size W,H in pixels."
+SIZE_HELP = "Image size W,H in pixels."
 
 
-def _pair(value: str | None, flag: str, cast=float):
+def parse_pair(value: str | None, flag: str, cast=float):
+    """``A,B`` as a pair of numbers (None when not given); InputError naming ``flag`` otherwise."""
     if value is None:
         return None
     try:
@@ -36,21 +36,23 @@ def _need(**values):
         raise InputError(f"missing parameters: give {' '.join(missing)}")
 
 
-def _camera(a, b, f, size, centre, mirror_image, camera_below, rim_px, inner_px, image_size=None):
+def mirror_camera(a, b, f, size, centre, mirror_image, camera_below, rim_px, inner_px, image_size=None):
+    """The :class:`~shoreviz.cameras.mirror.MirrorCamera` of the command-line values."""
     from ..cameras.mirror import MirrorCamera
 
     _need(mirror_a=a, mirror_b=b, focal_px=f)
-    wh = _pair(size, "--size", int) if size is not None else image_size
+    wh = parse_pair(size, "--size", int) if size is not None else image_size
     if wh is None:
         raise InputError("missing parameters: give --size W,H")
-    cx, cy = _pair(centre, "--centre") or (0.0, 0.0)
+    cx, cy = parse_pair(centre, "--centre") or (0.0, 0.0)
     try:
         return MirrorCamera(a, b, f, int(wh[0]), int(wh[1]), cx, cy, mirror_image, camera_below, rim_px, inner_px)
     except ValueError as e:
         raise InputError(f"mirror camera: {e}") from None
 
 
-def _state(lat, lon, height, heading, pitch, roll):
+def ship_state(lat, lon, height, heading, pitch, roll):
+    """The ship's reported state (position, camera height, heading, IMU pitch and roll)."""
     from ..panorama import ShipState
 
     _need(lat=lat, lon=lon, height=height, heading=heading)
@@ -88,7 +90,7 @@ def panorama(
     mirror_a: float | None = _CAMERA_OPTS["mirror_a"],
     mirror_b: float | None = _CAMERA_OPTS["mirror_b"],
     focal_px: float | None = _CAMERA_OPTS["focal_px"],
-    size: str | None = typer.Option(None, "--size", help=_SIZE_HELP),
+    size: str | None = typer.Option(None, "--size", help=SIZE_HELP),
     centre: str | None = typer.Option(None, "--centre", help="Image centre offset cx,cy (px) from W/2,H/2."),
     mirror_image: bool = typer.Option(False, "--mirror-image", help="The camera's image is mirrored (left-right)."),
     camera_below: bool = typer.Option(False, "--camera-below", help="The camera looks up at the mirror (nadir at the centre)."),
@@ -109,8 +111,8 @@ def panorama(
     from ..panorama import chart_scene, read_mask, render_mercator, render_panorama
     from ..panorama import panorama as make
 
-    cam = _camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px)
-    state = _state(lat, lon, height, heading, pitch, roll)
+    cam = mirror_camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px)
+    state = ship_state(lat, lon, height, heading, pitch, roll)
     params = _pano_params(shore_height, geoid_height, water_level, features, refraction, marks)
     m = read_mask(mask, cam) if mask else None
     scene = chart_scene(chart, state, cam, params)
@@ -135,45 +137,8 @@ def panorama(
               f"{cam.gamma_px:.1f} px" + (f"; wrote {out}" if out else ""), highlight=False)
 
 
-@app.command("simulate-panorama")
-def simulate_panorama_cmd(
-    out: Path = typer.Argument(..., help="JPEG to write (OUT.truth.json and OUT.mask.png beside it)."),
-    chart: Path | None = typer.Option(None, "--chart", help="S-57 cell or OGR file to render (default: the demo bay)."),
-    lat: float | None = typer.Option(None, "--lat"),
-    lon: float | None = typer.Option(None, "--lon"),
-    height: float = typer.Option(15.0, "--height", help="Camera height above the water line (m)."),
-    heading: float = typer.Option(0.0, "--heading"),
-    pitch: float = typer.Option(0.0, "--pitch"),
-    roll: float = typer.Option(0.0, "--roll"),
-    shore_height: float = typer.Option(0.0, "--shore-height", help="Ellipsoidal height of the water line (m)."),
-    heading_error: float = typer.Option(2.0, "--heading-error", help="Error (deg) added to the reported heading."),
-    position_error: str = typer.Option("0,0", "--position-error", help="Error E,N (m) added to the reported position."),
-    mirror_a: float = typer.Option(0.0281, "--mirror-a"),
-    mirror_b: float = typer.Option(0.0234, "--mirror-b"),
-    focal_px: float = typer.Option(2252.0, "--focal-px"),
-    size: str = typer.Option("1600,1600", "--size", help=_SIZE_HELP),
-    inner_px: float = typer.Option(70.0, "--inner-px"),
-    clutter: bool = typer.Option(True, "--clutter/--no-clutter", help="Other ships and sun glint."),
-    seed: int = typer.Option(0, "--seed"),
-):
-    """Render a synthetic panoramic mirror-camera image of a charted coast, with its truth."""
-    from ..synthetic.panorama import PanoRenderParams, simulate_panorama, write_demo_chart
-
-    cam = _camera(mirror_a, mirror_b, focal_px, size, None, False, False, None, inner_px)
-    if chart is None:
-        chart, origin = write_demo_chart(Path(out).with_name(Path(out).stem + ".chart.geojson"))
-        lat = origin[0] if lat is None else lat
-        lon = origin[1] if lon is None else lon
-    state = _state(lat, lon, shore_height + height, heading, pitch, roll)
-    err = _pair(position_error, "--position-error")
-    sim = simulate_panorama(out, chart, state, shore_height, cam, heading_error, err,
-                            PanoRenderParams(clutter=clutter), seed=seed)
-    r = sim.reported
-    Console().print(f"wrote {out}, {Path(out).stem}.truth.json{', ' + str(sim.mask) if sim.mask else ''}; reported "
-                    f"heading {r.heading_deg:.3f}, lat {r.lat_deg:.7f}, lon {r.lon_deg:.7f}", highlight=False)
-
-
-def _result_table(result, console: Console, truth=None) -> None:
+def result_table(result, console: Console, truth=None) -> None:
+    """A ``locate`` result as people read it: heading and position, initial and corrected, and warnings."""
     s, c = result.setup.initial, result.corrected
     t = Table(title=f"{Path(result.setup.image).name}: status [bold]{result.status}[/]")
     for col in ("quantity", "initial", "corrected", "correction", "std"):
@@ -233,7 +198,7 @@ def locate(
     mirror_a: float | None = _CAMERA_OPTS["mirror_a"],
     mirror_b: float | None = _CAMERA_OPTS["mirror_b"],
     focal_px: float | None = _CAMERA_OPTS["focal_px"],
-    size: str | None = typer.Option(None, "--size", help=_SIZE_HELP + " Default: the image's; checked when given."),
+    size: str | None = typer.Option(None, "--size", help=SIZE_HELP + " Default: the image's; checked when given."),
     centre: str | None = typer.Option(None, "--centre"),
     mirror_image: bool = typer.Option(False, "--mirror-image"),
     camera_below: bool = typer.Option(False, "--camera-below"),
@@ -261,10 +226,10 @@ def locate(
     probe = cv2.imread(str(image), cv2.IMREAD_UNCHANGED) if image.is_file() else None
     if probe is None:
         raise InputError(f"{image}: not a readable image")
-    cam = _camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px,
+    cam = mirror_camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px,
                   image_size=(probe.shape[1], probe.shape[0]))
     del probe
-    state = _state(lat, lon, height, heading, pitch, roll)
+    state = ship_state(lat, lon, height, heading, pitch, roll)
     try:
         params = LocateParams(panorama=_pano_params(shore_height, geoid_height, water_level, features, refraction),
                               solve=solve.replace(" ", ""), search=SearchParams(sigma_max_deg=sigma_max, common_support=False, keep_best=25),
@@ -278,49 +243,7 @@ def locate(
         _write_json(json_out, result.as_dict())
     if not quiet:
         con = err_console if json_out == "-" else Console()
-        _result_table(result, con)
+        result_table(result, con)
         if rec_path is not None:
             con.print(f"recording: {rec_path}  (open it with: shoreviz view {rec_path})", highlight=False)
     raise typer.Exit(result.exit_code)
-
-
-def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
-    """``shoreviz demo --ship``: a generated bay, a simulated panorama, heading and position located."""
-    import numpy as np
-
-    from ..locate import LocateParams
-    from ..panorama import PanoramaParams
-    from ..synthetic.panorama import DEMO_CAMERA, ship_demo_case, simulate_panorama
-
-    console = Console()
-    tmp = None
-    if out is None:
-        tmp = tempfile.TemporaryDirectory(prefix="shoreviz-ship-demo-")
-        folder = Path(tmp.name)
-    else:
-        folder = out
-        folder.mkdir(parents=True, exist_ok=True)
-    try:
-        rng = np.random.default_rng(seed)
-        chart, truth = ship_demo_case(folder / "demo_bay.geojson", rng)
-        herr = float(rng.uniform(-5, 5))
-        perr = (float(rng.uniform(-30, 30)), float(rng.uniform(-30, 30)))
-        image = folder / "demo_panorama.jpg"
-        console.print(f"rendering a {DEMO_CAMERA.width_px} x {DEMO_CAMERA.height_px} mirror panorama of a generated "
-                      f"bay; reported heading off by {herr:+.2f} deg, position by ({perr[0]:+.1f}, {perr[1]:+.1f}) m")
-        sim = simulate_panorama(image, chart, truth, 0.0, DEMO_CAMERA, herr, perr, seed=seed)
-        console.print(f"shoreviz locate {image.name} --chart {chart.name} --solve heading,position ...", highlight=False)
-        params = LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve="heading,position", mask=sim.mask,
-                              keep_image=recording is not None)
-        result = run_locate(image, chart, DEMO_CAMERA, sim.reported, params, recording)
-        true_off = (-perr[0], -perr[1])
-        _result_table(result, console, truth=(truth.heading_deg, *true_off))
-        if recording is not None:
-            console.print(f"recording: {recording}  (open it with: shoreviz view {recording})", highlight=False)
-        if out is not None:
-            _write_json(str(folder / "demo_panorama.json"), result.as_dict())
-            console.print(f"kept the chart, image and result in {folder}", highlight=False)
-        return result.exit_code
-    finally:
-        if tmp is not None:
-            tmp.cleanup()

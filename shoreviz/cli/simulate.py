@@ -1,4 +1,4 @@
-"""The synthetic-scene commands: simulate (one photo with known truth) and demo (the embedded default).
+"""The synthetic-scene commands: simulate, simulate-panorama (one image with known truth) and demo (the embedded default).
 
 The only commands that import :mod:`shoreviz.synthetic` (a test fixture, outside the library).
 """
@@ -9,14 +9,19 @@ import tempfile
 from pathlib import Path
 from typing import Annotated, Optional
 
+import numpy as np
 import typer
 from rich.console import Console
 
+from ..locate import LocateParams
+from ..panorama import PanoramaParams
 from ..params import CorrectParams
 from ..resolve import Overrides
 from ..synthetic import Pose, RenderParams, demo_case, scene_for, simulate_photo
+from ..synthetic.panorama import DEMO_CAMERA, PanoRenderParams, ship_demo_case, simulate_panorama, write_demo_chart
 from .app import app, fail, write_json
 from .drone import angle_table, run_recorded
+from .ship import SIZE_HELP, mirror_camera, parse_pair, result_table, run_locate, ship_state
 
 
 @app.command()
@@ -64,8 +69,6 @@ def demo(
 ) -> None:
     """Generate a harbour chart and a photo of it, correct the photo, print true vs corrected angles."""
     if ship:
-        from .ship import run_ship_demo
-
         raise typer.Exit(run_ship_demo(out, seed, None if no_recording else recording.with_name("demo_ship.rrd")))
     console = Console()
     with tempfile.TemporaryDirectory(prefix="shoreviz-demo-") as tmp:
@@ -87,3 +90,75 @@ def demo(
             write_json(str(folder / "demo_photo.json"), result.as_dict())
             console.print(f"kept the chart, photo and result in {folder}")
     raise typer.Exit(result.exit_code)
+
+
+@app.command("simulate-panorama")
+def simulate_panorama_cmd(
+    out: Path = typer.Argument(..., help="JPEG to write (OUT.truth.json and OUT.mask.png beside it)."),
+    chart: Path | None = typer.Option(None, "--chart", help="S-57 cell or OGR file to render (default: the demo bay)."),
+    lat: float | None = typer.Option(None, "--lat"),
+    lon: float | None = typer.Option(None, "--lon"),
+    height: float = typer.Option(15.0, "--height", help="Camera height above the water line (m)."),
+    heading: float = typer.Option(0.0, "--heading"),
+    pitch: float = typer.Option(0.0, "--pitch"),
+    roll: float = typer.Option(0.0, "--roll"),
+    shore_height: float = typer.Option(0.0, "--shore-height", help="Ellipsoidal height of the water line (m)."),
+    heading_error: float = typer.Option(2.0, "--heading-error", help="Error (deg) added to the reported heading."),
+    position_error: str = typer.Option("0,0", "--position-error", help="Error E,N (m) added to the reported position."),
+    mirror_a: float = typer.Option(0.0281, "--mirror-a"),
+    mirror_b: float = typer.Option(0.0234, "--mirror-b"),
+    focal_px: float = typer.Option(2252.0, "--focal-px"),
+    size: str = typer.Option("1600,1600", "--size", help=SIZE_HELP),
+    inner_px: float = typer.Option(70.0, "--inner-px"),
+    clutter: bool = typer.Option(True, "--clutter/--no-clutter", help="Other ships and sun glint."),
+    seed: int = typer.Option(0, "--seed"),
+):
+    """Render a synthetic panoramic mirror-camera image of a charted coast, with its truth."""
+    cam = mirror_camera(mirror_a, mirror_b, focal_px, size, None, False, False, None, inner_px)
+    if chart is None:
+        chart, origin = write_demo_chart(Path(out).with_name(Path(out).stem + ".chart.geojson"))
+        lat = origin[0] if lat is None else lat
+        lon = origin[1] if lon is None else lon
+    state = ship_state(lat, lon, shore_height + height, heading, pitch, roll)
+    err = parse_pair(position_error, "--position-error")
+    sim = simulate_panorama(out, chart, state, shore_height, cam, heading_error, err,
+                            PanoRenderParams(clutter=clutter), seed=seed)
+    r = sim.reported
+    Console().print(f"wrote {out}, {Path(out).stem}.truth.json{', ' + str(sim.mask) if sim.mask else ''}; reported "
+                    f"heading {r.heading_deg:.3f}, lat {r.lat_deg:.7f}, lon {r.lon_deg:.7f}", highlight=False)
+
+
+def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
+    """``shoreviz demo --ship``: a generated bay, a simulated panorama, heading and position located."""
+    console = Console()
+    tmp = None
+    if out is None:
+        tmp = tempfile.TemporaryDirectory(prefix="shoreviz-ship-demo-")
+        folder = Path(tmp.name)
+    else:
+        folder = out
+        folder.mkdir(parents=True, exist_ok=True)
+    try:
+        rng = np.random.default_rng(seed)
+        chart, truth = ship_demo_case(folder / "demo_bay.geojson", rng)
+        herr = float(rng.uniform(-5, 5))
+        perr = (float(rng.uniform(-30, 30)), float(rng.uniform(-30, 30)))
+        image = folder / "demo_panorama.jpg"
+        console.print(f"rendering a {DEMO_CAMERA.width_px} x {DEMO_CAMERA.height_px} mirror panorama of a generated "
+                      f"bay; reported heading off by {herr:+.2f} deg, position by ({perr[0]:+.1f}, {perr[1]:+.1f}) m")
+        sim = simulate_panorama(image, chart, truth, 0.0, DEMO_CAMERA, herr, perr, seed=seed)
+        console.print(f"shoreviz locate {image.name} --chart {chart.name} --solve heading,position ...", highlight=False)
+        params = LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve="heading,position", mask=sim.mask,
+                              keep_image=recording is not None)
+        result = run_locate(image, chart, DEMO_CAMERA, sim.reported, params, recording)
+        true_off = (-perr[0], -perr[1])
+        result_table(result, console, truth=(truth.heading_deg, *true_off))
+        if recording is not None:
+            console.print(f"recording: {recording}  (open it with: shoreviz view {recording})", highlight=False)
+        if out is not None:
+            write_json(str(folder / "demo_panorama.json"), result.as_dict())
+            console.print(f"kept the chart, image and result in {folder}", highlight=False)
+        return result.exit_code
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
