@@ -38,7 +38,7 @@ from .edges import EdgeMap, EdgeParams, decode_photo, edge_map_from_image
 from .errors import InputError, PhotoError
 from .frames import wrap_deg
 from .observability import Observability, ObservabilityParams, from_jacobian, observability
-from .panorama import ChartScene, PanoramaParams, ShipState, chart_scene, read_mask
+from .panorama import ChartScene, PanoramaParams, ShipState, chart_scene, read_mask, structure_in_front_px
 from .refine import Refinement, RefineParams, inliers, refine
 from .search import Iteration, SearchParams, score_params, search, sigma_levels_deg
 from .ship import SOLVE_CHOICES, ShipPose
@@ -81,6 +81,9 @@ class LocateParams:
     min_horizon_separation_px: float = 2.0
     ambiguity_radius_px: float = 1.0  # the heading profile's neighbourhood radius (on the points across rotation)
     ambiguity_min_points: int = 60  # fewer points across the rotation: too few to judge (observability speaks)
+    # chart points with a line-charted structure less than this far (px, radially) in front of them are
+    # given this uncertainty: their image edge may be the structure's (panorama.structure_in_front_px)
+    merge_px: float = 3.0
     keep_image: bool = False
 
     def __post_init__(self):
@@ -290,6 +293,10 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     # matcher leaves such uncertain points out of the fine levels and of the refinement
     dist_m = np.maximum(np.hypot(pts.enu_m[:, 0], pts.enu_m[:, 1]), 1.0)
     unc_px = pts.uncertainty_m / dist_m / math.radians(camera.r_nom_deg)
+    if params.merge_px > 0:
+        # a coast with a line-charted pier just in front of it: the image edge is the pier's, not the coast's
+        merged = structure_in_front_px(setup.scene, camera) <= params.merge_px
+        unc_px = np.where(merged, np.maximum(unc_px, params.merge_px), unc_px)
     iterations: list[tuple[str, Iteration]] = []
 
     def run(stage: str, pose: ShipPose,

@@ -608,3 +608,40 @@ def render_mercator(scene: ChartScene, size_px: int = 900, radius_m: float | Non
     cv2.putText(img, f"{bar_m:g} m", (20, size_px - 28), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
     cv2.putText(img, "N", (size_px - 30, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 0), 2, cv2.LINE_AA)
     return img
+
+
+def structure_in_front_px(scene: ChartScene, camera: MirrorCamera) -> np.ndarray:
+    """(N,) for each visible chart point (in :meth:`ChartScene.points` order): how far (px, radially
+    in the image, at the camera's nominal radial scale) the first line-charted structure (a pier
+    charted as one line, taken ``pier_half_width_m`` either side) in front of it along its bearing
+    lies outside it; inf where none is in front.
+
+    Line-charted piers hide nothing (they are low and thin), but seen nearly edge-on near the
+    horizon a pier a little in front of a coast stands in the image right below that coast's water
+    line: its top and its near side merge with the coast into one band, and the band's edge with
+    the water is the pier's, up to this far off the coast's charted line."""
+    pts = scene.points().enu_m
+    out = np.full(len(pts), np.inf)
+    xy_lines = [ln.enu_m[:, :2] for ln in scene.lines if ln.feature == "SLCONS" and ln.uncertainty_m > 0]
+    if not len(pts) or not xy_lines:
+        return out
+    hw = max(scene.params.pier_half_width_m, 0.1)
+    polys: list[shapely.Polygon] = []
+    for xy in xy_lines:
+        if len(xy) >= 2:
+            g = shapely.LineString(xy).buffer(hw, cap_style="flat")
+            polys.extend(q for q in shapely.get_parts(g) if q.area > 0)
+    if not polys:
+        return out
+    d_pt = np.hypot(pts[:, 0], pts[:, 1])
+    d_s = Occluders(polys).first_hit_m(np.arctan2(pts[:, 0], pts[:, 1]))
+    front = np.isfinite(d_s) & (d_s < d_pt - 2.0 * hw - scene.params.occlusion_tolerance_m)
+    h_c = scene.state.height_m - scene.shore_height_m
+    k = scene.params.refraction_k
+    curv = (1.0 - k) / earth_radius_m(scene.state.lat_deg)
+
+    def depression_deg(d: np.ndarray) -> np.ndarray:
+        return np.degrees(np.arctan2(h_c + 0.5 * curv * d * d, d))
+
+    out[front] = (depression_deg(d_s[front]) - depression_deg(d_pt[front])) / camera.r_nom_deg
+    return out

@@ -160,3 +160,49 @@ def test_on_land_and_low_camera(tmp_path):
         _scene(chart, (0.0, 1000.0))
     with pytest.raises(InputError, match="not above the water"):
         _scene(chart, (0.0, -1000.0), height_m=0.2)
+
+
+def _with_pier(scene, x0, x1, y):
+    """The scene plus a line-charted pier (SLCONS, visible, pier half width uncertainty) from (x0, y) to (x1, y)."""
+    import dataclasses
+
+    from shoreviz.panorama import ChartLine
+
+    xy = np.column_stack([np.linspace(x0, x1, 200), np.full(200, float(y))])
+    lonlat = _lonlat(xy)
+    enu = scene.frame.enu_from_geodetic(lonlat[:, 1], lonlat[:, 0], 0.0)
+    n = len(enu)
+    pier = ChartLine("SLCONS", lonlat, enu, np.ones(n, bool), np.zeros(n, bool), scene.params.pier_half_width_m)
+    return dataclasses.replace(scene, lines=(*scene.lines, pier))
+
+
+def test_structure_in_front(tmp_path):
+    from shoreviz.panorama import structure_in_front_px
+
+    coast = shapely.box(-3000, 1500, 3000, 2000)
+    chart = write_chart(tmp_path / "coast.geojson", [coast, _islet(-6000)])
+    sc = _scene(chart, (0.0, 0.0), height_m=19.0)
+    near = _with_pier(sc, -200.0, 200.0, 1400.0)  # 100 m in front of the coast: merges with it in the image
+    far = _with_pier(sc, -200.0, 200.0, 500.0)  # 1 km in front: a band of its own
+    pts = near.points().enu_m
+    coast_pt = np.abs(pts[:, 1] - 1500.0) < 2.0  # the ship is at ORIGIN
+    behind = coast_pt & (np.abs(pts[:, 0]) < 150.0)
+    aside = coast_pt & (np.abs(pts[:, 0]) > 400.0)
+    sep = structure_in_front_px(near, CAM)
+    assert behind.sum() > 10 and aside.sum() > 10
+    assert np.isfinite(sep[behind]).all() and np.isinf(sep[aside]).all()
+    # against the camera model: the radial pixel distance between the coast point and the pier's near side
+    i = int(np.flatnonzero(behind)[0])
+    b = math.atan2(pts[i, 0], pts[i, 1])
+    d_near = (1400.0 - near.params.pier_half_width_m) / math.cos(b)
+    q = near.frame.enu_from_geodetic(*ORIGIN.geodetic_from_enu(
+        np.array([[d_near * math.sin(b), d_near * math.cos(b), 0.0]]))[:2], 0.0)
+    u, v = CAM.project(np.vstack([pts[i], q.reshape(3)]), near.state.rotation()[None])
+    r = np.hypot(u[0] - CAM.centre_px[0], v[0] - CAM.centre_px[1])
+    assert sep[i] == pytest.approx(r[1] - r[0], rel=0.05)
+    assert 0.5 < sep[i] < 3.0  # within a few pixels: the pier's edge can pass for the coast's
+    sep_far = structure_in_front_px(far, CAM)
+    pts_far = far.points().enu_m
+    behind_far = (np.abs(pts_far[:, 1] - 1500.0) < 2.0) & (np.abs(pts_far[:, 0]) < 50.0)
+    assert (sep_far[behind_far] > 10.0).all()  # 1 km in front: well apart in the image
+    assert np.isinf(structure_in_front_px(sc, CAM)).all()  # no pier, nothing in front
