@@ -38,7 +38,7 @@ from .edges import EdgeMap, EdgeParams, decode_photo, edge_map_from_image
 from .errors import InputError, PhotoError
 from .frames import wrap_deg
 from .observability import Observability, ObservabilityParams, from_jacobian, observability
-from .panorama import ChartScene, PanoramaParams, ShipState, chart_scene, read_mask, structure_in_front_px
+from .panorama import ChartScene, PanoramaParams, ShipState, chart_scene, earth_radius_m, read_mask, structure_in_front
 from .refine import Refinement, RefineParams, inliers, refine
 from .search import Iteration, SearchParams, score_params, search, sigma_levels_deg
 from .ship import SOLVE_CHOICES, ShipPose
@@ -84,6 +84,7 @@ class LocateParams:
     # chart points with a line-charted structure less than this far (px, radially) in front of them are
     # given this uncertainty: their image edge may be the structure's (panorama.structure_in_front_px)
     merge_px: float = 3.0
+    merge_mode: str = "move"  # "move": to the pier's near side; "uncertain": left out of the fine levels
     keep_image: bool = False
 
     def __post_init__(self):
@@ -295,8 +296,20 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     unc_px = pts.uncertainty_m / dist_m / math.radians(camera.r_nom_deg)
     if params.merge_px > 0:
         # a coast with a line-charted pier just in front of it: the image edge is the pier's, not the coast's
-        merged = structure_in_front_px(setup.scene, camera) <= params.merge_px
-        unc_px = np.where(merged, np.maximum(unc_px, params.merge_px), unc_px)
+        sep_px, d_front = structure_in_front(setup.scene, camera)
+        merged = sep_px <= params.merge_px
+        if params.merge_mode == "uncertain":
+            unc_px = np.where(merged, np.maximum(unc_px, params.merge_px), unc_px)
+        elif merged.any():
+            # the point moves along its bearing to the pier's near side (at the shore height; curvature in)
+            enu = pts.enu_m.copy()
+            f = d_front[merged] / dist_m[merged]
+            curv = (1.0 - setup.scene.params.refraction_k) / earth_radius_m(initial.lat_deg)
+            enu[merged, 0] *= f
+            enu[merged, 1] *= f
+            enu[merged, 2] += 0.5 * curv * (dist_m[merged] ** 2 - d_front[merged] ** 2)
+            pts = dataclasses.replace(pts, enu_m=enu)
+            points32 = pts.enu_m.astype(np.float32)
     iterations: list[tuple[str, Iteration]] = []
 
     def run(stage: str, pose: ShipPose,

@@ -620,11 +620,19 @@ def structure_in_front_px(scene: ChartScene, camera: MirrorCamera) -> np.ndarray
     horizon a pier a little in front of a coast stands in the image right below that coast's water
     line: its top and its near side merge with the coast into one band, and the band's edge with
     the water is the pier's, up to this far off the coast's charted line."""
+    return structure_in_front(scene, camera)[0]
+
+
+def structure_in_front(scene: ChartScene, camera: MirrorCamera) -> tuple[np.ndarray, np.ndarray]:
+    """(sep_px, distance_m), each (N,) for the visible chart points: :func:`structure_in_front_px`
+    and the horizontal distance (m) of that structure's near side along the point's bearing (inf
+    where none is in front)."""
     pts = scene.points().enu_m
     out = np.full(len(pts), np.inf)
+    dist = np.full(len(pts), np.inf)
     xy_lines = [ln.enu_m[:, :2] for ln in scene.lines if ln.feature == "SLCONS" and ln.uncertainty_m > 0]
     if not len(pts) or not xy_lines:
-        return out
+        return out, dist
     hw = max(scene.params.pier_half_width_m, 0.1)
     polys: list[shapely.Polygon] = []
     for xy in xy_lines:
@@ -632,7 +640,7 @@ def structure_in_front_px(scene: ChartScene, camera: MirrorCamera) -> np.ndarray
             g = shapely.LineString(xy).buffer(hw, cap_style="flat")
             polys.extend(q for q in shapely.get_parts(g) if q.area > 0)
     if not polys:
-        return out
+        return out, dist
     d_pt = np.hypot(pts[:, 0], pts[:, 1])
     d_s = Occluders(polys).first_hit_m(np.arctan2(pts[:, 0], pts[:, 1]))
     front = np.isfinite(d_s) & (d_s < d_pt - 2.0 * hw - scene.params.occlusion_tolerance_m)
@@ -644,4 +652,5 @@ def structure_in_front_px(scene: ChartScene, camera: MirrorCamera) -> np.ndarray
         return np.degrees(np.arctan2(h_c + 0.5 * curv * d * d, d))
 
     out[front] = (depression_deg(d_s[front]) - depression_deg(d_pt[front])) / camera.r_nom_deg
-    return out
+    dist[front] = d_s[front]
+    return out, dist
