@@ -85,6 +85,7 @@ class LocateParams:
     # given this uncertainty: their image edge may be the structure's (panorama.structure_in_front_px)
     merge_px: float = 3.0
     merge_mode: str = "move"  # "move": to the pier's near side; "uncertain": left out of the fine levels
+    check_better_basin: bool = True  # ambiguous when another heading fits the certain points better (at 1 px)
     keep_image: bool = False
 
     def __post_init__(self):
@@ -405,6 +406,15 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
             hd, sc = _heading_profile(sub, camera, edge_map, answer, pose, radius, params.search.sigma_max_deg)
             neutral_total = float(len(sub)) * edge_map.neutral(radius)
             rival = _rival(hd, sc, answer[0], neutral_total, params.ambiguity_separation_deg, params.ambiguity_ratio)
+        if rival is None and params.check_better_basin:
+            # a heading elsewhere that the certain chart points (those of the fine levels) fit better than the
+            # answer: the search lost that basin on the way down, and the answer cannot be trusted
+            certain = unc_px <= radius / 2.0
+            if certain.sum() >= MIN_POINTS:
+                sub = points32[certain]
+                hd, sc = _heading_profile(sub, camera, edge_map, answer, pose, radius, params.search.sigma_max_deg)
+                rival = _rival(hd, sc, answer[0], float(len(sub)) * edge_map.neutral(radius),
+                               params.ambiguity_separation_deg, 1.0)
         if rival is not None and status == "ok":
             status = "ambiguous"
             warnings.append(Warning_("ambiguous", (

@@ -177,7 +177,7 @@ def _with_pier(scene, x0, x1, y):
 
 
 def test_structure_in_front(tmp_path):
-    from shoreviz.panorama import structure_in_front_px
+    from shoreviz.panorama import structure_in_front, structure_in_front_px
 
     coast = shapely.box(-3000, 1500, 3000, 2000)
     chart = write_chart(tmp_path / "coast.geojson", [coast, _islet(-6000)])
@@ -201,6 +201,9 @@ def test_structure_in_front(tmp_path):
     r = np.hypot(u[0] - CAM.centre_px[0], v[0] - CAM.centre_px[1])
     assert sep[i] == pytest.approx(r[1] - r[0], rel=0.05)
     assert 0.5 < sep[i] < 3.0  # within a few pixels: the pier's edge can pass for the coast's
+    d_front = structure_in_front(near, CAM)[1]
+    assert d_front[i] == pytest.approx(d_near, abs=0.5)  # the pier's near side on the point's bearing
+    assert np.isinf(d_front[aside]).all()
     sep_far = structure_in_front_px(far, CAM)
     pts_far = far.points().enu_m
     behind_far = (np.abs(pts_far[:, 1] - 1500.0) < 2.0) & (np.abs(pts_far[:, 0]) < 50.0)
