@@ -13,7 +13,7 @@ Layout of the output folder ``DIR``:
 
 Every file is written under a temporary name and renamed, the recording before the
 result: a result file is the proof that a photo is done. A re-run skips the photos whose
-result holds a correction status (``ok``, ``degenerate``, ``no_shoreline``, ``failed``) and,
+result holds a correction status (``ok``, ``degenerate``, ``ambiguous``, ``no_shoreline``, ``failed``) and,
 when recording, whose recording exists; ``error`` and ``no_chart`` photos are tried again
 (they cost no search, and the input may have been fixed).
 
@@ -47,7 +47,7 @@ from .io import atomic_write_bytes
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
 CORRECTED = ("ok", "degenerate")  # a correction was computed (exit code 0 of correct)
-DONE = CORRECTED + ("no_shoreline", "failed")  # the statuses of correct: nothing to redo
+DONE = CORRECTED + ("ambiguous", "no_shoreline", "failed")  # the statuses of correct: nothing to redo
 EXECUTORS = ("process", "dask")
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")
 COLUMNS = (("file", "status", "chart")

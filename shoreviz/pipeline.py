@@ -29,6 +29,7 @@ from .refine import RefineParams, Refinement, inliers, refine
 from .search import Iteration, SearchParams, project_angles, search, sigma_levels_deg
 from .shape import ShapeParams, ShapeReport, check_shape
 from .structures import STRUCTURE_MODELS, StructureModel, StructureWidth, WidthFit, WidthParams, model_structures
+from .trust import Trust, TrustParams, assess_trust, trust_warnings
 
 MIN_POINTS_IN_VIEW = 20
 
@@ -63,6 +64,7 @@ class CorrectParams:
     shape: ShapeParams = field(default_factory=ShapeParams)
     refine: RefineParams = field(default_factory=RefineParams)
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
+    trust: TrustParams = field(default_factory=TrustParams)  # the trust decision (shoreviz/trust.py)
     keep_image: bool = False  # keep the undistorted photo in the result (for display)
 
     def __post_init__(self):
@@ -138,6 +140,7 @@ class CorrectionResult:
     points: ShorePoints | None = None  # the chart points of the answer (structure sides at their final widths)
     structures: tuple[StructureWidth, ...] = ()  # final structure widths
     width_history: tuple[tuple[StructureWidth, ...], ...] = ()  # widths after each estimate
+    trust: Trust | None = None  # valley widths, the runner-up, the honest std (shoreviz/trust.py)
 
     @property
     def correction_deg(self) -> tuple[float, float, float] | None:
@@ -147,6 +150,8 @@ class CorrectionResult:
 
     @property
     def exit_code(self) -> int:
+        if self.status == "ambiguous":
+            return 4  # a correction was computed, but a second basin fits almost as well
         return 0 if self.status in ("ok", "degenerate") else 3
 
     def as_dict(self) -> dict:
@@ -177,6 +182,7 @@ class CorrectionResult:
             "std_deg": self.observability.std_dict() if self.observability else None,
             "observability": self.observability.as_dict() if self.observability else None,
             "refinement": self.refinement.as_dict() if self.refinement else None,
+            "trust": self.trust.as_dict() if self.trust else None,
             "method": self.params.search.method if self.params else None,
             "version": __version__,
         }
@@ -470,7 +476,23 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         if lsq is not None:
             obs = dataclasses.replace(obs, std_deg=lsq.std_deg, sigma_px=lsq.sigma_px)
     timings["observability"] = time.perf_counter() - t0
-    if obs is not None and obs.weak and status == "ok":
+    trust = None
+    if params.trust.enabled and obs is not None and status == "ok":
+        t0 = time.perf_counter()
+        trust = assess_trust(points.enu_m, points.uncertainty_m / gsd, pinhole, edge_map, corrected, iterations,
+                             obs, params.search, params.trust)
+        timings["trust"] = time.perf_counter() - t0
+    if trust is not None:
+        status = trust.status
+        obs = dataclasses.replace(obs, std_deg=trust.std_deg)  # the honest std (the linearised one is a floor)
+        warnings = [w for w in warnings if w.code != "low_match"] + [Warning_(c, m) for c, m in trust_warnings(
+            trust, corrected, obs)]
+        if trust.match_share < params.trust.min_match_share:
+            warnings.append(Warning_("low_match", (
+                f"only {100 * trust.match_share:.0f}% of the chart points in the photo at the answer have a Canny edge "
+                f"within {trust.match_radius_px:g} px (< {100 * params.trust.min_match_share:.0f}%): check the chart, "
+                "the heights and the photo")))
+    elif obs is not None and obs.weak and status == "ok":
         status = "degenerate"
         std = obs.std_deg
         warnings.append(Warning_("weakly_observable", (
@@ -481,7 +503,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != "failed" else None,
                               tuple(warnings), timings, edge_map, params, obs, refinement, points,
-                              fit.widths, tuple(fit.history))
+                              fit.widths, tuple(fit.history), trust)
     _notify(observers, "on_result", result)
     return result
 

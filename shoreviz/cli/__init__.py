@@ -84,6 +84,15 @@ def _angle_table(result, console: Console, truth=None):
         shown = ", ".join(f"{w.width_m:.2f} m {w.source}" for w in seen[:6]) + (" ..." if len(seen) > 6 else "")
         console.print(f"structures in view: {len(seen)} two-sided ({', '.join(f'{n} {k}' for k, n in by.items() if n)}"
                       f"): {shown}", highlight=False)
+    if result.trust is not None:
+        _trust_lines(result.trust, console)
+    if result.status == "ambiguous":
+        from rich.panel import Panel
+
+        ru = result.trust.ambiguity.runner_up_deg
+        console.print(Panel("[bold]AMBIGUOUS[/]: a second answer fits this photo almost as well (yaw "
+                            f"{ru[0]:.4f}, pitch {ru[1]:.4f}, roll {ru[2]:.4f} deg); the corrected angles above may "
+                            "be the wrong one of the two (see the warnings).", style="bold red"))
     if result.status == "degenerate":
         from rich.panel import Panel
 
@@ -92,6 +101,17 @@ def _angle_table(result, console: Console, truth=None):
                             style="bold red"))
     for w in result.warnings:
         console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
+
+
+def _trust_lines(trust, console: Console):
+    """The trust measurements of a result (shoreviz/trust.py), a few lines under the table."""
+    a = trust.ambiguity
+    ru = ("none" if a.runner_up_deg is None else
+          f"ratio {a.runner_up_ratio:.2f} at yaw {a.runner_up_deg[0]:.4f}, pitch {a.runner_up_deg[1]:.4f}, "
+          f"roll {a.runner_up_deg[2]:.4f} ({a.displacement_px:.0f} px away)")
+    console.print(f"trust: valley half-width {trust.valley_halfwidth_deg:.4f} deg (tolerance {trust.tolerance_deg:g}); "
+                  f"runner-up {ru}; match {100 * trust.match_share:.0f}% within {trust.match_radius_px:g} px",
+                  highlight=False)
 
 
 @app.command()
@@ -126,6 +146,7 @@ def correct(
     record_all_candidates: bool = typer.Option(False, "--record-all-candidates", help="Also record the projected line of every candidate (large files; deep debugging)."),
     no_refine: bool = typer.Option(False, "--no-refine", help="Keep the pure brute-force answer (no continuous refinement)."),
     undistort: Optional[bool] = typer.Option(None, "--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust)."),
+    tolerance: float = typer.Option(0.05, "--tolerance", help="Status degenerate when the cost's valley is wider than +-this (deg) along a combination of the angles."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No table."),
 ):
     """Correct one photo's yaw, pitch and roll against a chart; record every iteration to Rerun."""
@@ -149,6 +170,7 @@ def _correct_inputs(o: dict):
     from ..refine import RefineParams
     from ..search import SearchParams
     from ..structures import WidthParams
+    from ..trust import TrustParams
 
     try:
         params = CorrectParams(
@@ -159,6 +181,7 @@ def _correct_inputs(o: dict):
             edges=EdgeParams(blur_sigma_px=o["blur_sigma"], canny_low=o["canny_low"], canny_high=o["canny_high"],
                              sobel_aperture=o["sobel_aperture"], undistort=o["undistort"]),
             refine=RefineParams(enabled=not o["no_refine"]),
+            trust=TrustParams(tolerance_deg=o["tolerance"]),
             widths=WidthParams(estimate=not o["nominal_widths"]),
             keep_image=not o["no_recording"],
         )

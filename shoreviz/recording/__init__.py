@@ -21,6 +21,11 @@ Layout (entity paths; later tools and tests read these):
   ``shape/*`` its measures (constant series), ``std/*`` the fit's standard deviations;
 * ``corrections/refined/*`` and ``photo/enc/refined`` (last iteration): the answer after
   the continuous refinement;
+* ``photo/enc/runner_up`` (last iteration): the chart line of the best distinct runner-up
+  basin; ``trust/valley/<k>`` the cost along the k-th scanned direction (timeline
+  ``valley_offset``, 1e-4 deg) with ``trust/valley/<k>_rise`` the rise marking its edge,
+  ``trust/valley_halfwidth_deg/<k>``, ``trust/runner_up_ratio``, ``trust/match_share`` and
+  the ``trust`` document;
 * ``log``: warnings and the final result; ``structures/width_m/<feature>`` (the width each
   level used) and the ``structures`` table of the final widths and their sources.
 
@@ -54,6 +59,7 @@ COLORS = {
     "shoreline": (0, 90, 255),
     "footprint": (255, 140, 0),
     "refined": (0, 200, 255),  # the final chart line: the same cyan as the best line
+    "runner_up": (255, 150, 0),  # the best distinct runner-up basin's chart line (orange)
 }
 
 
@@ -265,6 +271,7 @@ class Recorder:
             u, v = project_angles(result.points.enu_m, *result.corrected_deg, self._camera)
             self._log_line("photo/enc/refined", u, v, COLORS["refined"])
         self._log_structures(result)
+        self._log_trust(result)
         obs = result.observability
         if obs is not None:
             for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std_deg):
@@ -300,6 +307,36 @@ class Recorder:
             seen = "-" if w.in_view is None else f"{w.in_view:.2f}"
             rows.append(f"| {w.index} | {w.catslc} | {w.name or '-'} | {w.width_m:.2f} | {w.source} | {sup} | {seen} |")
         rec.log("structures", rr.TextDocument("\n".join(rows), media_type="text/markdown"), static=True)
+
+    def _log_trust(self, result):
+        """The trust decision: the runner-up's chart line (orange) beside the answer's, the
+        valley profiles as series over the offset along each scanned direction (timeline
+        ``valley_offset``, in 1e-4 deg), their half-widths and the runner-up ratio."""
+        t = getattr(result, "trust", None)
+        if t is None:
+            return
+        rec = self.rec
+        ru = t.ambiguity.runner_up_deg
+        if ru is not None:
+            u, v = project_angles(result.points.enu_m, *ru, self._camera)
+            self._log_line("photo/enc/runner_up", u, v, COLORS["runner_up"])
+        for k, vl in enumerate(t.valleys):
+            seq = np.rint(vl.offsets_deg * 1e4).astype(np.int64)
+            rr.send_columns(f"trust/valley/{k}", indexes=[rr.TimeColumn("valley_offset", sequence=seq)],
+                            columns=rr.Scalars.columns(scalars=np.asarray(vl.cost, dtype=np.float64)), recording=rec)
+            rr.send_columns(f"trust/valley/{k}_rise", indexes=[rr.TimeColumn("valley_offset", sequence=seq[[0, -1]])],
+                            columns=rr.Scalars.columns(scalars=[vl.rise, vl.rise]), recording=rec)
+            rec.log(f"trust/valley_halfwidth_deg/{k}", rr.Scalars(float(vl.halfwidth_deg)))
+        rec.log("trust/runner_up_ratio", rr.Scalars(float(t.ambiguity.runner_up_ratio)))
+        rec.log("trust/match_share", rr.Scalars(float(t.match_share)))
+        widths = ", ".join(f"{vl.halfwidth_deg:.4f} along {vl.words}" for vl in t.valleys)
+        where = "none" if ru is None else ", ".join(f"{x:.4f}" for x in ru)
+        lines = [f"# trust: {t.status}",
+                 f"- valley half-widths (deg): {widths} (tolerance {t.tolerance_deg:g})",
+                 (f"- runner-up: {where} (ratio {t.ambiguity.runner_up_ratio:.3f}, "
+                  f"{t.ambiguity.displacement_px:.0f} px, {t.ambiguity.source})"),
+                 f"- match share {t.match_share:.3f} within {t.match_radius_px:g} px"]
+        rec.log("trust", rr.TextDocument("\n".join(lines), media_type="text/markdown"), static=True)
 
     def close(self, keep: bool = True):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""

@@ -17,8 +17,10 @@ from .drone import (
     Scene,
     SimulatedPhoto,
     Structure,
+    curved_shore_scene,
     demo_scene,
     pick_views,
+    quay_harbour_scene,
     render,
     scene_from_chart,
     simulate_chart_views,
@@ -34,7 +36,7 @@ from .xmp import insert_xmp
 
 __all__ = [
     "DEMO_GEOID_HEIGHT_M", "DEMO_ORIGIN", "Pose", "RenderParams", "Scene", "SimulatedPhoto", "Structure",
-    "demo_scene", "insert_xmp", "pick_views", "render", "scene_from_chart", "simulate_chart_views",
+    "curved_shore_scene", "demo_scene", "insert_xmp", "pick_views", "quay_harbour_scene", "render", "scene_from_chart", "simulate_chart_views",
     "simulate_flight_photo", "simulate_photo", "straight_scene", "structures_in_view", "two_sided_lines",
     "write_geojson", "write_photo",
 ]

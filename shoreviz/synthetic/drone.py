@@ -628,8 +628,11 @@ def _view_polygon(camera: Camera, pose: Pose, shore_height_m: float, frame: Loca
 def straight_scene(lat_deg: float, lon_deg: float, azimuth_deg: float, kind: str = "quay",
                    offset_m: float = 0.0, width_m: float = 8.0, shore_height_m: float = 0.0,
                    half_length_m: float = 600.0, jitter_m: float = 0.15, vertex_step_m: float = 10.0,
-                   seed: int = 0) -> tuple[Scene, list]:
+                   seed: int = 0, scene_jitter_m: float = 0.0) -> tuple[Scene, list]:
     """A straight quay (land on one side of a straight line) or breakwater filling the view.
+
+    ``scene_jitter_m`` adds perpendicular noise of its own to the drawn scene only: the real
+    face then differs from its charted line, as it does on a real chart.
 
     The line runs through the point ``offset_m`` to the right of the origin, at
     ``azimuth_deg`` from north, digitised every ``vertex_step_m`` with ``jitter_m`` of
@@ -655,15 +658,21 @@ def straight_scene(lat_deg: float, lon_deg: float, azimuth_deg: float, kind: str
     def side(off):
         return c + s[:, None] * t + (off + rng.normal(0, jitter_m, len(s)))[:, None] * n
 
+    srng = np.random.default_rng(seed + 7919)
+
+    def drawn(xy):  # the scene's own deviation from the chart
+        return xy + srng.normal(0, scene_jitter_m, len(xy))[:, None] * n if scene_jitter_m > 0 else xy
+
     if kind == "quay":
         face = side(0.0)
-        land = Polygon(lonlat(np.vstack([face, [face[-1] - L * n, face[0] - L * n]])))
+        f2 = drawn(face)
+        land = Polygon(lonlat(np.vstack([f2, [f2[-1] - L * n, f2[0] - L * n]])))
         scene = Scene(land=(land,), shore_height_m=shore_height_m, name="straight quay")
         return scene, [(LineString(lonlat(face)), {"kind": "quay"})]
     if kind == "breakwater":
         h = width_m / 2
         ring = np.vstack([side(-h), side(h)[::-1]])
-        poly = Polygon(lonlat(ring))
+        poly = Polygon(lonlat(drawn(ring)))
         scene = Scene(land=(), structures=(Structure(poly, 0.0, "breakwater"),), shore_height_m=shore_height_m,
                       name="straight breakwater")
         return scene, [(LineString(np.vstack([lonlat(ring), lonlat(ring[:1])])), {"kind": "breakwater"})]
@@ -720,3 +729,103 @@ def simulate_flight_photo(args) -> tuple[float, float, float]:
     scene = scene_from_chart(chart, (pose.lon_deg - 1.5 * d, pose.lat_deg - d, pose.lon_deg + 1.5 * d,
                                      pose.lat_deg + d), 0.0, seed=seed)
     return simulate_photo(path, scene, pose, err, seed=seed).truth.angles()
+
+
+# --------------------------------------------------------------------------- trust scenes (issue 13)
+def _local_lonlat(frame: LocalFrame):
+    def lonlat(xy):
+        xy = np.asarray(xy, dtype=float)
+        lat, lon, _ = frame.geodetic_from_enu(np.column_stack([xy, np.zeros(len(xy))]))
+        return np.column_stack([lon, lat])
+
+    return lonlat
+
+
+def _quay_face(rng: np.random.Generator, c, t, n, half_length_m: float, jitter_m: float, vertex_step_m: float):
+    s = np.arange(-half_length_m, half_length_m + vertex_step_m / 2, vertex_step_m)
+    return c + s[:, None] * t + rng.normal(0, jitter_m, len(s))[:, None] * n
+
+
+def quay_harbour_scene(lat_deg: float, lon_deg: float, azimuth_deg: float, kind: str = "parallel",
+                       gap_m: float = 5.0, structure_width_m: float = 3.0, n_piers: int = 3,
+                       pier_spacing_m: float = 30.0, pier_length_m: float = 40.0, pier_width_m: float = 3.0,
+                       shore_height_m: float = 0.0, half_length_m: float = 600.0, jitter_m: float = 0.15,
+                       vertex_step_m: float = 10.0, seed: int = 0, scene_jitter_m: float = 0.0) -> tuple[Scene, list]:
+    """A straight quay with line-charted structures in the water: the harbour cases a
+    chart line can snap onto the wrong edge in.
+
+    ``kind="parallel"``: a long structure (a pontoon, a floating breakwater) charted as a
+    line parallel to the quay, its near side ``gap_m`` off the quay face, ``structure_width_m``
+    wide, 120-200 m long and ending 0-30 m past the origin, and ``n_piers`` piers standing out
+    from the quay beyond that end (the first 15-30 m past it), ``pier_spacing_m`` apart. ``kind="pier_row"``: a row of ``n_piers`` equal piers
+    at the pier spacing (shifting the chart by one spacing along the quay matches all but
+    one). The quay runs through the origin at ``azimuth_deg`` from north, land on its left;
+    piers are charted as SLCONS-like lines (CATSLC 4, with LNAM), drawn at their widths.
+    ``scene_jitter_m``: perpendicular noise of the drawn quay face only (chart != reality).
+    Returns the scene and its chart as (geometry, properties) pairs.
+    """
+    if kind not in ("parallel", "pier_row"):
+        raise ValueError(f"kind must be 'parallel' or 'pier_row', not {kind!r}")
+    rng = np.random.default_rng(seed)
+    frame = LocalFrame(lat_deg, lon_deg, shore_height_m)
+    lonlat = _local_lonlat(frame)
+    a = math.radians(azimuth_deg)
+    t = np.array([math.sin(a), math.cos(a)])  # along the quay (E, N)
+    n = np.array([t[1], -t[0]])  # to its right: the water
+    c = np.zeros(2)
+    L = half_length_m
+    face = _quay_face(rng, c, t, n, L, jitter_m, vertex_step_m)
+    drawn = face + rng.normal(0, scene_jitter_m, len(face))[:, None] * n if scene_jitter_m > 0 else face
+    land = Polygon(lonlat(np.vstack([drawn, [drawn[-1] - L * n, drawn[0] - L * n]])))
+    chart: list = [(LineString(lonlat(face)), {"kind": "quay"})]
+    structs = []
+
+    def line(p0, p1, width, name):
+        g = LineString(lonlat(np.array([p0, p1])))
+        structs.append(Structure(g, float(width), "pier", name))
+        chart.append((g, {"kind": "pier", "CATSLC": 4, "LNAM": name}))
+
+    if kind == "parallel":
+        length = rng.uniform(120.0, 200.0)
+        s0 = -length + rng.uniform(0.0, 30.0)  # the structure ends 0-30 m past the origin, the piers beyond
+        off = gap_m + structure_width_m / 2.0
+        line(c + s0 * t + off * n, c + (s0 + length) * t + off * n, structure_width_m, "PARALLEL")
+        first = s0 + length + rng.uniform(15.0, 30.0)
+        piers = [first + k * pier_spacing_m for k in range(n_piers)]
+    else:
+        first = -0.5 * (n_piers - 1) * pier_spacing_m + rng.uniform(-0.3, 0.3) * pier_spacing_m
+        piers = [first + k * pier_spacing_m for k in range(n_piers)]
+    for k, s in enumerate(piers):
+        line(c + s * t, c + s * t + pier_length_m * n, pier_width_m, f"PIER{k}")
+    scene = Scene(land=(land,), structures=tuple(structs), shore_height_m=shore_height_m,
+                  name=f"quay harbour ({kind})")
+    return scene, chart
+
+
+def curved_shore_scene(lat_deg: float, lon_deg: float, azimuth_deg: float, radius_m: float = 500.0,
+                       wave_m: float = 0.0, wavelength_m: float = 120.0, shore_height_m: float = 0.0,
+                       half_length_m: float = 600.0, jitter_m: float = 0.15, vertex_step_m: float = 10.0,
+                       seed: int = 0, scene_jitter_m: float = 0.0) -> tuple[Scene, list]:
+    """A gently curved shore through the origin: an arc of ``radius_m`` (curving towards the
+    land; the sign of the radius picks the side) with an optional undulation of amplitude
+    ``wave_m`` and wavelength ``wavelength_m``, digitised every ``vertex_step_m`` with
+    ``jitter_m`` of noise (chart and scene alike). Land lies on the left of the line running
+    at ``azimuth_deg``; ``scene_jitter_m`` is noise of the drawn shore only (chart != reality).
+    Returns the scene and its chart (the shoreline)."""
+    rng = np.random.default_rng(seed)
+    frame = LocalFrame(lat_deg, lon_deg, shore_height_m)
+    lonlat = _local_lonlat(frame)
+    a = math.radians(azimuth_deg)
+    t = np.array([math.sin(a), math.cos(a)])
+    n = np.array([t[1], -t[0]])
+    s = np.arange(-half_length_m, half_length_m + vertex_step_m / 2, vertex_step_m)
+    r = float(radius_m)
+    sag = r - np.sign(r) * np.sqrt(np.maximum(r * r - s * s, 0.0)) if abs(r) > half_length_m else s * s / (2 * r)
+    off = -sag + wave_m * np.sin(2 * math.pi * s / wavelength_m + rng.uniform(0, 2 * math.pi))
+    off = off + rng.normal(0, jitter_m, len(s))
+    face = s[:, None] * t + off[:, None] * n
+    far = half_length_m + abs(off).max()
+    drawn = face + rng.normal(0, scene_jitter_m, len(face))[:, None] * n if scene_jitter_m > 0 else face
+    land = Polygon(lonlat(np.vstack([drawn, [drawn[-1] - far * n, drawn[0] - far * n]]))).buffer(0)
+    scene = Scene(land=(land,), shore_height_m=shore_height_m, name="curved shore")
+    return scene, [(LineString(lonlat(face)), {"kind": "coastline"})]
