@@ -23,16 +23,30 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, replace
+from enum import Enum
 
 import numpy as np
 from shapely.geometry import LineString
 from shapely.ops import unary_union
 
-from .camera import Camera
+from .cameras.pose import ATTITUDE, pixels_at
+from .cameras.base import CameraModel
 from .projection import ShorePoints, densify
 from .score import lookup_distance
 
-STRUCTURE_MODELS = ("two-sided", "centre")
+
+
+class Structures(str, Enum):
+    """How line-charted structures standing out into the water are modelled."""
+
+    TWO_SIDED = "two-sided"  # their two sides, at HORWID or a width estimated from the photo
+    CENTRE = "centre"  # the charted line, as the paper
+
+    def __str__(self) -> str:
+        return self.value
+
+
+STRUCTURE_MODELS = tuple(m.value for m in Structures)
 
 # S-57 CATSLC: 1 breakwater, 2 groyne, 3 mole, 4 pier, 5 promenade pier, 6 wharf, 7 training wall,
 # 8 rip rap, 9 revetment, 10 sea wall, 11 landing steps, 12 ramp, 13 slipway, 14 fender,
@@ -250,7 +264,7 @@ class WidthEstimate:
     n_samples: int
 
 
-def estimate_width(structure: LineStructure, angles_deg, camera: Camera, distance_px: np.ndarray,
+def estimate_width(structure: LineStructure, angles_deg, camera: CameraModel, distance_px: np.ndarray,
                    gsd_m: float, tolerance_px: float, params: WidthParams = WidthParams()) -> WidthEstimate | None:
     """The width whose two sides best match the photo's edges at ``angles_deg``.
 
@@ -268,14 +282,13 @@ def estimate_width(structure: LineStructure, angles_deg, camera: Camera, distanc
 
 def _scan(structures, samples, grids, angles_deg, camera, distance_px, tol, min_samples):
     """Score each structure's half-width grid: [(score (H,), support (H,), n (H,))] or None."""
-    from .search import project_angles
 
     pts = []
     for st, idx, half in zip(structures, samples, grids):
         off = np.concatenate([half, -half])  # (2H,) signed offsets: left side, then right side
         n3 = np.column_stack([st.normal_en[idx], np.zeros(len(idx))])
         pts.append((st.centre_enu[idx][None, :, :] + off[:, None, None] * n3[None]).reshape(-1, 3))
-    u, v = project_angles(np.vstack(pts), *angles_deg, camera)
+    u, v = pixels_at(camera, ATTITUDE, np.vstack(pts), angles_deg)
     d_all = lookup_distance(distance_px, u, v)
     out, at = [], 0
     for idx, half in zip(samples, grids):
@@ -298,10 +311,9 @@ def _scan(structures, samples, grids, angles_deg, camera, distance_px, tol, min_
     return out
 
 
-def estimate_widths(structures, angles_deg, camera: Camera, distance_px: np.ndarray, gsd_m: float,
+def estimate_widths(structures, angles_deg, camera: CameraModel, distance_px: np.ndarray, gsd_m: float,
                     tolerance_px: float, params: WidthParams = WidthParams()) -> list[WidthEstimate | None]:
     """:func:`estimate_width` of several structures, with one projection per stage for all."""
-    from .search import project_angles
 
     out: list[WidthEstimate | None] = [None] * len(structures)
     if not len(structures):
@@ -310,7 +322,7 @@ def estimate_widths(structures, angles_deg, camera: Camera, distance_px: np.ndar
     # are worth a width grid
     thin = [np.arange(0, len(st.centre_enu), max(1, len(st.centre_enu) // (4 * params.max_samples)))
             for st in structures]
-    u, v = project_angles(np.vstack([st.centre_enu[i] for st, i in zip(structures, thin)]), *angles_deg, camera)
+    u, v = pixels_at(camera, ATTITUDE, np.vstack([st.centre_enu[i] for st, i in zip(structures, thin)]), angles_deg)
     seen = np.isfinite(lookup_distance(distance_px, u, v))
     todo, samples, views, at = [], [], [], 0
     for k, idx in enumerate(thin):
@@ -361,7 +373,7 @@ class WidthFit:
     widths after each call, for the recording.
     """
 
-    def __init__(self, model: StructureModel, camera: Camera, distance_px: np.ndarray, gsd_m: float,
+    def __init__(self, model: StructureModel, camera: CameraModel, distance_px: np.ndarray, gsd_m: float,
                  params: WidthParams = WidthParams()):
         self.model, self.camera, self.distance_px = model, camera, distance_px
         self.gsd_m, self.params = gsd_m, params

@@ -44,10 +44,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from .camera import Camera
+from .cameras.base import CameraModel as Camera
+from .cameras.pose import ATTITUDE, pixels, pixels_at
 from .edges import EdgeMap
 from .frames import wrap_deg
-from .search import SearchParams, _pixels, project_angles, search
+from .search import Method, SearchParams, search
 
 NAMES = ("yaw", "pitch", "roll")
 STATUSES = ("ok", "degenerate", "ambiguous")
@@ -171,7 +172,7 @@ class Cost:
         self.n = len(self.points)
 
     def pixels(self, angles_deg) -> tuple[np.ndarray, np.ndarray]:
-        return project_angles(self.points, *np.asarray(angles_deg, dtype=float), self.camera)
+        return pixels_at(self.camera, ATTITUDE, self.points, np.asarray(angles_deg, dtype=float))
 
     def distances(self, angles_deg) -> np.ndarray:
         """(N,) bilinear distance to the nearest edge, NaN off the photo or without content."""
@@ -186,7 +187,7 @@ class Cost:
         out = np.empty(len(a))
         chunk = max(1, 2_000_000 // max(self.n, 1))
         for s in range(0, len(a), chunk):
-            u, v = _pixels(self.points, np.radians(a[s:s + chunk]), self.camera, cull_box=False)
+            u, v = pixels(self.camera, ATTITUDE, self.points, a[s:s + chunk])
             d = _bilinear(self.field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
             out[s:s + chunk] = np.sum(np.where(np.isfinite(d), np.minimum(d * d, l2), l2), axis=1)
         return out
@@ -321,12 +322,12 @@ def _descend(points_enu, camera: Camera, edge_map: EdgeMap, seed_deg, sigma_deg:
     """A short coarse-to-fine search from a seed, starting at ``sigma_deg``."""
     if sigma_deg < camera.r_nom_deg:
         return tuple(map(float, seed_deg))
-    p = SearchParams(method="robust", sigma_max_deg=float(sigma_deg), radius_factor=search_params.radius_factor,
+    p = SearchParams(method=Method.ROBUST, sigma_max_deg=float(sigma_deg), radius_factor=search_params.radius_factor,
                      keep_best=2, common_support=search_params.common_support)
     last = None
     for it in search(points_enu, camera, edge_map, tuple(map(float, seed_deg)), p, uncertainty_px=uncertainty_px):
         last = it
-    return None if last is None else (last.yaw_deg, last.pitch_deg, last.roll_deg)
+    return None if last is None else tuple(map(float, last.best))
 
 
 def _polish(cost: Cost, a_deg, step_deg: float) -> np.ndarray:
@@ -421,7 +422,7 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     ans = np.asarray(answer_deg, dtype=float)
     pts = np.asarray(points_enu, dtype=np.float32)
     h, w = edge_map.distance_px.shape
-    u, v = project_angles(pts, *ans, camera)
+    u, v = pixels_at(camera, ATTITUDE, pts, ans)
     inside = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
     if inside.sum() < 20:
         return None
