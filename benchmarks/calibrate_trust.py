@@ -154,6 +154,7 @@ def run_one(args) -> dict:
     from shoreviz.frames import wrap_deg
     from shoreviz.pipeline import CorrectParams, correct
     from shoreviz.synthetic import simulate_photo
+    from shoreviz.trust import TrustParams
 
     folder = Path(folder)
     rng = np.random.default_rng(seed * 1000 + k)
@@ -182,10 +183,35 @@ def run_one(args) -> dict:
                    [float(wrap_deg(t.ambiguity.runner_up_deg[0] - pose.yaw_deg)),
                     t.ambiguity.runner_up_deg[1] - pose.pitch_deg, t.ambiguity.runner_up_deg[2] - pose.roll_deg],
                    trust_seconds=r.timings_s.get("trust"), reasons=list(t.reasons),
-                   valleys=[{"t": v.offsets_deg.tolist(), "s": v.cost.tolist(), "rise": v.rise} for v in t.valleys])
+                   valleys=[{"t": v.offsets_deg.tolist(), "s": v.cost.tolist(), "rise": v.rise,
+                             "direction": list(v.direction)} for v in t.valleys],
+                   valley_rise_px=TrustParams().valley_rise_px, sigma_max_deg=r.params.search.sigma_max_deg,
+                   runner_up_diff_deg=None if t.ambiguity.runner_up_deg is None else
+                   [float(wrap_deg(t.ambiguity.runner_up_deg[0] - r.corrected_deg[0])),
+                    t.ambiguity.runner_up_deg[1] - r.corrected_deg[1], t.ambiguity.runner_up_deg[2] - r.corrected_deg[2]])
     if r.observability is not None:
         row["eigen_ratio"] = r.observability.eigen_ratio
     return row
+
+
+def redecide(rows: list[dict], params) -> list[dict]:
+    """The rows with status and std decided again from their stored measurements by
+    :func:`shoreviz.trust.decide` with ``params`` (the valley half-widths re-read from the
+    stored profiles at ``params.valley_rise_px``): the thresholds' calibration, exact for a
+    rise up to twice the one of the run (the walk stops at 4 rises)."""
+    from shoreviz.trust import decide, halfwidth
+
+    out = []
+    for r in rows:
+        r = dict(r)
+        if "valleys" in r:
+            scale = (params.valley_rise_px / r["valley_rise_px"]) ** 2
+            hws = [halfwidth(v["t"], v["s"], v["rise"] * scale, r["sigma_max_deg"])[0] for v in r["valleys"]]
+            status, reasons, std = decide(hws, [v["direction"] for v in r["valleys"]], r["runner_up_ratio"],
+                                          r["runner_up_diff_deg"], r["match_share"], r["linearised_std_deg"], params)
+            r.update(status=status, reasons=list(reasons), std_deg=std.tolist(), halfwidth_deg=hws)
+        out.append(r)
+    return out
 
 
 def summary(rows: list[dict]) -> list[str]:
@@ -229,7 +255,22 @@ def main(argv=None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", type=Path, default=None, help="write the per-scene rows here")
+    ap.add_argument("--redecide", type=Path, default=None,
+                    help="decide the rows of an earlier --json again with the current thresholds (no rendering)")
     a = ap.parse_args(argv)
+    if a.redecide:
+        from shoreviz.trust import TrustParams
+
+        rows = redecide(json.loads(a.redecide.read_text()), TrustParams())
+        for r in rows:
+            e = np.abs(r.get("error_deg", [np.nan] * 3))
+            hw = r.get("halfwidth_deg", [np.nan, np.nan])
+            print(f"{r['k']:>3} {r['group']:<9}{r['kind']:<13}{r['status']:<11}{np.max(e):>9.4f}"
+                  f"{np.max(e / np.array(r.get('std_deg', [np.nan] * 3), dtype=float)):>8.2f}{hw[0]:>8.3f}{hw[1]:>8.3f}"
+                  f"{r.get('runner_up_ratio', np.nan):>9.3f}{r.get('match_share', np.nan):>6.2f}  {r.get('reasons')}")
+        for line in summary(rows):
+            print(line)
+        return 0
     if not sorted(ENC.glob("*/*.000")):
         sys.exit(f"no shared charts under {ENC}")
     rows = []

@@ -63,6 +63,7 @@ class TrustParams:
     # the valley's edge: where the cost has risen as much as if every matched point had moved by this
     # (rms, px); calibrated in benchmarks/calibrate_trust.py
     valley_rise_px: float = 0.2
+    barrier_rise_px: float = 0.2  # a runner-up is another basin when the straight path to it rises by this much more
     rise_sigmas: float = 2.0  # the valley's half-width counts as this many std (the honest std's lower bound)
     # a runner-up whose matched share is at least this fraction of the answer's makes the answer ambiguous
     # (calibrated in benchmarks/calibrate_trust.py; see the README's trust table)
@@ -85,7 +86,7 @@ class TrustParams:
 class Valley:
     """The cost along one direction through the answer."""
 
-    direction: tuple[float, float, float]  # unit, (yaw, pitch, roll)
+    direction: tuple[float, ...]  # unit, (yaw, pitch, roll)
     words: str
     halfwidth_deg: float  # half the distance between the rise crossings (sigma_max when none is reached)
     saturated: bool  # no rise within the scan on at least one side
@@ -102,7 +103,7 @@ class Valley:
 class Ambiguity:
     """The best distinct runner-up basin."""
 
-    runner_up_deg: tuple[float, float, float] | None
+    runner_up_deg: tuple[float, ...] | None
     runner_up_ratio: float  # matched share of the runner-up / the answer's (0 when none)
     best_share: float  # the answer's matched share 1 - S / (n l^2)
     runner_up_share: float
@@ -269,7 +270,7 @@ def valley(cost: Cost, answer_deg, direction, sigma_max_deg: float, rise: float,
         o = np.zeros(3)
         for t in pos:
             p = ans + side * t * d + o
-            if grid is None:
+            if grid is None or across is None:
                 c = float(cost(p[None])[0])
             else:
                 best_c = np.inf
@@ -287,6 +288,16 @@ def valley(cost: Cost, answer_deg, direction, sigma_max_deg: float, rise: float,
                 break
     t = np.array(sorted(prof))
     s = np.array([prof[x] for x in t])
+    hw, saturated = halfwidth(t, s, rise, sigma_max_deg)
+    return Valley(tuple(map(float, d)), describe(d), hw, saturated, t, s, float(rise))
+
+
+def halfwidth(t: np.ndarray, s: np.ndarray, rise: float, sigma_max_deg: float) -> tuple[float, bool]:
+    """Half the distance between the first offsets either side of 0 where the profile s(t)
+    (ascending t, s(0) = 0) exceeds ``rise`` (linearly interpolated; sigma_max on a side
+    where it never does), and whether a side never did."""
+    t = np.asarray(t, dtype=float)
+    s = np.asarray(s, dtype=float)
     mid = int(np.flatnonzero(t == 0.0)[0])
     over = s > rise
     right = np.flatnonzero(over[mid:])
@@ -302,8 +313,7 @@ def valley(cost: Cost, answer_deg, direction, sigma_max_deg: float, rise: float,
         f = (rise - a0) / (a1 - a0) if a1 > a0 else 1.0
         return float(abs(t[jp] + f * (t[j] - t[jp])))
 
-    hw = 0.5 * (crossing(right, 1) + crossing(left, -1))
-    return Valley(tuple(map(float, d)), describe(d), hw, saturated, t, s, float(rise))
+    return 0.5 * (crossing(right, 1) + crossing(left, -1)), saturated
 
 
 # --------------------------------------------------------------------------- runner-up
@@ -318,7 +328,7 @@ def _local_minima(t: np.ndarray, s: np.ndarray, window: int) -> np.ndarray:
 
 
 def _descend(points_enu, camera: Camera, edge_map: EdgeMap, seed_deg, sigma_deg: float,
-             search_params: SearchParams, uncertainty_px) -> tuple[float, float, float] | None:
+             search_params: SearchParams, uncertainty_px) -> tuple[float, ...] | None:
     """A short coarse-to-fine search from a seed, starting at ``sigma_deg``."""
     if sigma_deg < camera.r_nom_deg:
         return tuple(map(float, seed_deg))
@@ -384,14 +394,14 @@ def ambiguity(cost: Cost, answer_deg, iterations, eigenvectors: np.ndarray, came
     kept = kept[: params.max_seeds]
     best_share = cost.share(ans)
     s_ans = cost(ans[None])[0]
-    best = (None, 0.0, 0.0, 0.0, "none")
+    best: tuple = (None, 0.0, 0.0, 0.0, "none")
     for s_ang, sig, src in kept:
         gap = _angle_gap(s_ang, ans)
         start = min(sig, gap / 4.0)  # the descent's total reach stays below half the gap
-        end = _descend(points_enu, camera, edge_map, s_ang, start, search_params, uncertainty_px)
-        if end is None:
+        found = _descend(points_enu, camera, edge_map, s_ang, start, search_params, uncertainty_px)
+        if found is None:
             continue
-        end = _polish(cost, end, camera.r_nom_deg / 4.0)
+        end = _polish(cost, found, camera.r_nom_deg / 4.0)
         disp = cost.displacement_px(end, ans)
         if disp <= distinct:
             continue
@@ -447,23 +457,45 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     step = np.minimum(0.5 / sens, 0.05)
     valleys = tuple(valley(cost, ans, evec[:, k], sigma_max, rise, across=evec[:, [i for i in range(3) if i != k]],
                            across_step_deg=step[[i for i in range(3) if i != k]]) for k in (0, 1))
-    amb = ambiguity(cost, ans, iterations, evec, camera, edge_map, pts, uncertainty_px, search_params, params, rise)
-    # honest std: along each scanned direction at least halfwidth / rise_sigmas; the linearised std is a floor
+    barrier = max(n_matched, 1) * params.barrier_rise_px ** 2
+    amb = ambiguity(cost, ans, iterations, evec, camera, edge_map, pts, uncertainty_px, search_params, params,
+                    barrier)
     lin = np.asarray(observability.std_deg, dtype=float)
-    var = np.zeros(3)
-    for vl in valleys:
-        d = np.asarray(vl.direction)
-        var += (vl.halfwidth_deg / params.rise_sigmas) ** 2 * d ** 2
-    std = np.maximum(lin, np.sqrt(var))
-    reasons = []
-    if amb.runner_up_deg is not None and amb.runner_up_ratio >= params.ambiguous_ratio:
-        reasons.append("runner_up")
+    diff = None
+    if amb.runner_up_deg is not None:
         diff = np.asarray(amb.runner_up_deg) - ans
         diff[0] = float(wrap_deg(diff[0]))
-        std = np.maximum(std, np.abs(diff) / math.sqrt(2.0))
+    status, reasons, std = decide([vl.halfwidth_deg for vl in valleys], [vl.direction for vl in valleys],
+                                  amb.runner_up_ratio, diff, match_share, lin, params)
+    return Trust(status, reasons, params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
+                 valleys, amb, std, lin)
+
+
+def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff_deg, match_share: float,
+           linearised_std_deg, params: TrustParams = TrustParams()) -> tuple[str, tuple[str, ...], np.ndarray]:
+    """The status, its reasons and the honest std from the measurements (a pure function, so
+    that ``benchmarks/calibrate_trust.py`` can re-decide stored measurements).
+
+    * ``runner_up``: a distinct runner-up with a ratio >= ``ambiguous_ratio`` -> ambiguous;
+    * ``low_match``: a match share < ``min_match_share`` -> ambiguous (a partial fit may be
+      of the wrong thing);
+    * ``wide_valley``: a valley half-width > ``tolerance_deg`` -> degenerate.
+
+    The std is at least halfwidth / ``rise_sigmas`` along each scanned direction (the
+    linearised std is a floor) and, with a runner-up, |difference| / sqrt 2 per angle.
+    """
+    lin = np.asarray(linearised_std_deg, dtype=float)
+    var = np.zeros(len(lin))
+    for hw, d in zip(halfwidths_deg, directions):
+        var += (float(hw) / params.rise_sigmas) ** 2 * np.asarray(d, dtype=float) ** 2
+    std = np.maximum(lin, np.sqrt(var))
+    reasons = []
+    if runner_up_diff_deg is not None and runner_up_ratio >= params.ambiguous_ratio:
+        reasons.append("runner_up")
+        std = np.maximum(std, np.abs(np.asarray(runner_up_diff_deg, dtype=float)) / math.sqrt(2.0))
     if match_share < params.min_match_share:
         reasons.append("low_match")  # most of the chart line finds no edge: a partial fit, maybe of the wrong thing
-    if max(vl.halfwidth_deg for vl in valleys) > params.tolerance_deg:
+    if max(halfwidths_deg, default=0.0) > params.tolerance_deg:
         reasons.append("wide_valley")
     if "runner_up" in reasons or "low_match" in reasons:
         status = "ambiguous"
@@ -471,17 +503,16 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
         status = "degenerate"
     else:
         status = "ok"
-    return Trust(status, tuple(reasons), params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
-                 valleys, amb, std, lin)
+    return status, tuple(reasons), std
 
 
 def trust_warnings(trust: Trust, answer_deg, observability) -> list[tuple[str, str]]:
     """(code, message) pairs for the trust decision."""
     out = []
     a = answer_deg
-    if trust.status == "ambiguous":
+    ru = trust.ambiguity.runner_up_deg
+    if "runner_up" in trust.reasons and ru is not None:
         r = trust.ambiguity
-        ru = r.runner_up_deg
         out.append(("ambiguous", (
             f"a second basin fits almost as well: the answer (yaw {a[0]:.4f}, pitch {a[1]:.4f}, roll {a[2]:.4f} deg) "
             f"and the runner-up (yaw {ru[0]:.4f}, pitch {ru[1]:.4f}, roll {ru[2]:.4f} deg, {r.displacement_px:.0f} px "
