@@ -167,7 +167,7 @@ def run_one(args) -> dict:
     r = correct(path, chart, CorrectParams(shore_height_m=scene.shore_height_m))
     wall = time.perf_counter() - t0
     path.unlink(missing_ok=True)
-    row = {"k": k, "group": group, "kind": kind, "scene_jitter_m": spec.get("sjit", 0.0), "status": r.status,
+    row = {"k": k, "group": group, "kind": kind, "scene_jitter_m": spec.get("sjit", 0.0), "status": str(r.status),
            "seconds": wall, "warnings": [w.code for w in r.warnings]}
     if r.corrected_deg is not None:
         e = np.array(r.corrected_deg) - np.array(pose.angles())
@@ -185,7 +185,7 @@ def run_one(args) -> dict:
                    trust_seconds=r.timings_s.get("trust"), reasons=list(t.reasons),
                    valleys=[{"t": v.offsets_deg.tolist(), "s": v.cost.tolist(), "rise": v.rise,
                              "direction": list(v.direction)} for v in t.valleys],
-                   valley_rise_px=TrustParams().valley_rise_px, sigma_max_deg=r.params.search.sigma_max_deg,
+                   valley_rise_px=TrustParams().valley_rise_px, n_matched=t.n_matched, sigma_max_deg=r.params.search.sigma_max_deg,
                    runner_up_diff_deg=None if t.ambiguity.runner_up_deg is None else
                    [float(wrap_deg(t.ambiguity.runner_up_deg[0] - r.corrected_deg[0])),
                     t.ambiguity.runner_up_deg[1] - r.corrected_deg[1], t.ambiguity.runner_up_deg[2] - r.corrected_deg[2]])
@@ -197,16 +197,18 @@ def run_one(args) -> dict:
 def redecide(rows: list[dict], params) -> list[dict]:
     """The rows with status and std decided again from their stored measurements by
     :func:`shoreviz.trust.decide` with ``params`` (the valley half-widths re-read from the
-    stored profiles at ``params.valley_rise_px``): the thresholds' calibration, exact for a
-    rise up to twice the one of the run (the walk stops at 4 rises)."""
-    from shoreviz.trust import decide, halfwidth
+    stored profiles at the rise of ``params``): the thresholds' calibration. Exact where the
+    new rise is at most 4 times the run's (the walk stops at 4 rises; beyond the stored
+    profile a side counts as never crossing, i.e. sigma_max)."""
+    from shoreviz.trust import decide, halfwidth, valley_rise
 
     out = []
     for r in rows:
         r = dict(r)
         if "valleys" in r:
-            scale = (params.valley_rise_px / r["valley_rise_px"]) ** 2
-            hws = [halfwidth(v["t"], v["s"], v["rise"] * scale, r["sigma_max_deg"])[0] for v in r["valleys"]]
+            n_matched = r.get("n_matched", round(r["valleys"][0]["rise"] / r["valley_rise_px"] ** 2))
+            rise = valley_rise(n_matched, r["match_share"], params)
+            hws = [halfwidth(v["t"], v["s"], rise, r["sigma_max_deg"])[0] for v in r["valleys"]]
             status, reasons, std = decide(hws, [v["direction"] for v in r["valleys"]], r["runner_up_ratio"],
                                           r["runner_up_diff_deg"], r["match_share"], r["linearised_std_deg"], params)
             r.update(status=status, reasons=list(reasons), std_deg=std.tolist(), halfwidth_deg=hws)

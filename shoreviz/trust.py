@@ -27,7 +27,7 @@ straight shore). This module measures both on the cost:
   (1 - S / (n l^2)) over the answer's. A ratio at or above ``ambiguous_ratio`` is
   ``ambiguous``.
 * **Honest std.** Along each scanned direction the std is at least half-width /
-  ``rise_sigmas`` (the valley counts as +-2 std; the linearised std is a floor); an ambiguous answer's std also covers the
+  ``rise_sigmas`` (1: the valley counts as +-1 std; the linearised std is a floor); an ambiguous answer's std also covers the
   runner-up (|difference| / sqrt 2 per angle: the rms error of a 50/50 choice).
 * **Match.** ``match_share``: the share of the chart points in the photo at the answer (the
   answer's points, structure sides at their final widths) whose nearest Canny edge lies
@@ -61,13 +61,20 @@ class TrustParams:
     enabled: bool = True
     tolerance_deg: float = 0.05  # degenerate when the valley half-width exceeds this (--tolerance)
     # the valley's edge: where the cost has risen as much as if every matched point had moved by this
-    # (rms, px); calibrated in benchmarks/calibrate_trust.py
-    valley_rise_px: float = 0.2
+    # (rms, px), about the common edge bias of observability's systematic floor (0.04 px); calibrated in
+    # benchmarks/calibrate_trust.py (0.06 flags right answers on straight quays charted exactly, 0.03-0.05 none)
+    valley_rise_px: float = 0.05
+    # ... plus this per unmatched chart point (see valley_rise); benchmarks/calibrate_trust.py: 0 leaves two
+    # wrong answers (gently curved shores drawn off their charted line) ok, 0.05-0.2 none
+    unmatched_rise_px2: float = 0.1
     barrier_rise_px: float = 0.2  # a runner-up is another basin when the straight path to it rises by this much more
-    rise_sigmas: float = 2.0  # the valley's half-width counts as this many std (the honest std's lower bound)
-    # a runner-up whose matched share is at least this fraction of the answer's makes the answer ambiguous
-    # (calibrated in benchmarks/calibrate_trust.py; see the README's trust table)
-    ambiguous_ratio: float = 0.8
+    # the valley's half-width counts as this many std (the honest std's lower bound); calibrated against truth
+    # in benchmarks/calibrate_trust.py: 2 left not-ok errors within 2 std only 60% of the time, 1 gives 84%
+    rise_sigmas: float = 1.0
+    # a runner-up whose matched share is at least this fraction of the answer's makes the answer ambiguous;
+    # calibrated in benchmarks/calibrate_trust.py (2026-12-15): the right answers' distinct runner-ups reached
+    # 0.745 (one, flagged), 0.640 and 0.623, a wrong answer's 0.658 - a thin margin, see NOTES-trust.md
+    ambiguous_ratio: float = 0.65
     distinct_px: float = 6.0  # a runner-up is another basin when it moves the chart line by more (median px)
     distinct_radii: float = 4.0  # ... and by more than this many final radii
     min_radius_px: float = 1.5  # the cost's radius: the final level's, at least this
@@ -124,6 +131,7 @@ class Trust:
     """The trust decision and the measurements it was made from."""
 
     status: str  # "ok", "degenerate" or "ambiguous"
+    n_matched: int  # cost points within the radius at the answer
     reasons: tuple[str, ...]  # "runner_up", "low_match" (-> ambiguous), "wide_valley" (-> degenerate)
     tolerance_deg: float
     radius_px: float
@@ -142,7 +150,7 @@ class Trust:
     def as_dict(self) -> dict:
         return {
             "status": self.status, "reasons": list(self.reasons), "tolerance_deg": self.tolerance_deg, "radius_px": self.radius_px,
-            "n_points": self.n_points, "match_share": float(self.match_share),
+            "n_points": self.n_points, "n_matched": self.n_matched, "match_share": float(self.match_share),
             "match_radius_px": self.match_radius_px,
             "valley_halfwidth_deg": float(self.valley_halfwidth_deg),
             "valleys": [v.as_dict() for v in self.valleys],
@@ -290,6 +298,17 @@ def valley(cost: Cost, answer_deg, direction, sigma_max_deg: float, rise: float,
     s = np.array([prof[x] for x in t])
     hw, saturated = halfwidth(t, s, rise, sigma_max_deg)
     return Valley(tuple(map(float, d)), describe(d), hw, saturated, t, s, float(rise))
+
+
+def valley_rise(n_matched: int, match_share: float, params: TrustParams) -> float:
+    """The cost rise that marks a valley's edge: ``n_matched * valley_rise_px^2`` (every
+    matched point moved by valley_rise_px), plus ``unmatched_rise_px2`` for each chart point
+    that finds no edge (estimated from the match share: n_matched (1 - m) / m). Unmatched
+    points are a pool of noise: as the pose moves, clutter enters and leaves their radius,
+    so where the chart fits the photo poorly, small rises of the cost are not evidence."""
+    m = min(max(float(match_share), 0.05), 1.0)
+    n = max(int(n_matched), 1)
+    return n * params.valley_rise_px ** 2 + n * (1.0 - m) / m * params.unmatched_rise_px2
 
 
 def halfwidth(t: np.ndarray, s: np.ndarray, rise: float, sigma_max_deg: float) -> tuple[float, bool]:
@@ -448,7 +467,7 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     # (for a point within the radius, min(d, l)^2 grows by the square of its move)
     d0 = cost.distances(ans)
     n_matched = int(np.count_nonzero(np.nan_to_num(d0, nan=np.inf) < radius))
-    rise = max(n_matched, 1) * params.valley_rise_px ** 2
+    rise = valley_rise(n_matched, match_share, params)
     evec = np.asarray(observability.eigenvectors, dtype=float)
     sigma_max = search_params.sigma_max_deg
     # steps across the valley: what moves the matched points by about 0.5 px along each other direction
@@ -467,7 +486,7 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
         diff[0] = float(wrap_deg(diff[0]))
     status, reasons, std = decide([vl.halfwidth_deg for vl in valleys], [vl.direction for vl in valleys],
                                   amb.runner_up_ratio, diff, match_share, lin, params)
-    return Trust(status, reasons, params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
+    return Trust(status, n_matched, reasons, params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
                  valleys, amb, std, lin)
 
 
@@ -476,10 +495,11 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff_de
     """The status, its reasons and the honest std from the measurements (a pure function, so
     that ``benchmarks/calibrate_trust.py`` can re-decide stored measurements).
 
-    * ``runner_up``: a distinct runner-up with a ratio >= ``ambiguous_ratio`` -> ambiguous;
+    * ``runner_up``: a distinct runner-up with a ratio >= ``ambiguous_ratio`` -> ambiguous
+      (unless it lies along a wide valley, within 45 deg of its direction: then degenerate);
+    * ``wide_valley``: a valley half-width > ``tolerance_deg`` -> degenerate;
     * ``low_match``: a match share < ``min_match_share`` -> ambiguous (a partial fit may be
-      of the wrong thing);
-    * ``wide_valley``: a valley half-width > ``tolerance_deg`` -> degenerate.
+      of the wrong thing), or degenerate with a wide valley.
 
     The std is at least halfwidth / ``rise_sigmas`` along each scanned direction (the
     linearised std is a floor) and, with a runner-up, |difference| / sqrt 2 per angle.
@@ -497,10 +517,19 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff_de
         reasons.append("low_match")  # most of the chart line finds no edge: a partial fit, maybe of the wrong thing
     if max(halfwidths_deg, default=0.0) > params.tolerance_deg:
         reasons.append("wide_valley")
-    if "runner_up" in reasons or "low_match" in reasons:
+    along = False  # a runner-up that lies along a wide valley is that valley's other end, not another basin
+    if "runner_up" in reasons and "wide_valley" in reasons:
+        diff = np.asarray(runner_up_diff_deg, dtype=float)
+        for hw, d in zip(halfwidths_deg, directions):
+            if hw > params.tolerance_deg:
+                cos = abs(float(np.dot(diff, d))) / max(float(np.linalg.norm(diff) * np.linalg.norm(d)), 1e-12)
+                along = along or cos >= 0.7
+    if "runner_up" in reasons and not along:
         status = "ambiguous"
     elif "wide_valley" in reasons:
-        status = "degenerate"
+        status = "degenerate"  # also with a poor match: the valley says which combination is undetermined
+    elif "low_match" in reasons:
+        status = "ambiguous"
     else:
         status = "ok"
     return status, tuple(reasons), std

@@ -15,7 +15,9 @@ from shoreviz.synthetic import Pose, simulate_photo, straight_scene, write_geojs
 def straight(tmp_path_factory):
     d = tmp_path_factory.mktemp("straight")
     lat, lon = 47.27, -122.42
-    scene, chart = straight_scene(lat, lon, 35.0, "quay", offset_m=8.0, seed=1)
+    # the quay as built is off its charted line by noise of its own (as real quays are; charted exactly,
+    # the shared digitising wiggles would pin the slide, see tests/test_trust.py)
+    scene, chart = straight_scene(lat, lon, 35.0, "quay", offset_m=8.0, seed=1, scene_jitter_m=0.15)
     cpath = d / "quay.geojson"
     write_geojson(cpath, chart)
     pose = Pose(lat, lon, 100.0, 120.0, 2.0, -1.0)

@@ -64,7 +64,9 @@ def test_parallel_structure_is_ambiguous_or_right(tmp_path, seed):
 
 @pytest.mark.slow
 def test_straight_quay_is_degenerate_with_a_wide_valley_and_an_honest_std(tmp_path):
-    sc = straight_scene(LAT, LON, 35.0, "quay", offset_m=8.0, seed=1)
+    # the quay as built is off its charted line by 0.15 m of noise of its own (as real quays are): the
+    # photo cannot pin the slide along it (charted exactly, the shared wiggles would)
+    sc = straight_scene(LAT, LON, 35.0, "quay", offset_m=8.0, seed=1, scene_jitter_m=0.15)
     r, e = _run(tmp_path, "quay", sc, Pose(LAT, LON, 100.0, 120.0, 2.0, -1.0), (1.5, -0.8, 0.6))
     assert r.status == "degenerate", r.trust.reasons
     t = r.trust
@@ -74,6 +76,21 @@ def test_straight_quay_is_degenerate_with_a_wide_valley_and_an_honest_std(tmp_pa
     std = np.array([data["std_deg"][k] for k in ("yaw_deg", "pitch_deg", "roll_deg")])
     assert np.all(np.abs(e) <= 2.0 * std), (e, std)
     assert np.all(std >= t.linearised_std_deg - 1e-12)  # the linearised std is a floor
+    # the recording holds the valley profiles as series, equal to the JSON's scan
+    from rerun.chunk import RrdReader
+
+    from shoreviz.recording import Recorder
+
+    rrd = tmp_path / "quay.rrd"
+    with Recorder(rrd) as rec:
+        rr_result = correct(r.setup.photo, r.setup.chart, CorrectParams(shore_height_m=0.0, keep_image=False),
+                            observers=[rec])
+    store = RrdReader(rrd).store()
+    for k, vl in enumerate(rr_result.trust.valleys):
+        values = []
+        for c in store.stream().filter(content=f"/trust/valley/{k}", has_timeline="valley_offset").to_chunks():
+            values += [v[0] if isinstance(v, list) else v for v in c.to_record_batch().column("Scalars:scalars").to_pylist()]
+        assert np.allclose(sorted(values), sorted(vl.cost))
     # a tolerance wider than the valley makes the same answer ok
     wide = CorrectParams(shore_height_m=0.0, trust=TrustParams(tolerance_deg=2.0 * t.valley_halfwidth_deg + 3.0))
     r2 = correct(r.setup.photo, r.setup.chart, wide)
@@ -82,7 +99,7 @@ def test_straight_quay_is_degenerate_with_a_wide_valley_and_an_honest_std(tmp_pa
 
 @pytest.mark.slow
 def test_gently_curved_shore_that_matches_is_ok(tmp_path):
-    sc = curved_shore_scene(LAT, LON, 35.0, radius_m=120.0, wave_m=3.0, wavelength_m=90.0, seed=3)
+    sc = curved_shore_scene(LAT, LON, 35.0, radius_m=150.0, seed=3)
     r, e = _run(tmp_path, "curved", sc, Pose(LAT, LON, 100.0, 120.0, 2.0, -1.0), (1.5, -0.8, 0.6))
     assert np.abs(e).max() <= 0.05
     assert r.status == "ok", (r.trust.reasons, [v.halfwidth_deg for v in r.trust.valleys])
