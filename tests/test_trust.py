@@ -28,7 +28,10 @@ from shoreviz.trust import TrustParams
 LAT, LON = 47.27, -122.42
 
 
-def _run(tmp_path, name, scene_chart, pose, err, params=CorrectParams(shore_height_m=0.0)):
+DEFAULTS = CorrectParams(shore_height_m=0.0)
+
+
+def _run(tmp_path, name, scene_chart, pose, err, params=DEFAULTS):
     scene, chart = scene_chart
     cpath = tmp_path / f"{name}.geojson"
     write_geojson(cpath, chart)
@@ -52,6 +55,8 @@ def test_parallel_structure_is_ambiguous_or_right(tmp_path, seed):
     lat, lon = _off_quay(az, 25.0)
     r, e = _run(tmp_path, "parallel", sc, Pose(lat, lon, 100.0, 75.0, 2.0, -1.0), (1.2, 0.8, -0.7))
     right = np.abs(e).max() <= 0.05
+    print(f"parallel seed {seed}: {r.status} {r.trust.reasons} error {np.round(e, 4)} ratio "
+          f"{r.trust.ambiguity.runner_up_ratio:.3f}")
     assert r.status == "ambiguous" or right, (r.status, e)
     assert not (r.status == "ok" and not right)
     data = r.as_dict()
