@@ -33,19 +33,19 @@ import os
 import signal
 import time
 from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
 
 from . import __version__
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
 from .errors import InputError, ShorevizError
+from .io import atomic_write_bytes
 from .params import CorrectParams
 from .pipeline import correct
 from .resolve import Overrides
-from .io import atomic_write_bytes
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
 CORRECTED = ("ok", "degenerate")  # a correction was computed (exit code 0 of correct)
@@ -59,6 +59,8 @@ COLUMNS = (("file", "status", "chart")
 
 @dataclass(frozen=True)
 class BatchOptions:
+    """What ``batch`` was asked: charts, output folder, correction options, recording, parallelism."""
+
     charts: str
     out_dir: str
     params: CorrectParams
@@ -93,6 +95,8 @@ class PhotoTask:
 
 @dataclass(frozen=True)
 class BatchReport:
+    """The outcome of a batch: the summary rows, summary.json's content, and whether it was interrupted."""
+
     rows: tuple[dict, ...]  # one summary row per photo with a result, in photo order
     summary: dict  # the content of summary.json
     interrupted: bool
@@ -152,7 +156,7 @@ def _claim_out_dir(opts: BatchOptions) -> None:
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
+    out: dict = {}
     for k, v in d.items():
         out.update(_flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
     return out
@@ -253,7 +257,8 @@ def _run_pool(tasks: Sequence[PhotoTask], jobs: int, on_row: Callable[[dict], No
 
     pool = ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
                                initializer=_init_worker, initargs=(max(1, (os.cpu_count() or 1) // jobs),))
-    queue, running = list(reversed(tasks)), {}
+    queue: list[PhotoTask] = list(reversed(tasks))
+    running: dict = {}
     try:
         while queue or running:
             while queue and len(running) < jobs:
@@ -277,7 +282,8 @@ def _run_pool(tasks: Sequence[PhotoTask], jobs: int, on_row: Callable[[dict], No
 
 def _run_dask(tasks: Sequence[PhotoTask], scheduler: str, on_row: Callable[[dict], None]) -> None:
     try:
-        from dask.distributed import Client, as_completed as dask_completed
+        from dask.distributed import Client
+        from dask.distributed import as_completed as dask_completed
     except ImportError:
         raise InputError("--executor dask needs the optional extra: pip install 'shoreviz[dask]'") from None
     try:
@@ -327,7 +333,7 @@ def run_batch(photos: Sequence[str | os.PathLike], opts: BatchOptions,
 
     try:
         if opts.executor == "dask":
-            _run_dask(tasks, opts.scheduler, ran)
+            _run_dask(tasks, str(opts.scheduler), ran)
         elif opts.jobs == 1:
             for task in tasks:
                 ran(process_photo(task))
