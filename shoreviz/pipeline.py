@@ -30,11 +30,8 @@ from .resolve import Overrides, camera_at_photo
 from .search import Iteration, search
 from .status import Status, Warning_
 from .structures import WidthFit
-<<<<<<< HEAD
-from .trust import assess_trust, trust_warnings
-=======
 from .timing import StageTimer
->>>>>>> main
+from .trust import assess_trust, trust_warnings
 from .view import chart_view, shape_warning
 
 
