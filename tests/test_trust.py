@@ -68,6 +68,26 @@ def test_parallel_structure_is_ambiguous_or_right(tmp_path, seed):
 
 
 @pytest.mark.slow
+def test_pier_row_is_ambiguous_or_right(tmp_path):
+    """Eight finger piers 5 m apart: a shift by one spacing matches all but one pier."""
+    az = 30.0
+    sc = quay_harbour_scene(LAT, LON, az, "pier_row", n_piers=8, pier_spacing_m=5.0, pier_length_m=12.0,
+                            pier_width_m=1.0, seed=6)
+    lat, lon = _off_quay(az, 10.0)
+    r, e = _run(tmp_path, "row", sc, Pose(lat, lon, 100.0, 75.0, 2.0, -1.0), (1.2, 0.8, -0.7))
+    right = np.abs(e).max() <= 0.05
+    print(f"pier row: {r.status} {r.trust.reasons} error {np.round(e, 4)} "
+          f"ratio {r.trust.ambiguity.runner_up_ratio:.3f}")
+    assert r.status == "ambiguous" or (right and r.status == "ok"), (r.status, e)
+    if r.status == "ambiguous":
+        assert r.exit_code == 4
+        warn = [w for w in r.warnings if w.code == "ambiguous"]
+        assert warn and "runner-up (yaw" in warn[0].message  # both poses named
+        std = r.trust.std_deg
+        assert np.all(np.abs(e) <= 2.0 * std), (e, std)  # the std covers the other basin
+
+
+@pytest.mark.slow
 def test_straight_quay_is_degenerate_with_a_wide_valley_and_an_honest_std(tmp_path):
     # the quay as built is off its charted line by 0.15 m of noise of its own (as real quays are): the
     # photo cannot pin the slide along it (charted exactly, the shared wiggles would)
@@ -94,7 +114,8 @@ def test_straight_quay_is_degenerate_with_a_wide_valley_and_an_honest_std(tmp_pa
     for k, vl in enumerate(rr_result.trust.valleys):
         values = []
         for c in store.stream().filter(content=f"/trust/valley/{k}", has_timeline="valley_offset").to_chunks():
-            values += [v[0] if isinstance(v, list) else v for v in c.to_record_batch().column("Scalars:scalars").to_pylist()]
+            col = c.to_record_batch().column("Scalars:scalars").to_pylist()
+            values += [v[0] if isinstance(v, list) else v for v in col]
         assert np.allclose(sorted(values), sorted(vl.cost))
     # a tolerance wider than the valley makes the same answer ok
     wide = CorrectParams(shore_height_m=0.0, trust=TrustParams(tolerance_deg=2.0 * t.valley_halfwidth_deg + 3.0))
