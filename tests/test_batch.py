@@ -103,7 +103,7 @@ def test_each_photo_picks_its_cell_and_is_corrected(flight, first_run):
     for name, angles in truth.items():
         r = results[Path(name).stem]
         assert Path(r["chart"]).name == name.split("_")[0] + ".000", (name, r["chart"])
-        assert r["status"] in ("ok", "degenerate"), (name, r["warnings"])
+        assert r["status"] in ("ok", "degenerate", "ambiguous"), (name, r["warnings"])  # a correction computed
         assert (out / "recordings" / f"{Path(name).stem}.rrd").stat().st_size > 0
         e = np.array([r["corrected"][a] for a in ("yaw_deg", "pitch_deg", "roll_deg")]) - np.array(angles)
         e[0] = wrap_deg(e[0])
@@ -196,7 +196,7 @@ def test_sigint_leaves_complete_files_and_resumes(flight, first_run):
     done = _results(out)
     assert 3 <= len(done) < len(subset)
     for stem, data in done.items():
-        assert data["status"] in ("ok", "degenerate", "no_shoreline", "failed")
+        assert data["status"] in ("ok", "degenerate", "ambiguous", "no_shoreline", "failed")
         assert (out / "recordings" / f"{stem}.rrd").is_file()
     s = json.loads((out / "summary.json").read_text())
     assert s["interrupted"] and s["n_results"] == len(done) and s["n_pending"] == len(subset) - len(done)
