@@ -1,16 +1,24 @@
 """Benchmark of `shoreviz correct`: speed per stage, accuracy against truth, the paper method side by side.
 
-    python benchmarks/bench_correct.py [--photos 40] [--no-paper] [--record 5] [--memory 3]
+    python benchmarks/bench_correct.py [--photos 40] [--no-paper] [--record 8] [--memory 3]
+    python benchmarks/bench_correct.py --recording-only [--record 8] [--repeats 2] [--method robust|paper]
 
 Photos: simulated 5472 x 3648 photos (the paper's camera, distorted) over the two shared
 charts, half each, 80-120 m above the water, INS errors up to 2 deg yaw and 1 deg
 pitch/roll, clutter on. Each photo is corrected with the default method and, in the same
 run, with the literal paper method (`--method paper`, no refinement). Prints per stage the
 median time, the end-to-end median (JPEG file to JSON, recording off) and the ratio to the
-paper method, the recording cost on the first --record photos, the peak resident memory of
+paper method, the recording overhead on the first --record photos, the peak resident memory of
 one `shoreviz correct` process, and the success rate (every angle within 0.05 deg) with
 RMSE and max error of each angle over the curved scenes (those the shape check does not
 flag as straight).
+
+Recording overhead: for each photo, runs with and without the recording alternate
+(without, with, with, without, ... --repeats times each, after one discarded warm-up run),
+the photo's ratio is median(with) / median(without) - 1, and the figure is the median of
+these per-photo ratios (the machine is shared and noisy; a ratio per photo cancels the
+photo's own cost). The largest recording file is printed beside it. `--recording-only`
+measures only that, quickly.
 """
 
 from __future__ import annotations
@@ -35,7 +43,7 @@ from shoreviz.synthetic import pick_views, scene_from_chart, simulate_photo
 
 ROOT = Path(__file__).resolve().parents[1]
 ENC = ROOT.parent / "shared" / "data" / "enc"
-STAGES = ("decode", "undistort", "edges", "distance_field", "search", "refine", "recording")
+STAGES = ("decode", "undistort", "edges", "distance_field", "search", "refine")
 TOL = 0.05
 
 
@@ -102,14 +110,62 @@ def summary(name, rows, errs, curved):
           f"max error over all curved yaw {mx[0]:.4f}, pitch {mx[1]:.4f}, roll {mx[2]:.4f} deg")
 
 
+def recording_ratio(sp, chart, params, rrd: Path, repeats: int = 2) -> tuple[float, float]:
+    """(median time with the recording / median without - 1, recording size in MB) of one photo.
+
+    One warm-up run (discarded), then ``repeats`` pairs in alternating order (without, with;
+    with, without; ...) so that a slow spell of the shared machine hits both sides.
+    """
+    run(sp, chart, params)
+    with_s, without_s = [], []
+    for k in range(repeats):
+        for recorded in ((False, True) if k % 2 == 0 else (True, False)):
+            if recorded:
+                with_s.append(run(sp, chart, params, [Recorder(rrd)])[1])
+            else:
+                without_s.append(run(sp, chart, params)[1])
+    return statistics.median(with_s) / statistics.median(without_s) - 1.0, rrd.stat().st_size / 1e6
+
+
+def overhead_line(label: str, ratios, sizes_mb, repeats: int) -> str:
+    r = np.asarray(ratios)
+    return (f"recording overhead, {label}: median of per-photo ratios {100 * np.median(r):+.1f}% "
+            f"(n={len(r)} photos, {repeats} runs each way; per photo min {100 * r.min():+.1f}%, "
+            f"max {100 * r.max():+.1f}%); recording size max {max(sizes_mb):.1f} MB")
+
+
+def recording_only(args) -> int:
+    """Only the recording overhead and size, on --record photos."""
+    params = CorrectParams(shore_height_m=0.0)
+    if args.method == "paper":
+        params = CorrectParams(shore_height_m=0.0, search=SearchParams(method="paper"),
+                               refine=RefineParams(enabled=False))
+    ratios, sizes = [], []
+    print(f"{'photo':<16}{'MB_jpeg':>8}{'ratio':>8}{'MB_rrd':>8}", flush=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for sp, chart in photos(Path(tmp), args.record, args.seed):
+            ratio, mb = recording_ratio(sp, chart, params, Path(tmp) / "bench.rrd", args.repeats)
+            ratios.append(ratio)
+            sizes.append(mb)
+            print(f"{Path(sp.path).name:<16}{Path(sp.path).stat().st_size / 1e6:>8.2f}{100 * ratio:>+7.1f}%"
+                  f"{mb:>8.2f}", flush=True)
+    print(overhead_line(args.method, ratios, sizes, args.repeats))
+    return 0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--photos", type=int, default=40)
     ap.add_argument("--seed", type=int, default=500)
     ap.add_argument("--no-paper", action="store_true", help="skip the literal paper method")
-    ap.add_argument("--record", type=int, default=5, help="photos also corrected with a recording")
+    ap.add_argument("--record", type=int, default=8, help="photos also corrected with a recording (overhead)")
+    ap.add_argument("--repeats", type=int, default=2, help="runs each way per photo for the recording overhead")
+    ap.add_argument("--recording-only", action="store_true", help="measure only the recording overhead and size")
+    ap.add_argument("--method", default="robust", choices=("robust", "paper"), help="with --recording-only")
     ap.add_argument("--memory", type=int, default=3, help="photos whose peak memory is measured in a subprocess")
     args = ap.parse_args(argv)
+    if args.recording_only:
+        return recording_only(args)
     robust = CorrectParams(shore_height_m=0.0)
     paper = CorrectParams(shore_height_m=0.0, search=SearchParams(method="paper"), refine=RefineParams(enabled=False))
     res = {"robust": ([], [], [], []), "paper": ([], [], [], [])}  # timings, walls, errors, curved
@@ -138,10 +194,9 @@ def main(argv=None):
                 line += f"{np.nanmax(np.abs(ep)):>10.4f}"
             print(line, flush=True)
             if i < args.record:
-                rrd = Path(tmp) / "bench.rrd"
-                _, wr, _ = run(sp, chart, CorrectParams(shore_height_m=0.0, keep_image=True), [Recorder(rrd)])
-                rec_cost.append(wr - wall)
-                rrd_mb.append(rrd.stat().st_size / 1e6)
+                ratio, mb = recording_ratio(sp, chart, robust, Path(tmp) / "bench.rrd", args.repeats)
+                rec_cost.append(ratio)
+                rrd_mb.append(mb)
             if i < args.memory:
                 peaks.append(peak_rss_mb(sp, chart))
     print()
@@ -150,9 +205,7 @@ def main(argv=None):
         if not t:
             continue
         label = "default (robust)" if name == "robust" else "paper (literal Algorithm 1)"
-        med = {k: statistics.median([x.get(k, 0.0) for x in t]) for k in STAGES if k != "recording"}
-        if name == "robust" and rec_cost:
-            med["recording"] = statistics.median(rec_cost)
+        med = {k: statistics.median([x.get(k, 0.0) for x in t]) for k in STAGES}
         print(f"{label}: median per stage (s): " + ", ".join(f"{k} {v:.3f}" for k, v in med.items())
               + f"; end to end {statistics.median(walls):.3f} s (n={len(walls)})")
     if res["paper"][0]:
@@ -162,9 +215,7 @@ def main(argv=None):
         ratio_e = statistics.median([p / r for p, r in zip(res["paper"][1], res["robust"][1])])
         print(f"paper / default: search stage x{ratio_s:.1f} (median of per-photo ratios), end to end x{ratio_e:.1f}")
     if rec_cost:
-        print(f"recording: +{statistics.median(rec_cost):.3f} s median "
-              f"(+{100 * statistics.median(rec_cost) / statistics.median(res['robust'][1]):.0f}%), "
-              f"{max(rrd_mb):.1f} MB max over {len(rrd_mb)} photos")
+        print(overhead_line("default (robust)", rec_cost, rrd_mb, args.repeats))
     if peaks:
         print(f"peak resident memory of one `shoreviz correct` process: {max(peaks):.0f} MB (max over {len(peaks)} photos)")
     print()

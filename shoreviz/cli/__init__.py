@@ -160,7 +160,6 @@ def _correct_inputs(o: dict):
                              sobel_aperture=o["sobel_aperture"], undistort=o["undistort"]),
             refine=RefineParams(enabled=not o["no_refine"]),
             widths=WidthParams(estimate=not o["nominal_widths"]),
-            keep_image=not o["no_recording"],
         )
     except ValueError as e:
         _fail(str(e))
@@ -333,8 +332,8 @@ def demo(
         simulate_photo(photo, scene, truth, err, seed=seed)
         console.print(f"shoreviz correct {photo.name} --chart {chart_path.name} --geoid-height {DEMO_GEOID_HEIGHT_M}")
         rec_path = None if no_recording else recording
-        result = _run_recorded(photo, chart_path, CorrectParams(geoid_height_m=DEMO_GEOID_HEIGHT_M,
-                                                                keep_image=rec_path is not None), Overrides(), rec_path)
+        result = _run_recorded(photo, chart_path, CorrectParams(geoid_height_m=DEMO_GEOID_HEIGHT_M), Overrides(),
+                               rec_path)
         _angle_table(result, console, truth=truth.angles())
         if rec_path is not None:
             console.print(f"recording: {rec_path}  (open it with: shoreviz view {rec_path}, or add --web)",

@@ -7,7 +7,8 @@ only module that imports rerun.
 
 Layout (entity paths; later tools and tests read these):
 
-* static: ``photo`` (undistorted photo, JPEG), ``photo/edges`` (Canny edge pixels),
+* static: ``photo`` (the photo file's own bytes, colour; a colour JPEG of the undistorted
+  photo when the pipeline undistorted it), ``photo/edges`` (Canny edge pixels),
   ``photo/enc/initial`` (chart line at the initial angles), ``params`` (the run's
   parameters), ``map/shoreline``, ``map/camera``, ``map/footprint``;
 * timeline ``iteration``: ``photo/enc/best`` (chart line of the level's best candidate),
@@ -35,13 +36,13 @@ import os
 import uuid
 from pathlib import Path
 
-import cv2
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
 from ..projection import Projected, polylines_px
 from ..search import project_angles
+from .photo import Background, edge_points, encoded_photo, original_photo, shows_file_pixels
 
 APP_ID = "shoreviz"
 COLORS = {
@@ -108,6 +109,7 @@ class Recorder:
         self._n_candidates = 0
         self._series: dict[str, list] = {"iteration": []}
         self._setup = None
+        self._background = Background()  # photo / edge layers logged off the critical path
         self.finished = False
 
     # -- helpers -----------------------------------------------------------------------
@@ -162,17 +164,8 @@ class Recorder:
 
     def on_edges(self, edge_map, setup):
         rec = self.rec
-        img = edge_map.image
-        if img is not None:
-            ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
-            if ok:
-                rec.log("photo", rr.EncodedImage(contents=buf.tobytes(), media_type="image/jpeg", draw_order=0.0),
-                        static=True)
-        nz = cv2.findNonZero(edge_map.edges)  # (N, 1, 2) x, y: ~10x faster than np.nonzero here
-        pts = _thin(nz.reshape(-1, 2).astype(np.float32) if nz is not None else np.zeros((0, 2), np.float32),
-                    self.max_edge_points)
-        rec.log("photo/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
-                                           draw_order=1.0), static=True)
+        self._log_photo(edge_map, setup)
+        self._background.start(lambda: self._log_edges(edge_map.edges), "edges")
         self._camera = edge_map.camera_for(setup.camera)
         u, v = project_angles(setup.points.enu_m, *setup.initial_deg, self._camera)
         self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
@@ -190,7 +183,35 @@ class Recorder:
             rec.log("photo/shape/simplified", rr.LineStrips2D(strips, colors=(255, 255, 255),
                                                               radii=rr.Radius.ui_points(1.0)), static=True)
 
+    def _log_photo(self, edge_map, setup):
+        """``photo``: the file's own bytes when the edges are in its pixels, else (undistorted)
+        a colour JPEG made from the file in a background thread (see :mod:`.photo`)."""
+        rec = self.rec
+        same = shows_file_pixels(setup.camera, edge_map)
+        original = original_photo(setup.photo) if same else None
+        if original is not None:
+            rec.log("photo", rr.EncodedImage(contents=original[0], media_type=original[1], draw_order=0.0),
+                    static=True)
+            return
+
+        def job():
+            data = encoded_photo(setup.photo, setup.camera, undistort=not same, jpeg_quality=self.jpeg_quality)
+            if data is not None:
+                rec.log("photo", rr.EncodedImage(contents=data, media_type="image/jpeg", draw_order=0.0),
+                        static=True)
+
+        self._background.start(job, "photo")
+
+    def _log_edges(self, edges):
+        """``photo/edges``: the Canny edge pixels as points (run in a background thread)."""
+        self.rec.log("photo/edges", rr.Points2D(edge_points(edges, self.max_edge_points), colors=COLORS["edges"],
+                                                radii=rr.Radius.ui_points(1.0), draw_order=1.0), static=True)
+
     def on_iteration(self, it, setup):
+        """Queue the iteration's layers for the worker thread (in order; joined in on_result)."""
+        self._background.serial(lambda: self._log_iteration(it, setup))
+
+    def _log_iteration(self, it, setup):
         rec = self.rec
         rec.set_time("iteration", sequence=it.index)
         self._log_line("photo/enc/best", it.line_u_px, it.line_v_px, COLORS["best"])
@@ -255,6 +276,7 @@ class Recorder:
         rec = self.rec
         if rec is None:
             return
+        self._background.drain()  # every iteration logged and its scalars collected
         if self._series["iteration"]:
             self._send_series()
         if result.iterations:
@@ -305,6 +327,7 @@ class Recorder:
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
         if self.rec is None or self.finished:
             return
+        self._background.join(raise_errors=keep)  # the photo and edge layers are in before the footer
         self.rec.flush()
         self.rec.disconnect()
         self.finished = True
