@@ -17,7 +17,10 @@ Recording overhead: for each photo, runs with and without the recording alternat
 (without, with, with, without, ... --repeats times each, after one discarded warm-up run),
 the photo's ratio is median(with) / median(without) - 1, and the figure is the median of
 these per-photo ratios (the machine is shared and noisy; a ratio per photo cancels the
-photo's own cost). The largest recording file is printed beside it. `--recording-only`
+photo's own cost). The same ratio of CPU time (time.process_time: every thread of the
+process, the recorder's and rerun's writer threads included) is printed beside it: it
+counts the work the recording adds even when it runs in parallel, and it is far less
+disturbed by other processes than wall time. The largest recording file is printed beside it. `--recording-only`
 measures only that, quickly.
 """
 
@@ -117,21 +120,30 @@ def recording_ratio(sp, chart, params, rrd: Path, repeats: int = 2) -> tuple[flo
     with, without; ...) so that a slow spell of the shared machine hits both sides.
     """
     run(sp, chart, params)
-    with_s, without_s = [], []
+    with_s, without_s, with_cpu, without_cpu = [], [], [], []
     for k in range(repeats):
         for recorded in ((False, True) if k % 2 == 0 else (True, False)):
+            c0 = time.process_time()  # CPU of every thread of this process, rerun's writer included
             if recorded:
                 with_s.append(run(sp, chart, params, [Recorder(rrd)])[1])
+                with_cpu.append(time.process_time() - c0)
             else:
                 without_s.append(run(sp, chart, params)[1])
+                without_cpu.append(time.process_time() - c0)
+    _CPU.append(statistics.median(with_cpu) / statistics.median(without_cpu) - 1.0)
     return statistics.median(with_s) / statistics.median(without_s) - 1.0, rrd.stat().st_size / 1e6
+
+
+_CPU: list[float] = []  # per-photo CPU-time ratios of recording_ratio, in call order
 
 
 def overhead_line(label: str, ratios, sizes_mb, repeats: int) -> str:
     r = np.asarray(ratios)
-    return (f"recording overhead, {label}: median of per-photo ratios {100 * np.median(r):+.1f}% "
+    c = np.asarray(_CPU[-len(r):])
+    return (f"recording overhead, {label}: median of per-photo ratios {100 * np.median(r):+.1f}% wall time "
             f"(n={len(r)} photos, {repeats} runs each way; per photo min {100 * r.min():+.1f}%, "
-            f"max {100 * r.max():+.1f}%); recording size max {max(sizes_mb):.1f} MB")
+            f"max {100 * r.max():+.1f}%), {100 * np.median(c):+.1f}% CPU time (min {100 * c.min():+.1f}%, "
+            f"max {100 * c.max():+.1f}%); recording size max {max(sizes_mb):.1f} MB")
 
 
 def recording_only(args) -> int:
@@ -141,14 +153,14 @@ def recording_only(args) -> int:
         params = CorrectParams(shore_height_m=0.0, search=SearchParams(method="paper"),
                                refine=RefineParams(enabled=False))
     ratios, sizes = [], []
-    print(f"{'photo':<16}{'MB_jpeg':>8}{'ratio':>8}{'MB_rrd':>8}", flush=True)
+    print(f"{'photo':<16}{'MB_jpeg':>8}{'wall':>8}{'cpu':>8}{'MB_rrd':>8}", flush=True)
     with tempfile.TemporaryDirectory() as tmp:
         for sp, chart in photos(Path(tmp), args.record, args.seed):
             ratio, mb = recording_ratio(sp, chart, params, Path(tmp) / "bench.rrd", args.repeats)
             ratios.append(ratio)
             sizes.append(mb)
             print(f"{Path(sp.path).name:<16}{Path(sp.path).stat().st_size / 1e6:>8.2f}{100 * ratio:>+7.1f}%"
-                  f"{mb:>8.2f}", flush=True)
+                  f"{100 * _CPU[-1]:>+7.1f}%{mb:>8.2f}", flush=True)
     print(overhead_line(args.method, ratios, sizes, args.repeats))
     return 0
 

@@ -27,7 +27,7 @@ import numpy as np
 #: JPEG and PNG files are logged as they are; other formats are decoded and re-encoded.
 MEDIA_TYPES = {b"\xff\xd8\xff": "image/jpeg", b"\x89PNG\r\n\x1a\n": "image/png"}
 #: a file larger than this is re-encoded (keeps a recording of a 20 MP photo under 15 MB)
-MAX_ORIGINAL_BYTES = 12_000_000
+MAX_ORIGINAL_BYTES = 11_000_000
 
 
 def shows_file_pixels(camera, edge_map) -> bool:
