@@ -40,8 +40,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ..projection import Projected, polylines_px
-from ..search import project_angles
+from ..cameras import ATTITUDE, in_image, pixels_at
+from ..pipeline import BaseObserver
+from ..projection import polylines_px
 from .photo import Background, edge_points, encoded_photo, original_photo, shows_file_pixels
 
 APP_ID = "shoreviz"
@@ -94,7 +95,7 @@ def _thin(a: np.ndarray, n_max: int) -> np.ndarray:
     return a[:: int(np.ceil(len(a) / n_max))]
 
 
-class Recorder:
+class Recorder(BaseObserver):
     """Writes a Rerun recording of one ``correct`` run (an observer of the pipeline)."""
 
     def __init__(self, path: str | Path, record_all_candidates: bool = False, jpeg_quality: int = 70,
@@ -116,8 +117,7 @@ class Recorder:
     def _log_line(self, entity: str, u, v, color, static: bool = False):
         s = self._setup
         w, h = s.camera.width_px, s.camera.height_px
-        valid = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
-        strips = polylines_px(Projected(u, v, valid), s.points.line_id)
+        strips = polylines_px(u, v, in_image(u, v, w, h), s.points.line_id)
         self.rec.log(entity, rr.LineStrips2D(strips, colors=color, radii=rr.Radius.ui_points(1.5)), static=static)
 
     # -- observer interface --------------------------------------------------------------
@@ -167,7 +167,7 @@ class Recorder:
         self._log_photo(edge_map, setup)
         self._background.start(lambda: self._log_edges(edge_map.edges), "edges")
         self._camera = edge_map.camera_for(setup.camera)
-        u, v = project_angles(setup.points.enu_m, *setup.initial_deg, self._camera)
+        u, v = pixels_at(self._camera, ATTITUDE, setup.points.enu_m, setup.initial_deg)
         self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
         sh = setup.shape
         if sh.simplified_enu:
@@ -176,7 +176,7 @@ class Recorder:
             cam = self._camera
             for xy in sh.simplified_enu:
                 dense = np.vstack([np.linspace(a, b, 50) for a, b in zip(xy[:-1], xy[1:])])
-                u, v = project_angles(np.column_stack([dense, np.full(len(dense), dz)]), *setup.initial_deg, cam)
+                u, v = pixels_at(cam, ATTITUDE, np.column_stack([dense, np.full(len(dense), dz)]), setup.initial_deg)
                 ok = np.isfinite(u)
                 if ok.sum() >= 2:
                     strips.append(np.column_stack([u[ok], v[ok]]).astype(np.float32))
@@ -255,7 +255,7 @@ class Recorder:
             cam = self._camera
             strips = []
             for c in it.candidates:
-                u, v = project_angles(pts, *c[:3], cam)
+                u, v = pixels_at(cam, ATTITUDE, pts, c[:3])
                 ok = np.isfinite(u) & (u >= 0) & (u < w) & (v >= 0) & (v < h)
                 strips.append(np.column_stack([u[ok], v[ok]]).astype(np.float32))
             for j, s in enumerate(strips):
@@ -284,12 +284,12 @@ class Recorder:
         if result.refinement is not None and result.correction_deg is not None:
             for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), result.correction_deg):
                 rec.log(f"corrections/refined/{name}", rr.Scalars(float(value)))
-            u, v = project_angles(result.points.enu_m, *result.corrected_deg, self._camera)
+            u, v = pixels_at(self._camera, ATTITUDE, result.points.enu_m, result.corrected_deg)
             self._log_line("photo/enc/refined", u, v, COLORS["refined"])
         self._log_structures(result)
         obs = result.observability
         if obs is not None:
-            for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std_deg):
+            for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std):
                 rec.log(f"std/{name}", rr.Scalars(float(value) if np.isfinite(value) else float("nan")))
             rec.log("std/eigen_ratio", rr.Scalars(float(obs.eigen_ratio)))
         for w in result.warnings:
@@ -322,6 +322,14 @@ class Recorder:
             seen = "-" if w.in_view is None else f"{w.in_view:.2f}"
             rows.append(f"| {w.index} | {w.catslc} | {w.name or '-'} | {w.width_m:.2f} | {w.source} | {sup} | {seen} |")
         rec.log("structures", rr.TextDocument("\n".join(rows), media_type="text/markdown"), static=True)
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        # a run that finished has moved its complete file into place already; any other end
+        # (an exception, an interrupted run) leaves no file
+        self.close(keep=False)
 
     def close(self, keep: bool = True):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
