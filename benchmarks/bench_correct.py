@@ -42,7 +42,7 @@ from shoreviz.pipeline import CorrectParams, correct
 from shoreviz.recording import Recorder
 from shoreviz.refine import RefineParams
 from shoreviz.search import SearchParams
-from shoreviz.synthetic import pick_views, scene_from_chart, simulate_photo
+from shoreviz.synthetic import RenderParams, pick_views, scene_from_chart, simulate_photo
 
 ROOT = Path(__file__).resolve().parents[1]
 ENC = ROOT.parent / "shared" / "data" / "enc"
@@ -50,7 +50,7 @@ STAGES = ("decode", "undistort", "edges", "distance_field", "search", "refine")
 TOL = 0.05
 
 
-def photos(folder: Path, n: int, seed: int):
+def photos(folder: Path, n: int, seed: int, render: RenderParams | None = None):
     cells = sorted(ENC.glob("*/*.000"))
     if not cells:
         sys.exit(f"no shared charts under {ENC}")
@@ -63,7 +63,8 @@ def photos(folder: Path, n: int, seed: int):
             scene = scene_from_chart(cell, (pose.lon_deg - 2 * d, pose.lat_deg - d, pose.lon_deg + 2 * d,
                                             pose.lat_deg + d), 0.0, seed=seed + k)
             err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
-            yield simulate_photo(folder / f"{cell.stem}_{k}.jpg", scene, pose, err, seed=seed + k), cell
+            yield simulate_photo(folder / f"{cell.stem}_{k}.jpg", scene, pose, err, params=render or RenderParams(),
+                                 seed=seed + k), cell
             k += 1
 
 
@@ -161,7 +162,13 @@ def recording_only(args) -> int:
             sizes.append(mb)
             print(f"{Path(sp.path).name:<16}{Path(sp.path).stat().st_size / 1e6:>8.2f}{100 * ratio:>+7.1f}%"
                   f"{100 * _CPU[-1]:>+7.1f}%{mb:>8.2f}", flush=True)
-    print(overhead_line(args.method, ratios, sizes, args.repeats))
+        print(overhead_line(args.method, ratios, sizes, args.repeats))
+        # a 20 MP photo whose JPEG is as large as a real one (noise, quality 100): the recording's size
+        sp, chart = next(photos(Path(tmp), 1, args.seed + 1, RenderParams(jpeg_quality=100, noise_sigma=12.0)))
+        rrd = Path(tmp) / "large.rrd"
+        run(sp, chart, params, [Recorder(rrd)])
+        print(f"a 20 MP photo of {Path(sp.path).stat().st_size / 1e6:.1f} MB (JPEG quality 100, noise 12): "
+              f"recording {rrd.stat().st_size / 1e6:.1f} MB")
     return 0
 
 

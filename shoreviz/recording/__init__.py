@@ -154,8 +154,11 @@ class Recorder(BaseObserver):
                                                    radii=rr.Radius.ui_points(2.0)), static=True)
         rec.log("map/camera", rr.GeoPoints(lat_lon=[[f.lat_deg, f.lon_deg]], radii=rr.Radius.ui_points(6.0),
                                            colors=(255, 0, 0)), static=True)
+        # the set-up's warnings at iteration 0, not static: a static row on `log` would shadow
+        # every later (timed) row, and the viewer's log view would show none of them
+        rec.set_time("iteration", sequence=0)
         for w in setup.warnings:
-            rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN), static=True)
+            rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN))
         sh = setup.shape
         params.append(f"- shape: direction spread {sh.direction_spread:.4f}, {sh.n_bends} bends, max deviation "
                       f"from RDP {sh.deviation_max_m:.3f} m, snake continuity {sh.snake_continuity:.3f}, "
