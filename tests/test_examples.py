@@ -28,7 +28,8 @@ def _entities(path: Path) -> set[str]:
 
 def _log_text(path: Path) -> str:
     out = []
-    for c in RrdReader(path).store().stream().filter(content="/log").to_chunks():
+    # timed rows only: what the viewer's log view lists (a static row would hide the others)
+    for c in RrdReader(path).store().stream().filter(content="/log", has_timeline="iteration").to_chunks():
         rb = c.to_record_batch()
         for name in rb.schema.names:
             if name.endswith(":text"):

@@ -122,3 +122,48 @@ def test_structure_widths_recorded(recorded):
         assert v[-1] == pytest.approx(s["width_m"], abs=0.1)  # the last level's estimate, refined after
     static = {c.entity_path for c in store.stream().filter(is_static=True).to_chunks()}
     assert "/structures" in static
+
+
+def _photo_blob(path) -> bytes:
+    chunks = RrdReader(path).store().stream().filter(content="/photo").to_chunks()
+    assert chunks, "no /photo in the recording"
+    rb = chunks[0].to_record_batch()
+    col = [c for c in rb.schema.names if c.endswith(":blob")][0]
+    blob = rb.column(col).to_pylist()[0]
+    return bytes(blob[0] if isinstance(blob, list) and blob and not isinstance(blob[0], int) else blob)
+
+
+def test_photo_is_the_file_itself(recorded):
+    """The default method finds edges in the photo's own pixels: the recording holds the file's
+    bytes (colour, full resolution, nothing decoded or encoded)."""
+    path, result = recorded
+    assert _photo_blob(path) == open(result.setup.photo, "rb").read()
+
+
+def test_undistorted_photo_is_encoded_in_colour(recorded, tmp_path):
+    """With --undistort the picture under the overlays must be the undistorted one: a colour
+    JPEG of the photo's size made from the file (in a background thread), not the file."""
+    import cv2
+
+    from shoreviz.edges import EdgeParams
+
+    _, first = recorded
+    path = tmp_path / "und.rrd"
+    correct(first.setup.photo, first.setup.chart, CorrectParams(shore_height_m=DEMO_GEOID_HEIGHT_M,
+                                                                edges=EdgeParams(undistort=True)),
+            observers=[Recorder(path)])
+    blob = _photo_blob(path)
+    assert blob != open(first.setup.photo, "rb").read()
+    img = cv2.imdecode(np.frombuffer(blob, np.uint8), cv2.IMREAD_UNCHANGED)
+    cam = first.setup.camera
+    assert img.shape == (cam.height_px, cam.width_px, 3)
+    chroma = img.max(axis=2).astype(int) - img.min(axis=2)
+    assert np.median(chroma) >= 8  # the simulated photo's tint survives: not a grey copy
+
+
+def test_log_rows_are_timed(recorded):
+    """No static row on /log: a static row would hide every timed one in the viewer's log view."""
+    path, _ = recorded
+    store = RrdReader(path).store()
+    assert not store.stream().filter(content="/log", is_static=True).to_chunks()
+    assert store.stream().filter(content="/log", has_timeline="iteration").to_chunks()
