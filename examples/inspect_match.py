@@ -61,6 +61,8 @@ def main() -> int:
 
         # 2. the correction, recorded (the same as `shoreviz correct PHOTO --chart CELL --shore-height 0`)
         result = correct(photo.path, chart, CorrectParams(shore_height_m=0.0), observers=[Recorder(args.recording)])
+    if result.corrected_deg is None or result.correction_deg is None:
+        raise SystemExit(f"error: no correction (status {result.status}); see the log in {args.recording}")
     err = np.array(result.corrected_deg) - np.array(pose.angles())
     err[0] = wrap_deg(err[0])
     print(f"status {result.status} after {len(result.iterations)} iterations; error of the corrected angles "
