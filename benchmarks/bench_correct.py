@@ -162,12 +162,13 @@ def recording_only(args) -> int:
             sizes.append(mb)
             print(f"{Path(sp.path).name:<16}{Path(sp.path).stat().st_size / 1e6:>8.2f}{100 * ratio:>+7.1f}%"
                   f"{100 * _CPU[-1]:>+7.1f}%{mb:>8.2f}", flush=True)
-        print(overhead_line(args.method, ratios, sizes, args.repeats))
+        if ratios:
+            print(overhead_line(args.method, ratios, sizes, args.repeats))
         # a 20 MP photo whose JPEG is as large as a real one (noise, quality 100): the recording's size
-        sp, chart = next(photos(Path(tmp), 1, args.seed + 1, RenderParams(jpeg_quality=100, noise_sigma=12.0)))
+        sp, chart = next(photos(Path(tmp), 1, args.seed + 1, RenderParams(jpeg_quality=100, noise_sigma=8.0)))
         rrd = Path(tmp) / "large.rrd"
         run(sp, chart, params, [Recorder(rrd)])
-        print(f"a 20 MP photo of {Path(sp.path).stat().st_size / 1e6:.1f} MB (JPEG quality 100, noise 12): "
+        print(f"a 20 MP photo of {Path(sp.path).stat().st_size / 1e6:.1f} MB (JPEG quality 100, noise 8): "
               f"recording {rrd.stat().st_size / 1e6:.1f} MB")
     return 0
 

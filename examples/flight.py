@@ -6,7 +6,8 @@
    (20 MP, the paper's camera, INS errors up to 2 deg yaw and 1 deg pitch/roll).
 2. `shoreviz batch`: corrects every photo against the folder of charts (each photo finds its
    cell), one result JSON and one recording per photo, a summary.
-3. `shoreviz reference`: the reference angles of each photo, the paper's way (eq. 21-22): from
+3. `shoreviz reference` (the first photo; the others through the same library function):
+   the reference angles of each photo, the paper's way (eq. 21-22): from
    a surveyed point on the optical axis and a reference yaw. Here the "survey" is the true
    pose: the point where the true optical axis meets the water, and the true yaw.
 4. `shoreviz evaluate`: the source (metadata) and corrected angles against the references,
@@ -20,6 +21,7 @@ import argparse
 import multiprocessing
 import subprocess
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -27,6 +29,7 @@ import numpy as np
 from _common import ENC, RECORDINGS, ROOT, need
 
 from shoreviz.frames import LocalFrame, camera_from_enu
+from shoreviz.reference import parse_point, reference_for_photo, update_reference_csv
 from shoreviz.synthetic import pick_views, simulate_flight_photo
 
 
@@ -62,6 +65,8 @@ def main() -> int:
     photos = out / "photos"
     photos.mkdir(parents=True, exist_ok=True)
 
+    t0 = time.perf_counter()
+    steps: dict[str, float] = {}
     # 1. the flight: true poses over both cells, photos with INS errors
     rng = np.random.default_rng(args.seed)
     work = []
@@ -69,25 +74,37 @@ def main() -> int:
         for i, pose in enumerate(pick_views(chart, args.per_chart, seed=args.seed * 10 + k + 1)):
             err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
             work.append((chart, pose, err, photos / f"{chart.stem}_{i:02d}.jpg", args.seed + 100 * k + i))
-    with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-        list(pool.map(simulate_flight_photo, work))
-    print(f"simulated {len(work)} photos in {photos}")
+    todo = [w for w in work if not w[3].exists()]  # a second run reuses the photos (same seeds, same poses)
+    if todo:
+        with ProcessPoolExecutor(args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            list(pool.map(simulate_flight_photo, todo))
+    print(f"simulated {len(todo)} photos in {photos} ({len(work) - len(todo)} there from an earlier run)")
+    steps["simulation"] = time.perf_counter() - t0
 
     # 2. batch: every photo against the folder of charts
     print(shoreviz("batch", str(photos), "--charts", str(ENC), "--out", str(out / "batch"), "--shore-height", "0",
                    "--jobs", str(args.jobs)))
+    steps["batch"] = time.perf_counter() - t0 - sum(steps.values())
 
-    # 3. the reference angles, one photo at a time, into one CSV
+    # 3. the reference angles, one photo at a time, into one CSV: the first photo with the
+    # command, the others with the library function the command calls (no interpreter start-up)
     refs = out / "refs.csv"
     refs.unlink(missing_ok=True)
-    for _, pose, _, path, _ in work:
-        shoreviz("reference", str(path), "--center-point", axis_point(pose), "--yaw-ref", f"{pose.yaw_deg:.9f}",
-                 "--csv", str(refs))
+    for k, (_, pose, _, path, _) in enumerate(work):
+        if k == 0:
+            shoreviz("reference", str(path), "--center-point", axis_point(pose), "--yaw-ref", f"{pose.yaw_deg:.9f}",
+                     "--csv", str(refs))
+        else:
+            ref = reference_for_photo(path, parse_point(axis_point(pose), "--center-point"), pose.yaw_deg)
+            update_reference_csv(refs, ref)
     print(f"reference angles of {len(work)} photos in {refs}\n")
+    steps["reference"] = time.perf_counter() - t0 - sum(steps.values())
 
     # 4. Table 3
     rec = args.recording
     print(shoreviz("evaluate", str(out / "batch"), "--reference", str(refs), "--recording", str(rec)))
+    steps["evaluate"] = time.perf_counter() - t0 - sum(steps.values())
+    print(f"{time.perf_counter() - t0:.0f} s in all: " + ", ".join(f"{k} {v:.0f} s" for k, v in steps.items()) + "\n")
     print(f"""what to look at:
 - the table above is the paper's Table 3: |d| min and max, mean and std of d = angle - reference,
   for the metadata angles (source) and the corrected ones, over the photos with status ok;
