@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,12 +17,15 @@ import numpy as np
 
 from .cameras import FrameCamera
 from .errors import PhotoError
+from .timing import StageTimer
 
 OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
 
 
 @dataclass(frozen=True)
 class EdgeParams:
+    """Edge detection settings (the paper's defaults: blur 1, Canny 150/225, Sobel 3)."""
+
     blur_sigma_px: float = 1.0
     canny_low: float = 150.0
     canny_high: float = 225.0
@@ -44,6 +46,8 @@ class EdgeParams:
 
 @dataclass(frozen=True, eq=False)
 class EdgeMap:
+    """A photo's Canny edges, their distance field and validity mask (and, for display, the image)."""
+
     edges: np.ndarray  # uint8 (H, W), 255 on edge pixels (undistorted image)
     distance_px: np.ndarray  # float32 (H, W): distance to the nearest edge; OUTSIDE off-image
     valid: np.ndarray  # bool (H, W): pixel has image content
@@ -63,10 +67,12 @@ class EdgeMap:
 
     @property
     def n_edges(self) -> int:
+        """Number of edge pixels."""
         return int(np.count_nonzero(self.edges))
 
     @property
     def shape(self) -> tuple[int, int]:
+        """(H, W) of the edge map."""
         return self.edges.shape
 
 
@@ -87,6 +93,7 @@ class NeutralCost:
         self._cum = np.concatenate([[0.0], np.cumsum(np.square(d, dtype=np.float64))])
 
     def __call__(self, radius_px: float) -> float:
+        """E[min(d, l)^2] over the photo for l = ``radius_px``."""
         n = len(self._d)
         if n == 0:
             return float(radius_px) ** 2
@@ -128,6 +135,7 @@ def undistort_image(img: np.ndarray, camera: FrameCamera) -> tuple[np.ndarray, n
 
 
 def blur(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
+    """Grey conversion (if needed) and the Gaussian blur Canny sees."""
     if grey.ndim == 3:
         grey = cv2.cvtColor(grey, cv2.COLOR_BGR2GRAY)
     if params.blur_sigma_px > 0:
@@ -175,7 +183,7 @@ def distance_field(edges: np.ndarray, valid: np.ndarray | None = None, exact: bo
 
     ``exact=False`` uses OpenCV's 5x5 mask: at most 2% relative error, about 1.6x faster.
     """
-    src = cv2.compare(edges, 0, cv2.CMP_EQ)  # 255 off the edges, 0 on them
+    src = cv2.compare(edges, 0, cv2.CMP_EQ)  # type: ignore[call-overload]  # 255 off the edges, 0 on them
     if cv2.countNonZero(src) == src.size:
         d = np.full(edges.shape, np.float32(np.hypot(*edges.shape)), dtype=np.float32)
     else:
@@ -193,43 +201,39 @@ def edge_map_from_image(image: np.ndarray, params: EdgeParams = EdgeParams(), va
     the border of the no-data region is not taken as an edge. ``undistorted`` records
     whether the pixels are pinhole pixels (see :meth:`EdgeMap.camera_for`).
     """
-    t = {}
-    t0 = time.perf_counter()
-    blurred = blur(image, params)
-    edges = detect_edges(image, params, blurred=blurred)
-    if valid is not None and not valid.all():
-        # the border of the no-data region is not an edge of the scene
-        inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
-        edges[~inner] = 0
-        valid = inner
-    elif valid is None:
-        valid = np.ones(image.shape[:2], dtype=bool)
-    t["edges"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    dist = distance_field(edges, valid, exact=params.exact_distance is not False)
-    t["distance_field"] = time.perf_counter() - t0
+    timer = StageTimer()
+    with timer("edges"):
+        blurred = blur(image, params)
+        edges = detect_edges(image, params, blurred=blurred)
+        if valid is not None and not valid.all():
+            # the border of the no-data region is not an edge of the scene
+            inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+            edges[~inner] = 0
+            valid = inner
+        elif valid is None:
+            valid = np.ones(image.shape[:2], dtype=bool)
+    with timer("distance_field"):
+        dist = distance_field(edges, valid, exact=params.exact_distance is not False)
     return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=image if keep_image else None,
-                   blurred=blurred, undistorted=undistorted, timings_s=t)
+                   blurred=blurred, undistorted=undistorted, timings_s=timer.timings_s)
 
 
 def prepare_photo(path: str | Path, camera: FrameCamera, params: EdgeParams = EdgeParams(),
                   keep_image: bool = False) -> EdgeMap:
     """Decode, undistort, detect edges and build the distance field of one photo."""
-    t = {}
-    t0 = time.perf_counter()
-    img = decode_photo(path)
-    t["decode"] = time.perf_counter() - t0
+    timer = StageTimer()
+    with timer("decode"):
+        img = decode_photo(path)
     h, w = img.shape[:2]
     if (w, h) != (camera.width_px, camera.height_px):
         raise PhotoError(f"{path}: image is {w}x{h} but the camera is calibrated for "
                          f"{camera.width_px}x{camera.height_px}")
-    t0 = time.perf_counter()
-    if params.undistort is not False:
-        und, valid = undistort_image(img, camera)
-    else:
-        und, valid = img, np.ones(img.shape[:2], dtype=bool)
-    t["undistort"] = time.perf_counter() - t0
+    with timer("undistort"):
+        if params.undistort is not False:
+            und, valid = undistort_image(img, camera)
+        else:
+            und, valid = img, np.ones(img.shape[:2], dtype=bool)
     em = edge_map_from_image(und, params, valid, keep_image=keep_image,
                              undistorted=params.undistort is not False or camera.image_is_undistorted
                              or not camera.has_distortion)
-    return dataclasses.replace(em, timings_s={**t, **em.timings_s})
+    return dataclasses.replace(em, timings_s={**timer.timings_s, **em.timings_s})

@@ -23,27 +23,23 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, replace
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 from shapely.geometry import LineString
 from shapely.ops import unary_union
 
-from .cameras.pose import ATTITUDE, pixels_at
 from .cameras.base import CameraModel
+from .cameras.pose import ATTITUDE, pixels_at
 from .projection import ShorePoints, densify
 from .score import lookup_distance
 
 
-
-class Structures(str, Enum):
+class Structures(StrEnum):
     """How line-charted structures standing out into the water are modelled."""
 
     TWO_SIDED = "two-sided"  # their two sides, at HORWID or a width estimated from the photo
     CENTRE = "centre"  # the charted line, as the paper
-
-    def __str__(self) -> str:
-        return self.value
 
 
 STRUCTURE_MODELS = tuple(m.value for m in Structures)
@@ -96,10 +92,14 @@ class LineStructure:
 
     @property
     def nominal_width_m(self) -> float:
-        return NOMINAL_WIDTH_M.get(self.catslc, DEFAULT_WIDTH_M)
+        """The nominal width of this CATSLC (m)."""
+        return DEFAULT_WIDTH_M if self.catslc is None else NOMINAL_WIDTH_M.get(self.catslc, DEFAULT_WIDTH_M)
 
     @property
     def bounds_m(self) -> tuple[float, float]:
+        """The widths (m) the photo estimate may take for this CATSLC."""
+        if self.catslc is None:
+            return DEFAULT_WIDTH_BOUNDS_M
         return WIDTH_BOUNDS_M.get(self.catslc, DEFAULT_WIDTH_BOUNDS_M)
 
 
@@ -118,6 +118,7 @@ class StructureWidth:
     in_view: float | None = None  # fraction of the centre line inside the photo (last estimate)
 
     def as_dict(self) -> dict:
+        """The JSON form (README: ``structures``)."""
         return {"feature": self.index, "catslc": self.catslc, "name": self.name, "width_m": self.width_m,
                 "source": self.source, "nominal_width_m": self.nominal_width_m,
                 "side_uncertainty_m": self.side_uncertainty_m, "support": self.support, "in_view": self.in_view}
@@ -154,7 +155,7 @@ class StructureModel:
             c, nrm = np.zeros((0, 3)), np.zeros((0, 2))
         first = int(self.fixed.line_id.max()) + 1 if len(self.fixed) else 0
         ids = np.concatenate([self.fixed.line_id, first + 2 * sid, first + 2 * sid + 1]).astype(np.int32)
-        fixed_unc = self.fixed.uncertainty_m if self.fixed.uncertainty_m is not None else np.zeros(len(self.fixed))
+        fixed_unc = self.fixed.uncertainty_m
         return c, np.column_stack([nrm, np.zeros(len(nrm))]), sid, ids, fixed_unc
 
     def points(self, widths: tuple[StructureWidth, ...] | None = None) -> ShorePoints:
@@ -240,6 +241,8 @@ def model_structures(features, lines_enu: list[np.ndarray], land_borders_enu: li
 # --------------------------------------------------------------------------- width estimation
 @dataclass(frozen=True)
 class WidthParams:
+    """Settings of the width estimation from the photo."""
+
     estimate: bool = True  # estimate widths from the photo (else nominal / chart widths)
     min_support: float = 0.5  # fraction of side samples in view with an edge within the tolerance
     min_samples: int = 12  # centre samples in view, on each side, needed for an estimate
@@ -258,6 +261,8 @@ class WidthParams:
 
 @dataclass(frozen=True)
 class WidthEstimate:
+    """A width estimated from the photo, its edge support, share in view and samples."""
+
     width_m: float
     support: float
     in_view: float
@@ -340,8 +345,8 @@ def estimate_widths(structures, angles_deg, camera: CameraModel, distance_px: np
     step_c = tol_c / params.steps_per_tolerance * gsd_m
     grids = [np.arange(st.bounds_m[0] / 2.0, st.bounds_m[1] / 2.0 + step_c / 2, step_c) for st in sts]
     coarse = _scan(sts, samples, grids, angles_deg, camera, distance_px, tol_c, params.min_samples)
-    picks = []
-    for half, res in zip(grids, coarse):
+    picks: list[int | None] = []
+    for res in coarse:
         if res is None:
             picks.append(None)
             continue
@@ -358,9 +363,9 @@ def estimate_widths(structures, angles_deg, camera: CameraModel, distance_px: np
         fine = _scan(sts, samples, grids, angles_deg, camera, distance_px, tol, params.min_samples)
         picks = [None if (j is None or res is None) else int(np.argmin(res[0])) for j, res in zip(picks, fine)]
         coarse = fine
-    for k, half, res, j, view in zip(todo, grids, coarse, picks, views):
-        if j is not None:
-            out[k] = WidthEstimate(float(2.0 * half[j]), float(res[1][j]), view, int(res[2][j]))
+    for k, half, res, pick, view in zip(todo, grids, coarse, picks, views):
+        if pick is not None and res is not None:
+            out[k] = WidthEstimate(float(2.0 * half[pick]), float(res[1][pick]), view, int(res[2][pick]))
     return out
 
 
@@ -381,6 +386,7 @@ class WidthFit:
         self.history: list[tuple[StructureWidth, ...]] = []
 
     def points(self) -> ShorePoints:
+        """The chart points with every structure's sides at its current width."""
         return self.model.points(self.widths)
 
     def update(self, angles_deg, tolerance_px: float, next_radius_px: float | None = None) -> bool:

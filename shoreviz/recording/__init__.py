@@ -116,12 +116,14 @@ class Recorder(BaseObserver):
     # -- helpers -----------------------------------------------------------------------
     def _log_line(self, entity: str, u, v, color, static: bool = False):
         s = self._setup
+        assert s is not None and self.rec is not None  # on_setup came first
         w, h = s.camera.width_px, s.camera.height_px
         strips = polylines_px(u, v, in_image(u, v, w, h), s.points.line_id)
         self.rec.log(entity, rr.LineStrips2D(strips, colors=color, radii=rr.Radius.ui_points(1.5)), static=static)
 
     # -- observer interface --------------------------------------------------------------
     def on_setup(self, setup):
+        """Static data: the parameters, the initial chart line, the map."""
         self._setup = setup
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._tmp = self.path.with_name(f".{self.path.name}.{uuid.uuid4().hex[:8]}.tmp")
@@ -166,6 +168,7 @@ class Recorder(BaseObserver):
         rec.log("params", rr.TextDocument("\n".join(params), media_type="text/markdown"), static=True)
 
     def on_edges(self, edge_map, setup):
+        """The photo and its edges."""
         rec = self.rec
         self._log_photo(edge_map, setup)
         self._background.start(lambda: self._log_edges(edge_map.edges), "edges")
@@ -215,6 +218,7 @@ class Recorder(BaseObserver):
         self._background.serial(lambda: self._log_iteration(it, setup))
 
     def _log_iteration(self, it, setup):
+        """One level: the best line, found/unfound points, radius, statistics, corrections, candidates."""
         rec = self.rec
         rec.set_time("iteration", sequence=it.index)
         self._log_line("photo/enc/best", it.line_u_px, it.line_v_px, COLORS["best"])
@@ -229,7 +233,8 @@ class Recorder(BaseObserver):
         rec.log("photo/enc/unfound", rr.Points2D(_thin(unfound, self.max_line_points), colors=COLORS["unfound"],
                                                  radii=rr.Radius.ui_points(2.0), draw_order=3.0))
         centres = _thin(found if len(found) else uv[seeking], 12)[:12]
-        rec.log("photo/enc/radius", rr.Ellipses2D(centers=centres, half_sizes=[[it.radius_px, it.radius_px]] * len(centres),
+        half = [[it.radius_px, it.radius_px]] * len(centres)
+        rec.log("photo/enc/radius", rr.Ellipses2D(centers=centres, half_sizes=half,
                                                   colors=COLORS["radius"], line_radii=rr.Radius.ui_points(1.0)))
         sh = setup.shape
         init = setup.initial_deg
@@ -276,6 +281,7 @@ class Recorder(BaseObserver):
         self._series = {"iteration": []}
 
     def on_result(self, result):
+        """The answer: refined line, std, structures, warnings; then the file is completed."""
         rec = self.rec
         if rec is None:
             return
@@ -336,7 +342,7 @@ class Recorder(BaseObserver):
 
     def close(self, keep: bool = True):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
-        if self.rec is None or self.finished:
+        if self.rec is None or self.finished or self._tmp is None:
             return
         self._background.join(raise_errors=keep)  # the photo and edge layers are in before the footer
         self.rec.flush()
@@ -350,9 +356,9 @@ class Recorder(BaseObserver):
 
 def open_viewer(path: str | Path, web: bool = False, web_port: int = 9090, grpc_port: int = 9876) -> int:
     """Open a recording in the native viewer, or serve it to the web viewer on localhost."""
+    import shutil
     import subprocess
     import sys
-    import shutil
 
     exe = shutil.which("rerun")
     base = [exe] if exe else [sys.executable, "-m", "rerun"]
@@ -365,6 +371,7 @@ def open_viewer(path: str | Path, web: bool = False, web_port: int = 9090, grpc_
 
 
 def web_url(web_port: int = 9090, grpc_port: int = 9876) -> str:
+    """The address of the web viewer serving a recording on localhost."""
     return f"http://127.0.0.1:{web_port}?url=rerun%2Bhttp%3A%2F%2Flocalhost%3A{grpc_port}%2Fproxy"
 
 
@@ -386,7 +393,8 @@ def record_evaluation(path: str | Path, evaluation) -> None:
         for i, p in enumerate(photos):
             rec.set_time("photo", sequence=i)
             rec.log("log", rr.TextLog(f"{p['photo']}: status {p['status']}"))
-        rows = ["| angle | kind | n | min abs (deg) | max abs (deg) | mean (deg) | std (deg) |", "|---|---|---|---|---|---|---|"]
+        rows = ["| angle | kind | n | min abs (deg) | max abs (deg) | mean (deg) | std (deg) |",
+                "|---|---|---|---|---|---|---|"]
         for st in evaluation.stats:
             vals = ["-" if v is None else f"{v:.4f}" for v in (st.min_abs_deg, st.max_abs_deg, st.mean_deg, st.std_deg)]
             rows.append(f"| {st.angle} | {st.kind} | {st.n} | " + " | ".join(vals) + " |")
