@@ -19,9 +19,10 @@ the photo's ratio is median(with) / median(without) - 1, and the figure is the m
 these per-photo ratios (the machine is shared and noisy; a ratio per photo cancels the
 photo's own cost). The same ratio of CPU time (time.process_time: every thread of the
 process, the recorder's and rerun's writer threads included) is printed beside it: it
-counts the work the recording adds even when it runs in parallel, and it is far less
-disturbed by other processes than wall time. The largest recording file is printed beside it. `--recording-only`
-measures only that, quickly.
+counts the work the recording adds even where that runs in parallel with the search. The
+largest recording file is printed too, and with `--recording-only` the size of the
+recording of a 20 MP photo whose JPEG is as large as a real one (10.7 MB).
+`--recording-only` measures only these; `--record 0` only the size.
 """
 
 from __future__ import annotations
