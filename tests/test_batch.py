@@ -52,7 +52,7 @@ def flight(tmp_path_factory):
             err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
             jobs.append((chart, pose, err, photos / f"{chart.stem}_{i:02d}.jpg", seed + i))
     with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
-        truth = dict(zip((j[3].name for j in jobs), pool.map(simulate_flight_photo, jobs)))
+        truth = dict(zip((j[3].name for j in jobs), pool.map(simulate_flight_photo, jobs), strict=True))
     _small_photo(bad / "far.jpg", 10.0, 10.0)  # outside every chart
     (bad / "notes.jpg").write_text("not a photo")
     data = (photos / jobs[0][3].name).read_bytes()
@@ -94,6 +94,7 @@ def _as_csv_row(row):
     return {k: "" if row[k] is None else str(row[k]) for k in COLUMNS}
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_each_photo_picks_its_cell_and_is_corrected(flight, first_run):
     _, _, _, truth = flight
     out, p = first_run
@@ -111,6 +112,7 @@ def test_each_photo_picks_its_cell_and_is_corrected(flight, first_run):
     assert "US5MD1MC.000 (band 5, 1:12,000)" in p.stdout and "US5WA22M.000 (band 5, 1:15,000)" in p.stdout
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_bad_photos_get_statuses_not_a_crash(first_run):
     out, p = first_run
     results = _results(out)
@@ -123,6 +125,7 @@ def test_bad_photos_get_statuses_not_a_crash(first_run):
     assert "Traceback" not in p.stderr + p.stdout
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_summary_matches_the_results(flight, first_run):
     out, _ = first_run
     results = _results(out)
@@ -141,6 +144,7 @@ def test_summary_matches_the_results(flight, first_run):
                                                          abs=0.01)
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_second_run_skips_the_done_photos(flight, first_run):
     root, photos, bad, _ = flight
     out, _ = first_run
@@ -156,6 +160,7 @@ def test_second_run_skips_the_done_photos(flight, first_run):
     assert len(_summary_rows(out)) == 15
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_other_options_do_not_mix_with_the_results(flight, first_run):
     root, photos, bad, _ = flight
     out, _ = first_run
@@ -168,6 +173,7 @@ def _temporary(out):
     return [f for f in out.rglob("*") if f.name.startswith(".") or f.suffix == ".tmp"]
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_sigint_leaves_complete_files_and_resumes(flight, first_run):
     root, photos, _, _ = flight
     out = root / "interrupted"
@@ -205,6 +211,7 @@ def test_sigint_leaves_complete_files_and_resumes(flight, first_run):
         assert data["corrected"] == first[stem]["corrected"], stem  # resumed or not, the same answer
 
 
+@pytest.mark.slow  # uses the 20 MP flight
 def test_dask_local_cluster_gives_the_same_summary(flight, first_run, tmp_path):
     from dask import distributed  # the test command installs the extra
     root, photos, bad, _ = flight
@@ -244,3 +251,34 @@ def test_bad_batch_input_is_one_line_exit_2(tmp_path, case):
     assert word in p.stderr
     if case == "no cells":
         assert str(empty) in p.stderr
+
+
+def test_bad_photos_alone_get_statuses_and_a_summary(tmp_path):
+    """The fast tier's batch run: only photos that cannot be corrected (no 20 MP rendering), each with its
+    status and message, no recording, and a summary that matches the results."""
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    _small_photo(bad / "far.jpg", 10.0, 10.0)  # outside every chart
+    (bad / "notes.jpg").write_text("not a photo")
+    data = _small_photo(tmp_path / "inside.jpg", 38.97, -76.48).read_bytes()  # inside US5MD1MC
+    (bad / "truncated.jpg").write_bytes(data[: len(data) // 3])
+    out = tmp_path / "out"
+    p = batch(bad, "--charts", _charts(), "--out", out, "--shore-height", "0")
+    assert p.returncode == 0, p.stderr
+    assert "Traceback" not in p.stderr + p.stdout
+    results = _results(out)
+    assert set(results) == {"far", "notes", "truncated"}
+    assert results["far"]["status"] == "no_chart"
+    assert "no chart cell covers" in results["far"]["warnings"][0]["message"]
+    for stem, words in (("notes", "not a JPEG"), ("truncated", "truncated")):
+        assert results[stem]["status"] == "error"
+        assert stem in results[stem]["warnings"][0]["message"] and words in results[stem]["warnings"][0]["message"]
+        assert not (out / "recordings" / f"{stem}.rrd").exists()
+    rows = _summary_rows(out)
+    assert len(rows) == 3
+    by_file = {Path(r["file"]).stem: r for r in rows}
+    for stem, d in results.items():
+        assert by_file[stem] == _as_csv_row(summary_row(d))
+    s = json.loads((out / "summary.json").read_text())
+    assert s["counts"] == {"no_chart": 1, "error": 2} and s["n_photos"] == s["n_results"] == 3
+    assert s["success_rate"] == 0.0 and s["n_pending"] == 0

@@ -9,6 +9,7 @@ import numpy as np
 import pyogrio
 import pytest
 import shapely
+from conftest import need
 from pyogrio.raw import read as raw_read
 from pyogrio.raw import write as raw_write
 
@@ -41,15 +42,14 @@ NOWHERE = (10.0, 10.0, 10.01, 10.01)
 
 
 def _need(path: Path) -> None:
-    if not path.exists():
-        pytest.skip(f"shared chart {path} not available")
+    need(path)  # skips, or fails under CI, when the shared chart is missing
 
 
 def _raw(path: Path, layer: str, columns, **overrides):
     """Read a layer straight through pyogrio: geometries and {field: values}."""
     options = {**S57_OPEN_OPTIONS, **overrides}
     meta, _, wkb, fields = raw_read(str(path), layer=layer, columns=columns, **options)
-    return shapely.from_wkb(wkb), dict(zip(meta["fields"], fields))
+    return shapely.from_wkb(wkb), dict(zip(meta["fields"], fields, strict=True))
 
 
 # --------------------------------------------------------------------------- S-57 cells

@@ -25,6 +25,8 @@ from shoreviz.synthetic import (
     write_geojson,
 )
 
+pytestmark = pytest.mark.slow  # 20 MP simulated photos over both charts, end to end
+
 N_PER_CHART = 10
 TOL_DEG = 0.05
 

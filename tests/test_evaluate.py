@@ -41,7 +41,7 @@ EXPECTED = {  # (angle, kind): (min |d|, max |d|, mean d, std d)
 
 
 def _angles(a):
-    return None if a is None else dict(zip(("yaw_deg", "pitch_deg", "roll_deg"), a))
+    return None if a is None else dict(zip(("yaw_deg", "pitch_deg", "roll_deg"), a, strict=True))
 
 
 @pytest.fixture

@@ -14,6 +14,8 @@ from shoreviz.pipeline import CorrectParams, correct
 from shoreviz.structures import WidthParams
 from shoreviz.synthetic import pick_views, simulate_chart_views, structures_in_view
 
+pytestmark = pytest.mark.slow  # harbour scenes rendered at 20 MP over both charts
+
 N_PER_CHART = 10
 
 
