@@ -7,7 +7,8 @@ only module that imports rerun.
 
 Layout (entity paths; later tools and tests read these):
 
-* static: ``photo`` (undistorted photo, JPEG), ``photo/edges`` (Canny edge pixels),
+* static: ``photo`` (the photo file's own bytes, colour; a colour JPEG of the undistorted
+  photo when the pipeline undistorted it), ``photo/edges`` (Canny edge pixels),
   ``photo/enc/initial`` (chart line at the initial angles), ``params`` (the run's
   parameters), ``map/shoreline``, ``map/camera``, ``map/footprint``;
 * timeline ``iteration``: ``photo/enc/best`` (chart line of the level's best candidate),
@@ -35,7 +36,6 @@ import os
 import uuid
 from pathlib import Path
 
-import cv2
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
@@ -43,6 +43,7 @@ import rerun.blueprint as rrb
 from ..cameras import ATTITUDE, in_image, pixels_at
 from ..pipeline import BaseObserver
 from ..projection import polylines_px
+from .photo import Background, edge_points, encoded_photo, original_photo, shows_file_pixels
 
 APP_ID = "shoreviz"
 COLORS = {
@@ -109,6 +110,7 @@ class Recorder(BaseObserver):
         self._n_candidates = 0
         self._series: dict[str, list] = {"iteration": []}
         self._setup = None
+        self._background = Background()  # photo / edge layers logged off the critical path
         self.finished = False
 
     # -- helpers -----------------------------------------------------------------------
@@ -154,8 +156,11 @@ class Recorder(BaseObserver):
                                                    radii=rr.Radius.ui_points(2.0)), static=True)
         rec.log("map/camera", rr.GeoPoints(lat_lon=[[f.lat_deg, f.lon_deg]], radii=rr.Radius.ui_points(6.0),
                                            colors=(255, 0, 0)), static=True)
+        # the set-up's warnings at iteration 0, not static: a static row on `log` would shadow
+        # every later (timed) row, and the viewer's log view would show none of them
+        rec.set_time("iteration", sequence=0)
         for w in setup.warnings:
-            rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN), static=True)
+            rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN))
         sh = setup.shape
         params.append(f"- shape: direction spread {sh.direction_spread:.4f}, {sh.n_bends} bends, max deviation "
                       f"from RDP {sh.deviation_max_m:.3f} m, snake continuity {sh.snake_continuity:.3f}, "
@@ -165,17 +170,8 @@ class Recorder(BaseObserver):
     def on_edges(self, edge_map, setup):
         """The photo and its edges."""
         rec = self.rec
-        img = edge_map.image
-        if img is not None:
-            ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
-            if ok:
-                rec.log("photo", rr.EncodedImage(contents=buf.tobytes(), media_type="image/jpeg", draw_order=0.0),
-                        static=True)
-        nz = cv2.findNonZero(edge_map.edges)  # (N, 1, 2) x, y: ~10x faster than np.nonzero here
-        pts = _thin(nz.reshape(-1, 2).astype(np.float32) if nz is not None else np.zeros((0, 2), np.float32),
-                    self.max_edge_points)
-        rec.log("photo/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
-                                           draw_order=1.0), static=True)
+        self._log_photo(edge_map, setup)
+        self._background.start(lambda: self._log_edges(edge_map.edges), "edges")
         self._camera = edge_map.camera_for(setup.camera)
         u, v = pixels_at(self._camera, ATTITUDE, setup.points.enu_m, setup.initial_deg)
         self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
@@ -193,7 +189,35 @@ class Recorder(BaseObserver):
             rec.log("photo/shape/simplified", rr.LineStrips2D(strips, colors=(255, 255, 255),
                                                               radii=rr.Radius.ui_points(1.0)), static=True)
 
+    def _log_photo(self, edge_map, setup):
+        """``photo``: the file's own bytes when the edges are in its pixels, else (undistorted)
+        a colour JPEG made from the file in a background thread (see :mod:`.photo`)."""
+        rec = self.rec
+        same = shows_file_pixels(setup.camera, edge_map)
+        original = original_photo(setup.photo) if same else None
+        if original is not None:
+            rec.log("photo", rr.EncodedImage(contents=original[0], media_type=original[1], draw_order=0.0),
+                    static=True)
+            return
+
+        def job():
+            data = encoded_photo(setup.photo, setup.camera, undistort=not same, jpeg_quality=self.jpeg_quality)
+            if data is not None:
+                rec.log("photo", rr.EncodedImage(contents=data, media_type="image/jpeg", draw_order=0.0),
+                        static=True)
+
+        self._background.start(job, "photo")
+
+    def _log_edges(self, edges):
+        """``photo/edges``: the Canny edge pixels as points (run in a background thread)."""
+        self.rec.log("photo/edges", rr.Points2D(edge_points(edges, self.max_edge_points), colors=COLORS["edges"],
+                                                radii=rr.Radius.ui_points(1.0), draw_order=1.0), static=True)
+
     def on_iteration(self, it, setup):
+        """Queue the iteration's layers for the worker thread (in order; joined in on_result)."""
+        self._background.serial(lambda: self._log_iteration(it, setup))
+
+    def _log_iteration(self, it, setup):
         """One level: the best line, found/unfound points, radius, statistics, corrections, candidates."""
         rec = self.rec
         rec.set_time("iteration", sequence=it.index)
@@ -261,6 +285,7 @@ class Recorder(BaseObserver):
         rec = self.rec
         if rec is None:
             return
+        self._background.drain()  # every iteration logged and its scalars collected
         if self._series["iteration"]:
             self._send_series()
         if result.iterations:
@@ -319,6 +344,7 @@ class Recorder(BaseObserver):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
         if self.rec is None or self.finished or self._tmp is None:
             return
+        self._background.join(raise_errors=keep)  # the photo and edge layers are in before the footer
         self.rec.flush()
         self.rec.disconnect()
         self.finished = True
