@@ -84,7 +84,8 @@ def tasks(seed: int, n: int | None):
                 # spacing (4-10 m: a shift by one spacing is 2-6 deg at these heights, within the search)
                 "spacing": float(rng.uniform(15, 40) if kind == "parallel" else rng.uniform(4, 10)),
                 "plength": float(rng.uniform(25, 60) if kind == "parallel" else rng.uniform(8, 15)),
-                "pwidth": float(rng.uniform(2, 4) if kind == "parallel" else rng.uniform(0.8, 1.5)), "seed": 100 + i, "sjit": 0.15 if i % 4 >= 2 else 0.0}
+                "pwidth": float(rng.uniform(2, 4) if kind == "parallel" else rng.uniform(0.8, 1.5)),
+                "seed": 100 + i, "sjit": 0.15 if i % 4 >= 2 else 0.0}
         # the camera over the water in front of the quay, near the structures
         spec["pose"] = _pose(rng, lat, lon, 0.0, 0.0)
         out["harbour"].append((kind, spec))
@@ -185,10 +186,12 @@ def run_one(args) -> dict:
                    trust_seconds=r.timings_s.get("trust"), reasons=list(t.reasons),
                    valleys=[{"t": v.offsets_deg.tolist(), "s": v.cost.tolist(), "rise": v.rise,
                              "direction": list(v.direction)} for v in t.valleys],
-                   valley_rise_px=TrustParams().valley_rise_px, n_matched=t.n_matched, sigma_max_deg=r.params.search.sigma_max_deg,
+                   valley_rise_px=TrustParams().valley_rise_px, n_matched=t.n_matched,
+                   sigma_max_deg=r.params.search.sigma_max_deg,
                    runner_up_diff_deg=None if t.ambiguity.runner_up_deg is None else
                    [float(wrap_deg(t.ambiguity.runner_up_deg[0] - r.corrected_deg[0])),
-                    t.ambiguity.runner_up_deg[1] - r.corrected_deg[1], t.ambiguity.runner_up_deg[2] - r.corrected_deg[2]])
+                    t.ambiguity.runner_up_deg[1] - r.corrected_deg[1],
+                    t.ambiguity.runner_up_deg[2] - r.corrected_deg[2]])
     if r.observability is not None:
         row["eigen_ratio"] = r.observability.eigen_ratio
     return row
@@ -289,7 +292,8 @@ def main(argv=None) -> int:
                 print(f"{row['k']:>3} {row['group']:<9}{row['kind']:<13}{row['status']:<11}{np.max(e):>9.4f}"
                       f"{np.max(e / s):>8.2f}{hw[0]:>8.3f}{hw[1]:>8.3f}{row.get('runner_up_ratio', np.nan):>9.3f}"
                       f"{row.get('runner_up_px', np.nan):>7.0f}{row.get('match_share', np.nan):>6.2f}"
-                      f"{row.get('eigen_ratio', np.nan):>9.1e}{row['seconds']:>6.1f}  {row.get('runner_up_source', '')}",
+                      f"{row.get('eigen_ratio', np.nan):>9.1e}{row['seconds']:>6.1f}  "
+                      f"{row.get('runner_up_source', '')}",
                       flush=True)
     for line in summary(rows):
         print(line)

@@ -152,7 +152,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         with timer("trust"):
             trust = assess_trust(points.enu_m, points.uncertainty_m / gsd, pinhole, edge_map, corrected, iterations,
                                  obs, params.search, params.trust)
-    if trust is not None:
+    if trust is not None and obs is not None:
         status = Status(trust.status)
         obs = dataclasses.replace(obs, std=trust.std_deg)  # the honest std (the linearised one is a floor)
         warnings = [w for w in warnings if w.code != "low_match"] + [Warning_(c, m) for c, m in trust_warnings(

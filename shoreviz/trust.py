@@ -27,8 +27,8 @@ straight shore). This module measures both on the cost:
   (1 - S / (n l^2)) over the answer's. A ratio at or above ``ambiguous_ratio`` is
   ``ambiguous``.
 * **Honest std.** Along each scanned direction the std is at least half-width /
-  ``rise_sigmas`` (1: the valley counts as +-1 std; the linearised std is a floor); an ambiguous answer's std also covers the
-  runner-up (|difference| / sqrt 2 per angle: the rms error of a 50/50 choice).
+  ``rise_sigmas`` (1: the valley counts as +-1 std; the linearised std is a floor); an
+  ambiguous answer's std also covers the runner-up (|difference| / sqrt 2 per angle: the rms error of a 50/50 choice).
 * **Match.** ``match_share``: the share of the chart points in the photo at the answer (the
   answer's points, structure sides at their final widths) whose nearest Canny edge lies
   within ``match_radius_px``.
@@ -102,6 +102,7 @@ class Valley:
     rise: float = 0.0  # the cost rise that marks the valley's edge
 
     def as_dict(self) -> dict:
+        """The JSON form (README, ``trust.valleys``)."""
         return {"direction": {f"{n}": float(c) for n, c in zip(NAMES, self.direction)}, "words": self.words,
                 "halfwidth_deg": float(self.halfwidth_deg), "saturated": self.saturated, "rise": float(self.rise)}
 
@@ -119,6 +120,7 @@ class Ambiguity:
     n_seeds: int
 
     def as_dict(self) -> dict:
+        """The JSON form (README, ``trust.ambiguity``)."""
         ru = None if self.runner_up_deg is None else dict(zip(("yaw_deg", "pitch_deg", "roll_deg"),
                                                               map(float, self.runner_up_deg)))
         return {"runner_up": ru, "runner_up_ratio": float(self.runner_up_ratio), "best_share": float(self.best_share),
@@ -145,11 +147,14 @@ class Trust:
 
     @property
     def valley_halfwidth_deg(self) -> float:
+        """The wider of the scanned valleys' half-widths (deg)."""
         return max((v.halfwidth_deg for v in self.valleys), default=0.0)
 
     def as_dict(self) -> dict:
+        """The JSON form (README, ``trust``)."""
         return {
-            "status": self.status, "reasons": list(self.reasons), "tolerance_deg": self.tolerance_deg, "radius_px": self.radius_px,
+            "status": self.status, "reasons": list(self.reasons), "tolerance_deg": self.tolerance_deg,
+            "radius_px": self.radius_px,
             "n_points": self.n_points, "n_matched": self.n_matched, "match_share": float(self.match_share),
             "match_radius_px": self.match_radius_px,
             "valley_halfwidth_deg": float(self.valley_halfwidth_deg),
@@ -164,6 +169,7 @@ def _std_dict(s) -> dict:
 
 
 def describe(vec) -> str:
+    """A unit combination of (yaw, pitch, roll) in words (as the observability's)."""
     from .observability import describe as words
 
     return words(np.asarray(vec, dtype=float))
@@ -181,6 +187,7 @@ class Cost:
         self.n = len(self.points)
 
     def pixels(self, angles_deg) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels (N,) of the cost's points at one pose."""
         return pixels_at(self.camera, ATTITUDE, self.points, np.asarray(angles_deg, dtype=float))
 
     def distances(self, angles_deg) -> np.ndarray:

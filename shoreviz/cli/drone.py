@@ -77,6 +77,8 @@ def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, 
 def trust_lines(result: CorrectionResult, console: Console) -> None:
     """The trust measurements (shoreviz/trust.py) under the table, and the ambiguous panel."""
     t = result.trust
+    if t is None:
+        return
     a = t.ambiguity
     ru = ("none" if a.runner_up_deg is None else
           f"ratio {a.runner_up_ratio:.2f} at yaw {a.runner_up_deg[0]:.4f}, pitch {a.runner_up_deg[1]:.4f}, "

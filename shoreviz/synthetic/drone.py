@@ -767,10 +767,11 @@ def quay_harbour_scene(lat_deg: float, lon_deg: float, azimuth_deg: float, kind:
     chart line can snap onto the wrong edge in.
 
     ``kind="parallel"``: a long structure (a pontoon, a floating breakwater) charted as a
-    line parallel to the quay, its near side ``gap_m`` off the quay face, ``structure_width_m``
-    wide, 120-200 m long and ending 0-30 m past the origin, and ``n_piers`` piers standing out
-    from the quay beyond that end (the first 15-30 m past it), ``pier_spacing_m`` apart. ``kind="pier_row"``: a row of ``n_piers`` equal piers
-    at the pier spacing (shifting the chart by one spacing along the quay matches all but
+    line parallel to the quay, its near side ``gap_m`` off the quay face,
+    ``structure_width_m`` wide, 120-200 m long and ending 0-30 m past the origin, and
+    ``n_piers`` piers standing out from the quay beyond that end (the first 15-30 m past
+    it), ``pier_spacing_m`` apart. ``kind="pier_row"``: a row of ``n_piers`` equal piers at
+    the pier spacing (shifting the chart by one spacing along the quay matches all but
     one). The quay runs through the origin at ``azimuth_deg`` from north, land on its left;
     piers are charted as SLCONS-like lines (CATSLC 4, with LNAM), drawn at their widths.
     ``scene_jitter_m``: perpendicular noise of the drawn quay face only (chart != reality).
