@@ -39,10 +39,13 @@ AZIMUTH_DEG = 35.0  # direction of the quay face from north
 INS_ERROR = (1.5, -0.8, 0.6)  # yaw, pitch, roll (deg) added to the true angles in both photos
 
 
-def bent_quay(seed: int = 1, half_length_m: float = 600.0, step_m: float = 10.0, jitter_m: float = 0.15):
+def bent_quay(seed: int = 1, half_length_m: float = 600.0, step_m: float = 10.0, jitter_m: float = 0.15,
+              scene_jitter_m: float = 0.05):
     """A straight quay face along AZIMUTH_DEG that ends at a right-angle corner at the origin
     (land on the left); the scene and its chart (the face and the corner side, digitised
-    with the same perpendicular noise)."""
+    with ``jitter_m`` of perpendicular noise). The quay as built differs from its charted line
+    by ``scene_jitter_m`` of noise of its own, as a real one does: drawn from the very line the
+    chart holds, its digitising wiggles would pin the slide along it, which no real quay does."""
     rng = np.random.default_rng(seed)
     frame = LocalFrame(LAT, LON, 0.0)
     a = math.radians(AZIMUTH_DEG)
@@ -57,7 +60,10 @@ def bent_quay(seed: int = 1, half_length_m: float = 600.0, step_m: float = 10.0,
         lat, lon, _ = frame.geodetic_from_enu(np.column_stack([xy, np.zeros(len(xy))]))
         return np.column_stack([lon, lat])
 
-    land = Polygon(lonlat(np.vstack([shore, [face[0] - half_length_m * n]])))
+    srng = np.random.default_rng(seed + 1000)
+    built = np.vstack([face + srng.normal(0, scene_jitter_m, len(face))[:, None] * n,
+                       side[1:] + srng.normal(0, scene_jitter_m, len(side) - 1)[:, None] * t])
+    land = Polygon(lonlat(np.vstack([built, [face[0] - half_length_m * n]])))
     chart = [(LineString(lonlat(shore)), {"kind": "quay"})]
     return Scene(land=(land,), shore_height_m=0.0, name="bent quay"), chart, t, n
 
