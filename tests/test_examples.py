@@ -60,7 +60,9 @@ def test_diagnose_straight_pier(tmp_path):
     a, b = tmp_path / "diagnose_straight_pier.rrd", tmp_path / "diagnose_straight_pier_bend.rrd"
     for path in (a, b):
         ents = _entities(path)
-        for e in ("/photo", "/photo/shape/simplified", "/photo/enc/refined", "/std/roll_deg", "/shape/direction_spread",
+        # the answer's chart line: the refined one, or the last level's when the refinement was rejected
+        assert "/photo/enc/refined" in ents or "refine_rejected" in _log_text(path), path.name
+        for e in ("/photo", "/photo/enc/best", "/photo/shape/simplified", "/std/roll_deg", "/shape/direction_spread",
                   "/params"):
             assert e in ents, (path.name, e)
     log_a, log_b = _log_text(a), _log_text(b)
