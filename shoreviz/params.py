@@ -13,6 +13,7 @@ from .refine import RefineParams
 from .search import SearchParams
 from .shape import ShapeParams
 from .structures import STRUCTURE_MODELS, Structures, WidthParams
+from .trust import TrustParams
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,7 @@ class CorrectParams:
     shape: ShapeParams = field(default_factory=ShapeParams)
     refine: RefineParams = field(default_factory=RefineParams)
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
+    trust: TrustParams = field(default_factory=TrustParams)  # the trust decision (shoreviz/trust.py)
     keep_image: bool = False  # keep the undistorted photo in the result (for display)
 
     def __post_init__(self):

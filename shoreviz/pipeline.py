@@ -31,6 +31,7 @@ from .search import Iteration, search
 from .status import Status, Warning_
 from .structures import WidthFit
 from .timing import StageTimer
+from .trust import assess_trust, trust_warnings
 from .view import chart_view, shape_warning
 
 
@@ -146,7 +147,22 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
                                 params.observability, 0.0, refinement.weights)
             if lsq is not None:
                 obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
-    if obs is not None and obs.weak and status == Status.OK:
+    trust = None
+    if params.trust.enabled and obs is not None and status == Status.OK:
+        with timer("trust"):
+            trust = assess_trust(points.enu_m, points.uncertainty_m / gsd, pinhole, edge_map, corrected, iterations,
+                                 obs, params.search, params.trust)
+    if trust is not None and obs is not None:
+        status = Status(trust.status)
+        obs = dataclasses.replace(obs, std=trust.std_deg)  # the honest std (the linearised one is a floor)
+        warnings = [w for w in warnings if w.code != "low_match"] + [Warning_(c, m) for c, m in trust_warnings(
+            trust, corrected, obs)]
+        if trust.match_share < params.trust.min_match_share:
+            warnings.append(Warning_("low_match", (
+                f"only {100 * trust.match_share:.0f}% of the chart points in the photo at the answer have a Canny edge "
+                f"within {trust.match_radius_px:g} px (< {100 * params.trust.min_match_share:.0f}%): check the chart, "
+                "the heights and the photo")))
+    elif obs is not None and obs.weak and status == Status.OK:
         status = Status.DEGENERATE
         std = obs.std
         warnings.append(Warning_("weakly_observable", (
@@ -157,7 +173,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != Status.FAILED else None,
                               tuple(warnings), timings, edge_map, params, obs, refinement, points,
-                              fit.widths, tuple(fit.history))
+                              fit.widths, tuple(fit.history), trust)
     for ob in observers:
         ob.on_result(result)
     return result

@@ -20,6 +20,7 @@ from .search import Iteration
 from .shape import ShapeReport
 from .status import Status, Warning_
 from .structures import StructureModel, StructureWidth
+from .trust import Trust
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,7 @@ class CorrectionResult:
     points: ShorePoints | None = None  # the chart points of the answer (structure sides at their final widths)
     structures: tuple[StructureWidth, ...] = ()  # final structure widths
     width_history: tuple[tuple[StructureWidth, ...], ...] = ()  # widths after each estimate
+    trust: Trust | None = None  # valley widths, the runner-up, the honest std (shoreviz/trust.py)
 
     @property
     def correction_deg(self) -> tuple[float, float, float] | None:
@@ -102,6 +104,7 @@ class CorrectionResult:
             "std_deg": self.observability.std_dict() if self.observability else None,
             "observability": self.observability.as_dict() if self.observability else None,
             "refinement": self.refinement.as_dict() if self.refinement else None,
+            "trust": self.trust.as_dict() if self.trust else None,
             "method": str(self.params.search.method) if self.params else None,
             "version": __version__,
         }

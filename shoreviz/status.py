@@ -11,12 +11,15 @@ class Status(StrEnum):
 
     OK = "ok"
     DEGENERATE = "degenerate"
+    AMBIGUOUS = "ambiguous"  # a correction, but a second answer fits almost as well (shoreviz/trust.py)
     NO_SHORELINE = "no_shoreline"
     FAILED = "failed"
 
     @property
     def exit_code(self) -> int:
-        """0 when a correction was computed, 3 otherwise (README, "Exit codes")."""
+        """0 when a correction was computed, 4 when it was but is ambiguous, 3 otherwise (README, "Exit codes")."""
+        if self == Status.AMBIGUOUS:
+            return 4
         return 0 if self in (Status.OK, Status.DEGENERATE) else 3
 
 

@@ -64,12 +64,32 @@ def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, 
         shown = ", ".join(f"{w.width_m:.2f} m {w.source}" for w in seen[:6]) + (" ..." if len(seen) > 6 else "")
         console.print(f"structures in view: {len(seen)} two-sided ({', '.join(f'{n} {k}' for k, n in by.items() if n)}"
                       f"): {shown}", highlight=False)
+    if result.trust is not None:
+        trust_lines(result, console)
     if result.status == "degenerate":
         console.print(Panel("[bold]DEGENERATE[/]: one combination of the angles is not determined by this photo; "
                             "the corrected angles above are unreliable in that direction (see the warnings).",
                             style="bold red"))
     for w in result.warnings:
         console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
+
+
+def trust_lines(result: CorrectionResult, console: Console) -> None:
+    """The trust measurements (shoreviz/trust.py) under the table, and the ambiguous panel."""
+    t = result.trust
+    if t is None:
+        return
+    a = t.ambiguity
+    ru = ("none" if a.runner_up_deg is None else
+          f"ratio {a.runner_up_ratio:.2f} at yaw {a.runner_up_deg[0]:.4f}, pitch {a.runner_up_deg[1]:.4f}, "
+          f"roll {a.runner_up_deg[2]:.4f} ({a.displacement_px:.0f} px away)")
+    console.print(f"trust: valley half-width {t.valley_halfwidth_deg:.4f} deg (tolerance {t.tolerance_deg:g}); "
+                  f"runner-up {ru}; match {100 * t.match_share:.0f}% within {t.match_radius_px:g} px", highlight=False)
+    if result.status == "ambiguous":
+        why = ("a second answer fits this photo almost as well" if "runner_up" in t.reasons
+               else "most of the chart line finds no edge in the photo")
+        console.print(Panel(f"[bold]AMBIGUOUS[/]: {why}; the corrected angles above may be wrong as a whole "
+                            "(see the warnings).", style="bold red"))
 
 
 @app.command()
@@ -104,6 +124,7 @@ def correct(
     record_all_candidates: o.RecordAll = False,
     no_refine: o.NoRefine = False,
     undistort: o.Undistort = None,
+    tolerance: o.Tolerance = 0.05,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
 ) -> None:
     """Correct one photo's yaw, pitch and roll against a chart; record every iteration to Rerun."""
@@ -112,7 +133,7 @@ def correct(
         method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
         nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
         canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
-        keep_image=not no_recording)
+        keep_image=not no_recording, tolerance=tolerance)
     ov = o.overrides(lat, lon, alt, yaw, pitch, roll, camera)
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
     result = run_recorded(photo, chart, params, ov, rec_path, record_all_candidates)
@@ -233,6 +254,7 @@ def batch(
     record_all_candidates: o.RecordAll = False,
     no_refine: o.NoRefine = False,
     undistort: o.Undistort = None,
+    tolerance: o.Tolerance = 0.05,
 ) -> None:
     """Correct every photo of a flight against the best chart cell, with progress and resume."""
     params = o.correct_inputs(
@@ -240,7 +262,7 @@ def batch(
         method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
         nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
         canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
-        keep_image=not no_recording)
+        keep_image=not no_recording, tolerance=tolerance)
     opts = BatchOptions(charts=str(charts), out_dir=str(out), params=params,
                         overrides=o.overrides(lat, lon, alt, yaw, pitch, roll, camera),
                         record=not no_recording, record_all_candidates=record_all_candidates,

@@ -19,6 +19,7 @@ from ..refine import RefineParams
 from ..resolve import Overrides
 from ..search import SearchParams
 from ..structures import WidthParams
+from ..trust import TrustParams
 
 Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
 ShoreHeight = Annotated[Optional[float], typer.Option("--shore-height", help="Ellipsoidal height (m) of the charted shoreline.")]
@@ -47,6 +48,7 @@ SobelAperture = Annotated[int, typer.Option("--sobel-aperture", help="Sobel kern
 NoRecording = Annotated[bool, typer.Option("--no-recording", help="Do not write a recording.")]
 RecordAll = Annotated[bool, typer.Option("--record-all-candidates", help="Also record the projected line of every candidate (large files; deep debugging).")]
 NoRefine = Annotated[bool, typer.Option("--no-refine", help="Keep the pure brute-force answer (no continuous refinement).")]
+Tolerance = Annotated[float, typer.Option("--tolerance", help="Status degenerate when the cost's valley along a combination of the angles is wider than +-this (deg); see shoreviz/trust.py.")]
 Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
 
 
@@ -71,7 +73,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    features: str | None, method: str, sigma_max: float, radius_factor: float, keep_best: int,
                    structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
-                   keep_image: bool) -> CorrectParams:
+                   keep_image: bool, tolerance: float = 0.05) -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
     try:
         params = CorrectParams(
@@ -82,6 +84,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
             edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
                              sobel_aperture=sobel_aperture, undistort=undistort),
             refine=RefineParams(enabled=not no_refine),
+            trust=TrustParams(tolerance_deg=tolerance),
             widths=WidthParams(estimate=not nominal_widths),
             keep_image=keep_image,
         )

@@ -7,7 +7,8 @@ only module that imports rerun.
 
 Layout (entity paths; later tools and tests read these):
 
-* static: ``photo`` (undistorted photo, JPEG), ``photo/edges`` (Canny edge pixels),
+* static: ``photo`` (the photo file's own bytes, colour; a colour JPEG of the undistorted
+  photo when the pipeline undistorted it), ``photo/edges`` (Canny edge pixels),
   ``photo/enc/initial`` (chart line at the initial angles), ``params`` (the run's
   parameters), ``map/shoreline``, ``map/camera``, ``map/footprint``;
 * timeline ``iteration``: ``photo/enc/best`` (chart line of the level's best candidate),
@@ -21,6 +22,11 @@ Layout (entity paths; later tools and tests read these):
   ``shape/*`` its measures (constant series), ``std/*`` the fit's standard deviations;
 * ``corrections/refined/*`` and ``photo/enc/refined`` (last iteration): the answer after
   the continuous refinement;
+* ``photo/enc/runner_up`` (last iteration): the chart line of the best distinct runner-up
+  basin; ``trust/valley/<k>`` the cost along the k-th scanned direction (timeline
+  ``valley_offset``, 1e-4 deg) with ``trust/valley/<k>_rise`` the rise marking its edge,
+  ``trust/valley_halfwidth_deg/<k>``, ``trust/runner_up_ratio``, ``trust/match_share`` and
+  the ``trust`` document;
 * ``log``: warnings and the final result; ``structures/width_m/<feature>`` (the width each
   level used) and the ``structures`` table of the final widths and their sources.
 
@@ -35,7 +41,6 @@ import os
 import uuid
 from pathlib import Path
 
-import cv2
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
@@ -43,6 +48,7 @@ import rerun.blueprint as rrb
 from ..cameras import ATTITUDE, in_image, pixels_at
 from ..pipeline import BaseObserver
 from ..projection import polylines_px
+from .photo import Background, edge_points, encoded_photo, original_photo, shows_file_pixels
 
 APP_ID = "shoreviz"
 COLORS = {
@@ -55,6 +61,7 @@ COLORS = {
     "shoreline": (0, 90, 255),
     "footprint": (255, 140, 0),
     "refined": (0, 200, 255),  # the final chart line: the same cyan as the best line
+    "runner_up": (255, 150, 0),  # the best distinct runner-up basin's chart line (orange)
 }
 
 
@@ -109,6 +116,7 @@ class Recorder(BaseObserver):
         self._n_candidates = 0
         self._series: dict[str, list] = {"iteration": []}
         self._setup = None
+        self._background = Background()  # photo / edge layers logged off the critical path
         self.finished = False
 
     # -- helpers -----------------------------------------------------------------------
@@ -154,8 +162,11 @@ class Recorder(BaseObserver):
                                                    radii=rr.Radius.ui_points(2.0)), static=True)
         rec.log("map/camera", rr.GeoPoints(lat_lon=[[f.lat_deg, f.lon_deg]], radii=rr.Radius.ui_points(6.0),
                                            colors=(255, 0, 0)), static=True)
+        # the set-up's warnings at iteration 0, not static: a static row on `log` would shadow
+        # every later (timed) row, and the viewer's log view would show none of them
+        rec.set_time("iteration", sequence=0)
         for w in setup.warnings:
-            rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN), static=True)
+            rec.log("log", rr.TextLog(f"[{w.code}] {w.message}", level=rr.TextLogLevel.WARN))
         sh = setup.shape
         params.append(f"- shape: direction spread {sh.direction_spread:.4f}, {sh.n_bends} bends, max deviation "
                       f"from RDP {sh.deviation_max_m:.3f} m, snake continuity {sh.snake_continuity:.3f}, "
@@ -165,17 +176,8 @@ class Recorder(BaseObserver):
     def on_edges(self, edge_map, setup):
         """The photo and its edges."""
         rec = self.rec
-        img = edge_map.image
-        if img is not None:
-            ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
-            if ok:
-                rec.log("photo", rr.EncodedImage(contents=buf.tobytes(), media_type="image/jpeg", draw_order=0.0),
-                        static=True)
-        nz = cv2.findNonZero(edge_map.edges)  # (N, 1, 2) x, y: ~10x faster than np.nonzero here
-        pts = _thin(nz.reshape(-1, 2).astype(np.float32) if nz is not None else np.zeros((0, 2), np.float32),
-                    self.max_edge_points)
-        rec.log("photo/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
-                                           draw_order=1.0), static=True)
+        self._log_photo(edge_map, setup)
+        self._background.start(lambda: self._log_edges(edge_map.edges), "edges")
         self._camera = edge_map.camera_for(setup.camera)
         u, v = pixels_at(self._camera, ATTITUDE, setup.points.enu_m, setup.initial_deg)
         self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
@@ -193,7 +195,35 @@ class Recorder(BaseObserver):
             rec.log("photo/shape/simplified", rr.LineStrips2D(strips, colors=(255, 255, 255),
                                                               radii=rr.Radius.ui_points(1.0)), static=True)
 
+    def _log_photo(self, edge_map, setup):
+        """``photo``: the file's own bytes when the edges are in its pixels, else (undistorted)
+        a colour JPEG made from the file in a background thread (see :mod:`.photo`)."""
+        rec = self.rec
+        same = shows_file_pixels(setup.camera, edge_map)
+        original = original_photo(setup.photo) if same else None
+        if original is not None:
+            rec.log("photo", rr.EncodedImage(contents=original[0], media_type=original[1], draw_order=0.0),
+                    static=True)
+            return
+
+        def job():
+            data = encoded_photo(setup.photo, setup.camera, undistort=not same, jpeg_quality=self.jpeg_quality)
+            if data is not None:
+                rec.log("photo", rr.EncodedImage(contents=data, media_type="image/jpeg", draw_order=0.0),
+                        static=True)
+
+        self._background.start(job, "photo")
+
+    def _log_edges(self, edges):
+        """``photo/edges``: the Canny edge pixels as points (run in a background thread)."""
+        self.rec.log("photo/edges", rr.Points2D(edge_points(edges, self.max_edge_points), colors=COLORS["edges"],
+                                                radii=rr.Radius.ui_points(1.0), draw_order=1.0), static=True)
+
     def on_iteration(self, it, setup):
+        """Queue the iteration's layers for the worker thread (in order; joined in on_result)."""
+        self._background.serial(lambda: self._log_iteration(it, setup))
+
+    def _log_iteration(self, it, setup):
         """One level: the best line, found/unfound points, radius, statistics, corrections, candidates."""
         rec = self.rec
         rec.set_time("iteration", sequence=it.index)
@@ -261,6 +291,7 @@ class Recorder(BaseObserver):
         rec = self.rec
         if rec is None:
             return
+        self._background.drain()  # every iteration logged and its scalars collected
         if self._series["iteration"]:
             self._send_series()
         if result.iterations:
@@ -271,6 +302,7 @@ class Recorder(BaseObserver):
             u, v = pixels_at(self._camera, ATTITUDE, result.points.enu_m, result.corrected_deg)
             self._log_line("photo/enc/refined", u, v, COLORS["refined"])
         self._log_structures(result)
+        self._log_trust(result)
         obs = result.observability
         if obs is not None:
             for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std):
@@ -287,6 +319,36 @@ class Recorder(BaseObserver):
             text = f"status {result.status}: no correction"
         rec.log("log", rr.TextLog(text, level=rr.TextLogLevel.INFO if result.exit_code == 0 else rr.TextLogLevel.ERROR))
         self.close()
+
+    def _log_trust(self, result):
+        """The trust decision: the runner-up's chart line (orange) beside the answer's, the
+        valley profiles as series over the offset along each scanned direction (timeline
+        ``valley_offset``, in 1e-4 deg), their half-widths and the runner-up ratio."""
+        t = getattr(result, "trust", None)
+        if t is None:
+            return
+        rec = self.rec
+        ru = t.ambiguity.runner_up_deg
+        if ru is not None:
+            u, v = pixels_at(self._camera, ATTITUDE, result.points.enu_m, np.asarray(ru))
+            self._log_line("photo/enc/runner_up", u, v, COLORS["runner_up"])
+        for k, vl in enumerate(t.valleys):
+            seq = np.rint(vl.offsets_deg * 1e4).astype(np.int64)
+            rr.send_columns(f"trust/valley/{k}", indexes=[rr.TimeColumn("valley_offset", sequence=seq)],
+                            columns=rr.Scalars.columns(scalars=np.asarray(vl.cost, dtype=np.float64)), recording=rec)
+            rr.send_columns(f"trust/valley/{k}_rise", indexes=[rr.TimeColumn("valley_offset", sequence=seq[[0, -1]])],
+                            columns=rr.Scalars.columns(scalars=[vl.rise, vl.rise]), recording=rec)
+            rec.log(f"trust/valley_halfwidth_deg/{k}", rr.Scalars(float(vl.halfwidth_deg)))
+        rec.log("trust/runner_up_ratio", rr.Scalars(float(t.ambiguity.runner_up_ratio)))
+        rec.log("trust/match_share", rr.Scalars(float(t.match_share)))
+        widths = ", ".join(f"{vl.halfwidth_deg:.4f} along {vl.words}" for vl in t.valleys)
+        where = "none" if ru is None else ", ".join(f"{x:.4f}" for x in ru)
+        lines = [f"# trust: {t.status}",
+                 f"- valley half-widths (deg): {widths} (tolerance {t.tolerance_deg:g})",
+                 (f"- runner-up: {where} (ratio {t.ambiguity.runner_up_ratio:.3f}, "
+                  f"{t.ambiguity.displacement_px:.0f} px, {t.ambiguity.source})"),
+                 f"- match share {t.match_share:.3f} within {t.match_radius_px:g} px"]
+        rec.log("trust", rr.TextDocument("\n".join(lines), media_type="text/markdown"), static=True)
 
     def _log_structures(self, result):
         """Widths used at each iteration (structures seen in the photo) and a final table."""
@@ -319,6 +381,7 @@ class Recorder(BaseObserver):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
         if self.rec is None or self.finished or self._tmp is None:
             return
+        self._background.join(raise_errors=keep)  # the photo and edge layers are in before the footer
         self.rec.flush()
         self.rec.disconnect()
         self.finished = True
