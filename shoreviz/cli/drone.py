@@ -276,7 +276,8 @@ def batch(
 
     def on_start(n, n_done, cells):
         console.print(f"{n} photos, {len(cells)} chart cells ({', '.join(c.describe() for c in cells[:6])}"
-                      f"{' ...' if len(cells) > 6 else ''}); {n_done} done by an earlier run", highlight=False)
+                      f"{' ...' if len(cells) > 6 else ''}); {n_done} done by an earlier run", highlight=False,
+                      soft_wrap=True)  # one line in a log, whatever the terminal's width
         progress.update(task, total=n, completed=n_done)  # done photos do not count in the rate
         progress.start()
 
