@@ -37,7 +37,7 @@ from .cameras.mirror import MirrorCamera
 from .edges import EdgeMap, EdgeParams, decode_photo, edge_map_from_image
 from .errors import InputError, PhotoError
 from .frames import wrap_deg
-from .observability import Observability, ObservabilityParams, from_jacobian, observability
+from .observability import Observability, ObservabilityParams, from_jacobian, line_normals, observability
 from .panorama import ChartScene, PanoramaParams, ShipState, chart_scene, earth_radius_m, read_mask, structure_in_front
 from .refine import Refinement, RefineParams, inliers, refine
 from .search import Iteration, SearchParams, score_params, search, sigma_levels_deg
@@ -232,17 +232,12 @@ def _across_rotation(points: np.ndarray, line_id: np.ndarray, camera: MirrorCame
     rot, centres = pose.poses(np.asarray([at], dtype=float))
     u, v = camera.project(points, rot, centres)
     u, v = u[0].astype(float), v[0].astype(float)
-    n = len(u)
-    nxt = np.minimum(np.arange(n) + 1, n - 1)
-    prv = np.maximum(np.arange(n) - 1, 0)
-    nxt = np.where(line_id[nxt] == line_id, nxt, np.arange(n))
-    prv = np.where(line_id[prv] == line_id, prv, np.arange(n))
-    tu, tv = u[nxt] - u[prv], v[nxt] - v[prv]
+    nrm = line_normals(u, v, line_id)
     u0, v0 = camera.centre_px
     ru, rv = u - u0, v - v0
-    # the tangential direction is (-rv, ru); the line normal is (-tv, tu)
+    # the tangential direction is (-rv, ru)
     with np.errstate(invalid="ignore", divide="ignore"):
-        c = np.abs(-tv * -rv + tu * ru) / (np.hypot(tu, tv) * np.hypot(ru, rv))
+        c = np.abs(nrm[:, 0] * -rv + nrm[:, 1] * ru) / np.hypot(ru, rv)
     return np.nan_to_num(c, nan=0.0) >= min_cos
 
 

@@ -98,7 +98,7 @@ def describe(vec: np.ndarray, names: tuple[str, ...] = ATTITUDE.names) -> str:
     return f"{' '.join(terms)} ({gist})"
 
 
-def _line_normals(u: np.ndarray, v: np.ndarray, line_id: np.ndarray) -> np.ndarray:
+def line_normals(u: np.ndarray, v: np.ndarray, line_id: np.ndarray) -> np.ndarray:
     """Unit normals (N, 2) of the projected polyline at each point (NaN where undefined)."""
     n = len(u)
     nxt = np.minimum(np.arange(n) + 1, n - 1)
@@ -127,7 +127,7 @@ def observability(points_enu: np.ndarray, line_id: np.ndarray, camera: CameraMod
     lid = line_id[m]
     a = np.asarray(at, dtype=float)
     u0, v0 = pixels_at(camera, pose, pts, a)
-    nrm = _line_normals(u0.astype(float), v0.astype(float), lid)
+    nrm = line_normals(u0.astype(float), v0.astype(float), lid)
     jac = normal_jacobian(camera, pose, pts, a, nrm[:, 0], nrm[:, 1], params.step_deg)
     spacing_px = float(np.median(np.hypot(np.diff(u0), np.diff(v0)))) if len(u0) > 2 else 1.0
     return from_jacobian(jac, d_min_px[m].astype(float), spacing_px, params, grid_step_deg, pose=pose)

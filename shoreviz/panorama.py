@@ -42,6 +42,7 @@ from .chart import (
 )
 from .errors import ChartError, InputError, PhotoError
 from .frames import WGS84_A_M, WGS84_E2, LocalFrame
+from .heights import shore_height_m
 from .projection import ShorePoints
 from .ship import observer_from_enu
 
@@ -111,14 +112,7 @@ class PanoramaParams:
 
     def resolved_shore_height_m(self) -> float:
         """Ellipsoidal height of the shoreline (the water line), from exactly one of the two options."""
-        if self.shore_height_m is not None and self.geoid_height_m is not None:
-            raise InputError("give either --shore-height or --geoid-height, not both")
-        if self.shore_height_m is not None:
-            return float(self.shore_height_m)
-        if self.geoid_height_m is not None:
-            return float(self.geoid_height_m) + float(self.water_level_m)
-        raise InputError("the shoreline's ellipsoidal height is required: give --shore-height M, or "
-                         "--geoid-height M [--water-level M]")
+        return shore_height_m(self.shore_height_m, self.geoid_height_m, self.water_level_m)
 
 
 def earth_radius_m(lat_deg: float) -> float:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from .edges import EdgeParams
 from .errors import InputError
 from .frames import FRAMES
+from .heights import shore_height_m
 from .observability import ObservabilityParams
 from .refine import RefineParams
 from .search import SearchParams
@@ -54,12 +55,5 @@ class CorrectParams:
 
     def resolved_shore_height_m(self) -> float:
         """The shoreline's ellipsoidal height from --shore-height or --geoid-height (+ water level)."""
-        if self.shore_height_m is not None and self.geoid_height_m is not None:
-            raise InputError("give either --shore-height or --geoid-height, not both")
-        if self.shore_height_m is not None:
-            return float(self.shore_height_m)
-        if self.geoid_height_m is not None:
-            return float(self.geoid_height_m) + float(self.water_level_m)
-        raise InputError(
-            "the shoreline's ellipsoidal height is required: give --shore-height M, or "
-            "--geoid-height M [--water-level M] (1 m of error scales the projected line by ~1% at 100 m)")
+        return shore_height_m(self.shore_height_m, self.geoid_height_m, self.water_level_m,
+                              why="1 m of error scales the projected line by ~1% at 100 m")
