@@ -37,8 +37,6 @@ statistics table ``evaluation``.
 
 from __future__ import annotations
 
-import os
-import uuid
 from pathlib import Path
 
 import numpy as np
@@ -49,8 +47,8 @@ from ..cameras import ATTITUDE, in_image, pixels_at
 from ..pipeline import BaseObserver
 from ..projection import polylines_px
 from .photo import Background, edge_points, encoded_photo, original_photo, shows_file_pixels
+from .stream import RecordingFile
 
-APP_ID = "shoreviz"
 COLORS = {
     "edges": (255, 220, 0),
     "initial": (255, 60, 60),
@@ -112,7 +110,7 @@ class Recorder(BaseObserver):
         self.max_edge_points = max_edge_points
         self.max_line_points = max_line_points
         self.rec: rr.RecordingStream | None = None
-        self._tmp: Path | None = None
+        self._file: RecordingFile | None = None
         self._n_candidates = 0
         self._series: dict[str, list] = {"iteration": []}
         self._setup = None
@@ -131,10 +129,8 @@ class Recorder(BaseObserver):
     def on_setup(self, setup):
         """Static data: the parameters, the initial chart line, the map."""
         self._setup = setup
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmp = self.path.with_name(f".{self.path.name}.{uuid.uuid4().hex[:8]}.tmp")
-        self.rec = rr.RecordingStream(APP_ID, recording_id=f"{Path(setup.photo).stem}-{uuid.uuid4().hex[:8]}")
-        self.rec.save(self._tmp, default_blueprint=blueprint())
+        self._file = RecordingFile(self.path, Path(setup.photo).stem, blueprint())
+        self.rec = self._file.rec
         rec = self.rec
         f = setup.frame
         params = [
@@ -379,16 +375,11 @@ class Recorder(BaseObserver):
 
     def close(self, keep: bool = True):
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
-        if self.rec is None or self.finished or self._tmp is None:
+        if self._file is None or self.finished:
             return
         self._background.join(raise_errors=keep)  # the photo and edge layers are in before the footer
-        self.rec.flush()
-        self.rec.disconnect()
         self.finished = True
-        if keep:
-            os.replace(self._tmp, self.path)
-        else:
-            Path(self._tmp).unlink(missing_ok=True)
+        self._file.close(keep)
 
 
 def open_viewer(path: str | Path, web: bool = False, web_port: int = 9090, grpc_port: int = 9876) -> int:
@@ -415,12 +406,7 @@ def web_url(web_port: int = 9090, grpc_port: int = 9876) -> str:
 def record_evaluation(path: str | Path, evaluation) -> None:
     """The per-photo differences from the reference angles and the Table 3 statistics, as a
     recording (written to a temporary file and renamed)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    rec = rr.RecordingStream(APP_ID, recording_id=f"evaluation-{uuid.uuid4().hex[:8]}")
-    rec.save(tmp)
-    try:
+    with RecordingFile(path, "evaluation") as rec:
         photos = [p for p in evaluation.photos if p["source"] and p["corrected"]]
         seq = np.arange(len(photos), dtype=np.int64)
         for kind in ("source", "corrected"):
@@ -436,7 +422,3 @@ def record_evaluation(path: str | Path, evaluation) -> None:
             vals = ["-" if v is None else f"{v:.4f}" for v in (st.min_abs_deg, st.max_abs_deg, st.mean_deg, st.std_deg)]
             rows.append(f"| {st.angle} | {st.kind} | {st.n} | " + " | ".join(vals) + " |")
         rec.log("evaluation", rr.TextDocument("\n".join(rows), media_type="text/markdown"), static=True)
-        rec.flush()
-    finally:
-        rec.disconnect()
-    os.replace(tmp, path)

@@ -17,15 +17,13 @@ The file is written to a temporary name beside the target and renamed once compl
 
 from __future__ import annotations
 
-import os
-import uuid
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from . import APP_ID
+from .stream import RecordingFile
 
 AXES = ("dx_m", "dy_m", "dz_m")
 
@@ -81,12 +79,7 @@ def _markdown(result) -> str:
 
 def record_positions(path: str | Path, result, vector_scale: float = 10.0) -> None:
     """Write the recording of a :class:`shoreviz.positions.PositionsResult` to ``path`` (atomically)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    rec = rr.RecordingStream(APP_ID, recording_id=f"positions-{uuid.uuid4().hex[:8]}")
-    rec.save(tmp, default_blueprint=blueprint())
-    try:
+    with RecordingFile(path, "positions", blueprint()) as rec:
         photos = result.photos
         seq = np.array([p.epoch for p in photos], dtype=np.int64)
         d = np.array([p.d_m for p in photos])
@@ -131,10 +124,3 @@ def record_positions(path: str | Path, result, vector_scale: float = 10.0) -> No
         rec.log("log", rr.TextLog(f"difference vectors on the map are drawn {vector_scale:g} x longer"))
         for w in result.warnings:
             rec.log("log", rr.TextLog(w, level="WARN"))
-        rec.flush()
-    except BaseException:
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)  # no half-written recording left behind
-        raise
-    rec.disconnect()  # writes the footer
-    os.replace(tmp, path)

@@ -19,8 +19,6 @@ Layout:
 from __future__ import annotations
 
 import math
-import os
-import uuid
 from pathlib import Path
 
 import cv2
@@ -30,7 +28,8 @@ import rerun.blueprint as rrb
 
 from ..cameras.pose import pixels_at
 from ..frames import wrap_deg
-from . import APP_ID, COLORS
+from . import COLORS
+from .stream import RecordingFile
 
 __all__ = ["ShipRecorder", "record_panorama", "ship_blueprint"]
 
@@ -90,7 +89,7 @@ class ShipRecorder:
         self.jpeg_quality = jpeg_quality
         self.max_points = max_points
         self.rec: rr.RecordingStream = None  # type: ignore[assignment]  # set by on_setup
-        self._tmp: Path = None  # type: ignore[assignment]
+        self._file: RecordingFile | None = None
         self._n = 0
         self._series: dict[str, list] = {"iteration": []}
         self.finished = False
@@ -104,10 +103,8 @@ class ShipRecorder:
 
     def on_setup(self, setup) -> None:
         """Start the file; log the parameters, the map and the geometry of the mirror."""
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._tmp = self.path.with_name(f".{self.path.name}.{uuid.uuid4().hex[:8]}.tmp")
-        self.rec = rr.RecordingStream(APP_ID, recording_id=f"{Path(setup.image).stem}-{uuid.uuid4().hex[:8]}")
-        self.rec.save(self._tmp, default_blueprint=ship_blueprint())
+        self._file = RecordingFile(self.path, Path(setup.image).stem, ship_blueprint())
+        self.rec = self._file.rec
         rec = self.rec
         s = setup.initial
         cam = setup.camera
@@ -230,28 +227,18 @@ class ShipRecorder:
 
     def close(self, keep: bool = True) -> None:
         """Write the footer and move the file into place (or drop it with ``keep=False``)."""
-        if self.rec is None or self.finished:
+        if self._file is None or self.finished:
             return
-        self.rec.flush()
-        self.rec.disconnect()
         self.finished = True
-        if keep:
-            os.replace(self._tmp, self.path)
-        else:
-            Path(self._tmp).unlink(missing_ok=True)
+        self._file.close(keep)
 
 
 def record_panorama(path: str | Path, pano, panorama_bgr: np.ndarray, mercator_bgr: np.ndarray) -> None:
     """A recording of ``shoreviz panorama``: both renderings, the chart lines' pixels, the map."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    rec = rr.RecordingStream(APP_ID, recording_id=f"panorama-{uuid.uuid4().hex[:8]}")
     bp = rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin="mercator", name="Mercator (Fig. 5a)"),
                                       rrb.Spatial2DView(origin="panorama", name="hyperboloidal (Fig. 5b)"),
                                       rrb.MapView(origin="map", name="map")))
-    rec.save(tmp, default_blueprint=bp)
-    try:
+    with RecordingFile(path, "panorama", bp) as rec:
         for name, img in (("mercator", mercator_bgr), ("panorama", panorama_bgr)):
             ok, buf = cv2.imencode(".png", img)
             rec.log(name, rr.EncodedImage(contents=buf.tobytes(), media_type="image/png"), static=True)
@@ -267,10 +254,3 @@ def record_panorama(path: str | Path, pano, panorama_bgr: np.ndarray, mercator_b
                                          colors=COLORS["initial"]), static=True)
         rec.log("map/ship/heading", rr.GeoLineStrings(lat_lon=[_heading_line(s.lat_deg, s.lon_deg, s.heading_deg)],
                                                       colors=COLORS["initial"]), static=True)
-        rec.flush()
-        rec.disconnect()
-        os.replace(tmp, path)
-    except BaseException:
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
