@@ -38,11 +38,11 @@ from pathlib import Path
 
 import numpy as np
 
-from shoreviz.frames import wrap_deg
-from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.drone.pipeline import CorrectParams, correct
+from shoreviz.geo.frames import wrap_deg
+from shoreviz.matcher.refine import RefineParams
+from shoreviz.matcher.search import SearchParams
 from shoreviz.recording import Recorder
-from shoreviz.refine import RefineParams
-from shoreviz.search import SearchParams
 from shoreviz.synthetic import RenderParams, pick_views, scene_from_chart, simulate_photo
 
 ROOT = Path(__file__).resolve().parents[1]

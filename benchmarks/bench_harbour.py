@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from shoreviz.frames import wrap_deg
-from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.structures import WidthParams
+from shoreviz.drone.pipeline import CorrectParams, correct
+from shoreviz.drone.structures import WidthParams
+from shoreviz.geo.frames import wrap_deg
 from shoreviz.synthetic import RenderParams, pick_views, simulate_chart_views, structures_in_view
 
 ROOT = Path(__file__).resolve().parents[1]

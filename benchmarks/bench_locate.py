@@ -26,9 +26,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from shoreviz.frames import LocalFrame  # noqa: E402
-from shoreviz.locate import LocateParams, locate  # noqa: E402
-from shoreviz.panorama import PanoramaParams  # noqa: E402
+from shoreviz.geo.frames import LocalFrame  # noqa: E402
+from shoreviz.ship.locate import LocateParams, locate  # noqa: E402
+from shoreviz.ship.scene import PanoramaParams  # noqa: E402
 from shoreviz.synthetic.panorama import DEMO_CAMERA, pick_ship_views, simulate_panorama  # noqa: E402
 
 CHARTS = (ROOT.parent / "shared/data/enc/US5MD1MC/US5MD1MC.000", ROOT.parent / "shared/data/enc/US5WA22M/US5WA22M.000")

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shoreviz.frames import wrap_deg
-from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.drone.pipeline import CorrectParams, correct
+from shoreviz.geo.frames import wrap_deg
 from shoreviz.synthetic import Pose, pick_views, scene_from_chart, simulate_photo, straight_scene, write_geojson
 
 ROOT = Path(__file__).resolve().parents[1]

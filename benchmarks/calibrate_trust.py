@@ -152,10 +152,10 @@ def _scene(kind: str, spec: dict, folder: Path):
 def run_one(args) -> dict:
     """Render, correct and compare one scene (a process pool task)."""
     k, group, kind, spec, folder, seed = args
-    from shoreviz.frames import wrap_deg
-    from shoreviz.pipeline import CorrectParams, correct
+    from shoreviz.drone.pipeline import CorrectParams, correct
+    from shoreviz.geo.frames import wrap_deg
+    from shoreviz.matcher.trust import TrustParams
     from shoreviz.synthetic import simulate_photo
-    from shoreviz.trust import TrustParams
 
     folder = Path(folder)
     rng = np.random.default_rng(seed * 1000 + k)
@@ -199,11 +199,11 @@ def run_one(args) -> dict:
 
 def redecide(rows: list[dict], params) -> list[dict]:
     """The rows with status and std decided again from their stored measurements by
-    :func:`shoreviz.trust.decide` with ``params`` (the valley half-widths re-read from the
+    :func:`shoreviz.matcher.trust.decide` with ``params`` (the valley half-widths re-read from the
     stored profiles at the rise of ``params``): the thresholds' calibration. Exact where the
     new rise is at most 4 times the run's (the walk stops at 4 rises; beyond the stored
     profile a side counts as never crossing, i.e. sigma_max)."""
-    from shoreviz.trust import decide, halfwidth, valley_rise
+    from shoreviz.matcher.trust import decide, halfwidth, valley_rise
 
     out = []
     for r in rows:
@@ -264,7 +264,7 @@ def main(argv=None) -> int:
                     help="decide the rows of an earlier --json again with the current thresholds (no rendering)")
     a = ap.parse_args(argv)
     if a.redecide:
-        from shoreviz.trust import TrustParams
+        from shoreviz.matcher.trust import TrustParams
 
         rows = redecide(json.loads(a.redecide.read_text()), TrustParams())
         for r in rows:

@@ -5,7 +5,7 @@
 Reads the georegistered model and ``positions.json`` written by ``triangulate_brighton.py`` into
 OUT, puts an exact time offset dt into synthetic GNSS centres (the AT centres + v dt, v from the
 AT centres over the capture times), fits the similarity to them as the benchmark does, and
-reports the dt that the velocity regression of :mod:`shoreviz.positions` then recovers.
+reports the dt that the velocity regression of :mod:`shoreviz.positions.compare` then recovers.
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from triangulate_brighton import umeyama  # noqa: E402
 
-from shoreviz.exterior import enu_from_ecef, read_exterior  # noqa: E402
-from shoreviz.frames import geodetic_from_ecef  # noqa: E402
-from shoreviz.positions import _velocities_from_centres, estimate_time_offset  # noqa: E402
+from shoreviz.geo.frames import geodetic_from_ecef  # noqa: E402
+from shoreviz.positions.compare import _velocities_from_centres, estimate_time_offset  # noqa: E402
+from shoreviz.positions.exterior import enu_from_ecef, read_exterior  # noqa: E402
 
 
 def main() -> int:

@@ -10,7 +10,7 @@
 3. The model is georegistered to the photos' GNSS (XMP/EXIF latitude, longitude, AbsoluteAltitude)
    by a least-squares similarity (Umeyama) in ECEF: there are no ground control points.
 4. The georegistered model is written (COLMAP text, ECEF coordinates) to ``OUT/model``;
-   :func:`shoreviz.positions.compare_positions` runs on it (as ``shoreviz positions ... --at
+   :func:`shoreviz.positions.compare.compare_positions` runs on it (as ``shoreviz positions ... --at
    OUT/model --format colmap --at-crs EPSG:4978`` would) and Table 2, Table 3, the time offset
    and the gimbal angles against the AT angles are printed.
 
@@ -131,8 +131,8 @@ def georegister(rec, gnss_ecef: dict[str, np.ndarray]) -> tuple[float, np.ndarra
 
 def leave_one_out(raw_centres: dict[str, np.ndarray], gnss_ecef: dict[str, np.ndarray]) -> np.ndarray:
     """GNSS - AT in ENU (n, 3), each photo's AT centre from a similarity fitted to the *other* photos' GNSS."""
-    from shoreviz.exterior import enu_from_ecef
-    from shoreviz.frames import geodetic_from_ecef
+    from shoreviz.geo.frames import geodetic_from_ecef
+    from shoreviz.positions.exterior import enu_from_ecef
 
     names = sorted(n for n in raw_centres if n in gnss_ecef)
     src = np.array([raw_centres[n] for n in names])
@@ -159,8 +159,8 @@ def main() -> int:
     args = ap.parse_args()
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from shoreviz.exterior import ECEF, ecef_from_crs, read_exterior
-    from shoreviz.positions import WGS84_3D, compare_positions, read_gnss_positions
+    from shoreviz.positions.compare import WGS84_3D, compare_positions, read_gnss_positions
+    from shoreviz.positions.exterior import ECEF, ecef_from_crs, read_exterior
 
     photos = sorted(args.photos.glob("*.JPG"))
     if not photos:

@@ -28,11 +28,11 @@ import shapely
 from _common import RECORDINGS
 from shapely.geometry import LineString, Polygon
 
-from shoreviz.frames import LocalFrame, wrap_deg
-from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.drone.pipeline import CorrectParams, correct
+from shoreviz.drone.view import footprint_enu
+from shoreviz.geo.frames import LocalFrame, wrap_deg
 from shoreviz.recording import Recorder
 from shoreviz.synthetic import Pose, Scene, simulate_photo, write_geojson
-from shoreviz.view import footprint_enu
 
 LAT, LON = 47.27, -122.42  # a made-up quay on open water
 AZIMUTH_DEG = 35.0  # direction of the quay face from north

@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 from _common import ENC, RECORDINGS, ROOT, need
 
-from shoreviz.frames import LocalFrame, camera_from_enu
-from shoreviz.reference import parse_point, reference_for_photo, update_reference_csv
+from shoreviz.drone.reference import parse_point, reference_for_photo, update_reference_csv
+from shoreviz.geo.frames import LocalFrame, camera_from_enu
 from shoreviz.synthetic import pick_views, simulate_flight_photo
 
 

@@ -22,8 +22,8 @@ from pathlib import Path
 import numpy as np
 from _common import ENC, RECORDINGS, need
 
-from shoreviz.frames import wrap_deg
-from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.drone.pipeline import CorrectParams, correct
+from shoreviz.geo.frames import wrap_deg
 from shoreviz.recording import Recorder
 from shoreviz.synthetic import pick_views, scene_from_chart, simulate_photo
 

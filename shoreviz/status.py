@@ -11,7 +11,7 @@ class Status(StrEnum):
 
     OK = "ok"
     DEGENERATE = "degenerate"
-    AMBIGUOUS = "ambiguous"  # a correction, but a second answer fits almost as well (shoreviz/trust.py)
+    AMBIGUOUS = "ambiguous"  # a correction, but a second answer fits almost as well (shoreviz/matcher/trust.py)
     NO_SHORELINE = "no_shoreline"
     FAILED = "failed"
 

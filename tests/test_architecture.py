@@ -82,3 +82,32 @@ def test_readme_layout_is_generated_from_the_current_code():
     tool = ROOT.parent / "tools" / "readme_layout.py"
     p = subprocess.run([sys.executable, str(tool), "--check"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
+
+
+USE_CASES = ("shoreviz.drone", "shoreviz.ship", "shoreviz.positions")
+SHARED = ("shoreviz.matcher", "shoreviz.cameras", "shoreviz.geo", "shoreviz.sources")
+
+
+def _within(mod: str, pkg: str) -> bool:
+    return mod == pkg or mod.startswith(pkg + ".")
+
+
+def test_at_most_eight_modules_at_the_top():
+    top = sorted(p.name for p in ROOT.glob("*.py"))
+    assert len(top) <= 8, top
+
+
+def test_the_use_cases_never_import_each_other():
+    imports = _imports(_modules())
+    crossings = [(m, d) for m, deps in imports.items() for d in deps
+                 for a in USE_CASES for b in USE_CASES
+                 if a != b and _within(m, a) and _within(d, b)]
+    assert not crossings, crossings
+
+
+def test_the_shared_layers_import_no_use_case_and_no_interface():
+    imports = _imports(_modules())
+    above = (*USE_CASES, "shoreviz.recording", "shoreviz.cli", "shoreviz.synthetic")
+    bad = [(m, d) for m, deps in imports.items() for d in deps
+           if any(_within(m, s) for s in SHARED) and any(_within(d, u) for u in above)]
+    assert not bad, bad

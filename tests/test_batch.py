@@ -21,8 +21,8 @@ import numpy as np
 import pytest
 from conftest import ENC, MD, WA, need
 
-from shoreviz.batch import COLUMNS, summary_row
-from shoreviz.frames import wrap_deg
+from shoreviz.drone.batch import COLUMNS, summary_row
+from shoreviz.geo.frames import wrap_deg
 from shoreviz.synthetic import insert_xmp, pick_views, simulate_flight_photo
 
 N_PER_CHART = 6

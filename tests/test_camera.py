@@ -29,7 +29,7 @@ def test_camera_matrix_centre_convention():
 def test_r_nom_and_levels():
     # eq. 19 reduces to atan(1/f_px): 0.0157 deg for the paper's camera
     assert FC6310R.r_nom_deg == pytest.approx(0.01563, abs=1e-4)
-    from shoreviz.search import sigma_levels_deg
+    from shoreviz.matcher.search import sigma_levels_deg
 
     levels = sigma_levels_deg(3.0, FC6310R.r_nom_deg)
     assert len(levels) == 8 and levels[-1] == pytest.approx(0.0234375)

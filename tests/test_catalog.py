@@ -7,9 +7,9 @@ import shapely
 from conftest import ENC, MD, WA, need
 from pyproj import Geod
 
-from shoreviz.catalog import Cell, list_cells, open_catalog, photo_footprint, read_cell, select_cell
+from shoreviz.drone.catalog import Cell, list_cells, open_catalog, photo_footprint, read_cell, select_cell
+from shoreviz.drone.pipeline import CorrectParams
 from shoreviz.errors import ChartError
-from shoreviz.pipeline import CorrectParams
 from shoreviz.synthetic import insert_xmp, write_geojson
 
 

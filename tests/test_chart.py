@@ -1,4 +1,4 @@
-"""Tests of shoreviz.chart on the shared NOAA cells and on small generic files."""
+"""Tests of shoreviz.sources.chart on the shared NOAA cells and on small generic files."""
 
 from __future__ import annotations
 
@@ -13,7 +13,8 @@ from conftest import need
 from pyogrio.raw import read as raw_read
 from pyogrio.raw import write as raw_write
 
-from shoreviz.chart import (
+from shoreviz.errors import ChartError
+from shoreviz.sources.chart import (
     DEFAULT_FEATURES,
     KNOWN_FEATURES,
     S57_OPEN_OPTIONS,
@@ -26,7 +27,6 @@ from shoreviz.chart import (
     read_shoreline,
     read_structures,
 )
-from shoreviz.errors import ChartError
 
 ENC = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "enc"
 MD = ENC / "US5MD1MC" / "US5MD1MC.000"

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.drone.pipeline import CorrectParams, correct
 from shoreviz.synthetic import Pose, simulate_photo, straight_scene, write_geojson
 
 

@@ -1,4 +1,4 @@
-"""shoreviz.edges: the sampled neutral cost the search uses, and ``read_nearest`` against plain indexing."""
+"""shoreviz.matcher.edges: the sampled neutral cost the search uses, and ``read_nearest`` against plain indexing."""
 
 import cv2
 import numpy as np
@@ -6,9 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from shoreviz.edges import OUTSIDE, EdgeMap, NeutralCost, distance_field, read_nearest
-from shoreviz.score import NeutralCost as ScoreNeutralCost
-from shoreviz.score import neutral_cost, out_of_frame_cost
+from shoreviz.matcher.edges import OUTSIDE, EdgeMap, NeutralCost, distance_field, read_nearest
+from shoreviz.matcher.score import NeutralCost as ScoreNeutralCost
+from shoreviz.matcher.score import neutral_cost, out_of_frame_cost
 
 RADII = np.arange(1, 151, dtype=float)
 

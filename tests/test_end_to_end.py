@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from conftest import MD, WA, need
 
-from shoreviz.frames import wrap_deg
-from shoreviz.metadata import read_metadata
-from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.drone.pipeline import CorrectParams, correct
+from shoreviz.geo.frames import wrap_deg
+from shoreviz.sources.metadata import read_metadata
 from shoreviz.synthetic import (
     DEMO_GEOID_HEIGHT_M,
     DEMO_ORIGIN,
@@ -85,7 +85,7 @@ def test_recovered_within_005_deg(simulated):
 
 
 def test_no_refine_keeps_grid_answer(simulated):
-    from shoreviz.refine import RefineParams
+    from shoreviz.matcher.refine import RefineParams
 
     sp, chart = simulated[-1]
     r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m, refine=RefineParams(enabled=False)))
@@ -97,7 +97,7 @@ def test_no_refine_keeps_grid_answer(simulated):
 def test_paper_method_runs_literally(simulated):
     sp, chart = simulated[-1]
     r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m,
-                                              search=__import__("shoreviz.search").search.SearchParams(method="paper")))
+                                              search=__import__("shoreviz.matcher.search").search.SearchParams(method="paper")))
     assert len(r.iterations) == 8
     assert all(len(it.candidates) == 125 for it in r.iterations)
     assert all(it.out_cost == 0.0 for it in r.iterations)

@@ -8,8 +8,8 @@ import sys
 
 import pytest
 
+from shoreviz.drone.evaluate import difference_stats, evaluate
 from shoreviz.errors import InputError
-from shoreviz.evaluate import difference_stats, evaluate
 
 REFS = {"a.jpg": (10.0, 0.0, 0.0), "b.jpg": (-179.95, 1.0, -1.0), "c.jpg": (50.0, -0.5, 0.5),
         "d.jpg": (0.0, 0.0, 0.0), "e.jpg": (0.0, 0.0, 0.0), "nothing.jpg": (0.0, 0.0, 0.0)}

@@ -10,7 +10,8 @@ import pytest
 from pyproj import CRS, Proj, Transformer
 
 from shoreviz.errors import InputError
-from shoreviz.exterior import (
+from shoreviz.geo.frames import camera_from_enu, wrap_deg
+from shoreviz.positions.exterior import (
     _colmap_text_images,
     cam_from_ecef_from_paper_angles,
     ecef_from_crs,
@@ -18,7 +19,6 @@ from shoreviz.exterior import (
     paper_angles,
     read_exterior,
 )
-from shoreviz.frames import camera_from_enu, wrap_deg
 
 LAT, LON, H = 54.52, 18.55, 140.0  # Gdynia, 140 m ellipsoidal
 UTM34 = CRS.from_epsg(32634)
@@ -72,7 +72,7 @@ def _write_colmap(tmp_path, poses, world: CRS):
         if world.is_geocentric:
             axes = np.eye(3)
         else:  # columns: the CRS axes in ECEF (finite differences, polar decomposition)
-            from shoreviz.exterior import _ecef_axes_of_crs
+            from shoreviz.positions.exterior import _ecef_axes_of_crs
 
             axes = _ecef_axes_of_crs(world, c_w)
         r = cam_from_ecef_from_paper_angles(*ang, ecef) @ axes

@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pyproj import Transformer
 
-from shoreviz.frames import (
+from shoreviz.geo.frames import (
     LocalFrame,
     angles_from_camera_rotation,
     camera_from_enu,

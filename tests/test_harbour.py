@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from conftest import MD, WA, need
 
-from shoreviz.frames import wrap_deg
-from shoreviz.pipeline import CorrectParams, correct
-from shoreviz.structures import WidthParams
+from shoreviz.drone.pipeline import CorrectParams, correct
+from shoreviz.drone.structures import WidthParams
+from shoreviz.geo.frames import wrap_deg
 from shoreviz.synthetic import pick_views, simulate_chart_views, structures_in_view
 
 pytestmark = pytest.mark.slow  # harbour scenes rendered at 20 MP over both charts

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 from shoreviz.errors import InputError, PhotoError
-from shoreviz.frames import LocalFrame
-from shoreviz.locate import LocateParams, locate
-from shoreviz.panorama import PanoramaParams, ShipState
+from shoreviz.geo.frames import LocalFrame
+from shoreviz.ship.locate import LocateParams, locate
+from shoreviz.ship.scene import PanoramaParams
+from shoreviz.ship.state import ShipState
 from shoreviz.synthetic.panorama import DEMO_CAMERA, DEMO_ORIGIN, simulate_panorama, write_demo_chart
 
 ROOT = Path(__file__).resolve().parents[1]

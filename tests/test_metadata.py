@@ -1,4 +1,4 @@
-"""Tests for shoreviz.metadata.
+"""Tests for shoreviz.sources.metadata.
 
 Expected values for the shared photos were read independently of the module: the XMP
 attributes with ``strings``/``grep`` on the files, the EXIF GPS degrees/minutes/seconds
@@ -17,7 +17,7 @@ import pytest
 from conftest import need
 
 from shoreviz.errors import MetadataError, PhotoError
-from shoreviz.metadata import (
+from shoreviz.sources.metadata import (
     DJI_NS,
     PhotoMetadata,
     jpeg_size,
@@ -445,7 +445,7 @@ def test_photo_metadata_is_frozen_and_hashable() -> None:
 from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from shoreviz.metadata import _FLOAT_FIELDS, _INT_FIELDS  # noqa: E402  (the tags read_metadata parses)
+from shoreviz.sources.metadata import _FLOAT_FIELDS, _INT_FIELDS  # noqa: E402  (the tags read_metadata parses)
 
 _NUMERIC_TAGS = {t for tags in _FLOAT_FIELDS.values() for t in tags} | set(_INT_FIELDS.values())
 _TAG_NAME = st.from_regex(r"\A[A-Za-z_][A-Za-z0-9_.\-]{0,24}\Z").filter(lambda n: n not in _NUMERIC_TAGS)

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from shoreviz.cameras.base import CameraModel, PoseModel
 from shoreviz.cameras.mirror import MirrorCamera, mirror_constants, rim_radius_px
-from shoreviz.ship import ShipPose, observer_from_enu
+from shoreviz.ship.state import ShipPose, observer_from_enu
 
 A, B, F = 0.0281, 0.0234, 2252.0  # NOTES section 7's example mirror
 CAM = MirrorCamera(A, B, F, 1600, 1600, cx_px=3.5, cy_px=-2.25)

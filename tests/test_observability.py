@@ -1,8 +1,8 @@
 import numpy as np
 
 from shoreviz.cameras import ATTITUDE, FrameCamera, pixels_at
-from shoreviz.observability import describe, observability
-from shoreviz.projection import densify
+from shoreviz.geo.projection import densify
+from shoreviz.matcher.observability import describe, observability
 
 CAM = FrameCamera(3000, 2000, 2500.0, 2500.0)
 ANG = (30.0, 1.0, -2.0)

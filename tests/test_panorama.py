@@ -12,17 +12,16 @@ import shapely
 
 from shoreviz.cameras.mirror import MirrorCamera
 from shoreviz.errors import InputError
-from shoreviz.frames import LocalFrame
-from shoreviz.panorama import (
+from shoreviz.geo.frames import LocalFrame
+from shoreviz.ship.render import render_mercator, render_panorama
+from shoreviz.ship.scene import (
     Occluders,
     PanoramaParams,
-    ShipState,
     chart_scene,
     horizon_distance_m,
     panorama,
-    render_mercator,
-    render_panorama,
 )
+from shoreviz.ship.state import ShipState
 
 LAT0, LON0 = 47.28, -122.45
 CAM = MirrorCamera(0.0281, 0.0234, 2252.0, 1600, 1600)
@@ -166,7 +165,7 @@ def _with_pier(scene, x0, x1, y):
     """The scene plus a line-charted pier (SLCONS, visible, pier half width uncertainty) from (x0, y) to (x1, y)."""
     import dataclasses
 
-    from shoreviz.panorama import ChartLine
+    from shoreviz.ship.scene import ChartLine
 
     xy = np.column_stack([np.linspace(x0, x1, 200), np.full(200, float(y))])
     lonlat = _lonlat(xy)
@@ -177,7 +176,7 @@ def _with_pier(scene, x0, x1, y):
 
 
 def test_structure_in_front(tmp_path):
-    from shoreviz.panorama import structure_in_front, structure_in_front_px
+    from shoreviz.ship.scene import structure_in_front, structure_in_front_px
 
     coast = shapely.box(-3000, 1500, 3000, 2000)
     chart = write_chart(tmp_path / "coast.geojson", [coast, _islet(-6000)])

@@ -16,8 +16,7 @@ from conftest import PHOTOS, need
 from pyproj import CRS, Transformer
 
 from shoreviz.errors import InputError
-from shoreviz.exterior import ExteriorModel, ExteriorOrientation, cam_from_ecef_from_paper_angles, enu_from_ecef
-from shoreviz.positions import (
+from shoreviz.positions.compare import (
     GnssPosition,
     compare_positions,
     estimate_time_offset,
@@ -28,7 +27,13 @@ from shoreviz.positions import (
     table2,
     table3,
 )
-from shoreviz.reference import read_references
+from shoreviz.positions.exterior import (
+    ExteriorModel,
+    ExteriorOrientation,
+    cam_from_ecef_from_paper_angles,
+    enu_from_ecef,
+)
+from shoreviz.sources.references import read_references
 
 ROOT = Path(__file__).resolve().parents[1]
 LAT0, LON0, H0 = 54.52, 18.55, 200.0
@@ -398,8 +403,8 @@ def test_brighton_triangulation_end_to_end(tmp_path):
     size = tb.resize_photos(photos, tmp_path / "images", 600)
     rec, _ = tb.triangulate(tmp_path / "images", tmp_path, size, 4000)
     assert rec.num_reg_images() == 14
-    from shoreviz.exterior import ECEF as ECEF_CRS
-    from shoreviz.exterior import ecef_from_crs, read_exterior
+    from shoreviz.positions.exterior import ECEF as ECEF_CRS
+    from shoreviz.positions.exterior import ecef_from_crs, read_exterior
 
     gnss = read_gnss_positions(photos)
     tb.georegister(rec, {g.photo: ecef_from_crs(GEO, [[g.lon_deg, g.lat_deg, g.h_m]])[0] for g in gnss})

@@ -2,8 +2,8 @@ import cv2
 import numpy as np
 
 from shoreviz.cameras import FC6310R
-from shoreviz.frames import LocalFrame, camera_from_enu
-from shoreviz.projection import densify, ground_sample_distance_m, lines_to_enu, polylines_px
+from shoreviz.geo.frames import LocalFrame, camera_from_enu
+from shoreviz.geo.projection import densify, ground_sample_distance_m, lines_to_enu, polylines_px
 
 
 def test_densify_spacing_and_ends():

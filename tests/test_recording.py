@@ -8,7 +8,7 @@ from conftest import undecodable_copy
 from rerun.chunk import RrdReader
 
 from shoreviz.cameras import FC6310R, FrameCamera
-from shoreviz.pipeline import BaseObserver, CorrectParams, correct
+from shoreviz.drone.pipeline import BaseObserver, CorrectParams, correct
 from shoreviz.recording import Recorder
 from shoreviz.synthetic import DEMO_GEOID_HEIGHT_M, DEMO_ORIGIN, Pose, demo_scene, simulate_photo, write_geojson
 
@@ -218,7 +218,7 @@ def test_undistorted_photo_is_encoded_in_colour(recorded, tmp_path):
     JPEG of the photo's size made from the file (in a background thread), not the file."""
     import cv2
 
-    from shoreviz.edges import EdgeParams
+    from shoreviz.matcher.edges import EdgeParams
 
     _, first = recorded
     path = tmp_path / "und.rrd"

@@ -8,9 +8,10 @@ import cv2
 import numpy as np
 import pytest
 
+from shoreviz.drone.reference import reference_angles, reference_for_photo, update_reference_csv
 from shoreviz.errors import InputError
-from shoreviz.frames import LocalFrame, camera_from_enu, wrap_deg
-from shoreviz.reference import read_references, reference_angles, reference_for_photo, update_reference_csv
+from shoreviz.geo.frames import LocalFrame, camera_from_enu, wrap_deg
+from shoreviz.sources.references import read_references
 from shoreviz.synthetic import insert_xmp
 
 

@@ -6,9 +6,9 @@ import pytest
 import shapely
 
 from shoreviz.cameras import ATTITUDE, FC6310R, FrameCamera, pixels, pixels_at
-from shoreviz.edges import EdgeMap, blur, detect_edges, distance_field
-from shoreviz.projection import densify
-from shoreviz.refine import RefineParams, refine
+from shoreviz.geo.projection import densify
+from shoreviz.matcher.edges import EdgeMap, blur, detect_edges, distance_field
+from shoreviz.matcher.refine import RefineParams, refine
 
 CAM = FrameCamera(2400, 1600, 2000.0, 2000.0)
 TRUTH = (40.0, 1.2, -0.8)
@@ -78,7 +78,7 @@ def test_distorted_projection_matches_cv2():
     pts = np.column_stack([rng.uniform(-60, 60, 400), rng.uniform(-40, 40, 400), np.full(400, -100.0)])
     ang = np.array([[25.0, 1.5, -2.0]])
     u, v = pixels(FC6310R, ATTITUDE, pts.astype(np.float32), ang)
-    from shoreviz.frames import camera_from_enu
+    from shoreviz.geo.frames import camera_from_enu
 
     r_cv = np.diag([1.0, -1.0, 1.0]) @ camera_from_enu(*ang[0])
     ref, _ = cv2.projectPoints(pts, cv2.Rodrigues(r_cv)[0], np.zeros(3), FC6310R.matrix, FC6310R.dist_coeffs)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from shoreviz.score import lookup_distance, match_stats, neutral_cost, out_of_frame_cost, scores
+from shoreviz.matcher.score import lookup_distance, match_stats, neutral_cost, out_of_frame_cost, scores
 
 
 def test_scores_truncate_and_out_of_frame():

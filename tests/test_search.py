@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 
 from shoreviz.cameras import ATTITUDE, FrameCamera, pixels, pixels_at
-from shoreviz.edges import EdgeMap, distance_field
-from shoreviz.projection import densify
-from shoreviz.search import SearchParams, search
+from shoreviz.geo.projection import densify
+from shoreviz.matcher.edges import EdgeMap, distance_field
+from shoreviz.matcher.search import SearchParams, search
 
 CAM = FrameCamera(1500, 1000, 1000.0, 1000.0)
 
@@ -87,8 +87,8 @@ def _plain_nearest(field, u, v):
 def test_score_params_equals_the_plain_sum():
     """The vectorised scorer (remap gather, chunks) gives sum(min(d, l)^2) per candidate, with the
     out-of-frame cost for points off the photo or on pixels without image content."""
-    from shoreviz.score import scores
-    from shoreviz.search import score_params
+    from shoreviz.matcher.score import scores
+    from shoreviz.matcher.search import score_params
 
     pts, rng = _scene(3)
     em = _edges(pts, (10.0, 0.5, -0.5), rng)
@@ -107,7 +107,7 @@ def test_score_params_equals_the_plain_sum():
 
 def test_read_nearest_any_size():
     """More points than cv2.remap takes in one row (the paper method scores every chart point)."""
-    from shoreviz.edges import read_nearest
+    from shoreviz.matcher.edges import read_nearest
 
     rng = np.random.default_rng(0)
     field = rng.uniform(0, 50, (300, 400)).astype(np.float32)
@@ -130,7 +130,7 @@ DIST_CAM = FrameCamera(1500, 1000, 1000.0, 1000.0, k1=-0.12, k2=0.05, k3=-0.01, 
 def test_local_pixel_model_is_second_order():
     """The per-point local model reproduces the exact projection to a small fraction of a pixel at
     fine steps, and its error shrinks like sigma^3 (it omits only third-order terms)."""
-    from shoreviz.search import _design, _geometry, local_pixel_model
+    from shoreviz.matcher.search import _design, _geometry, local_pixel_model
 
     corners = _geometry(3)[2]
 
@@ -157,7 +157,7 @@ def test_level_scores_from_the_local_model_match_exact_projection(sigma):
     """_score_level with the local model gives the exact projection's scores up to the odd point
     read at a neighbouring pixel, ranks alike, and falls back to exact projection where the model
     misses its tolerance."""
-    from shoreviz.search import _geometry, _score_level, score_params
+    from shoreviz.matcher.search import _geometry, _score_level, score_params
 
     offsets = _geometry(3)[3]
 

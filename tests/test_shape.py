@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import shapely
 
-from shoreviz.shape import check_shape
+from shoreviz.drone.shape import check_shape
 
 GSD = 0.03  # m per pixel (~110 m above the water with the paper's camera)
 FOOT = shapely.box(-80, -55, 80, 55)

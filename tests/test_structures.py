@@ -8,11 +8,7 @@ import pytest
 import shapely
 
 from shoreviz.cameras import ATTITUDE, FrameCamera, pixels_at
-from shoreviz.chart import ShorelineFeature
-from shoreviz.edges import EdgeMap, blur, detect_edges, distance_field
-from shoreviz.refine import refine
-from shoreviz.search import SearchParams, search
-from shoreviz.structures import (
+from shoreviz.drone.structures import (
     NOMINAL_SIDE_UNCERTAINTY,
     NOMINAL_WIDTH_M,
     WidthFit,
@@ -22,6 +18,10 @@ from shoreviz.structures import (
     is_two_sided,
     model_structures,
 )
+from shoreviz.matcher.edges import EdgeMap, blur, detect_edges, distance_field
+from shoreviz.matcher.refine import refine
+from shoreviz.matcher.search import SearchParams, search
+from shoreviz.sources.chart import ShorelineFeature
 
 CAM = FrameCamera(2400, 1600, 2000.0, 2000.0)  # 100 m up: 5 cm per pixel
 DZ = -100.0

@@ -9,7 +9,8 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.panorama import PanoramaParams, ShipState, chart_scene
+from shoreviz.ship.scene import PanoramaParams, chart_scene
+from shoreviz.ship.state import ShipState
 from shoreviz.synthetic.panorama import (
     DEMO_CAMERA,
     PanoRenderParams,

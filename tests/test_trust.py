@@ -1,4 +1,4 @@
-"""The trust decision (shoreviz/trust.py): never a wrong answer reported `ok`.
+"""The trust decision (shoreviz/matcher/trust.py): never a wrong answer reported `ok`.
 
 Three rendered scenes (the paper's camera, clutter on): a quay with a long structure charted
 parallel to it a few metres off and piers beyond it, a straight quay filling the view, and
@@ -13,8 +13,9 @@ import math
 import numpy as np
 import pytest
 
-from shoreviz.frames import wrap_deg
-from shoreviz.pipeline import CorrectParams, correct
+from shoreviz.drone.pipeline import CorrectParams, correct
+from shoreviz.geo.frames import wrap_deg
+from shoreviz.matcher.trust import TrustParams
 from shoreviz.synthetic import (
     Pose,
     curved_shore_scene,
@@ -23,7 +24,6 @@ from shoreviz.synthetic import (
     straight_scene,
     write_geojson,
 )
-from shoreviz.trust import TrustParams
 
 LAT, LON = 47.27, -122.42
 

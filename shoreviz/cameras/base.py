@@ -1,7 +1,7 @@
 """The camera-model interface: everything that turns a local point into a pixel.
 
 A camera model maps points of the local level frame (ENU metres about the nominal
-camera position, see :mod:`shoreviz.frames`) through K poses to pixels. Its *camera
+camera position, see :mod:`shoreviz.geo.frames`) through K poses to pixels. Its *camera
 frame* is the paper's (eq. 6-8): x = image right, y = image up, z = the model's axis;
 pixel ``u`` grows to the right and ``v`` downwards. A pose is a rotation
 ``camera_from_local`` (3 x 3, rows = the camera axes in local coordinates) and a camera

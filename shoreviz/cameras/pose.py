@@ -1,7 +1,7 @@
 """What the matcher varies, and the one entry point from a pose to pixels.
 
 :class:`AttitudePose` is the drone's: yaw, pitch and roll in the paper's convention
-(:func:`shoreviz.frames.camera_from_enu_batch`, eq. 6-8), the camera at the origin of its
+(:func:`shoreviz.geo.frames.camera_from_enu_batch`, eq. 6-8), the camera at the origin of its
 local frame (the RTK position is taken as given). Other pose models (the ship's heading and
 position) implement the same :class:`~shoreviz.cameras.base.PoseModel` Protocol.
 
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..frames import camera_from_enu_batch
+from ..geo.frames import camera_from_enu_batch
 from .base import CameraModel, PoseModel
 
 

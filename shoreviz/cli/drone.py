@@ -15,17 +15,17 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColum
 from rich.table import Table
 from rich.text import Text
 
-from ..batch import BatchOptions, run_batch
-from ..evaluate import evaluate as run_evaluation
-from ..frames import FRAMES, wrap_deg
+from ..drone.batch import BatchOptions, run_batch
+from ..drone.evaluate import evaluate as run_evaluation
+from ..drone.params import CorrectParams
+from ..drone.pipeline import correct as correct_photo
+from ..drone.reference import parse_point, reference_for_photo, update_reference_csv
+from ..drone.report import CorrectionResult
+from ..drone.resolve import Overrides
+from ..drone.view import plan_shape
+from ..geo.frames import FRAMES, wrap_deg
 from ..io import atomic_write_text
-from ..params import CorrectParams
-from ..pipeline import correct as correct_photo
 from ..recording import Recorder, open_viewer, record_evaluation
-from ..reference import parse_point, reference_for_photo, update_reference_csv
-from ..report import CorrectionResult
-from ..resolve import Overrides
-from ..view import plan_shape
 from . import options as o
 from .app import app, console_for, err_console, fail, write_json
 
@@ -75,7 +75,7 @@ def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, 
 
 
 def trust_lines(result: CorrectionResult, console: Console) -> None:
-    """The trust measurements (shoreviz/trust.py) under the table, and the ambiguous panel."""
+    """The trust measurements (shoreviz/matcher/trust.py) under the table, and the ambiguous panel."""
     t = result.trust
     if t is None:
         return

@@ -12,14 +12,14 @@ from typing import Annotated, Optional
 
 import typer
 
-from ..edges import EdgeParams
+from ..drone.params import CorrectParams
+from ..drone.resolve import Overrides
+from ..drone.structures import WidthParams
 from ..errors import InputError
-from ..params import CorrectParams
-from ..refine import RefineParams
-from ..resolve import Overrides
-from ..search import SearchParams
-from ..structures import WidthParams
-from ..trust import TrustParams
+from ..matcher.edges import EdgeParams
+from ..matcher.refine import RefineParams
+from ..matcher.search import SearchParams
+from ..matcher.trust import TrustParams
 
 Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
 ShoreHeight = Annotated[Optional[float], typer.Option("--shore-height", help="Ellipsoidal height (m) of the charted shoreline.")]
@@ -48,7 +48,7 @@ SobelAperture = Annotated[int, typer.Option("--sobel-aperture", help="Sobel kern
 NoRecording = Annotated[bool, typer.Option("--no-recording", help="Do not write a recording.")]
 RecordAll = Annotated[bool, typer.Option("--record-all-candidates", help="Also record the projected line of every candidate (large files; deep debugging).")]
 NoRefine = Annotated[bool, typer.Option("--no-refine", help="Keep the pure brute-force answer (no continuous refinement).")]
-Tolerance = Annotated[float, typer.Option("--tolerance", help="Status degenerate when the cost's valley along a combination of the angles is wider than +-this (deg); see shoreviz/trust.py.")]
+Tolerance = Annotated[float, typer.Option("--tolerance", help="Status degenerate when the cost's valley along a combination of the angles is wider than +-this (deg); see shoreviz/matcher/trust.py.")]
 Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
 
 

@@ -56,9 +56,9 @@ def positions(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No tables.")] = False,
 ) -> None:
     """Projection centres from GNSS (+ lever arm) against the AT: DX/DY/DZ, Tables 2 and 3, time offset, angles."""
-    from ..exterior import read_exterior
     from ..io import atomic_write_text
-    from ..positions import compare_positions, parse_lever_arm
+    from ..positions.compare import compare_positions, parse_lever_arm
+    from ..positions.exterior import read_exterior
 
     lever = parse_lever_arm(lever_arm)
     files = _photo_list(photos)
@@ -95,7 +95,7 @@ def _print_tables(result, con: Console) -> None:
     for p in result.photos:
         dang = ["-"] * 3
         if p.gimbal_deg is not None and p.at_deg is not None:
-            from ..frames import wrap_deg
+            from ..geo.frames import wrap_deg
 
             dang = [f"{float(wrap_deg(p.gimbal_deg[0] - p.at_deg[0])):+.2f}",
                     f"{p.gimbal_deg[1] - p.at_deg[1]:+.2f}", f"{p.gimbal_deg[2] - p.at_deg[2]:+.2f}"]

@@ -53,14 +53,14 @@ def mirror_camera(a, b, f, size, centre, mirror_image, camera_below, rim_px, inn
 
 def ship_state(lat, lon, height, heading, pitch, roll):
     """The ship's reported state (position, camera height, heading, IMU pitch and roll)."""
-    from ..panorama import ShipState
+    from ..ship.state import ShipState
 
     _need(lat=lat, lon=lon, height=height, heading=heading)
     return ShipState(lat, lon, height, heading % 360.0, pitch, roll)
 
 
 def _pano_params(shore_height, geoid_height, water_level, features, refraction, marks=False):
-    from ..panorama import PanoramaParams
+    from ..ship.scene import PanoramaParams
 
     p = PanoramaParams(shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
                        features=_features(features), refraction_k=refraction, marks=marks)
@@ -108,8 +108,9 @@ def panorama(
     import cv2
 
     from ..io import atomic_write_bytes
-    from ..panorama import chart_scene, read_mask, render_mercator, render_panorama
-    from ..panorama import panorama as make
+    from ..ship.render import render_mercator, render_panorama
+    from ..ship.scene import chart_scene, read_mask
+    from ..ship.scene import panorama as make
 
     cam = mirror_camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px)
     state = ship_state(lat, lon, height, heading, pitch, roll)
@@ -169,7 +170,7 @@ def result_table(result, console: Console, truth=None) -> None:
 
 def run_locate(image, chart, camera, state, params, rec_path):
     """``locate`` with a :class:`ShipRecorder` when ``rec_path`` is set; no partial file on failure."""
-    from ..locate import locate
+    from ..ship.locate import locate
 
     if rec_path is None:
         return locate(image, chart, camera, state, params)
@@ -219,9 +220,9 @@ def locate(
     """A ship's heading (and position) from one panoramic image matched to the chart; every iteration recorded."""
     import cv2
 
-    from ..edges import EdgeParams
-    from ..locate import LocateParams
-    from ..search import SearchParams
+    from ..matcher.edges import EdgeParams
+    from ..matcher.search import SearchParams
+    from ..ship.locate import LocateParams
 
     probe = cv2.imread(str(image), cv2.IMREAD_UNCHANGED) if image.is_file() else None
     if probe is None:

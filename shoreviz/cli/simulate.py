@@ -13,10 +13,10 @@ import numpy as np
 import typer
 from rich.console import Console
 
-from ..locate import LocateParams
-from ..panorama import PanoramaParams
-from ..params import CorrectParams
-from ..resolve import Overrides
+from ..drone.params import CorrectParams
+from ..drone.resolve import Overrides
+from ..ship.locate import LocateParams
+from ..ship.scene import PanoramaParams
 from ..synthetic import Pose, RenderParams, demo_case, scene_for, simulate_photo
 from ..synthetic.panorama import DEMO_CAMERA, PanoRenderParams, ship_demo_case, simulate_panorama, write_demo_chart
 from .app import app, fail, write_json

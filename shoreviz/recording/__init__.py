@@ -1,6 +1,6 @@
 """Rerun recording of a correction: every iteration of the match, in one file.
 
-:class:`Recorder` is an observer of :func:`shoreviz.pipeline.correct`. It owns an explicit
+:class:`Recorder` is an observer of :func:`shoreviz.drone.pipeline.correct`. It owns an explicit
 ``rr.RecordingStream``, writes to a temporary file beside the target and renames it when
 the run ends (footer written), so a recording is either complete or absent. This is the
 only module that imports rerun.
@@ -44,8 +44,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ..cameras import ATTITUDE, in_image, pixels_at
-from ..pipeline import BaseObserver
-from ..projection import polylines_px
+from ..drone.pipeline import BaseObserver
+from ..geo.projection import polylines_px
 from .photo import Background, edge_points, encoded_photo, original_photo, shows_file_pixels
 from .stream import RecordingFile
 

@@ -53,7 +53,7 @@ def original_photo(path: str | Path, max_bytes: int = MAX_ORIGINAL_BYTES) -> tup
 def encoded_photo(path: str | Path, camera, undistort: bool, jpeg_quality: int = 70) -> bytes | None:
     """The photo in colour as JPEG bytes, undistorted with ``camera`` when ``undistort``
     (the same maps as the edge step); None if the file cannot be decoded."""
-    from ..edges import undistort_image
+    from ..matcher.edges import undistort_image
 
     data = np.fromfile(str(path), dtype=np.uint8)
     img = cv2.imdecode(data, cv2.IMREAD_COLOR | cv2.IMREAD_IGNORE_ORIENTATION) if data.size else None

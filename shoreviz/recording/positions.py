@@ -78,7 +78,7 @@ def _markdown(result) -> str:
 
 
 def record_positions(path: str | Path, result, vector_scale: float = 10.0) -> None:
-    """Write the recording of a :class:`shoreviz.positions.PositionsResult` to ``path`` (atomically)."""
+    """Write the recording of a :class:`shoreviz.positions.compare.PositionsResult` to ``path`` (atomically)."""
     with RecordingFile(path, "positions", blueprint()) as rec:
         photos = result.photos
         seq = np.array([p.epoch for p in photos], dtype=np.int64)

@@ -1,6 +1,6 @@
 """Rerun recordings of the ship's panoramic camera: ``locate`` step by step, and ``panorama``.
 
-:class:`ShipRecorder` observes :func:`shoreviz.locate.locate`; like the drone's
+:class:`ShipRecorder` observes :func:`shoreviz.ship.locate.locate`; like the drone's
 :class:`shoreviz.recording.Recorder` it writes a temporary file beside the target and
 renames it when the run ends, so a recording is complete or absent.
 
@@ -27,7 +27,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from ..cameras.pose import pixels_at
-from ..frames import wrap_deg
+from ..geo.frames import wrap_deg
 from . import COLORS
 from .stream import RecordingFile
 
@@ -151,7 +151,7 @@ class ShipRecorder:
         pts = nz.reshape(-1, 2).astype(np.float32) if nz is not None else np.zeros((0, 2), np.float32)
         rec.log("image/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
                                            draw_order=1.0), static=True)
-        from ..ship import ShipPose
+        from ..ship.state import ShipPose
 
         s = setup.initial
         self._line("image/enc/initial", setup, ShipPose(False, s.pitch_deg, s.roll_deg), (s.heading_deg,),
@@ -199,7 +199,7 @@ class ShipRecorder:
         setup = result.setup
         c = result.corrected
         if c is not None:
-            from ..ship import ShipPose
+            from ..ship.state import ShipPose
 
             pose = ShipPose(result.params.solve_position, c.pitch_deg, c.roll_deg, result.params.metres_per_deg)
             at = (c.heading_deg, *result.offset_m) if result.params.solve_position else (c.heading_deg,)

@@ -26,9 +26,9 @@ from shapely.geometry import LineString, Polygon, box
 from shapely.ops import unary_union
 
 from ..cameras import ATTITUDE, FC6310R, FrameCamera, in_image, pixels, pixels_at
-from ..frames import LocalFrame, camera_from_enu, dji_from_paper
+from ..drone.structures import is_two_sided
+from ..geo.frames import LocalFrame, camera_from_enu, dji_from_paper
 from ..io import atomic_write_bytes
-from ..structures import is_two_sided
 from .xmp import insert_xmp
 
 
@@ -501,7 +501,7 @@ def _structure_kinds(chart_path, bbox=None) -> list:
     """(feature, kind) of the cell's SLCONS in ``bbox``; kind is "polygon", "border" (a quay
     face on the land border), "two-sided" (standing out into the water) or "face" (a sea
     wall or rip rap off the border)."""
-    from ..chart import read_land, read_structures
+    from ..sources.chart import read_land, read_structures
 
     land = read_land(chart_path, bbox=bbox)
     border = (unary_union(land) if land else Polygon()).boundary.buffer(1e-5)  # ~1 m
@@ -531,7 +531,7 @@ def scene_from_chart(chart_path, bbox, shore_height_m: float, seed: int = 0) -> 
     width drawn uniformly within :data:`SIM_WIDTH_RANGE_M` for their CATSLC; faces off the
     border (sea walls, rip rap) as thin walls; polygon structures as polygons.
     """
-    from ..chart import read_land
+    from ..sources.chart import read_land
 
     rng = np.random.default_rng(seed)
     structs: list = []
@@ -566,8 +566,8 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
     ``min_structure_m`` (or all of their length) in the footprint; land may then cover
     5-95% of it.
     """
-    from ..chart import read_coverage, read_land, read_shoreline
-    from ..projection import densify, lines_to_enu
+    from ..geo.projection import densify, lines_to_enu
+    from ..sources.chart import read_coverage, read_land, read_shoreline
 
     rng = np.random.default_rng(seed)
     sh = read_shoreline(chart_path)
@@ -630,7 +630,7 @@ def pick_views(chart_path, n: int, seed: int = 0, height_range_m=(80.0, 120.0), 
 
 def _view_polygon(camera: FrameCamera, pose: Pose, shore_height_m: float, frame: LocalFrame):
     """The photo's ground footprint as a lon/lat polygon."""
-    from ..view import footprint_enu
+    from ..drone.view import footprint_enu
 
     dz = shore_height_m - pose.alt_m
     fp = footprint_enu(camera, pose.angles(), dz)

@@ -13,7 +13,7 @@ ray's bearing the scene is, in order of distance:
   ``land_height_m`` (+ random buildings) above the water;
 * the sky above the horizon.
 
-The first border along a bearing comes from :class:`shoreviz.panorama.Occluders` at a
+The first border along a bearing comes from :class:`shoreviz.ship.scene.Occluders` at a
 bearing step of ``bearing_step_deg`` (interpolated): the rule the chart side uses for
 "first over water". Then the clutter (other ships as boxes in the world, sun glint), the
 ship's mount (the camera's reflection at the centre, three struts) and its deck near the
@@ -33,10 +33,11 @@ import shapely
 from shapely.ops import nearest_points
 
 from ..cameras.mirror import MirrorCamera
-from ..chart import read_land, read_structures
-from ..frames import LocalFrame
+from ..geo.frames import LocalFrame
 from ..io import atomic_write_bytes, atomic_write_text
-from ..panorama import Occluders, ShipState, _bbox_around, _to_xy, earth_radius_m, horizon_distance_m
+from ..ship.scene import Occluders, bbox_around, earth_radius_m, horizon_distance_m, polygon_to_local
+from ..ship.state import ShipState
+from ..sources.chart import read_land, read_structures
 
 __all__ = ["DEMO_CAMERA", "DEMO_ORIGIN", "PanoRenderParams", "SimulatedPanorama", "pick_ship_views",
            "render_panorama_image", "ship_demo_case", "simulate_panorama", "write_demo_chart"]
@@ -103,11 +104,11 @@ class _World:
 
     def __init__(self, chart: str, truth: ShipState, shore_h: float, p: PanoRenderParams):
         self.frame = LocalFrame(truth.lat_deg, truth.lon_deg, truth.height_m)
-        bbox = _bbox_around(self.frame, p.range_m)
-        land = [_to_xy(q, self.frame, shore_h) for q in read_land(chart, bbox=bbox)]
+        bbox = bbox_around(self.frame, p.range_m)
+        land = [polygon_to_local(q, self.frame, shore_h) for q in read_land(chart, bbox=bbox)]
         structs = read_structures(chart, bbox=bbox)
         poly_structs = [shapely.Polygon(f.geometry) for f in structs if f.from_polygon]
-        land += [_to_xy(q, self.frame, shore_h) for q in poly_structs if q.is_valid and q.area > 0]
+        land += [polygon_to_local(q, self.frame, shore_h) for q in poly_structs if q.is_valid and q.area > 0]
         piers: list[shapely.Polygon] = []
         for f in structs:
             if f.from_polygon:
@@ -322,7 +323,7 @@ def pick_ship_views(chart: str | Path, n: int, seed: int = 0, distance_m=(150.0,
                     height_m=(10.0, 25.0), min_visible_deg: float = 20.0) -> list[ShipState]:
     """Ship positions on the water ``distance_m`` off the nearest land, inside the chart's coverage,
     with at least ``min_visible_deg`` of bearings that see land; random heading and camera height."""
-    from ..chart import chart_bounds, read_coverage
+    from ..sources.chart import chart_bounds, read_coverage
 
     rng = np.random.default_rng(seed)
     chart = str(chart)
@@ -356,7 +357,7 @@ def pick_ship_views(chart: str | Path, n: int, seed: int = 0, distance_m=(150.0,
             continue
         state = ShipState(lat, lon, float(rng.uniform(*height_m)), float(rng.uniform(0, 360)))
         frame = LocalFrame(lat, lon, 0.0)
-        polys = [_to_xy(q, frame, 0.0) for q in read_land(chart, bbox=_bbox_around(frame, 3000.0))]
+        polys = [polygon_to_local(q, frame, 0.0) for q in read_land(chart, bbox=bbox_around(frame, 3000.0))]
         occ = Occluders(polys)
         hits = occ.first_hit_m(np.radians(np.arange(0, 360, 1.0)))
         hz = horizon_distance_m(state.height_m, lat)

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from xml.sax.saxutils import escape, quoteattr
 
 from ..errors import MetadataError
-from ..metadata import (
+from ..sources.metadata import (
     _APP1,
     _MAX_SEGMENT_PAYLOAD,
     _SOI,

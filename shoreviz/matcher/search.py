@@ -37,8 +37,8 @@ from enum import StrEnum
 
 import numpy as np
 
-from .cameras.base import CameraModel, PoseModel, in_image
-from .cameras.pose import ATTITUDE, pixels, pixels_at
+from ..cameras.base import CameraModel, PoseModel, in_image
+from ..cameras.pose import ATTITUDE, pixels, pixels_at
 from .edges import EdgeMap, read_nearest
 from .score import OUT_OF_FRAME, MatchStats, lookup_distance, match_stats, out_of_frame_cost
 
@@ -217,7 +217,7 @@ def score_params(points32: np.ndarray, params: np.ndarray, camera: CameraModel, 
     """S of every parameter vector (K, P) of ``pose`` (its units), in vectorised chunks.
 
     The distance field is read at the nearest pixel of each projected point
-    (:func:`shoreviz.edges.read_nearest`); off-photo points, and pixels without image
+    (:func:`shoreviz.matcher.edges.read_nearest`); off-photo points, and pixels without image
     content, cost the out-of-frame value.
     """
     k = len(params)
@@ -371,7 +371,7 @@ def search(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap,
     ``refit``: optional hook called after each level but the last as
     ``refit(best_params, radius_px, next_radius_px)``; it may return new
     ``(points_enu, uncertainty_px)`` of the same shape (e.g. structure sides moved to
-    widths estimated at the best angles, :class:`shoreviz.structures.WidthFit`).
+    widths estimated at the best angles, :class:`shoreviz.drone.structures.WidthFit`).
     """
     pts = np.asarray(points_enu, dtype=np.float32)
     if pts.ndim != 2 or pts.shape[1] != 3:

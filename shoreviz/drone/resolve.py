@@ -8,11 +8,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .cameras import FC6310R, FrameCamera, parse_dewarp_data, read_camera_file
-from .errors import MetadataError
-from .frames import LocalFrame, paper_from_dji, wrap_deg
-from .metadata import PhotoMetadata
-from .status import Warning_
+from ..cameras import FC6310R, FrameCamera, parse_dewarp_data, read_camera_file
+from ..errors import MetadataError
+from ..geo.frames import LocalFrame, paper_from_dji, wrap_deg
+from ..sources.metadata import PhotoMetadata
+from ..status import Warning_
 
 
 @dataclass(frozen=True)

@@ -5,16 +5,16 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from .edges import EdgeParams
-from .errors import InputError
-from .frames import FRAMES
-from .heights import shore_height_m
-from .observability import ObservabilityParams
-from .refine import RefineParams
-from .search import SearchParams
+from ..errors import InputError
+from ..geo.frames import FRAMES
+from ..geo.heights import shore_height_m
+from ..matcher.edges import EdgeParams
+from ..matcher.observability import ObservabilityParams
+from ..matcher.refine import RefineParams
+from ..matcher.search import SearchParams
+from ..matcher.trust import TrustParams
 from .shape import ShapeParams
 from .structures import STRUCTURE_MODELS, Structures, WidthParams
-from .trust import TrustParams
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class CorrectParams:
     shape: ShapeParams = field(default_factory=ShapeParams)
     refine: RefineParams = field(default_factory=RefineParams)
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
-    trust: TrustParams = field(default_factory=TrustParams)  # the trust decision (shoreviz/trust.py)
+    trust: TrustParams = field(default_factory=TrustParams)  # the trust decision (shoreviz/matcher/trust.py)
     keep_image: bool = False  # keep the undistorted photo in the result (for display)
 
     def __post_init__(self):

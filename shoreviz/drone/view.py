@@ -12,16 +12,16 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .cameras import ATTITUDE, FrameCamera, in_image, pixels_at
-from .chart import Shoreline, chart_bounds, read_land, read_shoreline
-from .errors import ChartError
-from .frames import LocalFrame, camera_from_enu_batch
-from .metadata import PhotoMetadata, read_metadata
+from ..cameras import ATTITUDE, FrameCamera, in_image, pixels_at
+from ..errors import ChartError
+from ..geo.frames import LocalFrame, camera_from_enu_batch
+from ..geo.projection import ShorePoints, ground_sample_distance_m, lines_to_enu
+from ..sources.chart import Shoreline, chart_bounds, read_land, read_shoreline
+from ..sources.metadata import PhotoMetadata, read_metadata
+from ..status import Warning_
 from .params import CorrectParams
-from .projection import ShorePoints, ground_sample_distance_m, lines_to_enu
 from .resolve import PLANNING_CAMERA, Overrides, camera_at_photo
 from .shape import ShapeReport, check_shape
-from .status import Warning_
 from .structures import StructureModel, model_structures
 
 

@@ -3,7 +3,7 @@
 Every reader returns an :class:`ExteriorModel`: per photo (by file name) the projection centre in
 ECEF (EPSG:4978, metres) and the rotation ``cam_from_ecef`` of a *vision* camera frame (x image
 right, y image down, z optical axis; COLMAP's and OpenSfM's convention). The paper's camera rows
-(:func:`shoreviz.frames.camera_from_enu`: x right, y image-up, z optical axis) are
+(:func:`shoreviz.geo.frames.camera_from_enu`: x right, y image-up, z optical axis) are
 ``diag(1, -1, 1) @ cam_from_enu`` (see :func:`paper_angles`).
 
 Formats (``fmt``):
@@ -46,8 +46,8 @@ import numpy as np
 from pyproj import CRS, Transformer
 from pyproj.exceptions import CRSError
 
-from .errors import InputError
-from .frames import angles_from_camera_rotation, camera_from_enu, geodetic_from_ecef
+from ..errors import InputError
+from ..geo.frames import angles_from_camera_rotation, camera_from_enu, geodetic_from_ecef
 
 __all__ = [
     "FORMATS",

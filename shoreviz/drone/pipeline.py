@@ -16,22 +16,22 @@ from typing import Protocol
 
 import numpy as np
 
+from ..cameras import FrameCamera
+from ..geo.frames import wrap_deg
+from ..geo.projection import ShorePoints
+from ..matcher.edges import EdgeMap, prepare_photo
+from ..matcher.observability import from_jacobian, observability
+from ..matcher.refine import inliers, refine
+from ..matcher.search import Iteration, search
+from ..matcher.trust import assess_trust, trust_warnings
+from ..sources.metadata import read_metadata
+from ..status import Status, Warning_
+from ..timing import StageTimer
 from .assess import MIN_POINTS_IN_VIEW, assess
-from .cameras import FrameCamera
-from .edges import EdgeMap, prepare_photo
-from .frames import wrap_deg
-from .metadata import read_metadata
-from .observability import from_jacobian, observability
 from .params import CorrectParams
-from .projection import ShorePoints
-from .refine import inliers, refine
 from .report import CorrectionResult, Setup, difference_deg
 from .resolve import Overrides, camera_at_photo
-from .search import Iteration, search
-from .status import Status, Warning_
 from .structures import WidthFit
-from .timing import StageTimer
-from .trust import assess_trust, trust_warnings
 from .view import chart_view, shape_warning
 
 

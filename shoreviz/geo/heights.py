@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .errors import InputError
+from ..errors import InputError
 
 
 def shore_height_m(shore_height_m: float | None, geoid_height_m: float | None, water_level_m: float = 0.0,

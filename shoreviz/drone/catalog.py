@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from .chart import chart_bounds, read_coverage, read_dataset_info
-from .errors import ChartError
-from .metadata import read_metadata
+from ..errors import ChartError
+from ..sources.chart import chart_bounds, read_coverage, read_dataset_info
+from ..sources.metadata import read_metadata
 from .params import CorrectParams
 from .resolve import Overrides, camera_at_photo
 from .view import footprint_enu

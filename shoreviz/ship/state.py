@@ -23,11 +23,14 @@ the camera's height does not change.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["SOLVE_CHOICES", "ShipPose", "observer_from_enu"]
+from ..errors import InputError
+
+__all__ = ["SOLVE_CHOICES", "ShipPose", "ShipState", "observer_from_enu"]
 
 SOLVE_CHOICES = ("heading", "heading,position")
 
@@ -83,3 +86,32 @@ class ShipPose:
             return rot, None
         centres = np.column_stack([p[:, 1], p[:, 2], np.zeros(len(p))])
         return rot, centres
+
+
+@dataclass(frozen=True)
+class ShipState:
+    """Where the camera is: WGS84 position, ellipsoidal height of the mirror's viewpoint,
+    heading (deg, clockwise from true north) and the IMU's pitch (bow up > 0) and roll
+    (starboard down > 0)."""
+
+    lat_deg: float
+    lon_deg: float
+    height_m: float
+    heading_deg: float
+    pitch_deg: float = 0.0
+    roll_deg: float = 0.0
+
+    def __post_init__(self):
+        if not (-90.0 <= self.lat_deg <= 90.0 and -180.0 <= self.lon_deg <= 180.0):
+            raise InputError(f"position out of range (lat {self.lat_deg}, lon {self.lon_deg})")
+        if not all(math.isfinite(x) for x in (self.height_m, self.heading_deg, self.pitch_deg, self.roll_deg)):
+            raise InputError("height, heading, pitch and roll must be finite numbers")
+
+    def rotation(self) -> np.ndarray:
+        """camera_from_local (3, 3): rows starboard, bow, up (see :mod:`shoreviz.ship.state`)."""
+        return observer_from_enu([self.heading_deg], self.pitch_deg, self.roll_deg)[0]
+
+    def as_dict(self) -> dict:
+        """JSON form."""
+        return {"lat_deg": self.lat_deg, "lon_deg": self.lon_deg, "height_m": self.height_m,
+                "heading_deg": self.heading_deg, "pitch_deg": self.pitch_deg, "roll_deg": self.roll_deg}

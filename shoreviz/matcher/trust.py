@@ -1,6 +1,6 @@
 """Trust: may this answer be believed? Decided after the match, from the cost itself.
 
-The eigenvalue ratio and the linearised std of :mod:`shoreviz.observability` describe the
+The eigenvalue ratio and the linearised std of :mod:`shoreviz.matcher.observability` describe the
 cost *at* the answer. They cannot see a second basin a structure-width away (a chart line
 snapped onto the neighbouring parallel edge), nor a valley that stays flat for degrees (a
 straight shore). This module measures both on the cost:
@@ -44,10 +44,10 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from .cameras.base import CameraModel as Camera
-from .cameras.pose import ATTITUDE, pixels, pixels_at
+from ..cameras.base import CameraModel as Camera
+from ..cameras.pose import ATTITUDE, pixels, pixels_at
+from ..geo.frames import wrap_deg
 from .edges import EdgeMap
-from .frames import wrap_deg
 from .search import Method, SearchParams, search
 
 NAMES = ("yaw", "pitch", "roll")

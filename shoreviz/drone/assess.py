@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from .edges import EdgeMap
+from ..matcher.edges import EdgeMap
+from ..matcher.search import Iteration, sigma_levels_deg
+from ..status import Status, Warning_
 from .params import CorrectParams
 from .report import Setup, difference_deg
-from .search import Iteration, sigma_levels_deg
-from .status import Status, Warning_
 
 MIN_POINTS_IN_VIEW = 20
 

@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .frames import wrap_deg
+from ..errors import InputError
+from ..geo.frames import wrap_deg
 from .reference import read_references
 
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")

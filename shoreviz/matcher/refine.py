@@ -13,7 +13,7 @@ the robust (Huber) sum of squared *point-to-edge-line* distances:
   the drone; any :class:`~shoreviz.cameras.base.PoseModel`).
 
 The normal matrix and residuals of the last iteration give the standard deviations
-(shared with :mod:`shoreviz.observability`).
+(shared with :mod:`shoreviz.matcher.observability`).
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cameras.base import CameraModel, PoseModel, in_image
-from .cameras.pose import ATTITUDE, normal_jacobian, pixels_at
+from ..cameras.base import CameraModel, PoseModel, in_image
+from ..cameras.pose import ATTITUDE, normal_jacobian, pixels_at
 from .edges import EdgeMap
 
 # quantised gradient directions (du, dv) for the parabola: 0, 45, 90, 135 deg

@@ -15,9 +15,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from .cameras import FrameCamera
-from .errors import PhotoError
-from .timing import StageTimer
+from ..cameras import FrameCamera
+from ..errors import PhotoError
+from ..timing import StageTimer
 
 OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
 

@@ -26,8 +26,8 @@ Conventions:
   ``dt`` later than the exposure. The std comes from the residuals (2n - 3 degrees of freedom).
   The velocity is DJI's Flight{X,Y,Z}Speed (X north, Y east, Z down, m/s) when every photo has it,
   else central differences of the AT centres over the capture times.
-* **Angles**: the AT rotations in the paper's yaw/pitch/roll (:mod:`shoreviz.frames`), against
-  the gimbal angles converted by :func:`shoreviz.frames.paper_from_dji`.
+* **Angles**: the AT rotations in the paper's yaw/pitch/roll (:mod:`shoreviz.geo.frames`), against
+  the gimbal angles converted by :func:`shoreviz.geo.frames.paper_from_dji`.
 """
 
 from __future__ import annotations
@@ -44,11 +44,11 @@ from pathlib import Path
 import numpy as np
 from pyproj import CRS, Transformer
 
-from .errors import InputError
+from ..errors import InputError
+from ..geo.frames import geodetic_from_ecef, paper_from_dji, wrap_deg
+from ..sources.metadata import read_metadata
+from ..sources.references import CSV_COLUMNS as REFERENCE_COLUMNS
 from .exterior import ExteriorModel, _utm_crs, ecef_from_crs, enu_from_ecef, paper_angles, parse_crs
-from .frames import geodetic_from_ecef, paper_from_dji, wrap_deg
-from .metadata import read_metadata
-from .reference import CSV_COLUMNS as REFERENCE_COLUMNS
 
 __all__ = [
     "GnssPosition",

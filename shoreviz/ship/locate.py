@@ -1,10 +1,10 @@
 """``locate``: a ship's heading (and position) from one panoramic mirror-camera image.
 
-The visible chart lines (:mod:`shoreviz.panorama`) are matched to the image's Canny edges
-with the project's generic matcher (:func:`shoreviz.search.search`,
-:func:`shoreviz.refine.refine`, :mod:`shoreviz.observability`) on the mirror camera
+The visible chart lines (:mod:`shoreviz.ship.scene`) are matched to the image's Canny edges
+with the project's generic matcher (:func:`shoreviz.matcher.search.search`,
+:func:`shoreviz.matcher.refine.refine`, :mod:`shoreviz.matcher.observability`) on the mirror camera
 (:class:`shoreviz.cameras.mirror.MirrorCamera`) and the ship's pose model
-(:class:`shoreviz.ship.ShipPose`):
+(:class:`shoreviz.ship.state.ShipPose`):
 
 1. heading over +-``sigma_max_deg`` (10 deg), coarse to fine, then refined;
 2. with ``solve="heading,position"``: heading, east and north together, the position
@@ -32,17 +32,17 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__
-from .cameras.mirror import MirrorCamera
-from .edges import EdgeMap, EdgeParams, decode_photo, edge_map_from_image
-from .errors import InputError, PhotoError
-from .frames import wrap_deg
-from .observability import Observability, ObservabilityParams, from_jacobian, line_normals, observability
-from .panorama import ChartScene, PanoramaParams, ShipState, chart_scene, earth_radius_m, read_mask, structure_in_front
-from .refine import Refinement, RefineParams, inliers, refine
-from .search import Iteration, SearchParams, score_params, search, sigma_levels_deg
-from .ship import SOLVE_CHOICES, ShipPose
-from .status import Warning_
+from .. import __version__
+from ..cameras.mirror import MirrorCamera
+from ..errors import InputError, PhotoError
+from ..geo.frames import wrap_deg
+from ..matcher.edges import EdgeMap, EdgeParams, decode_photo, edge_map_from_image
+from ..matcher.observability import Observability, ObservabilityParams, from_jacobian, line_normals, observability
+from ..matcher.refine import Refinement, RefineParams, inliers, refine
+from ..matcher.search import Iteration, SearchParams, score_params, search, sigma_levels_deg
+from ..status import Warning_
+from .scene import ChartScene, PanoramaParams, chart_scene, earth_radius_m, read_mask, structure_in_front
+from .state import SOLVE_CHOICES, ShipPose, ShipState
 
 __all__ = ["STATUSES", "LocateParams", "LocateResult", "LocateSetup", "locate"]
 
@@ -206,7 +206,7 @@ def prepare(image: str | Path, chart: str | Path, camera: MirrorCamera, initial:
     u, v = camera.project(pts.enu_m, initial.rotation()[None])
     inview = camera.in_frame(u[0], v[0])
     if mask is not None:
-        from .panorama import _masked
+        from .scene import _masked
 
         inview &= ~_masked(mask, u[0].astype(float), v[0].astype(float))
     return LocateSetup(str(image), str(chart), camera, initial, scene, len(pts), int(inview.sum()), mask,
@@ -436,7 +436,7 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
 def _horizon_separation_px(scene: ChartScene, camera: MirrorCamera) -> float:
     """Median radial distance (px) of the visible chart points outside the sea horizon: their apparent
     depression minus the horizon's dip sqrt(2 h (1 - k) / R), at the camera's radial scale near the horizon."""
-    from .panorama import earth_radius_m
+    from .scene import earth_radius_m
 
     pts = scene.points().enu_m
     if not len(pts):

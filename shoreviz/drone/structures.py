@@ -29,10 +29,10 @@ import numpy as np
 from shapely.geometry import LineString
 from shapely.ops import unary_union
 
-from .cameras.base import CameraModel
-from .cameras.pose import ATTITUDE, pixels_at
-from .projection import ShorePoints, densify
-from .score import lookup_distance
+from ..cameras.base import CameraModel
+from ..cameras.pose import ATTITUDE, pixels_at
+from ..geo.projection import ShorePoints, densify
+from ..matcher.score import lookup_distance
 
 
 class Structures(StrEnum):

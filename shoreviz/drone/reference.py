@@ -9,7 +9,7 @@ theta_r = atan(y / |z|) (eq. 21) and phi_r = -atan(x / |z|) (eq. 22).
 Two departures, both exact where the paper is approximate:
 
 * eq. 22 as printed holds only at theta = 0; by default phi_r is the exact inverse of the
-  camera rotation (:func:`shoreviz.frames.reference_pitch_roll_deg`; ``literal=True``
+  camera rotation (:func:`shoreviz.geo.frames.reference_pitch_roll_deg`; ``literal=True``
   gives the printed form);
 * with the axis point, the yaw is solved from both photopoints rather than taken as the
   ground azimuth from Z_OP to Z_e2P: the two differ by about pitch x roll (0.014 deg at
@@ -30,12 +30,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError
-from .frames import LocalFrame, nadir_from_enu, reference_pitch_roll_deg, wrap_deg
-from .io import atomic_write_bytes
-from .metadata import read_metadata
-
-CSV_COLUMNS = ("photo", "yaw_deg", "pitch_deg", "roll_deg")
+from ..errors import InputError
+from ..geo.frames import LocalFrame, nadir_from_enu, reference_pitch_roll_deg, wrap_deg
+from ..io import atomic_write_bytes
+from ..sources.metadata import read_metadata
+from ..sources.references import CSV_COLUMNS, read_references
 
 Point = tuple[float, float, float]  # latitude (deg), longitude (deg), ellipsoidal height (m)
 
@@ -121,31 +120,6 @@ def parse_point(text: str, flag: str) -> Point:
 
 
 # --------------------------------------------------------------------------- the reference CSV
-def read_references(path: str | os.PathLike) -> dict[str, tuple[float, float, float]]:
-    """{photo file name: (yaw, pitch, roll)} from a reference CSV."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except OSError as e:
-        raise InputError(f"{p}: cannot read the reference CSV ({e.strerror or e})") from None
-    reader = csv.DictReader(io.StringIO(text))
-    absent = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or ())]
-    if absent:
-        raise InputError(f"{p}: the reference CSV has no column {', '.join(absent)} "
-                         f"(it needs {', '.join(CSV_COLUMNS)})")
-    refs: dict[str, tuple[float, float, float]] = {}
-    for row in reader:
-        name = Path(row["photo"].strip()).name
-        try:
-            yaw, pitch, roll = (float(row[c]) for c in CSV_COLUMNS[1:])
-        except (TypeError, ValueError):
-            raise InputError(f"{p}, line {reader.line_num}: angles must be numbers ({row})") from None
-        if name in refs:
-            raise InputError(f"{p}, line {reader.line_num}: a second reference for {name}")
-        refs[name] = (yaw, pitch, roll)
-    return refs
-
-
 def update_reference_csv(path: str | os.PathLike, ref: ReferenceAngles) -> None:
     """Add (or replace) the photo's row in a reference CSV, written atomically."""
     p = Path(path)

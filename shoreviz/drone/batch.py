@@ -39,10 +39,10 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import __version__
+from .. import __version__
+from ..errors import InputError, ShorevizError
+from ..io import atomic_write_bytes
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
-from .errors import InputError, ShorevizError
-from .io import atomic_write_bytes
 from .params import CorrectParams
 from .pipeline import correct
 from .resolve import Overrides
@@ -215,7 +215,7 @@ def process_photo(task: PhotoTask) -> dict:
 def _correct(task: PhotoTask, chart: str):
     if task.recording_path is None:
         return correct(task.photo, chart, task.params, task.overrides)
-    from .recording import Recorder
+    from ..recording import Recorder
 
     with Recorder(task.recording_path, record_all_candidates=task.record_all_candidates) as recorder:
         return correct(task.photo, chart, task.params, task.overrides, observers=[recorder])

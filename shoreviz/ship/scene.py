@@ -3,9 +3,9 @@ seed ``001_b7e01fb8f44be958.txt``, its Fig. 5b), and the plain Mercator view (Fi
 
 What the camera can see (NOTES section 7):
 
-* Chart lines (COALNE + SLCONS by default, see :mod:`shoreviz.chart`) are put at the
+* Chart lines (COALNE + SLCONS by default, see :mod:`shoreviz.sources.chart`) are put at the
   shore height on the WGS84 ellipsoid and expressed in the geodetic ENU frame of the
-  camera (:class:`shoreviz.frames.LocalFrame`): Earth curvature is in (a point d metres
+  camera (:class:`shoreviz.geo.frames.LocalFrame`): Earth curvature is in (a point d metres
   away lies d^2 / 2R below the local level). Optional refraction k lifts it by
   k d^2 / 2R.
 * Points beyond the geometric horizon ``sqrt(2 R h / (1 - k))`` (h = camera height above
@@ -31,8 +31,12 @@ import numpy as np
 import pyogrio
 import shapely
 
-from .cameras.mirror import MirrorCamera
-from .chart import (
+from ..cameras.mirror import MirrorCamera
+from ..errors import ChartError, InputError, PhotoError
+from ..geo.frames import WGS84_A_M, WGS84_E2, LocalFrame
+from ..geo.heights import shore_height_m
+from ..geo.projection import ShorePoints
+from ..sources.chart import (
     S57_OPEN_OPTIONS,
     chart_bounds,
     is_s57,
@@ -40,49 +44,15 @@ from .chart import (
     read_shoreline,
     read_structures,
 )
-from .errors import ChartError, InputError, PhotoError
-from .frames import WGS84_A_M, WGS84_E2, LocalFrame
-from .heights import shore_height_m
-from .projection import ShorePoints
-from .ship import observer_from_enu
+from .state import ShipState
 
 __all__ = [
-    "MARK_PREFIXES", "ChartLine", "ChartScene", "Mark", "Occluders", "Panorama", "PanoramaParams", "ShipState",
-    "chart_scene", "earth_radius_m", "horizon_distance_m", "panorama", "read_mask", "render_mercator",
-    "render_panorama",
+    "MARK_PREFIXES", "ChartLine", "ChartScene", "Mark", "Occluders", "Panorama", "PanoramaParams",
+    "chart_scene", "earth_radius_m", "horizon_distance_m", "panorama", "read_mask", "visible_runs",
 ]
 
 MARK_PREFIXES = ("LIGHTS", "BCN", "BOY")
 """S-57 point layers drawn as navigation marks: LIGHTS and every BCNxxx / BOYxxx class."""
-
-
-@dataclass(frozen=True)
-class ShipState:
-    """Where the camera is: WGS84 position, ellipsoidal height of the mirror's viewpoint,
-    heading (deg, clockwise from true north) and the IMU's pitch (bow up > 0) and roll
-    (starboard down > 0)."""
-
-    lat_deg: float
-    lon_deg: float
-    height_m: float
-    heading_deg: float
-    pitch_deg: float = 0.0
-    roll_deg: float = 0.0
-
-    def __post_init__(self):
-        if not (-90.0 <= self.lat_deg <= 90.0 and -180.0 <= self.lon_deg <= 180.0):
-            raise InputError(f"position out of range (lat {self.lat_deg}, lon {self.lon_deg})")
-        if not all(math.isfinite(x) for x in (self.height_m, self.heading_deg, self.pitch_deg, self.roll_deg)):
-            raise InputError("height, heading, pitch and roll must be finite numbers")
-
-    def rotation(self) -> np.ndarray:
-        """camera_from_local (3, 3): rows starboard, bow, up (see :mod:`shoreviz.ship`)."""
-        return observer_from_enu([self.heading_deg], self.pitch_deg, self.roll_deg)[0]
-
-    def as_dict(self) -> dict:
-        """JSON form."""
-        return {"lat_deg": self.lat_deg, "lon_deg": self.lon_deg, "height_m": self.height_m,
-                "heading_deg": self.heading_deg, "pitch_deg": self.pitch_deg, "roll_deg": self.roll_deg}
 
 
 @dataclass(frozen=True)
@@ -294,14 +264,14 @@ class ChartScene:
         return int(sum(int(ln.visible.sum()) for ln in self.lines))
 
 
-def _bbox_around(frame: LocalFrame, radius_m: float) -> tuple[float, float, float, float]:
+def bbox_around(frame: LocalFrame, radius_m: float) -> tuple[float, float, float, float]:
     corners = np.array([[-radius_m, -radius_m, 0.0], [radius_m, -radius_m, 0.0],
                         [radius_m, radius_m, 0.0], [-radius_m, radius_m, 0.0]])
     lat, lon, _ = frame.geodetic_from_enu(corners)
     return float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max())
 
 
-def _to_xy(polygon: shapely.Polygon, frame: LocalFrame, h: float) -> shapely.Polygon:
+def polygon_to_local(polygon: shapely.Polygon, frame: LocalFrame, h: float) -> shapely.Polygon:
     def ring(r):
         c = np.asarray(r.coords)[:, :2]
         return frame.enu_from_geodetic(c[:, 1], c[:, 0], h)[:, :2]
@@ -391,11 +361,12 @@ def chart_scene(chart: str | Path, state: ShipState, camera: MirrorCamera,
     if not (cb[0] <= state.lon_deg <= cb[2] and cb[1] <= state.lat_deg <= cb[3]):
         raise ChartError(f"the ship's position ({state.lat_deg:.6f}, {state.lon_deg:.6f}) lies outside the chart "
                          f"{Path(chart).name} (lon {cb[0]:.4f}..{cb[2]:.4f}, lat {cb[1]:.4f}..{cb[3]:.4f})")
-    bbox = _bbox_around(frame, rng + params.reach_m + 10.0)
+    bbox = bbox_around(frame, rng + params.reach_m + 10.0)
     shoreline = read_shoreline(chart, features=params.features, bbox=bbox)
     land = read_land(chart, bbox=bbox)
     structures = [shapely.Polygon(f.geometry) for f in read_structures(chart, bbox=bbox) if f.from_polygon]
-    occ_polys = [_to_xy(p, frame, shore_h) for p in land + [s for s in structures if s.is_valid and s.area > 0]]
+    solid = land + [s for s in structures if s.is_valid and s.area > 0]
+    occ_polys = [polygon_to_local(p, frame, shore_h) for p in solid]
     occluders = Occluders(occ_polys)
     if occluders.contains([[0.0, 0.0]])[0]:
         raise InputError(f"{chart}: the ship's position ({state.lat_deg:.6f}, {state.lon_deg:.6f}) is on land")
@@ -465,7 +436,7 @@ class Panorama:
         }
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+def visible_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """[start, stop) index runs where mask is True."""
     if not mask.any():
         return []
@@ -486,7 +457,7 @@ def panorama(scene: ChartScene, camera: MirrorCamera, mask: np.ndarray | None = 
         ok = ln.visible & camera.in_frame(u, v)
         if mask is not None:
             ok &= ~_masked(mask, u, v)
-        for a, b in _runs(ok):
+        for a, b in visible_runs(ok):
             if b - a >= 2:
                 polylines.append((ln.feature, ln.lonlat[a:b], np.column_stack([u[a:b], v[a:b]])))
     marks = []
@@ -507,101 +478,6 @@ def _masked(mask: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         iu = np.clip(np.nan_to_num(np.rint(u), nan=0).astype(int), 0, w - 1)
         iv = np.clip(np.nan_to_num(np.rint(v), nan=0).astype(int), 0, h - 1)
     return mask[iv, iu]
-
-
-FEATURE_COLOURS = {"COALNE": (40, 40, 40), "SLCONS": (0, 0, 200), "LNDARE": (30, 90, 140)}
-MARK_COLOURS = {"LIGHTS": (200, 0, 200), "BCN": (0, 140, 0), "BOY": (0, 140, 255)}
-
-
-def _mark_colour(feature: str) -> tuple[int, int, int]:
-    for k, c in MARK_COLOURS.items():
-        if feature.startswith(k):
-            return c
-    return (0, 0, 0)
-
-
-def render_panorama(pano: Panorama, mask: np.ndarray | None = None, thickness: int = 2) -> np.ndarray:
-    """The chart image of the seed's Fig. 5b (BGR): the usable ring, the horizon circle, the
-    bow mark and north, the visible lines by feature, the marks as dots."""
-    cam = pano.camera
-    w, h = cam.width_px, cam.height_px
-    img = np.full((h, w, 3), 70, np.uint8)
-    u0, v0 = cam.centre_px
-    sh = 4
-    c = (round(u0 * 16), round(v0 * 16))
-    cv2.circle(img, c, round(cam.usable_rim_px * 16), (255, 255, 255), -1, cv2.LINE_AA, sh)
-    if cam.inner_px > 0:
-        cv2.circle(img, c, round(cam.inner_px * 16), (70, 70, 70), -1, cv2.LINE_AA, sh)
-    if mask is not None:
-        img[mask] = (150, 150, 150)
-    cv2.circle(img, c, round(cam.horizon_radius_px * 16), (200, 170, 120), 1, cv2.LINE_AA, sh)
-    # bow: straight up; north: the direction of a far point due north
-    rot = pano.scene.state.rotation()[None]
-    nu, nv = cam.project(np.array([[0.0, 1e5, 0.0]]), rot)
-    if np.isfinite(nu[0, 0]):
-        d = np.array([nu[0, 0] - u0, nv[0, 0] - v0])
-        d /= max(np.linalg.norm(d), 1e-9)
-        p = (u0 + d * cam.horizon_radius_px * 0.85).astype(int)
-        cv2.putText(img, "N", (int(p[0]) - 8, int(p[1]) + 8), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 160), 2,
-                    cv2.LINE_AA)
-    cv2.line(img, (int(u0), int(v0 - cam.horizon_radius_px * 0.7)), (int(u0), int(v0 - cam.horizon_radius_px * 0.95)),
-             (0, 0, 0), 2, cv2.LINE_AA)
-    for feature, _ll, uv in pano.polylines:
-        pts = np.round(uv * 16).astype(np.int32).reshape(-1, 1, 2)
-        cv2.polylines(img, [pts], False, FEATURE_COLOURS.get(feature, (0, 0, 0)), thickness, cv2.LINE_AA, sh)
-    for m, (uu, vv) in pano.marks:
-        cv2.circle(img, (round(uu * 16), round(vv * 16)), 5 * 16, _mark_colour(m.feature), -1, cv2.LINE_AA, sh)
-    return img
-
-
-def _mercator(lon, lat):
-    lon = np.radians(np.asarray(lon, dtype=float))
-    lat = np.radians(np.asarray(lat, dtype=float))
-    return WGS84_A_M * lon, WGS84_A_M * np.log(np.tan(np.pi / 4 + lat / 2))
-
-
-def render_mercator(scene: ChartScene, size_px: int = 900, radius_m: float | None = None) -> np.ndarray:
-    """The plain Mercator view of the seed's Fig. 5a (BGR), north up, centred on the ship: land,
-    chart lines (grey where the camera cannot see them), marks, the ship and its heading."""
-    r = radius_m if radius_m is not None else min(scene.range_m, 3000.0)
-    img = np.full((size_px, size_px, 3), 235, np.uint8)
-    x0, y0 = _mercator(scene.state.lon_deg, scene.state.lat_deg)
-    k = 1.0 / math.cos(math.radians(scene.state.lat_deg))  # Mercator scale factor
-    s = size_px / (2.0 * r * k)
-
-    def px(lon, lat):
-        x, y = _mercator(lon, lat)
-        return np.column_stack([(x - x0) * s + size_px / 2, size_px / 2 - (y - y0) * s])
-
-    for poly in scene.land_lonlat:
-        rings = [np.asarray(poly.exterior.coords)] + [np.asarray(i.coords) for i in poly.interiors]
-        pts = [np.round(px(rr[:, 0], rr[:, 1]) * 16).astype(np.int32) for rr in rings]
-        cv2.fillPoly(img, pts[:1], (150, 200, 225), cv2.LINE_AA, 4)
-        if len(pts) > 1:
-            cv2.fillPoly(img, pts[1:], (235, 235, 235), cv2.LINE_AA, 4)
-    for ln in scene.lines:
-        p = np.round(px(ln.lonlat[:, 0], ln.lonlat[:, 1]) * 16).astype(np.int32)
-        cv2.polylines(img, [p.reshape(-1, 1, 2)], False, (170, 170, 170), 1, cv2.LINE_AA, 4)
-        for a, b in _runs(ln.visible):
-            if b - a >= 2:
-                cv2.polylines(img, [p[a:b].reshape(-1, 1, 2)], False, FEATURE_COLOURS.get(ln.feature, (0, 0, 0)),
-                              2, cv2.LINE_AA, 4)
-    for m in scene.marks:
-        q = px(*m.lonlat)[0]
-        cv2.circle(img, (int(q[0]), int(q[1])), 4, _mark_colour(m.feature) if m.visible else (160, 160, 160), -1,
-                   cv2.LINE_AA)
-    c = np.array([size_px / 2, size_px / 2])
-    hdg = math.radians(scene.state.heading_deg)
-    fwd = np.array([math.sin(hdg), -math.cos(hdg)])
-    side = np.array([fwd[1], -fwd[0]])
-    tri = np.array([c + 14 * fwd, c - 8 * fwd + 7 * side, c - 8 * fwd - 7 * side])
-    cv2.fillPoly(img, [np.round(tri * 16).astype(np.int32)], (0, 0, 220), cv2.LINE_AA, 4)
-    cv2.line(img, tuple(c.astype(int)), tuple((c + 60 * fwd).astype(int)), (0, 0, 220), 1, cv2.LINE_AA)
-    bar_m = 10.0 ** math.floor(math.log10(r / 2))
-    cv2.line(img, (20, size_px - 20), (20 + int(bar_m * s * k), size_px - 20), (0, 0, 0), 2)
-    cv2.putText(img, f"{bar_m:g} m", (20, size_px - 28), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
-    cv2.putText(img, "N", (size_px - 30, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 0), 2, cv2.LINE_AA)
-    return img
 
 
 def structure_in_front_px(scene: ChartScene, camera: MirrorCamera) -> np.ndarray:

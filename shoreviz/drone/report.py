@@ -6,21 +6,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import __version__
-from .cameras import FrameCamera
-from .chart import Shoreline
-from .edges import EdgeMap
-from .frames import LocalFrame, dji_from_paper, wrap_deg
-from .metadata import PhotoMetadata
-from .observability import Observability
+from .. import __version__
+from ..cameras import FrameCamera
+from ..geo.frames import LocalFrame, dji_from_paper, wrap_deg
+from ..geo.projection import ShorePoints
+from ..matcher.edges import EdgeMap
+from ..matcher.observability import Observability
+from ..matcher.refine import Refinement
+from ..matcher.search import Iteration
+from ..matcher.trust import Trust
+from ..sources.chart import Shoreline
+from ..sources.metadata import PhotoMetadata
+from ..status import Status, Warning_
 from .params import CorrectParams
-from .projection import ShorePoints
-from .refine import Refinement
-from .search import Iteration
 from .shape import ShapeReport
-from .status import Status, Warning_
 from .structures import StructureModel, StructureWidth
-from .trust import Trust
 
 
 @dataclass(frozen=True)
@@ -61,7 +61,7 @@ class CorrectionResult:
     points: ShorePoints | None = None  # the chart points of the answer (structure sides at their final widths)
     structures: tuple[StructureWidth, ...] = ()  # final structure widths
     width_history: tuple[tuple[StructureWidth, ...], ...] = ()  # widths after each estimate
-    trust: Trust | None = None  # valley widths, the runner-up, the honest std (shoreviz/trust.py)
+    trust: Trust | None = None  # valley widths, the runner-up, the honest std (shoreviz/matcher/trust.py)
 
     @property
     def correction_deg(self) -> tuple[float, float, float] | None:

@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cameras.base import CameraModel, PoseModel
-from .cameras.pose import ATTITUDE, normal_jacobian, pixels_at
+from ..cameras.base import CameraModel, PoseModel
+from ..cameras.pose import ATTITUDE, normal_jacobian, pixels_at
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cameras.frame import FrameCamera
+from ..cameras.frame import FrameCamera
 from .frames import LocalFrame
 
 
