@@ -65,7 +65,7 @@ def demo(
     seed: Annotated[int, typer.Option("--seed", help="Random seed of the scene's clutter and INS errors.")] = 7,
     recording: Annotated[Path, typer.Option("--recording", help="Rerun recording to leave.")] = Path("recordings") / "demo.rrd",
     no_recording: Annotated[bool, typer.Option("--no-recording", help="Do not write a recording.")] = False,
-    ship: Annotated[bool, typer.Option("--ship", help="The ship case: a generated bay, a mirror panorama, heading and position located (recording demo_ship.rrd beside --recording).")] = False,
+    ship: Annotated[bool, typer.Option("--ship", help="The ship case: a generated bay, a mirror panorama, its heading located (recording demo_ship.rrd beside --recording).")] = False,
 ) -> None:
     """Generate a harbour chart and a photo of it, correct the photo, print true vs corrected angles."""
     if ship:
@@ -129,7 +129,7 @@ def simulate_panorama_cmd(
 
 
 def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
-    """``shoreviz demo --ship``: a generated bay, a simulated panorama, heading and position located."""
+    """``shoreviz demo --ship``: a generated bay, a simulated panorama, its heading located."""
     console = Console()
     tmp = None
     if out is None:
@@ -139,16 +139,14 @@ def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
         folder = out
         folder.mkdir(parents=True, exist_ok=True)
     try:
-        rng = np.random.default_rng(seed)
-        chart, truth = ship_demo_case(folder / "demo_bay.geojson", rng)
-        herr = float(rng.uniform(-5, 5))
-        perr = (float(rng.uniform(-30, 30)), float(rng.uniform(-30, 30)))
+        case = ship_demo_case(folder / "demo_bay.geojson", np.random.default_rng(seed))
+        chart, truth, herr, perr = case.chart, case.truth, case.heading_error_deg, case.position_error_m
         image = folder / "demo_panorama.jpg"
         console.print(f"rendering a {DEMO_CAMERA.width_px} x {DEMO_CAMERA.height_px} mirror panorama of a generated "
                       f"bay; reported heading off by {herr:+.2f} deg, position by ({perr[0]:+.1f}, {perr[1]:+.1f}) m")
         sim = simulate_panorama(image, chart, truth, 0.0, DEMO_CAMERA, herr, perr, seed=seed)
-        console.print(f"shoreviz locate {image.name} --chart {chart.name} --solve heading,position ...", highlight=False)
-        params = LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve="heading,position", mask=sim.mask,
+        console.print(f"shoreviz locate {image.name} --chart {chart.name} --solve {case.solve} ...", highlight=False)
+        params = LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve=case.solve, mask=sim.mask,
                               keep_image=recording is not None)
         result = run_locate(image, chart, DEMO_CAMERA, sim.reported, params, recording)
         true_off = (-perr[0], -perr[1])

@@ -40,7 +40,7 @@ from ..ship.state import ShipState
 from ..sources.chart import read_land, read_structures
 
 __all__ = ["DEMO_CAMERA", "DEMO_ORIGIN", "PanoRenderParams", "SimulatedPanorama", "pick_ship_views",
-           "render_panorama_image", "ship_demo_case", "simulate_panorama", "write_demo_chart"]
+           "ShipDemoCase", "render_panorama_image", "ship_demo_case", "simulate_panorama", "write_demo_chart"]
 
 DEMO_CAMERA = MirrorCamera(0.0281, 0.0234, 2252.0, 1600, 1600, inner_px=70.0)
 """NOTES section 7's example mirror (a = 28.1 mm, b = 23.4 mm, f = 2252 px) on a 1600 x 1600 sensor."""
@@ -394,7 +394,30 @@ def write_demo_chart(path: str | Path, origin: tuple[float, float] = DEMO_ORIGIN
     return path, origin
 
 
-def ship_demo_case(path: str | Path, rng: np.random.Generator) -> tuple[Path, ShipState]:
-    """The demo bay written to ``path`` and a true ship state in it (random heading, camera 12-20 m up)."""
+@dataclass(frozen=True)
+class ShipDemoCase:
+    """The ``demo --ship`` case: the demo bay, the true state, the errors of the reported one and what is solved.
+
+    The demo solves the heading: the ship's GNSS gives the position to ``position_error_m``
+    (a few metres), the compass is off by ``heading_error_deg``. With shores on every side of
+    the bay (a mainland to the west, a mole to the north, an island to the east, a south
+    shore) the heading is determined: its cost valley is narrow and no other heading fits.
+    Solving the position as well is not: in this bay a few metres of position trade
+    against a tenth of a degree of heading (``locate`` says ``degenerate``).
+    """
+
+    chart: Path
+    truth: ShipState
+    heading_error_deg: float
+    position_error_m: tuple[float, float]
+    solve: str = "heading"
+
+
+def ship_demo_case(path: str | Path, rng: np.random.Generator) -> ShipDemoCase:
+    """The demo bay written to ``path`` and a true ship state in it (random heading, camera 12-20 m
+    up), a compass error of up to +-5 deg and a GNSS error of up to +-3 m east and north."""
     chart, origin = write_demo_chart(path)
-    return chart, ShipState(origin[0], origin[1], float(rng.uniform(12, 20)), float(rng.uniform(0, 360)))
+    truth = ShipState(origin[0], origin[1], float(rng.uniform(12, 20)), float(rng.uniform(0, 360)))
+    herr = float(rng.uniform(-5, 5))
+    perr = (float(rng.uniform(-3, 3)), float(rng.uniform(-3, 3)))
+    return ShipDemoCase(chart, truth, herr, perr)
