@@ -61,6 +61,8 @@ def test_locate_recording(bay, tmp_path):
     store = RrdReader(rec).store()
     chunks = store.stream().filter(content="/stats/n_found", has_timeline="iteration").to_chunks()
     assert chunks
+    # the unwrapped strip, with the chart line of every level
+    assert store.stream().filter(content="/unwrapped/enc/best", has_timeline="iteration").to_chunks()
 
 
 @pytest.mark.slow

@@ -176,7 +176,7 @@ def run_locate(image, chart, camera, state, params, rec_path):
         return locate(image, chart, camera, state, params)
     from ..recording.ship import ShipRecorder
 
-    recorder = ShipRecorder(rec_path)
+    recorder = ShipRecorder(rec_path, solve_position=params.solve_position)
     try:
         return locate(image, chart, camera, state, params, observers=[recorder])
     finally:

@@ -9,11 +9,15 @@ Layout:
 * static: ``image`` (the panorama, JPEG), ``image/edges``, ``image/enc/initial`` (chart
   line at the initial pose), ``image/horizon`` and ``image/rim`` (circles), ``params``,
   ``map/shoreline`` (the visible chart lines), ``map/ship/initial`` (+ ``heading``);
+  ``unwrapped`` (the strip around the horizon, bearing from the bow against elevation, at
+  full resolution: :class:`shoreviz.ship.render.Unwrap`), ``unwrapped/edges``,
+  ``unwrapped/enc/initial``;
 * timeline ``iteration`` (both stages one after the other): ``image/enc/best``,
-  ``image/enc/found`` / ``image/enc/unfound``,
+  ``image/enc/found`` / ``image/enc/unfound``, ``unwrapped/enc/best`` / ``unwrapped/enc/found``,
   ``stats/{d_min_mean_px,d_min_std_px,n_seeking,n_found,score,radius_px}``,
-  ``corrections/{heading_deg,east_m,north_m}``;
-* at the end: ``image/enc/refined``, ``map/ship/corrected`` (+ ``heading``), ``std/*``, ``log``.
+  ``corrections/heading_deg``, ``corrections/position/{east_m,north_m}`` (with the position);
+* at the end: ``image/enc/refined`` and ``unwrapped/enc/refined``, ``corrections/refined/*``,
+  ``map/ship/corrected`` (+ ``heading``), ``std/*``, ``log``.
 """
 
 from __future__ import annotations
@@ -28,26 +32,50 @@ import rerun.blueprint as rrb
 
 from ..cameras.pose import pixels_at
 from ..geo.frames import wrap_deg
+from ..ship.render import Unwrap
 from . import COLORS
 from .stream import RecordingFile
 
 __all__ = ["ShipRecorder", "record_panorama", "ship_blueprint"]
 
 
-def ship_blueprint() -> rrb.Blueprint:
-    """Image with overlays; the statistics and corrections; log, map and parameters."""
+SERIES = {
+    "stats/d_min_mean_px": "d_min mean (px)", "stats/d_min_std_px": "d_min std (px)",
+    "stats/radius_px": "radius l (px)",
+    "stats/n_seeking": "points seeking", "stats/n_found": "points found", "stats/score": "score S",
+    "corrections/heading_deg": "heading (deg)", "corrections/refined/heading_deg": "heading, refined (deg)",
+    "corrections/position/east_m": "east (m)", "corrections/position/north_m": "north (m)",
+    "corrections/refined/east_m": "east, refined (m)", "corrections/refined/north_m": "north, refined (m)",
+}
+"""Every time series of the recording and its legend name (logged once, static, as ``SeriesLines``)."""
+
+
+def ship_blueprint(solve_position: bool = True) -> rrb.Blueprint:
+    """Image and its unwrapped strip with overlays; the statistics and corrections as the drone's
+    recording shows them (one panel per quantity, named series); log, map and parameters."""
+    series = [
+        rrb.TimeSeriesView(origin="stats", contents=["stats/d_min_mean_px", "stats/d_min_std_px", "stats/radius_px"],
+                           name="d_min mean and std, radius l (px)"),
+        rrb.TimeSeriesView(origin="stats", contents=["stats/n_seeking", "stats/n_found"],
+                           name="points seeking and found"),
+        rrb.TimeSeriesView(origin="corrections", contents=["corrections/heading_deg",
+                                                           "corrections/refined/heading_deg"],
+                           name="heading correction (deg)"),
+    ]
+    if solve_position:
+        series.append(rrb.TimeSeriesView(origin="corrections", contents=["corrections/position/**",
+                                                                         "corrections/refined/east_m",
+                                                                         "corrections/refined/north_m"],
+                                         name="position correction (m)"))
+    series.append(rrb.TimeSeriesView(origin="stats", contents=["stats/score"], name="score S of the best candidate"))
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial2DView(origin="image", name="panorama, edges and chart line"),
             rrb.Vertical(
-                rrb.TimeSeriesView(origin="stats", contents=["stats/d_min_mean_px", "stats/d_min_std_px",
-                                                             "stats/radius_px"],
-                                   name="d_min mean and std, radius (px)"),
-                rrb.TimeSeriesView(origin="stats", contents=["stats/n_seeking", "stats/n_found"],
-                                   name="points seeking and found"),
-                rrb.TimeSeriesView(origin="corrections", name="corrections (deg, m)"),
-                rrb.TimeSeriesView(origin="stats", contents=["stats/score"], name="score S of the best candidate"),
+                rrb.Spatial2DView(origin="image", name="panorama, edges and chart line"),
+                rrb.Spatial2DView(origin="unwrapped", name="unwrapped: bearing from the bow (x) against elevation"),
+                row_shares=[3, 1.3],
             ),
+            rrb.Vertical(*series),
             rrb.Vertical(
                 rrb.TextLogView(origin="log", name="log"),
                 rrb.MapView(origin="map", name="map"),
@@ -84,10 +112,13 @@ def _circle(u0: float, v0: float, r: float, n: int = 360) -> np.ndarray:
 class ShipRecorder:
     """Writes a Rerun recording of one ``locate`` run (an observer)."""
 
-    def __init__(self, path: str | Path, jpeg_quality: int = 80, max_points: int = 5_000):
+    def __init__(self, path: str | Path, jpeg_quality: int = 80, max_points: int = 5_000,
+                 solve_position: bool = True):
         self.path = Path(path)
         self.jpeg_quality = jpeg_quality
         self.max_points = max_points
+        self.solve_position = solve_position  # the blueprint's position panel
+        self._unwrap: Unwrap | None = None
         self.rec: rr.RecordingStream = None  # type: ignore[assignment]  # set by on_setup
         self._file: RecordingFile | None = None
         self._n = 0
@@ -95,17 +126,30 @@ class ShipRecorder:
         self.finished = False
 
     def _line(self, entity: str, setup, pose, at, color, static: bool = False) -> None:
+        """The chart line at a pose, on the image (``image/<entity>``) and on the strip (``unwrapped/<entity>``)."""
         pts = setup.scene.points()
         u, v = pixels_at(setup.camera, pose, pts.enu_m, at)
+        self._lines(entity, setup, u, v, color, static)
+
+    def _lines(self, entity: str, setup, u: np.ndarray, v: np.ndarray, color, static: bool = False) -> None:
         ok = setup.camera.in_frame(u, v)
-        self.rec.log(entity, rr.LineStrips2D(_strips(u, v, ok, pts.line_id), colors=color,
-                                             radii=rr.Radius.ui_points(1.5)), static=static)
+        line_id = setup.scene.points().line_id
+        radii = rr.Radius.ui_points(1.5)
+        self.rec.log(f"image/{entity}", rr.LineStrips2D(_strips(u, v, ok, line_id), colors=color, radii=radii),
+                     static=static)
+        if self._unwrap is not None:
+            self.rec.log(f"unwrapped/{entity}", rr.LineStrips2D(self._unwrap.strips(u, v, line_id), colors=color,
+                                                                radii=radii), static=static)
 
     def on_setup(self, setup) -> None:
         """Start the file; log the parameters, the map and the geometry of the mirror."""
-        self._file = RecordingFile(self.path, Path(setup.image).stem, ship_blueprint())
+        self._file = RecordingFile(self.path, Path(setup.image).stem, ship_blueprint(self.solve_position))
         self.rec = self._file.rec
         rec = self.rec
+        self._unwrap = Unwrap(setup.camera)
+        for name, label in SERIES.items():
+            if self.solve_position or not name.endswith("_m"):
+                rec.log(name, rr.SeriesLines(names=[label]), static=True)
         s = setup.initial
         cam = setup.camera
         lines = [f"- image: `{setup.image}`", f"- chart: `{setup.chart}`",
@@ -139,22 +183,33 @@ class ShipRecorder:
         rec.log("image/rim", rr.LineStrips2D([_circle(u0, v0, cam.usable_rim_px)], colors=(255, 255, 255),
                                              radii=rr.Radius.ui_points(1.0)), static=True)
 
+    def _jpeg(self, entity: str, image: np.ndarray) -> None:
+        ok, buf = cv2.imencode(".jpg", image, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
+        if ok:
+            self.rec.log(entity, rr.EncodedImage(contents=buf.tobytes(), media_type="image/jpeg", draw_order=0.0),
+                         static=True)
+
     def on_edges(self, edge_map, setup) -> None:
-        """The image, its edges and the chart line at the initial pose."""
+        """The image, its edges and the chart line at the initial pose; the same on the unwrapped strip."""
         rec = self.rec
+        unwrap = self._unwrap
         if edge_map.image is not None:
-            ok, buf = cv2.imencode(".jpg", edge_map.image, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
-            if ok:
-                rec.log("image", rr.EncodedImage(contents=buf.tobytes(), media_type="image/jpeg", draw_order=0.0),
-                        static=True)
+            self._jpeg("image", edge_map.image)
+            if unwrap is not None:
+                self._jpeg("unwrapped", unwrap.image(edge_map.image))
         nz = cv2.findNonZero(edge_map.edges)
         pts = nz.reshape(-1, 2).astype(np.float32) if nz is not None else np.zeros((0, 2), np.float32)
-        rec.log("image/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=rr.Radius.ui_points(1.0),
-                                           draw_order=1.0), static=True)
+        radii = rr.Radius.ui_points(1.0)
+        rec.log("image/edges", rr.Points2D(pts, colors=COLORS["edges"], radii=radii, draw_order=1.0), static=True)
+        if unwrap is not None:
+            col, row = unwrap.from_pixels(pts[:, 0], pts[:, 1])
+            keep = np.isfinite(col)
+            rec.log("unwrapped/edges", rr.Points2D(np.column_stack([col[keep], row[keep]]).astype(np.float32),
+                                                   colors=COLORS["edges"], radii=radii, draw_order=1.0), static=True)
         from ..ship.state import ShipPose
 
         s = setup.initial
-        self._line("image/enc/initial", setup, ShipPose(False, s.pitch_deg, s.roll_deg), (s.heading_deg,),
+        self._line("enc/initial", setup, ShipPose(False, s.pitch_deg, s.roll_deg), (s.heading_deg,),
                    COLORS["initial"], static=True)
 
     def on_iteration(self, it, setup) -> None:
@@ -165,19 +220,24 @@ class ShipRecorder:
         cam = setup.camera
         u, v = it.line_u_px, it.line_v_px
         ok = cam.in_frame(u, v)
-        pts = setup.scene.points()
-        rec.log("image/enc/best", rr.LineStrips2D(_strips(u, v, ok, pts.line_id), colors=COLORS["best"],
-                                                  radii=rr.Radius.ui_points(1.5)))
-        uv = np.column_stack([u, v]).astype(np.float32)
-        step = max(1, int(np.ceil(len(uv) / self.max_points)))
-        rec.log("image/enc/found", rr.Points2D(uv[it.found][::step], colors=COLORS["found"],
-                                               radii=rr.Radius.ui_points(2.0), draw_order=3.0))
-        rec.log("image/enc/unfound", rr.Points2D(uv[ok & ~it.found][::step], colors=COLORS["unfound"],
-                                                 radii=rr.Radius.ui_points(2.0), draw_order=3.0))
+        self._lines("enc/best", setup, u, v, COLORS["best"])
+        step = max(1, int(np.ceil(len(u) / self.max_points)))
+        radii = rr.Radius.ui_points(2.0)
+        for name, sel, color in (("found", it.found, COLORS["found"]), ("unfound", ok & ~it.found, COLORS["unfound"])):
+            idx = np.flatnonzero(sel)[::step]
+            rec.log(f"image/enc/{name}", rr.Points2D(np.column_stack([u[idx], v[idx]]).astype(np.float32),
+                                                      colors=color, radii=radii, draw_order=3.0))
+            if self._unwrap is not None:
+                col, row = self._unwrap.from_pixels(u[idx], v[idx])
+                keep = np.isfinite(col)
+                rec.log(f"unwrapped/enc/{name}", rr.Points2D(np.column_stack([col[keep], row[keep]]).astype(np.float32),
+                                                             colors=color, radii=radii, draw_order=3.0))
         s = setup.initial
         b = dict(zip(it.pose.names, it.best, strict=True))
-        corr = {"corrections/heading_deg": float(wrap_deg(b["heading"] - s.heading_deg)),
-                "corrections/east_m": b.get("east", 0.0), "corrections/north_m": b.get("north", 0.0)}
+        corr = {"corrections/heading_deg": float(wrap_deg(b["heading"] - s.heading_deg))}
+        if self.solve_position:
+            corr |= {"corrections/position/east_m": b.get("east", 0.0),
+                     "corrections/position/north_m": b.get("north", 0.0)}
         self._series["iteration"].append(self._n)
         for name, value in (("stats/d_min_mean_px", it.d_min_mean_px), ("stats/d_min_std_px", it.d_min_std_px),
                             ("stats/n_seeking", it.n_seeking), ("stats/n_found", it.n_found),
@@ -203,7 +263,12 @@ class ShipRecorder:
 
             pose = ShipPose(result.params.solve_position, c.pitch_deg, c.roll_deg, result.params.metres_per_deg)
             at = (c.heading_deg, *result.offset_m) if result.params.solve_position else (c.heading_deg,)
-            self._line("image/enc/refined", setup, pose, at, COLORS["refined"])
+            self._line("enc/refined", setup, pose, at, COLORS["refined"])
+            refined = {"heading_deg": result.correction["heading_deg"]}
+            if result.params.solve_position:
+                refined |= {"east_m": result.offset_m[0], "north_m": result.offset_m[1]}
+            for name, value in refined.items():
+                rec.log(f"corrections/refined/{name}", rr.Scalars(float(value)))
             rec.log("map/ship/corrected", rr.GeoPoints(lat_lon=[[c.lat_deg, c.lon_deg]], radii=rr.Radius.ui_points(6.0),
                                                        colors=COLORS["best"]))
             rec.log("map/ship/corrected/heading", rr.GeoLineStrings(
