@@ -1,8 +1,8 @@
 """Exception hierarchy.
 
 Every error a user can cause derives from :class:`InputError`; the CLI turns it into a
-one-line message and exit code 2. :class:`NoShorelineError` means the input was fine
-but no correction can be computed (exit code 3).
+one-line message and exit code 2. A run whose input was fine but that finds no answer
+(no shoreline in view, ...) is not an error: its result's status says so (exit code 3).
 """
 
 
@@ -28,7 +28,3 @@ class CameraError(InputError):
 
 class ChartError(InputError):
     """A chart cannot be read or holds no usable shoreline."""
-
-
-class NoShorelineError(ShorevizError):
-    """No charted shoreline is in view: no correction can be computed (exit code 3)."""

@@ -111,3 +111,55 @@ def test_the_shared_layers_import_no_use_case_and_no_interface():
     bad = [(m, d) for m, deps in imports.items() for d in deps
            if any(_within(m, s) for s in SHARED) and any(_within(d, u) for u in above)]
     assert not bad, bad
+
+
+# ship/locate.py belongs to the verdict work (issue 19, item 2), which replaces this import of
+# scene's old private name by the public masked_at; remove the entry when it lands.
+PRIVATE_IMPORTS_PENDING = {("shoreviz.ship.locate", "shoreviz.ship.scene._masked")}
+
+
+def _private_uses(mods: dict[str, Path]) -> set[tuple[str, str]]:
+    """(module, "other.module._name") for each private name one module takes from another:
+    ``from other import _name`` and ``other._name`` on an imported module."""
+    out: set[tuple[str, str]] = set()
+    private = lambda n: n.startswith("_") and not n.startswith("__")  # noqa: E731
+    for m, p in mods.items():
+        pkg = m if p.name == "__init__.py" else m.rsplit(".", 1)[0]
+        tree = ast.parse(p.read_text())
+        aliases: dict[str, str] = {}
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = pkg.split(".")[: len(pkg.split(".")) - (node.level - 1)]
+                    target = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    target = node.module or ""
+                for a in node.names:
+                    if f"{target}.{a.name}" in mods:
+                        aliases[a.asname or a.name] = f"{target}.{a.name}"
+                    elif private(a.name) and target in mods and target != m:
+                        out.add((m, f"{target}.{a.name}"))
+            elif isinstance(node, ast.Import):
+                aliases.update({a.asname or a.name: a.name for a in node.names if a.name in mods})
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and private(node.attr) and isinstance(node.value, ast.Name)
+                    and aliases.get(node.value.id, m) != m):
+                out.add((m, f"{aliases[node.value.id]}.{node.attr}"))
+    return out
+
+
+def test_no_module_uses_another_modules_private_names():
+    uses = _private_uses(_modules())
+    assert not uses - PRIVATE_IMPORTS_PENDING, sorted(uses - PRIVATE_IMPORTS_PENDING)
+
+
+def test_the_private_name_check_finds_both_forms(tmp_path):
+    pkg = tmp_path / "shoreviz"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "sub" / "a.py").write_text("_x = 1\ny = 2\n")
+    (pkg / "sub" / "b.py").write_text("from .a import _x, y\nfrom . import a\nz = a._x + a.y\n")
+    mods = {"shoreviz": pkg / "__init__.py", "shoreviz.sub": pkg / "sub" / "__init__.py",
+            "shoreviz.sub.a": pkg / "sub" / "a.py", "shoreviz.sub.b": pkg / "sub" / "b.py"}
+    assert _private_uses(mods) == {("shoreviz.sub.b", "shoreviz.sub.a._x")}

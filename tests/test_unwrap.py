@@ -1,4 +1,4 @@
-"""The unwrapped view of a mirror panorama (shoreviz.ship.render.Unwrap)."""
+"""The unwrapped view of a mirror panorama (shoreviz.cameras.mirror.Unwrap)."""
 
 import math
 
@@ -6,8 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.cameras.mirror import MirrorCamera
-from shoreviz.ship.render import Unwrap, UnwrapParams
+from shoreviz.cameras.mirror import MirrorCamera, Unwrap, UnwrapParams
 
 CAMERAS = {
     "demo": MirrorCamera(0.0281, 0.0234, 2252.0, 1600, 1600, inner_px=70.0),

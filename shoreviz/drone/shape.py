@@ -35,8 +35,6 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString
 
-NO_LINE = "no shoreline in the footprint"
-
 
 @dataclass(frozen=True)
 class ShapeParams:

@@ -48,7 +48,7 @@ from ..errors import InputError
 from ..geo.frames import geodetic_from_ecef, paper_from_dji, wrap_deg
 from ..sources.metadata import read_metadata
 from ..sources.references import CSV_COLUMNS as REFERENCE_COLUMNS
-from .exterior import ExteriorModel, _utm_crs, ecef_from_crs, enu_from_ecef, paper_angles, parse_crs
+from .exterior import ExteriorModel, ecef_from_crs, enu_from_ecef, paper_angles, parse_crs, utm_crs
 
 __all__ = [
     "GnssPosition",
@@ -129,9 +129,6 @@ def _exif_time_s(stamp: str | None) -> float | None:
     except ValueError:
         return None
     return t + (float(m.group(7)) if m.group(7) else 0.0)
-
-
-_GPS_EPOCH = _dt.datetime(1980, 1, 6, tzinfo=_dt.UTC).timestamp()
 
 
 def read_trajectory(path: str | os.PathLike, names: list[str]) -> dict[str, float]:
@@ -559,7 +556,7 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
 
     lat_g, lon_g, h_g = (np.ravel(a) for a in geodetic_from_ecef(gnss_ecef_a))
     lat_a, lon_a, h_a = (np.ravel(a) for a in geodetic_from_ecef(at_ecef))
-    out_crs = _utm_crs(float(np.mean(lat_g)), float(np.mean(lon_g))) if crs is None else parse_crs(crs, "--crs")
+    out_crs = utm_crs(float(np.mean(lat_g)), float(np.mean(lon_g))) if crs is None else parse_crs(crs, "--crs")
     if out_crs.is_geographic:
         raise InputError(f"--crs {out_crs.to_string()} is geographic (degrees): DX, DY, DZ need a projected or "
                          "geocentric CRS in metres (e.g. the UTM zone, or EPSG:2178 as in the seed)")

@@ -55,6 +55,7 @@ __all__ = [
     "ExteriorOrientation",
     "ExteriorModel",
     "parse_crs",
+    "utm_crs",
     "enu_from_ecef",
     "ecef_from_crs",
     "read_exterior",
@@ -355,7 +356,8 @@ def read_opensfm(path: str | os.PathLike) -> ExteriorModel:
                          tuple(sorted(ors.values(), key=lambda o: o.photo)))
 
 
-def _utm_crs(lat: float, lon: float) -> CRS:
+def utm_crs(lat: float, lon: float) -> CRS:
+    """The WGS84 UTM zone's CRS (EPSG:326xx north, 327xx south) of a position in degrees."""
     zone = int((lon + 180.0) // 6.0) % 60 + 1
     return CRS.from_epsg((32600 if lat >= 0 else 32700) + zone)
 
@@ -379,7 +381,7 @@ def read_odm_shots(path: str | os.PathLike, crs: str | CRS | None = None) -> Ext
             raise InputError(f"{p}: feature {k} needs properties.filename and a Point geometry (lon, lat, height)") \
                 from None
         if grid is None:
-            grid = _utm_crs(lat, lon)
+            grid = utm_crs(lat, lon)
         ecef = ecef_from_crs(CRS.from_epsg(4979), [[lon, lat, h]])[0]
         rot = None
         if "rotation" in props:

@@ -10,7 +10,7 @@ Layout:
   line at the initial pose), ``image/horizon`` and ``image/rim`` (circles), ``params``,
   ``map/shoreline`` (the visible chart lines), ``map/ship/initial`` (+ ``heading``);
   ``unwrapped`` (the strip around the horizon, bearing from the bow against elevation, at
-  full resolution: :class:`shoreviz.ship.render.Unwrap`), ``unwrapped/edges``,
+  full resolution: :class:`shoreviz.cameras.mirror.Unwrap`), ``unwrapped/edges``,
   ``unwrapped/enc/initial``;
 * timeline ``iteration`` (both stages one after the other): ``image/enc/best``,
   ``image/enc/found`` / ``image/enc/unfound``, ``unwrapped/enc/best`` / ``unwrapped/enc/found``,
@@ -30,9 +30,9 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from ..cameras.mirror import Unwrap
 from ..cameras.pose import pixels_at
 from ..geo.frames import wrap_deg
-from ..ship.render import Unwrap
 from . import COLORS
 from .stream import RecordingFile
 

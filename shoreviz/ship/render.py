@@ -1,36 +1,17 @@
 """Pictures of the chart scene: the seed's Fig. 5b (the chart as the mirror camera sees it)
-and Fig. 5a (the plain Mercator view). Library code: images are numpy arrays (BGR).
-
-**The unwrapped view** (:class:`Unwrap`): bearing against elevation around the horizon. In
-the raw mirror image the coast is a band a few pixels wide along the horizon circle, which
-cannot be inspected. :class:`Unwrap` resamples a strip around the horizon into a
-rectangle at the camera's full resolution there:
-
-* column ``j``: the bearing clockwise from the bow, ``j * deg_per_col`` (0 ... 360 deg),
-  one column per pixel of the horizon circle's circumference (``2 pi gamma / xi``);
-* row ``i``: the elevation ``elev_max_deg - i * deg_per_row`` (up is up), one row per
-  radial pixel at the horizon (``r_nom_deg``).
-
-Both directions are in the camera frame (starboard, bow, up): the IMU's pitch and roll tilt
-it, the heading does not change it, so the strip stays put while the search turns the chart
-line. The image is resampled with the camera's own projection (``project`` of each
-direction, then ``cv2.remap``), and any pixel of the raw image (edges, the chart line's
-pixels) maps into the strip through the camera's ``ray``: the same model both ways.
-"""
+and Fig. 5a (the plain Mercator view). Library code: images are numpy arrays (BGR)."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
-from ..cameras.mirror import MirrorCamera
 from ..geo.frames import WGS84_A_M
 from .scene import ChartScene, Panorama, visible_runs
 
-__all__ = ["Unwrap", "UnwrapParams", "render_mercator", "render_panorama"]
+__all__ = ["render_mercator", "render_panorama"]
 
 
 FEATURE_COLOURS = {"COALNE": (40, 40, 40), "SLCONS": (0, 0, 200), "LNDARE": (30, 90, 140)}
@@ -126,107 +107,3 @@ def render_mercator(scene: ChartScene, size_px: int = 900, radius_m: float | Non
     cv2.putText(img, f"{bar_m:g} m", (20, size_px - 28), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
     cv2.putText(img, "N", (size_px - 30, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 0), 2, cv2.LINE_AA)
     return img
-
-@dataclass(frozen=True)
-class UnwrapParams:
-    """The strip's extent in elevation (deg, > 0 above the camera's horizontal plane)."""
-
-    elev_min_deg: float = -8.0
-    elev_max_deg: float = 3.0
-
-    def __post_init__(self):
-        if not -90.0 <= self.elev_min_deg < self.elev_max_deg <= 90.0:
-            raise ValueError("the unwrapped strip needs -90 <= elev_min_deg < elev_max_deg <= 90")
-
-
-@dataclass(frozen=True)
-class Unwrap:
-    """Bearing-elevation resampling of a :class:`MirrorCamera`'s image (see the module docstring)."""
-
-    camera: MirrorCamera
-    params: UnwrapParams = UnwrapParams()
-
-    @property
-    def width_px(self) -> int:
-        """Columns: one per pixel of the horizon circle."""
-        return int(math.ceil(2.0 * math.pi * self.camera.horizon_radius_px))
-
-    @property
-    def deg_per_col(self) -> float:
-        """Bearing step of a column (deg)."""
-        return 360.0 / self.width_px
-
-    @property
-    def deg_per_row(self) -> float:
-        """Elevation step of a row (deg): the camera's radial resolution at the horizon."""
-        return self.camera.r_nom_deg
-
-    @property
-    def height_px(self) -> int:
-        """Rows: the strip's elevation range at ``deg_per_row``."""
-        p = self.params
-        return int(math.floor((p.elev_max_deg - p.elev_min_deg) / self.deg_per_row)) + 1
-
-    def directions(self) -> np.ndarray:
-        """(H, W, 3) unit directions (camera frame) of the strip's pixel centres."""
-        az = np.radians(np.arange(self.width_px) * self.deg_per_col)
-        el = np.radians(self.params.elev_max_deg - np.arange(self.height_px) * self.deg_per_row)
-        a, e = np.meshgrid(az, el)
-        return np.stack([np.cos(e) * np.sin(a), np.cos(e) * np.cos(a), np.sin(e)], axis=-1)
-
-    def maps(self) -> tuple[np.ndarray, np.ndarray]:
-        """(map_u, map_v), each (H, W) float32, for ``cv2.remap``: -1 where the ring does not image."""
-        d = self.directions().reshape(-1, 3)
-        u, v = self.camera.project(d, np.eye(3)[None])
-        u, v = u[0], v[0]
-        bad = ~self.camera.in_frame(u, v)
-        u = np.where(bad, -1.0, u).astype(np.float32)
-        v = np.where(bad, -1.0, v).astype(np.float32)
-        return u.reshape(self.height_px, self.width_px), v.reshape(self.height_px, self.width_px)
-
-    def image(self, raw: np.ndarray) -> np.ndarray:
-        """The strip of a raw image (H x W or H x W x C, the camera's size); black where not imaged."""
-        if raw.shape[:2] != (self.camera.height_px, self.camera.width_px):
-            raise ValueError(f"image is {raw.shape[1]} x {raw.shape[0]}, the camera "
-                             f"{self.camera.width_px} x {self.camera.height_px}")
-        mu, mv = self.maps()
-        return cv2.remap(raw, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-
-    def from_directions(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Strip coordinates (col, row), float, of camera-frame directions (N, 3)."""
-        d = np.asarray(d, dtype=float)
-        az = np.degrees(np.arctan2(d[:, 0], d[:, 1])) % 360.0
-        el = np.degrees(np.arctan2(d[:, 2], np.hypot(d[:, 0], d[:, 1])))
-        return az / self.deg_per_col, (self.params.elev_max_deg - el) / self.deg_per_row
-
-    def from_pixels(self, u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Strip coordinates (col, row) of raw-image pixels; NaN where a pixel is off the ring or
-        outside the strip's elevations."""
-        u = np.asarray(u, dtype=float).ravel()
-        v = np.asarray(v, dtype=float).ravel()
-        ok = self.camera.in_frame(u, v)
-        col = np.full(u.shape, np.nan)
-        row = np.full(u.shape, np.nan)
-        if ok.any():
-            c, r = self.from_directions(self.camera.ray(u[ok], v[ok]))
-            col[ok], row[ok] = c, r
-        with np.errstate(invalid="ignore"):
-            out = ~((row >= -0.5) & (row <= self.height_px - 0.5))
-        col[out] = np.nan
-        row[out] = np.nan
-        return col, row
-
-    def strips(self, u: np.ndarray, v: np.ndarray, line_id: np.ndarray | None = None) -> list[np.ndarray]:
-        """Polylines (M, 2) in the strip of a chart line's raw pixels: broken where a point is
-        missing, where the line id changes and where the line crosses bearing 0/360."""
-        col, row = self.from_pixels(u, v)
-        ok = np.isfinite(col)
-        idx = np.flatnonzero(ok)
-        if len(idx) < 2:
-            return []
-        brk = np.diff(idx) > 1
-        brk |= np.abs(np.diff(col[idx])) > 0.5 * self.width_px  # the seam at bearing 0
-        if line_id is not None:
-            brk |= np.diff(np.asarray(line_id)[idx]) != 0
-        parts = np.split(idx, np.flatnonzero(brk) + 1)
-        return [np.column_stack([col[p], row[p]]).astype(np.float32) for p in parts if len(p) >= 2]

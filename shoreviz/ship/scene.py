@@ -48,7 +48,7 @@ from .state import ShipState
 
 __all__ = [
     "MARK_PREFIXES", "ChartLine", "ChartScene", "Mark", "Occluders", "Panorama", "PanoramaParams",
-    "chart_scene", "earth_radius_m", "horizon_distance_m", "panorama", "read_mask", "visible_runs",
+    "chart_scene", "earth_radius_m", "horizon_distance_m", "masked_at", "panorama", "read_mask", "visible_runs",
 ]
 
 MARK_PREFIXES = ("LIGHTS", "BCN", "BOY")
@@ -456,7 +456,7 @@ def panorama(scene: ChartScene, camera: MirrorCamera, mask: np.ndarray | None = 
         u, v = u[0].astype(float), v[0].astype(float)
         ok = ln.visible & camera.in_frame(u, v)
         if mask is not None:
-            ok &= ~_masked(mask, u, v)
+            ok &= ~masked_at(mask, u, v)
         for a, b in visible_runs(ok):
             if b - a >= 2:
                 polylines.append((ln.feature, ln.lonlat[a:b], np.column_stack([u[a:b], v[a:b]])))
@@ -467,17 +467,21 @@ def panorama(scene: ChartScene, camera: MirrorCamera, mask: np.ndarray | None = 
         u, v = camera.project(m.enu_m[None], rot)
         uu, vv = float(u[0, 0]), float(v[0, 0])
         if camera.in_frame(np.array([uu]), np.array([vv]))[0] and not (
-                mask is not None and _masked(mask, np.array([uu]), np.array([vv]))[0]):
+                mask is not None and masked_at(mask, np.array([uu]), np.array([vv]))[0]):
             marks.append((m, (uu, vv)))
     return Panorama(scene, camera, tuple(polylines), tuple(marks))
 
 
-def _masked(mask: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+def masked_at(mask: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Whether the mask (H, W) bool is set at the nearest pixel of each (u, v); NaN reads pixel (0, 0)."""
     h, w = mask.shape
     with np.errstate(invalid="ignore"):
         iu = np.clip(np.nan_to_num(np.rint(u), nan=0).astype(int), 0, w - 1)
         iv = np.clip(np.nan_to_num(np.rint(v), nan=0).astype(int), 0, h - 1)
     return mask[iv, iu]
+
+
+_masked = masked_at  # the old private name: ship/locate.py still imports it (its owner will switch to masked_at)
 
 
 def structure_in_front_px(scene: ChartScene, camera: MirrorCamera) -> np.ndarray:

@@ -59,8 +59,14 @@ from typing import Any
 from shoreviz.errors import MetadataError, PhotoError
 
 __all__ = [
+    "APP1",
     "DJI_NS",
+    "MAX_SEGMENT_PAYLOAD",
+    "SOI",
+    "SOS",
+    "XML_NAME",
     "XMP_APP1_HEADER",
+    "jpeg_segments",
     "PhotoMetadata",
     "read_xmp_packet",
     "parse_dji_xmp",
@@ -74,17 +80,17 @@ RDF_NS = "http://www.w3.org/1999/02/22-rdf-syntax-ns#"
 XMP_APP1_HEADER = b"http://ns.adobe.com/xap/1.0/\x00"
 EXIF_APP1_HEADER = b"Exif\x00\x00"
 
-_SOI = b"\xff\xd8"
+SOI = b"\xff\xd8"
 _EOI = b"\xff\xd9"
-_APP1 = 0xE1
-_SOS = 0xDA
+APP1 = 0xE1
+SOS = 0xDA
 # SOF0..SOF15 except DHT (C4), JPG (C8) and DAC (CC).
 _SOF_MARKERS = frozenset(range(0xC0, 0xD0)) - {0xC4, 0xC8, 0xCC}
 # Markers without a length field: TEM, RST0..RST7, SOI, EOI.
 _STANDALONE = frozenset([0x01, *range(0xD0, 0xD8), 0xD8, 0xD9])
-_MAX_SEGMENT_PAYLOAD = 65533  # 16-bit length field includes its own 2 bytes
+MAX_SEGMENT_PAYLOAD = 65533  # 16-bit length field includes its own 2 bytes
 
-_XML_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
+XML_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_.\-]*$")
 
 
 @dataclass(frozen=True)
@@ -129,13 +135,13 @@ class PhotoMetadata:
 # --------------------------------------------------------------------------- JPEG
 
 
-def _segments(data: bytes, name: str) -> Iterator[tuple[int, int, int]]:
+def jpeg_segments(data: bytes, name: str) -> Iterator[tuple[int, int, int]]:
     """Yield ``(marker, payload_start, payload_end)`` for each header segment.
 
     Stops after yielding the SOS segment (the entropy-coded data follows it) or at EOI.
     Raises PhotoError if the data is not a JPEG or a segment runs past the end.
     """
-    if not data.startswith(_SOI):
+    if not data.startswith(SOI):
         raise PhotoError(f"{name}: not a JPEG file (no SOI marker)")
     pos, n = 2, len(data)
     while True:
@@ -162,7 +168,7 @@ def _segments(data: bytes, name: str) -> Iterator[tuple[int, int, int]]:
             raise PhotoError(f"{name}: truncated JPEG (segment 0xFF{marker:02X} runs past the end)")
         yield marker, pos + 2, pos + length
         pos += length
-        if marker == _SOS:
+        if marker == SOS:
             return
 
 
@@ -176,7 +182,7 @@ def _size_from_sof(data: bytes, start: int, end: int, name: str) -> tuple[int, i
 
 
 def _jpeg_size(data: bytes, name: str) -> tuple[int, int]:
-    for marker, start, end in _segments(data, name):
+    for marker, start, end in jpeg_segments(data, name):
         if marker in _SOF_MARKERS:
             return _size_from_sof(data, start, end, name)
     raise PhotoError(f"{name}: corrupt JPEG (no SOF frame header)")
@@ -210,7 +216,7 @@ def _xmp_from_segments(data: bytes, segments: list[tuple[int, int, int]]) -> str
     packet embedded in any other APPn segment (the DJI XT2 puts it inside the EXIF
     APP1 segment)."""
     for marker, start, end in segments:
-        if marker == _APP1 and data.startswith(XMP_APP1_HEADER, start):
+        if marker == APP1 and data.startswith(XMP_APP1_HEADER, start):
             text = _extract_xmpmeta(data[start + len(XMP_APP1_HEADER) : end])
             if text is not None:
                 return text
@@ -231,9 +237,9 @@ def read_xmp_packet(data: bytes) -> str | None:
     before the first SOS marker.
     """
     try:
-        return _xmp_from_segments(data, list(_segments(data, "<JPEG data>")))
+        return _xmp_from_segments(data, list(jpeg_segments(data, "<JPEG data>")))
     except PhotoError:
-        if not data.startswith(_SOI):
+        if not data.startswith(SOI):
             return None
         sos = data.find(b"\xff\xda")
         return _extract_xmpmeta(data[: sos if sos >= 0 else len(data)])
@@ -443,22 +449,22 @@ def read_metadata(path: str | os.PathLike) -> PhotoMetadata:
             data = fh.read()
     except OSError as exc:
         raise PhotoError(f"{name}: cannot read file ({exc.strerror or exc})") from None
-    if not data.startswith(_SOI):
+    if not data.startswith(SOI):
         raise PhotoError(f"{name}: not a JPEG file")
 
-    segments = list(_segments(data, name))
+    segments = list(jpeg_segments(data, name))
     sof = next(((s, e) for m, s, e in segments if m in _SOF_MARKERS), None)
     if sof is None:
         raise PhotoError(f"{name}: corrupt JPEG (no SOF frame header)")
     size = _size_from_sof(data, *sof, name)
-    sos_end = next((e for m, _, e in segments if m == _SOS), None)
+    sos_end = next((e for m, _, e in segments if m == SOS), None)
     if sos_end is None or data.find(_EOI, sos_end) < 0:
         raise PhotoError(f"{name}: truncated JPEG (no end-of-image marker)")
     exif: dict[str, Any] = next(
         (
             _exif_info(data, s, e)
             for m, s, e in segments
-            if m == _APP1 and data.startswith(EXIF_APP1_HEADER, s)
+            if m == APP1 and data.startswith(EXIF_APP1_HEADER, s)
         ),
         {},
     )

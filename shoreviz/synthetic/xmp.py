@@ -8,16 +8,16 @@ from xml.sax.saxutils import escape, quoteattr
 
 from ..errors import MetadataError
 from ..sources.metadata import (
-    _APP1,
-    _MAX_SEGMENT_PAYLOAD,
-    _SOI,
-    _SOS,
-    _XML_NAME,
+    APP1,
     DJI_NS,
+    MAX_SEGMENT_PAYLOAD,
     RDF_NS,
+    SOI,
+    SOS,
     TIFF_NS,
+    XML_NAME,
     XMP_APP1_HEADER,
-    _segments,
+    jpeg_segments,
 )
 
 
@@ -35,15 +35,15 @@ def insert_xmp(
     the result carries a single packet. The input is not modified.
     """
     name = "<JPEG data>"
-    kept = bytearray(_SOI)
+    kept = bytearray(SOI)
     pos = 2
-    for marker, start, end in _segments(jpeg, name):
+    for marker, start, end in jpeg_segments(jpeg, name):
         seg_start = start - 4  # marker (2 bytes) + length (2 bytes)
-        if marker == _SOS:
+        if marker == SOS:
             kept += jpeg[pos:]  # SOS header and entropy-coded data as they are
             pos = len(jpeg)
             break
-        if not (marker == _APP1 and jpeg.startswith(XMP_APP1_HEADER, start)):
+        if not (marker == APP1 and jpeg.startswith(XMP_APP1_HEADER, start)):
             kept += jpeg[pos:end]  # includes any fill bytes before the marker
         else:
             kept += jpeg[pos:seg_start]
@@ -56,7 +56,7 @@ def insert_xmp(
     if model is not None:
         attrs.append(f"tiff:Model={quoteattr(model)}")
     for key, value in tags.items():
-        if not _XML_NAME.match(key):
+        if not XML_NAME.match(key):
             raise MetadataError(f"{name}: invalid drone-dji tag name {key!r}")
         attrs.append(f"drone-dji:{key}={quoteattr(str(value))}")
     packet = (
@@ -71,7 +71,7 @@ def insert_xmp(
         '<?xpacket end="w"?>'
     ).encode("utf-8")
     payload = XMP_APP1_HEADER + packet
-    if len(payload) > _MAX_SEGMENT_PAYLOAD:
+    if len(payload) > MAX_SEGMENT_PAYLOAD:
         raise MetadataError(
             f"{name}: XMP packet too large for one APP1 segment ({len(payload)} bytes)"
         )
