@@ -218,10 +218,10 @@ def locate(
     quiet: bool = typer.Option(False, "--quiet", "-q"),
 ):
     """A ship's heading (and position) from one panoramic image matched to the chart; every iteration recorded."""
+    import dataclasses
+
     import cv2
 
-    from ..matcher.edges import EdgeParams
-    from ..matcher.search import SearchParams
     from ..ship.locate import LocateParams
 
     probe = cv2.imread(str(image), cv2.IMREAD_UNCHANGED) if image.is_file() else None
@@ -232,9 +232,11 @@ def locate(
     del probe
     state = ship_state(lat, lon, height, heading, pitch, roll)
     try:
+        base = LocateParams()  # the options change these fields of its search and edges, the rest stays
         params = LocateParams(panorama=_pano_params(shore_height, geoid_height, water_level, features, refraction),
-                              solve=solve.replace(" ", ""), search=SearchParams(sigma_max_deg=sigma_max, common_support=False, keep_best=25),
-                              edges=EdgeParams(canny_low=canny_low, canny_high=canny_high),
+                              solve=solve.replace(" ", ""),
+                              search=dataclasses.replace(base.search, sigma_max_deg=sigma_max),
+                              edges=dataclasses.replace(base.edges, canny_low=canny_low, canny_high=canny_high),
                               mask=str(mask) if mask else None, keep_image=not no_recording)
     except ValueError as e:
         _fail(str(e))

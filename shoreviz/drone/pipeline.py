@@ -115,17 +115,10 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     timings.update(edge_map.timings_s)
     for ob in observers:
         ob.on_edges(edge_map, setup)
-    iterations = []
     pinhole = edge_map.camera_for(setup.camera)
     gsd = setup.points.spacing_m
     with timer("search"):
-        fit = WidthFit(setup.structure_model, pinhole, edge_map.distance_px, gsd, params.widths)
-        first = fit.points()
-        for it in search(first.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
-                         uncertainty_px=first.uncertainty_m / gsd, refit=fit):
-            iterations.append(it)
-            for ob in observers:
-                ob.on_iteration(it, setup)
+        iterations, fit = _search(setup, pinhole, edge_map, params, observers)
     last = iterations[-1]
     points = fit.points()  # the points of the last level
     grid = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
@@ -140,13 +133,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
             if refinement is not None:
                 corrected = (float(wrap_deg(refinement.solution[0])),) + tuple(refinement.solution[1:])
     with timer("observability"):
-        obs = observability(last.points_enu, points.line_id, pinhole, grid, last.found, last.d_min_px,
-                            params.observability, grid_step_deg=last.sigma_deg / 2.0)
-        if obs is not None and refinement is not None:
-            lsq = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
-                                params.observability, 0.0, refinement.weights)
-            if lsq is not None:
-                obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
+        obs = _observability(last, points, pinhole, grid, refinement, params)
     trust = None
     if params.trust.enabled and obs is not None and status == Status.OK:
         with timer("trust"):
@@ -177,6 +164,34 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     for ob in observers:
         ob.on_result(result)
     return result
+
+
+def _search(setup: Setup, pinhole: FrameCamera, edge_map: EdgeMap, params: CorrectParams,
+            observers: Sequence[Observer]) -> tuple[list[Iteration], WidthFit]:
+    """The coarse-to-fine search, the structure widths fitted between its levels; each level told to the observers."""
+    gsd = setup.points.spacing_m
+    fit = WidthFit(setup.structure_model, pinhole, edge_map.distance_px, gsd, params.widths)
+    first = fit.points()
+    iterations = []
+    for it in search(first.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
+                     uncertainty_px=first.uncertainty_m / gsd, refit=fit):
+        iterations.append(it)
+        for ob in observers:
+            ob.on_iteration(it, setup)
+    return iterations, fit
+
+
+def _observability(last: Iteration, points: ShorePoints, pinhole: FrameCamera, grid, refinement,
+                   params: CorrectParams):
+    """The observability at the grid answer; with a refinement, its least-squares std and sigma."""
+    obs = observability(last.points_enu, points.line_id, pinhole, grid, last.found, last.d_min_px,
+                        params.observability, grid_step_deg=last.sigma_deg / 2.0)
+    if obs is not None and refinement is not None:
+        lsq = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
+                            params.observability, 0.0, refinement.weights)
+        if lsq is not None:
+            obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
+    return obs
 
 
 def _refine(points: ShorePoints, pinhole: FrameCamera, edge_map: EdgeMap, grid, sigma_deg: float, fit: WidthFit,

@@ -351,6 +351,71 @@ def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, ou
     return s
 
 
+def _level_candidates(parents: np.ndarray, offsets: np.ndarray, sigma: float,
+                      init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A level's candidates (search units): each parent's lattice of offsets at step sigma, and
+    the parent each comes from (``owner``); where neighbouring parents' candidates coincide on
+    the level's lattice, the first is kept."""
+    n_par = parents.shape[1]
+    cand = (parents[:, None, :] + sigma * offsets[None, :, :]).reshape(-1, n_par)
+    owner = np.repeat(np.arange(len(parents)), len(offsets))
+    if len(parents) > 1:
+        lattice = np.rint((cand - init) / (sigma / 2.0)).astype(np.int64)
+        lattice -= lattice.min(axis=0)
+        span = lattice.max(axis=0) + 1
+        key = lattice[:, 0]
+        for k in range(1, n_par):
+            key = key * span[k] + lattice[:, k]
+        _, first = np.unique(key, return_index=True)
+        first = np.sort(first)
+        cand, owner = cand[first], owner[first]
+    return cand, owner
+
+
+def _seen_points(u_prev, v_prev, pool_unc, sigma: float, radius: float, camera: CameraModel, s0: int,
+                 params: SearchParams) -> np.ndarray | None:
+    """Indices of the pool's points a level scores (None: all), from their pixels at the previous best.
+
+    Points that stay outside the photo for every candidate of this level add the same
+    out-of-frame cost to all of them: they are left out. With ``common_support`` every
+    candidate is scored on the same points: those in the photo for all of them (a shift of up
+    to sigma in pitch and roll, a rotation of sigma in yaw - or heading - about the image
+    centre), so that no candidate gains by moving chart points that find no edge out of the
+    photo, or chart points into it to match clutter. Uncertain points (``2 unc > radius``) are
+    left out unless too few certain ones remain.
+    """
+    w, h, r_nom_deg = camera.width_px, camera.height_px, camera.r_nom_deg
+    keep = np.ones(len(u_prev), dtype=bool)
+    m = params.unseen_margin * sigma / r_nom_deg
+    with np.errstate(invalid="ignore"):
+        near = (u_prev > -m) & (u_prev < w + m) & (v_prev > -m) & (v_prev < h + m)
+        if params.common_support:
+            reach = (math.sqrt(2.0) * sigma / r_nom_deg
+                     + math.radians(sigma) * np.hypot(u_prev - w / 2.0, v_prev - h / 2.0))
+            common = (u_prev > reach) & (u_prev < w - 1 - reach) & (v_prev > reach) & (v_prev < h - 1 - reach)
+            if common.sum() >= max(params.min_common_points / s0, params.min_common_fraction * near.sum()):
+                near = common
+    if near.any():
+        keep &= near
+    if pool_unc is not None:
+        certain = 2.0 * pool_unc <= radius
+        if certain[keep].mean() >= params.min_certain_fraction:
+            keep &= certain
+    return None if keep.all() else np.flatnonzero(keep)
+
+
+def _thinned(idx: np.ndarray | None, n_pool: int, radius: float, s0: int, params: SearchParams) -> np.ndarray | None:
+    """The robust method's thinning of a level's points (indices into the pool, None: all):
+    ``points_per_radius`` per radius and at most ``max_points``."""
+    n_level = n_pool if idx is None else len(idx)
+    if not n_level:
+        return idx
+    stride = max(1, int(radius / params.points_per_radius / s0), int(math.ceil(n_level / params.max_points)))
+    if stride > 1:
+        return np.arange(0, n_level, stride) if idx is None else idx[::stride]
+    return idx
+
+
 _STEPS = np.array([-1.0, -0.5, 0.0, 0.5, 1.0])
 
 
@@ -384,7 +449,6 @@ def search(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap,
     offsets = _geometry(n_par)[3]
     parents = init[None, :]
     mode = params.out_of_frame_mode
-    w, h = camera.width_px, camera.height_px
     robust = params.method == "robust"
     # the robust method scores at most max_points per candidate: it selects them from a pool
     # of evenly spaced chart points (pool stride s0), and tracks only the pool between levels
@@ -400,55 +464,16 @@ def search(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap,
     def pool_pixels(at):  # at: search units
         return pixels_at(camera, pose, pool_pts, np.asarray(at, dtype=float) * scale)
 
-    if masks:
-        u_prev, v_prev = pool_pixels(init)
+    u_prev, v_prev = pool_pixels(init) if masks else (None, None)
     levels = sigma_levels_deg(params.sigma_max_deg, r_nom_deg)
     for i, sigma in enumerate(levels, start=1):
         radius = params.radius_factor * sigma / r_nom_deg
         out_cost = out_of_frame_cost(mode, dist, radius, neutral=edge_map.neutral if mode == "neutral" else None)
-        cand = (parents[:, None, :] + sigma * offsets[None, :, :]).reshape(-1, n_par)
-        owner = np.repeat(np.arange(len(parents)), len(offsets))  # the parent each candidate comes from
-        if len(parents) > 1:  # candidates of neighbouring parents coincide on the level's lattice
-            lattice = np.rint((cand - init) / (sigma / 2.0)).astype(np.int64)
-            lattice -= lattice.min(axis=0)
-            span = lattice.max(axis=0) + 1
-            key = lattice[:, 0]
-            for k in range(1, n_par):
-                key = key * span[k] + lattice[:, k]
-            _, first = np.unique(key, return_index=True)
-            first = np.sort(first)
-            cand, owner = cand[first], owner[first]
-        idx = None  # indices into the pool of the points scored at this level (None: all)
-        if masks:
-            keep = np.ones(len(pool_pts), dtype=bool)
-            # points that stay outside the photo for every candidate of this level add the same
-            # out-of-frame cost to all of them: leave them out (then thin the rest)
-            m = params.unseen_margin * sigma / r_nom_deg
-            with np.errstate(invalid="ignore"):
-                near = (u_prev > -m) & (u_prev < w + m) & (v_prev > -m) & (v_prev < h + m)
-                if params.common_support:
-                    # score every candidate on the same points: those in the photo for all of
-                    # them (a shift of up to sigma in pitch and roll, a rotation of sigma in
-                    # yaw - or heading - about the image centre), so that no candidate gains by moving chart points
-                    # that find no edge out of the photo, or chart points into it to match clutter
-                    reach = (math.sqrt(2.0) * sigma / r_nom_deg
-                             + math.radians(sigma) * np.hypot(u_prev - w / 2.0, v_prev - h / 2.0))
-                    common = (u_prev > reach) & (u_prev < w - 1 - reach) & (v_prev > reach) & (v_prev < h - 1 - reach)
-                    if common.sum() >= max(params.min_common_points / s0, params.min_common_fraction * near.sum()):
-                        near = common
-            if near.any():
-                keep &= near
-            if pool_unc is not None:
-                certain = 2.0 * pool_unc <= radius
-                if certain[keep].mean() >= params.min_certain_fraction:
-                    keep &= certain
-            if not keep.all():
-                idx = np.flatnonzero(keep)
-        n_level = len(pool_pts) if idx is None else len(idx)
-        if robust and params.thin_coarse and n_level:
-            stride = max(1, int(radius / params.points_per_radius / s0), int(math.ceil(n_level / params.max_points)))
-            if stride > 1:
-                idx = np.arange(0, n_level, stride) if idx is None else idx[::stride]
+        cand, owner = _level_candidates(parents, offsets, sigma, init)
+        # indices into the pool of the points scored at this level (None: all)
+        idx = (_seen_points(u_prev, v_prev, pool_unc, sigma, radius, camera, s0, params) if masks else None)
+        if robust and params.thin_coarse:
+            idx = _thinned(idx, len(pool_pts), radius, s0, params)
         level_pts = pool_pts if idx is None else pool_pts[idx]
         s = _score_level(level_pts, parents, cand, owner, sigma, camera, dist, radius, out_cost, params, pose)
         order = np.argsort(s, kind="stable")

@@ -500,6 +500,92 @@ def _angle_stats(pairs: list[tuple[tuple[float, float, float], tuple[float, floa
     return tuple(out)
 
 
+def _match_photos(positions: list[GnssPosition], at: dict, source: str,
+                  require_all: bool) -> tuple[list[GnssPosition], tuple[str, ...], tuple[str, ...]]:
+    """(photos in both, photos only, model images only), matched by file name; InputError when
+    none match (with a hint when the names differ in case or extension), when ``require_all``
+    and a photo is missing, or when fewer than 2 match."""
+    only_photos = tuple(sorted(g.photo for g in positions if g.photo not in at))
+    given = {g.photo for g in positions}
+    only_model = tuple(sorted(n for n in at if n not in given))
+    common = [g for g in positions if g.photo in at]
+    if not common:
+        hint = ""
+        lower = {n.lower(): n for n in at}
+        stems = {Path(n).stem.lower(): n for n in at}
+        g0 = positions[0].photo
+        if g0.lower() in lower or Path(g0).stem.lower() in stems:
+            other = lower.get(g0.lower()) or stems[Path(g0).stem.lower()]
+            hint = f" (names differ only in case or extension, e.g. {g0!r} and {other!r})"
+        raise InputError(f"{source}: none of the {len(positions)} photos is in the AT model (mismatched names"
+                         f"{hint}; the model holds e.g. {', '.join(sorted(at)[:3])})")
+    if require_all and only_photos:
+        raise InputError(f"{source}: {len(only_photos)} photo(s) missing from the AT model: "
+                         f"{', '.join(only_photos[:10])}{' ...' if len(only_photos) > 10 else ''}")
+    if len(common) < 2:
+        raise InputError(f"{source}: only {len(common)} photo in both the model and the photos; need at least 2")
+    return common, only_photos, only_model
+
+
+def _camera_centres(common: list[GnssPosition], lever: tuple[float, ...]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """ECEF (n, 3) of the GNSS antenna positions moved by the lever arm (FRD, in the aircraft's
+    attitude), and each photo's lever arm in ENU."""
+    gnss_ecef = []
+    lever_enu = []
+    for g in common:
+        ant = ecef_from_crs(WGS84_3D, [[g.lon_deg, g.lat_deg, g.h_m]])[0]
+        e = lever_arm_enu(lever, *g.flight_ypr_deg) if any(lever) and g.flight_ypr_deg else np.zeros(3)
+        lever_enu.append(e)
+        gnss_ecef.append(ant + enu_from_ecef(g.lat_deg, g.lon_deg).T @ e)
+    return np.array(gnss_ecef), lever_enu
+
+
+def _in_crs(out_crs: CRS, gnss_ecef: np.ndarray, at_ecef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Both sets of centres in the output CRS (3-D); InputError for a geographic CRS or outside its area."""
+    if out_crs.is_geographic:
+        raise InputError(f"--crs {out_crs.to_string()} is geographic (degrees): DX, DY, DZ need a projected or "
+                         "geocentric CRS in metres (e.g. the UTM zone, or EPSG:2178 as in the seed)")
+    out3 = out_crs if out_crs.is_geocentric or len(out_crs.axis_info) >= 3 else out_crs.to_3d()
+    to_out = Transformer.from_crs(ECEF_CRS, out3, always_xy=True)
+    gx = np.column_stack(to_out.transform(gnss_ecef[:, 0], gnss_ecef[:, 1], gnss_ecef[:, 2]))
+    ax = np.column_stack(to_out.transform(at_ecef[:, 0], at_ecef[:, 1], at_ecef[:, 2]))
+    if not (np.all(np.isfinite(gx)) and np.all(np.isfinite(ax))):
+        raise InputError(f"--crs {out_crs.to_string()}: the photos lie outside its area of use")
+    return gx, ax
+
+
+def _velocities(common: list[GnssPosition], times: np.ndarray | None, at_ecef: np.ndarray,
+                centre_deg: tuple[float, float], max_gap_s: float | None) -> tuple[np.ndarray | None, str]:
+    """ENU velocities (n, 3) and where they come from: DJI's Flight{X,Y,Z}Speed, else the AT centres
+    over the capture times, else none."""
+    if all(g.velocity_ned_mps is not None for g in common):
+        vel = np.array([[g.velocity_ned_mps[1], g.velocity_ned_mps[0], -g.velocity_ned_mps[2]]  # type: ignore[index]
+                        for g in common])
+        return vel, "DJI Flight{X,Y,Z}Speed"
+    if times is not None:
+        c_enu = (at_ecef - at_ecef.mean(axis=0)) @ enu_from_ecef(*centre_deg).T
+        return _velocities_from_centres(times, c_enu, max_gap_s), "AT centres over the capture times"
+    return None, ""
+
+
+def _row_warnings(rows: list[PhotoComparison], flipped: list[str], only_photos: tuple[str, ...],
+                  only_model: tuple[str, ...]) -> list[str]:
+    """Warnings about the compared photos: flipped yaws, RTK without a fixed solution, unmatched names."""
+    warnings = []
+    if flipped:
+        warnings.append(f"AT yaw differs from the gimbal yaw by more than 90 deg for {', '.join(flipped)}: the "
+                        "image was probably rotated after capture (or the gimbal yaw is wrong); these photos are "
+                        "left out of the angle statistics")
+    no_fix = [r.photo for r in rows if r.rtk_flag is not None and r.rtk_flag != 50]
+    if no_fix:
+        warnings.append(f"RtkFlag is not 50 (fixed) for {len(no_fix)} photo(s): {', '.join(no_fix)}")
+    if only_photos:
+        warnings.append(f"{len(only_photos)} photo(s) not in the AT model: {', '.join(only_photos)}")
+    if only_model:
+        warnings.append(f"{len(only_model)} AT image(s) not among the photos: {', '.join(only_model)}")
+    return warnings
+
+
 def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None,
                       lever_arm_frd_m=(0.0, 0.0, 0.0), trajectory: str | os.PathLike | None = None,
                       require_all: bool = False, max_gap_s: float | None = None,
@@ -515,26 +601,7 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
     if not positions:
         raise InputError("no photos given")
     at = model.by_name()
-    only_photos = tuple(sorted(g.photo for g in positions if g.photo not in at))
-    given = {g.photo for g in positions}
-    only_model = tuple(sorted(n for n in at if n not in given))
-    common = [g for g in positions if g.photo in at]
-    if not common:
-        hint = ""
-        lower = {n.lower(): n for n in at}
-        stems = {Path(n).stem.lower(): n for n in at}
-        g0 = positions[0].photo
-        if g0.lower() in lower or Path(g0).stem.lower() in stems:
-            other = lower.get(g0.lower()) or stems[Path(g0).stem.lower()]
-            hint = f" (names differ only in case or extension, e.g. {g0!r} and {other!r})"
-        raise InputError(f"{model.source}: none of the {len(positions)} photos is in the AT model (mismatched names"
-                         f"{hint}; the model holds e.g. {', '.join(sorted(at)[:3])})")
-    if require_all and only_photos:
-        raise InputError(f"{model.source}: {len(only_photos)} photo(s) missing from the AT model: "
-                         f"{', '.join(only_photos[:10])}{' ...' if len(only_photos) > 10 else ''}")
-    if len(common) < 2:
-        raise InputError(f"{model.source}: only {len(common)} photo in both the model and the photos; need at least 2")
-
+    common, only_photos, only_model = _match_photos(positions, at, model.source, require_all)
     lever = tuple(float(v) for v in lever_arm_frd_m)
     if any(lever) and any(g.flight_ypr_deg is None for g in common):
         bad = next(g.photo for g in common if g.flight_ypr_deg is None)
@@ -544,28 +611,13 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
     have_time = all(g.time_s is not None for g in common)
     common.sort(key=(lambda g: (g.time_s, g.photo)) if have_time else (lambda g: g.photo))  # type: ignore[arg-type,return-value]
 
-    gnss_ecef = []
-    lever_enu = []
-    for g in common:
-        ant = ecef_from_crs(WGS84_3D, [[g.lon_deg, g.lat_deg, g.h_m]])[0]
-        e = lever_arm_enu(lever, *g.flight_ypr_deg) if any(lever) and g.flight_ypr_deg else np.zeros(3)
-        lever_enu.append(e)
-        gnss_ecef.append(ant + enu_from_ecef(g.lat_deg, g.lon_deg).T @ e)
-    gnss_ecef_a = np.array(gnss_ecef)
+    gnss_ecef_a, lever_enu = _camera_centres(common, lever)
     at_ecef = np.array([at[g.photo].ecef_m for g in common])
 
     lat_g, lon_g, h_g = (np.ravel(a) for a in geodetic_from_ecef(gnss_ecef_a))
     lat_a, lon_a, h_a = (np.ravel(a) for a in geodetic_from_ecef(at_ecef))
     out_crs = utm_crs(float(np.mean(lat_g)), float(np.mean(lon_g))) if crs is None else parse_crs(crs, "--crs")
-    if out_crs.is_geographic:
-        raise InputError(f"--crs {out_crs.to_string()} is geographic (degrees): DX, DY, DZ need a projected or "
-                         "geocentric CRS in metres (e.g. the UTM zone, or EPSG:2178 as in the seed)")
-    out3 = out_crs if out_crs.is_geocentric or len(out_crs.axis_info) >= 3 else out_crs.to_3d()
-    to_out = Transformer.from_crs(ECEF_CRS, out3, always_xy=True)
-    gx = np.column_stack(to_out.transform(gnss_ecef_a[:, 0], gnss_ecef_a[:, 1], gnss_ecef_a[:, 2]))
-    ax = np.column_stack(to_out.transform(at_ecef[:, 0], at_ecef[:, 1], at_ecef[:, 2]))
-    if not (np.all(np.isfinite(gx)) and np.all(np.isfinite(ax))):
-        raise InputError(f"--crs {out_crs.to_string()}: the photos lie outside its area of use")
+    gx, ax = _in_crs(out_crs, gnss_ecef_a, at_ecef)
     d = gx - ax
     d_enu = np.array([enu_from_ecef(la, lo) @ (ge - ae)
                       for la, lo, ge, ae in zip(lat_g, lon_g, gnss_ecef_a, at_ecef, strict=True)])
@@ -574,18 +626,7 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
     times = np.array([g.time_s for g in common], dtype=float) if have_time else None
     if not have_time:
         warnings.append("not every photo has a capture time: Table 3 against time and the time offset are left out")
-    # velocities (ENU)
-    vel = None
-    vel_source = ""
-    if all(g.velocity_ned_mps is not None for g in common):
-        vel = np.array([[g.velocity_ned_mps[1], g.velocity_ned_mps[0], -g.velocity_ned_mps[2]]  # type: ignore[index]
-                        for g in common])
-        vel_source = "DJI Flight{X,Y,Z}Speed"
-    elif times is not None:
-        lat0, lon0 = float(np.mean(lat_a)), float(np.mean(lon_a))
-        c_enu = (at_ecef - at_ecef.mean(axis=0)) @ enu_from_ecef(lat0, lon0).T
-        vel = _velocities_from_centres(times, c_enu, max_gap_s)
-        vel_source = "AT centres over the capture times"
+    vel, vel_source = _velocities(common, times, at_ecef, (float(np.mean(lat_a)), float(np.mean(lon_a))), max_gap_s)
     toff = estimate_time_offset(d_enu[:, :2], vel[:, :2], vel_source) if vel is not None else None
     if vel is not None and toff is None:
         warnings.append("the velocity does not vary enough (or too few photos) to estimate a time offset")
@@ -607,18 +648,9 @@ def compare_positions(photos, model: ExteriorModel, crs: str | CRS | None = None
     flipped = [r.photo for r in rows if r.gimbal_deg is not None and r.at_deg is not None
                and abs(float(wrap_deg(r.gimbal_deg[0] - r.at_deg[0]))) > 90.0]
     if flipped:
-        warnings.append(f"AT yaw differs from the gimbal yaw by more than 90 deg for {', '.join(flipped)}: the "
-                        "image was probably rotated after capture (or the gimbal yaw is wrong); these photos are "
-                        "left out of the angle statistics")
         pairs = [(r.gimbal_deg, r.at_deg) for r in rows if r.gimbal_deg is not None and r.at_deg is not None
                  and r.photo not in flipped]
-    no_fix = [r.photo for r in rows if r.rtk_flag is not None and r.rtk_flag != 50]
-    if no_fix:
-        warnings.append(f"RtkFlag is not 50 (fixed) for {len(no_fix)} photo(s): {', '.join(no_fix)}")
-    if only_photos:
-        warnings.append(f"{len(only_photos)} photo(s) not in the AT model: {', '.join(only_photos)}")
-    if only_model:
-        warnings.append(f"{len(only_model)} AT image(s) not among the photos: {', '.join(only_model)}")
+    warnings += _row_warnings(rows, flipped, only_photos, only_model)
     epochs = np.arange(len(rows), dtype=float)
     t3_time = table3(np.array([r.time_s for r in rows]), d, "time") if times is not None else None
     return PositionsResult(

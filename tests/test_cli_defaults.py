@@ -1,0 +1,72 @@
+"""The command line's defaults are the parameter dataclasses' defaults.
+
+The CLI declares its options' defaults as literals (``shoreviz --help`` shows them, and the
+command modules import the library lazily, when a command runs); this test binds every
+option that has a dataclass counterpart to that field, so a default changed in one place
+and not the other fails here.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+from typer.main import get_command
+
+from shoreviz.cameras.mirror import MirrorCamera
+from shoreviz.cli import app
+from shoreviz.drone.batch import BatchOptions
+from shoreviz.drone.params import CorrectParams
+from shoreviz.ship.locate import LocateParams
+from shoreviz.ship.state import ShipState
+
+P = CorrectParams()
+L = LocateParams()
+
+
+def _field_default(cls, name):
+    f = {f.name: f for f in dataclasses.fields(cls)}[name]
+    return f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
+
+
+CORRECTION = {
+    "shore_height": P.shore_height_m, "geoid_height": P.geoid_height_m, "water_level": P.water_level_m,
+    "features": P.features, "method": P.search.method, "sigma_max": P.search.sigma_max_deg,
+    "radius_factor": P.search.radius_factor, "keep_best": P.search.keep_best, "structures": P.structures,
+    "nominal_widths": not P.widths.estimate, "frame": P.frame, "blur_sigma": P.edges.blur_sigma_px,
+    "canny_low": P.edges.canny_low, "canny_high": P.edges.canny_high, "sobel_aperture": P.edges.sobel_aperture,
+    "undistort": P.edges.undistort, "no_refine": not P.refine.enabled, "tolerance": P.trust.tolerance_deg,
+}
+MIRROR = {"mirror_image": _field_default(MirrorCamera, "mirror_image"),
+          "camera_below": _field_default(MirrorCamera, "camera_below"),
+          "rim_px": _field_default(MirrorCamera, "rim_px"), "inner_px": _field_default(MirrorCamera, "inner_px"),
+          "pitch": _field_default(ShipState, "pitch_deg"), "roll": _field_default(ShipState, "roll_deg"),
+          "shore_height": L.panorama.shore_height_m, "geoid_height": L.panorama.geoid_height_m,
+          "water_level": L.panorama.water_level_m, "refraction": L.panorama.refraction_k}
+
+EXPECTED = {
+    "correct": CORRECTION,
+    "batch": CORRECTION | {"jobs": _field_default(BatchOptions, "jobs"),
+                           "executor": _field_default(BatchOptions, "executor"),
+                           "scheduler": _field_default(BatchOptions, "scheduler")},
+    "check-shape": {k: CORRECTION[k] for k in ("shore_height", "geoid_height", "water_level", "features",
+                                                "structures")},
+    "locate": MIRROR | {"solve": L.solve, "sigma_max": L.search.sigma_max_deg, "canny_low": L.edges.canny_low,
+                        "canny_high": L.edges.canny_high, "features": L.panorama.features},
+    "panorama": MIRROR | {"features": L.panorama.features, "marks": _field_default(type(L.panorama), "marks")},
+}
+
+
+def _defaults(command: str) -> dict[str, object]:
+    cmd = get_command(app).commands[command]  # type: ignore[attr-defined]
+    return {p.name: p.default for p in cmd.params}
+
+
+@pytest.mark.parametrize("command", sorted(EXPECTED))
+def test_cli_defaults_are_the_dataclass_defaults(command):
+    got = _defaults(command)
+    missing = sorted(set(EXPECTED[command]) - set(got))
+    assert not missing, f"{command}: no option {missing}"
+    wrong = {k: (got[k], v) for k, v in EXPECTED[command].items() if got[k] != v}
+    assert not wrong, f"{command}: option default != dataclass default: {wrong}"
+
