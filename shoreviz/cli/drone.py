@@ -296,7 +296,13 @@ def batch(
     finally:
         if progress.live.is_started:
             progress.stop()
-    s = report.summary
+    batch_summary(report.summary, out, console)
+    if report.interrupted:
+        fail(f"interrupted: {report.summary['n_pending']} photos left; run the same command again to resume", 130)
+
+
+def batch_summary(s: dict, out: Path, console: Console) -> None:
+    """The two closing lines of ``batch``: the counts, the success rate and the time; the summary files."""
     run = s["timing"]["this_run"]
     rate = f"{100 * s['success_rate']:.0f}%" if s["success_rate"] is not None else "-"
     console.print(f"{s['n_results']} of {s['n_photos']} photos have results: "
@@ -304,8 +310,6 @@ def batch(
                   + f"; corrected {rate}; this run {run['photos_run']} photos in {run['wall_s']:.1f} s"
                   + (f" ({run['wall_s_per_photo']:.2f} s/photo)" if run["wall_s_per_photo"] else ""), highlight=False)
     console.print(f"summary: {out / 'summary.csv'}, {out / 'summary.json'}", highlight=False)
-    if report.interrupted:
-        fail(f"interrupted: {s['n_pending']} photos left; run the same command again to resume", 130)
 
 
 @app.command()
