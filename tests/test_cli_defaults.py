@@ -15,6 +15,7 @@ from typer.main import get_command
 
 from shoreviz.cameras.mirror import MirrorCamera
 from shoreviz.cli import app
+from shoreviz.cli import options as o
 from shoreviz.drone.batch import BatchOptions
 from shoreviz.drone.params import CorrectParams
 from shoreviz.ship.locate import LocateParams
@@ -70,3 +71,24 @@ def test_cli_defaults_are_the_dataclass_defaults(command):
     wrong = {k: (got[k], v) for k, v in EXPECTED[command].items() if got[k] != v}
     assert not wrong, f"{command}: option default != dataclass default: {wrong}"
 
+
+
+def test_an_option_group_arrives_as_its_dataclass():
+    import typer
+    from typer.testing import CliRunner
+
+    got = {}
+    toy = typer.Typer()
+
+    @toy.command()
+    @o.grouped
+    def run(photo: str, correction: o.CorrectionOptions, metadata: o.OverrideOptions, quiet: bool = False):
+        got.update(photo=photo, correction=correction, metadata=metadata, quiet=quiet)
+
+    r = CliRunner().invoke(toy, ["p.jpg", "--sigma-max", "1.5", "--no-refine", "--yaw", "12", "--quiet"])
+    assert r.exit_code == 0, r.output
+    assert got["photo"] == "p.jpg" and got["quiet"] is True
+    assert got["correction"] == o.CorrectionOptions(sigma_max=1.5, no_refine=True)
+    assert got["metadata"] == o.OverrideOptions(yaw=12.0)
+    p = o.CorrectionOptions(shore_height=2.0, sigma_max=1.5, no_refine=True).params(keep_image=False)
+    assert p.search.sigma_max_deg == 1.5 and not p.refine.enabled and p.shore_height_m == 2.0

@@ -93,48 +93,21 @@ def trust_lines(result: CorrectionResult, console: Console) -> None:
 
 
 @app.command()
+@o.grouped
 def correct(
     photo: Annotated[Path, typer.Argument(help="Drone photo (JPEG with DJI XMP, or give the values below).")],
     chart: o.Chart,
-    shore_height: o.ShoreHeight = None,
-    geoid_height: o.GeoidHeight = None,
-    water_level: o.WaterLevel = 0.0,
+    correction: o.CorrectionOptions,
+    metadata: o.OverrideOptions,
     json_out: o.JsonOut = None,
-    features: o.Features = None,
-    method: o.MethodOpt = "robust",
-    sigma_max: o.SigmaMax = 3.0,
-    radius_factor: o.RadiusFactor = 0.75,
-    keep_best: o.KeepBest = 4,
-    structures: o.StructuresOpt = "two-sided",
-    nominal_widths: o.NominalWidths = False,
-    frame: o.Frame = "geodetic",
-    lat: o.Lat = None,
-    lon: o.Lon = None,
-    alt: o.Alt = None,
-    yaw: o.Yaw = None,
-    pitch: o.Pitch = None,
-    roll: o.Roll = None,
-    camera: o.CameraFile = None,
-    blur_sigma: o.BlurSigma = 1.0,
-    canny_low: o.CannyLow = 150.0,
-    canny_high: o.CannyHigh = 225.0,
-    sobel_aperture: o.SobelAperture = 3,
     recording: Annotated[Optional[Path], typer.Option("--recording", help="Rerun recording to write (default: recordings/<photo stem>.rrd).")] = None,
     no_recording: o.NoRecording = False,
     record_all_candidates: o.RecordAll = False,
-    no_refine: o.NoRefine = False,
-    undistort: o.Undistort = None,
-    tolerance: o.Tolerance = 0.05,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
 ) -> None:
     """Correct one photo's yaw, pitch and roll against a chart; record every iteration to Rerun."""
-    params = o.correct_inputs(
-        shore_height=shore_height, geoid_height=geoid_height, water_level=water_level, features=features,
-        method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
-        nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
-        canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
-        keep_image=not no_recording, tolerance=tolerance)
-    ov = o.overrides(lat, lon, alt, yaw, pitch, roll, camera)
+    params = correction.params(keep_image=not no_recording)
+    ov = metadata.overrides()
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
     result = run_recorded(photo, chart, params, ov, rec_path, record_all_candidates)
     if json_out:
@@ -221,52 +194,24 @@ class _SecondsPerPhoto(ProgressColumn):
 
 
 @app.command()
+@o.grouped
 def batch(
     photos: Annotated[list[Path], typer.Argument(help="Photos: files, or folders of *.jpg / *.jpeg.")],
     charts: Annotated[Path, typer.Option("--charts", help="One chart file, a folder of S-57 cells, or an exchange set (CATALOG.031 or the ENC_ROOT folder).")],
     out: Annotated[Path, typer.Option("--out", help="Folder for results/, recordings/, summary.csv and summary.json.")],
+    correction: o.CorrectionOptions,
+    metadata: o.OverrideOptions,
     jobs: Annotated[int, typer.Option("--jobs", "-j", help="Photos corrected in parallel (processes).")] = 1,
     executor: Annotated[str, typer.Option("--executor", help=r"process (this machine) or dask (a running dask.distributed scheduler; pip install 'shoreviz\[dask]').")] = "process",
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="Address of the dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask).")] = None,
-    shore_height: o.ShoreHeight = None,
-    geoid_height: o.GeoidHeight = None,
-    water_level: o.WaterLevel = 0.0,
-    features: o.Features = None,
-    method: o.MethodOpt = "robust",
-    sigma_max: o.SigmaMax = 3.0,
-    radius_factor: o.RadiusFactor = 0.75,
-    keep_best: o.KeepBest = 4,
-    structures: o.StructuresOpt = "two-sided",
-    nominal_widths: o.NominalWidths = False,
-    frame: o.Frame = "geodetic",
-    lat: o.Lat = None,
-    lon: o.Lon = None,
-    alt: o.Alt = None,
-    yaw: o.Yaw = None,
-    pitch: o.Pitch = None,
-    roll: o.Roll = None,
-    camera: o.CameraFile = None,
-    blur_sigma: o.BlurSigma = 1.0,
-    canny_low: o.CannyLow = 150.0,
-    canny_high: o.CannyHigh = 225.0,
-    sobel_aperture: o.SobelAperture = 3,
     no_recording: o.NoRecording = False,
     record_all_candidates: o.RecordAll = False,
-    no_refine: o.NoRefine = False,
-    undistort: o.Undistort = None,
-    tolerance: o.Tolerance = 0.05,
 ) -> None:
     """Correct every photo of a flight against the best chart cell, with progress and resume."""
-    params = o.correct_inputs(
-        shore_height=shore_height, geoid_height=geoid_height, water_level=water_level, features=features,
-        method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
-        nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
-        canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
-        keep_image=not no_recording, tolerance=tolerance)
-    opts = BatchOptions(charts=str(charts), out_dir=str(out), params=params,
-                        overrides=o.overrides(lat, lon, alt, yaw, pitch, roll, camera),
-                        record=not no_recording, record_all_candidates=record_all_candidates,
-                        jobs=jobs, executor=executor, scheduler=scheduler)
+    opts = BatchOptions(charts=str(charts), out_dir=str(out), params=correction.params(keep_image=not no_recording),
+                        overrides=metadata.overrides(), record=not no_recording,
+                        record_all_candidates=record_all_candidates, jobs=jobs, executor=executor,
+                        scheduler=scheduler)
     console = Console()
     counts: Counter = Counter()
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),

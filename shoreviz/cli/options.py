@@ -1,14 +1,22 @@
 """Options shared by several commands, defined once (Annotated aliases), and their parsing.
 
-``correct`` and ``batch`` take the same correction options: each is declared here once and
-both commands list it, so a new option is one alias plus one line in each command and in
-:func:`correct_inputs`.
+``correct`` and ``batch`` take the same correction options and metadata overrides. Each is
+declared here once, as an Annotated alias, and the aliases are gathered in two option
+groups, :class:`CorrectionOptions` and :class:`OverrideOptions`: a command takes a group
+as one parameter and :func:`grouped` spreads it into the group's options on the command
+line (their names, help and defaults unchanged) and gathers them back into the group when
+the command runs. A new correction option is one alias, one field of the group and one
+keyword of :func:`correct_inputs`.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+import inspect
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional, get_type_hints
 
 import typer
 
@@ -94,3 +102,79 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
         raise InputError(str(e)) from None
     params.resolved_shore_height_m()
     return params
+
+
+@dataclasses.dataclass(frozen=True)
+class CorrectionOptions:
+    """The correction options of ``correct`` and ``batch`` (an option group, see :func:`grouped`)."""
+
+    shore_height: ShoreHeight = None
+    geoid_height: GeoidHeight = None
+    water_level: WaterLevel = 0.0
+    features: Features = None
+    method: MethodOpt = "robust"
+    sigma_max: SigmaMax = 3.0
+    radius_factor: RadiusFactor = 0.75
+    keep_best: KeepBest = 4
+    structures: StructuresOpt = "two-sided"
+    nominal_widths: NominalWidths = False
+    frame: Frame = "geodetic"
+    blur_sigma: BlurSigma = 1.0
+    canny_low: CannyLow = 150.0
+    canny_high: CannyHigh = 225.0
+    sobel_aperture: SobelAperture = 3
+    no_refine: NoRefine = False
+    undistort: Undistort = None
+    tolerance: Tolerance = 0.05
+
+    def params(self, keep_image: bool) -> CorrectParams:
+        """:class:`CorrectParams` of these values (InputError on a bad one)."""
+        return correct_inputs(**dataclasses.asdict(self), keep_image=keep_image)
+
+
+@dataclasses.dataclass(frozen=True)
+class OverrideOptions:
+    """The metadata overrides of ``correct`` and ``batch`` (an option group, see :func:`grouped`)."""
+
+    lat: Lat = None
+    lon: Lon = None
+    alt: Alt = None
+    yaw: Yaw = None
+    pitch: Pitch = None
+    roll: Roll = None
+    camera: CameraFile = None
+
+    def overrides(self) -> Overrides:
+        """The :class:`Overrides` these values give."""
+        return overrides(self.lat, self.lon, self.alt, self.yaw, self.pitch, self.roll, self.camera)
+
+
+GROUPS = (CorrectionOptions, OverrideOptions)
+
+
+def grouped(command: Callable[..., Any]) -> Callable[..., Any]:
+    """A command whose parameters annotated with an option group (:data:`GROUPS`) take the
+    group's options: typer sees each field of the group as an option of its own (the
+    field's Annotated alias and default), the command gets the group's dataclass."""
+    hints = get_type_hints(command, include_extras=True)
+    groups: dict[str, type] = {}
+    params: list[inspect.Parameter] = []
+    for p in inspect.signature(command).parameters.values():
+        cls = hints.get(p.name)
+        if cls in GROUPS:
+            groups[p.name] = cls  # type: ignore[assignment]
+            field_hints = get_type_hints(cls, include_extras=True)
+            params += [inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, annotation=field_hints[f.name],
+                                         default=f.default) for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+        else:  # keyword-only, all of them: typer passes keywords, and defaults may then come in any order
+            params.append(p.replace(annotation=hints.get(p.name, p.annotation), kind=inspect.Parameter.KEYWORD_ONLY))
+
+    @functools.wraps(command)
+    def run(**values):
+        for name, cls in groups.items():
+            values[name] = cls(**{f.name: values.pop(f.name) for f in dataclasses.fields(cls)})  # type: ignore[arg-type]
+        return command(**values)
+
+    run.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
+    run.__annotations__ = {p.name: p.annotation for p in params}
+    return run
