@@ -89,3 +89,16 @@ def test_remap_uses_the_camera_model(unwrap):
     want = cam.radius_px(3.0 - np.arange(unwrap.height_px) * unwrap.deg_per_row)
     ok = np.isfinite(want) & (want < cam.usable_rim_px - 1)
     np.testing.assert_allclose(np.median(strip[ok], axis=1), want[ok], atol=0.05)
+
+
+def test_the_strip_view_opens_where_the_chart_line_is():
+    from shoreviz.recording.ship import strip_window
+
+    uw = Unwrap(CAMERAS["demo"])
+    n = round(90.0 / uw.deg_per_col)
+    c0, c1, rows = strip_window(uw, np.r_[np.arange(2000, 2300), [10.0, np.nan]])
+    assert c1 - c0 == n and rows == uw.height_px
+    assert c0 <= 2000 and 2299 <= c1
+    c0, c1, _ = strip_window(uw, np.arange(uw.width_px - 50, uw.width_px, dtype=float))  # at bearing 360
+    assert c1 == uw.width_px and c0 == uw.width_px - n
+    assert strip_window(uw, np.array([np.nan])) == (0.0, float(n), float(uw.height_px))

@@ -50,9 +50,18 @@ SERIES = {
 """Every time series of the recording and its legend name (logged once, static, as ``SeriesLines``)."""
 
 
-def ship_blueprint(solve_position: bool = True) -> rrb.Blueprint:
+def ship_blueprint(solve_position: bool = True,
+                   strip_window_px: tuple[float, float, float] | None = None) -> rrb.Blueprint:
     """Image and its unwrapped strip with overlays; the statistics and corrections as the drone's
-    recording shows them (one panel per quantity, named series); log, map and parameters."""
+    recording shows them (one panel per quantity, named series); log, map and parameters.
+
+    ``strip_window_px``: (first column, last column, rows) of the strip the view opens on (a
+    quarter of the horizon is readable in the panel; the whole strip is a sliver).
+    """
+    bounds = None
+    if strip_window_px is not None:
+        c0, c1, rows = strip_window_px
+        bounds = rrb.VisualBounds2D(x_range=[c0, c1], y_range=[-0.5, rows - 0.5])
     series = [
         rrb.TimeSeriesView(origin="stats", contents=["stats/d_min_mean_px", "stats/d_min_std_px", "stats/radius_px"],
                            name="d_min mean and std, radius l (px)"),
@@ -72,7 +81,8 @@ def ship_blueprint(solve_position: bool = True) -> rrb.Blueprint:
         rrb.Horizontal(
             rrb.Vertical(
                 rrb.Spatial2DView(origin="image", name="panorama, edges and chart line"),
-                rrb.Spatial2DView(origin="unwrapped", name="unwrapped: bearing from the bow (x) against elevation"),
+                rrb.Spatial2DView(origin="unwrapped", name="unwrapped: bearing from the bow (x) against elevation",
+                                  visual_bounds=bounds),
                 row_shares=[3, 1.3],
             ),
             rrb.Vertical(*series),
@@ -87,6 +97,21 @@ def ship_blueprint(solve_position: bool = True) -> rrb.Blueprint:
         rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(timeline="iteration", play_state="following"),
     )
+
+
+def strip_window(unwrap: Unwrap, cols: np.ndarray, width_deg: float = 90.0) -> tuple[float, float, float]:
+    """The ``width_deg`` wide window of the strip (first column, last column, rows) that holds the
+    most of the given columns (the chart line's): where the view opens."""
+    w = unwrap.width_px
+    n = max(1, int(round(width_deg / unwrap.deg_per_col)))
+    c = np.asarray(cols, dtype=float)
+    c = c[np.isfinite(c)]
+    if not len(c) or n >= w:
+        return 0.0, float(min(n, w)), float(unwrap.height_px)
+    hist = np.bincount(np.clip(c.astype(np.int64), 0, w - 1), minlength=w)
+    window = np.convolve(np.concatenate([hist, hist[: n - 1]]), np.ones(n, dtype=np.int64), mode="valid")[:w]
+    start = float(min(int(np.argmax(window)), w - n))  # a window across bearing 0 opens at its right end
+    return start, start + n, float(unwrap.height_px)
 
 
 def _strips(u: np.ndarray, v: np.ndarray, ok: np.ndarray, line_id: np.ndarray) -> list[np.ndarray]:
@@ -143,14 +168,19 @@ class ShipRecorder:
 
     def on_setup(self, setup) -> None:
         """Start the file; log the parameters, the map and the geometry of the mirror."""
-        self._file = RecordingFile(self.path, Path(setup.image).stem, ship_blueprint(self.solve_position))
+        from ..ship.state import ShipPose
+
+        s = setup.initial
+        self._unwrap = Unwrap(setup.camera)
+        u, v = pixels_at(setup.camera, ShipPose(False, s.pitch_deg, s.roll_deg), setup.scene.points().enu_m,
+                         (s.heading_deg,))
+        window = strip_window(self._unwrap, self._unwrap.from_pixels(u, v)[0])
+        self._file = RecordingFile(self.path, Path(setup.image).stem, ship_blueprint(self.solve_position, window))
         self.rec = self._file.rec
         rec = self.rec
-        self._unwrap = Unwrap(setup.camera)
         for name, label in SERIES.items():
             if self.solve_position or not name.endswith("_m"):
                 rec.log(name, rr.SeriesLines(names=[label]), static=True)
-        s = setup.initial
         cam = setup.camera
         lines = [f"- image: `{setup.image}`", f"- chart: `{setup.chart}`",
                  f"- initial: heading {s.heading_deg:.3f} deg, lat {s.lat_deg:.7f}, lon {s.lon_deg:.7f}, "
