@@ -9,10 +9,8 @@ from rich.console import Console
 from rich.table import Table
 
 from ..errors import InputError
-from .app import app, err_console
-from .app import fail as _fail
-from .app import write_json as _write_json
-from .options import parse_features as _features
+from .app import app, err_console, fail, write_json
+from .options import parse_features
 
 SIZE_HELP = "Image size W,H in pixels."
 
@@ -63,7 +61,7 @@ def _pano_params(shore_height, geoid_height, water_level, features, refraction, 
     from ..ship.scene import PanoramaParams
 
     p = PanoramaParams(shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
-                       features=_features(features), refraction_k=refraction, marks=marks)
+                       features=parse_features(features), refraction_k=refraction, marks=marks)
     p.resolved_shore_height_m()
     return p
 
@@ -127,7 +125,7 @@ def panorama(
         atomic_write_bytes(out, cv2.imencode(".png", img)[1].tobytes())
         atomic_write_bytes(out.with_name(out.stem + ".mercator.png"), cv2.imencode(".png", merc)[1].tobytes())
     if json_out:
-        _write_json(json_out, pano.as_dict())
+        write_json(json_out, pano.as_dict())
     if recording is not None:
         from ..recording.ship import record_panorama
 
@@ -239,11 +237,11 @@ def locate(
                               edges=dataclasses.replace(base.edges, canny_low=canny_low, canny_high=canny_high),
                               mask=str(mask) if mask else None, keep_image=not no_recording)
     except ValueError as e:
-        _fail(str(e))
+        fail(str(e))
     rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")
     result = run_locate(image, chart, cam, state, params, rec_path)
     if json_out:
-        _write_json(json_out, result.as_dict())
+        write_json(json_out, result.as_dict())
     if not quiet:
         con = err_console if json_out == "-" else Console()
         result_table(result, con)
