@@ -25,8 +25,10 @@ def test_demo_ship_is_ok_and_within_a_tenth_of_a_degree(tmp_path):
     assert result["status"] == "ok", result["warnings"]
     err = (result["corrected"]["heading_deg"] - truth["heading_deg"] + 180.0) % 360.0 - 180.0
     assert abs(err) < 0.1, err
-    # determined: no rival heading, a narrow honest std, nothing to warn about
-    assert result["rival_heading_deg"] is None
-    assert result["std"]["heading_deg"] < 0.1
+    # determined: no rival heading, a narrow std, nothing to warn about (the result reports the
+    # rival as locate's own rival_heading_deg or as the generic trust decision's runner-up)
+    rival = result["trust"]["ambiguity"]["runner_up"] if "trust" in result else result["rival_heading_deg"]
+    assert rival is None
+    assert result["std"]["heading_deg"] < 0.15  # below the ship's trust tolerance
     assert not result["warnings"]
     assert "status ok" in p.stdout
