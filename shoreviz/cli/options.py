@@ -162,17 +162,17 @@ def grouped(command: Callable[..., Any]) -> Callable[..., Any]:
     for p in inspect.signature(command).parameters.values():
         cls = hints.get(p.name)
         if cls in GROUPS:
-            groups[p.name] = cls  # type: ignore[assignment]
+            groups[p.name] = cls
             field_hints = get_type_hints(cls, include_extras=True)
             params += [inspect.Parameter(f.name, inspect.Parameter.KEYWORD_ONLY, annotation=field_hints[f.name],
-                                         default=f.default) for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+                                         default=f.default) for f in dataclasses.fields(cls)]
         else:  # keyword-only, all of them: typer passes keywords, and defaults may then come in any order
             params.append(p.replace(annotation=hints.get(p.name, p.annotation), kind=inspect.Parameter.KEYWORD_ONLY))
 
     @functools.wraps(command)
     def run(**values):
         for name, cls in groups.items():
-            values[name] = cls(**{f.name: values.pop(f.name) for f in dataclasses.fields(cls)})  # type: ignore[arg-type]
+            values[name] = cls(**{f.name: values.pop(f.name, f.default) for f in dataclasses.fields(cls)})
         return command(**values)
 
     run.__signature__ = inspect.Signature(params)  # type: ignore[attr-defined]
