@@ -7,7 +7,7 @@ from enum import StrEnum
 
 
 class Status(StrEnum):
-    """What a result means (README, exit codes): ``ok`` and ``degenerate`` give a correction."""
+    """What a result means (docs/contracts.md, "Statuses and exit codes"): ok and degenerate give a correction."""
 
     OK = "ok"
     DEGENERATE = "degenerate"
@@ -17,7 +17,7 @@ class Status(StrEnum):
 
     @property
     def exit_code(self) -> int:
-        """0 when a correction was computed, 4 when it was but is ambiguous, 3 otherwise (README, "Exit codes")."""
+        """0 when a correction was computed, 4 when it was but is ambiguous, 3 otherwise (docs/contracts.md)."""
         if self == Status.AMBIGUOUS:
             return 4
         return 0 if self in (Status.OK, Status.DEGENERATE) else 3

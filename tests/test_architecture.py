@@ -1,4 +1,4 @@
-"""The import graph the README's "Layout" describes: no cycles (lazy imports included), the
+"""The import graph docs/layout.md describes: no cycles (lazy imports included), the
 simulator outside the library, each heavy UI library in one package."""
 
 import ast
@@ -75,7 +75,7 @@ def test_heavy_libraries_are_imported_in_one_place():
         assert users and all(m == home or m.startswith(home + ".") for m in users), (lib, users)
 
 
-def test_readme_layout_is_generated_from_the_current_code():
+def test_docs_layout_is_generated_from_the_current_code():
     import subprocess
     import sys
 

@@ -1,10 +1,10 @@
-"""Print (or check) the README's "Layout" section, generated from the code.
+"""Print (or check) the docs' layout page (``docs/layout.md``), generated from the code.
 
 One paragraph per package (its docstring's first sentence) with its modules in import
 order: every module is listed after the modules it imports, so reading down follows the
 direction of the data. Run ``python tools/readme_layout.py`` to print the section,
-``--write`` to replace it in README.md, ``--check`` to fail when README.md is stale (the
-test suite runs the check).
+``--write`` to replace it in docs/layout.md, ``--check`` to fail when docs/layout.md is
+stale (the test suite runs the check).
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ def _first_sentence(path: Path) -> str:
     return doc.strip().split("\n")[0].strip()
 
 
-# the order the README's data flow names; modules not named here follow by name
+# the order the data flow names (docs/layout.md); modules not named here follow by name
 PREFERRED = ("errors", "io", "metadata", "cameras.base", "frames", "cameras.frame", "cameras.pose", "cameras",
              "chart", "projection", "structures", "shape", "edges", "score", "search", "refine", "observability",
              "params", "status", "resolve", "view", "catalog", "report", "assess", "pipeline", "batch", "reference",
@@ -75,7 +75,7 @@ def _order(mods: dict[str, Path], deps: dict[str, set[str]]) -> list[str]:
 
 
 def layout() -> str:
-    """The Markdown of the Layout section."""
+    """The Markdown of the layout page's generated part."""
     mods = _modules()
     deps = _deps(mods)
     packages = ["shoreviz"] + sorted(m for m, p in mods.items() if p.name == "__init__.py" and m != "shoreviz")
@@ -99,20 +99,20 @@ def layout() -> str:
 def main() -> int:
     """Print, write or check the section."""
     text = layout()
-    readme = ROOT / "README.md"
+    page = ROOT / "docs" / "layout.md"
     if "--write" in sys.argv or "--check" in sys.argv:
-        body = readme.read_text()
+        body = page.read_text()
         if BEGIN not in body or END not in body:
-            print(f"{readme}: no layout markers", file=sys.stderr)
+            print(f"{page}: no layout markers", file=sys.stderr)
             return 1
         a, b = body.index(BEGIN), body.index(END) + len(END)
         if "--check" in sys.argv:
             if body[a:b] != text:
-                print(f"{readme}: the Layout section is stale; run python tools/readme_layout.py --write",
+                print(f"{page}: the layout is stale; run python tools/readme_layout.py --write",
                       file=sys.stderr)
                 return 1
             return 0
-        readme.write_text(body[:a] + text + body[b:])
+        page.write_text(body[:a] + text + body[b:])
         return 0
     print(text)
     return 0

@@ -1,4 +1,4 @@
-"""The result of ``correct`` and its JSON form (the README's contract)."""
+"""The result of ``correct`` and its JSON form (the contract in docs/contracts.md)."""
 
 from __future__ import annotations
 
@@ -72,11 +72,11 @@ class CorrectionResult:
 
     @property
     def exit_code(self) -> int:
-        """The command's exit code (README): 0 with a correction, 3 without."""
+        """The command's exit code (docs/contracts.md): 0 with a correction, 3 without."""
         return Status(self.status).exit_code
 
     def as_dict(self) -> dict:
-        """The JSON contract of the README ("Writing the result")."""
+        """The JSON contract (docs/contracts.md, "correct")."""
         s = self.setup
         out = {
             "photo": s.photo,

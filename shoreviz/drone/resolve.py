@@ -19,7 +19,7 @@ from ..status import Warning_
 class Overrides:
     """Values given on the command line; they win over the photo's metadata.
 
-    Angles use the paper's convention (pitch 0 = nadir); see README.
+    Angles use the paper's convention (pitch 0 = nadir); see docs/conventions.md.
     """
 
     lat_deg: float | None = None

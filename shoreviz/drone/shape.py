@@ -22,7 +22,7 @@ Measures, on the part of the shoreline inside the photo's footprint at the initi
   length-weighted tensor of the simplified segments' normals. 0 when every segment is
   parallel (the line can slide), 1 for a circle or two equal perpendicular arms.
 
-Rule (calibrated on simulated straight and curved scenes, see README): the shoreline is
+Rule (calibrated on simulated straight and curved scenes, see docs/measurements.md): the shoreline is
 flagged ``straight`` when the direction spread is below ``straight_spread``.
 """
 
@@ -47,7 +47,7 @@ class ShapeParams:
     resample_px: float = 4.0
     bend_deg: float = 15.0
     curvature_scale_m: float = 5.0  # Gaussian smoothing before the curvature term
-    straight_spread: float = 0.03  # calibrated: see README "Shape check calibration"
+    straight_spread: float = 0.03  # calibrated: see docs/measurements.md, "Shape check and observability calibration"
 
 
 @dataclass(frozen=True, eq=False)

@@ -118,7 +118,7 @@ class StructureWidth:
     in_view: float | None = None  # fraction of the centre line inside the photo (last estimate)
 
     def as_dict(self) -> dict:
-        """The JSON form (README: ``structures``)."""
+        """The JSON form (docs/contracts.md: ``structures``)."""
         return {"feature": self.index, "catslc": self.catslc, "name": self.name, "width_m": self.width_m,
                 "source": self.source, "nominal_width_m": self.nominal_width_m,
                 "side_uncertainty_m": self.side_uncertainty_m, "support": self.support, "in_view": self.in_view}

@@ -1,7 +1,7 @@
 """Reference frames: WGS84 geodetic -> ECEF -> local level (ENU) -> camera.
 
 Transforms are named ``target_from_source`` (OpenSfM style). Angles are degrees at the
-API and radians inside. Conventions (see README, "Angle conventions"):
+API and radians inside. Conventions (see docs/conventions.md):
 
 * ECEF from geodetic: Naus et al. 2021 eq. 9-11 with the *corrected* eq. 11
   (``(1 - e^2)``, the paper prints ``(1 + e^2)``).

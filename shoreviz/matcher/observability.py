@@ -16,7 +16,7 @@ match given the photo and the chart; the chart's own positional error is not in 
 A straight shoreline makes one eigenvalue (near) zero: the line slides along itself, and the
 eigenvector names the undetermined combination. The rule flags a direction as weakly
 observable when ``lambda_min / lambda_max`` is below ``min_eigen_ratio`` (calibrated on
-simulated straight and curved scenes, see README).
+simulated straight and curved scenes, see docs/measurements.md).
 """
 
 from __future__ import annotations
@@ -34,12 +34,12 @@ from ..cameras.pose import ATTITUDE, normal_jacobian, pixels_at
 class ObservabilityParams:
     """The weak-direction rule and the std model (steps in search units: degrees for the drone)."""
 
-    min_eigen_ratio: float = 5e-3  # calibrated: see README (straight <= 1.2e-3, curved >= 1.4e-2)
+    min_eigen_ratio: float = 5e-3  # calibrated: see docs/measurements.md (straight <= 1.2e-3, curved >= 1.4e-2)
     step_deg: float = 1e-3  # finite-difference step of the Jacobian
     min_points: int = 20
     correlation_px: float = 10.0  # residuals of chart points closer than this are not independent
     # a bias common to all edges (blur, JPEG, rendering) does not average out over points:
-    # calibrated on simulated scenes with truth (see README, "std calibration")
+    # calibrated on simulated scenes with truth (see docs/measurements.md, "std calibration")
     systematic_px: float = 0.04
 
 
@@ -67,7 +67,7 @@ class Observability:
         return self.std
 
     def as_dict(self) -> dict:
-        """The JSON form of the README's ``observability`` object."""
+        """The JSON form of the ``observability`` object (docs/contracts.md)."""
         def f(x):
             return float(x) if math.isfinite(x) else None
 

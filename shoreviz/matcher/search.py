@@ -55,7 +55,7 @@ METHODS = tuple(m.value for m in Method)
 
 @dataclass(frozen=True)
 class SearchParams:
-    """Settings of the coarse-to-fine search (README, "Commands" and "Past the paper")."""
+    """Settings of the coarse-to-fine search (docs/commands/correct.md and docs/background/method.md)."""
 
     method: Method = Method.ROBUST
     sigma_max_deg: float = 3.0
@@ -178,7 +178,7 @@ class Iteration:
     n_found = property(lambda self: self.stats.n_found)
 
     def as_dict(self) -> dict:
-        """The JSON form (README contract): parameters keyed ``<name>_<unit>``."""
+        """The JSON form (docs/contracts.md): parameters keyed ``<name>_<unit>``."""
         out: dict = {"index": self.index, "sigma_deg": self.sigma_deg, "radius_px": self.radius_px}
         out.update({f"{n}_{u}": float(b) for n, u, b in zip(self.pose.names, self.pose.units, self.best)})
         out.update({

@@ -33,7 +33,8 @@ straight shore). This module measures both on the cost:
   answer's points, structure sides at their final widths) whose nearest Canny edge lies
   within ``match_radius_px``.
 
-Thresholds are calibrated with ``benchmarks/calibrate_trust.py`` (see the README, "Trust").
+Thresholds are calibrated with ``benchmarks/calibrate_trust.py`` (see docs/background/trust.md,
+"How the thresholds were set").
 """
 
 from __future__ import annotations
@@ -73,7 +74,7 @@ class TrustParams:
     rise_sigmas: float = 1.0
     # a runner-up whose matched share is at least this fraction of the answer's makes the answer ambiguous;
     # calibrated in benchmarks/calibrate_trust.py (2026-12-15): the right answers' distinct runner-ups reached
-    # 0.745 (one, flagged), 0.640 and 0.623, a wrong answer's 0.658 - a thin margin, see NOTES-trust.md
+    # 0.745 (one, flagged), 0.640 and 0.623, a wrong answer's 0.658 - a thin margin, see docs/background/trust.md
     ambiguous_ratio: float = 0.65
     distinct_px: float = 6.0  # a runner-up is another basin when it moves the chart line by more (median px)
     distinct_radii: float = 4.0  # ... and by more than this many final radii
@@ -102,7 +103,7 @@ class Valley:
     rise: float = 0.0  # the cost rise that marks the valley's edge
 
     def as_dict(self) -> dict:
-        """The JSON form (README, ``trust.valleys``)."""
+        """The JSON form (docs/contracts.md, ``trust.valleys``)."""
         return {"direction": {f"{n}": float(c) for n, c in zip(NAMES, self.direction)}, "words": self.words,
                 "halfwidth_deg": float(self.halfwidth_deg), "saturated": self.saturated, "rise": float(self.rise)}
 
@@ -120,7 +121,7 @@ class Ambiguity:
     n_seeds: int
 
     def as_dict(self) -> dict:
-        """The JSON form (README, ``trust.ambiguity``)."""
+        """The JSON form (docs/contracts.md, ``trust.ambiguity``)."""
         ru = None if self.runner_up_deg is None else dict(zip(("yaw_deg", "pitch_deg", "roll_deg"),
                                                               map(float, self.runner_up_deg)))
         return {"runner_up": ru, "runner_up_ratio": float(self.runner_up_ratio), "best_share": float(self.best_share),
@@ -151,7 +152,7 @@ class Trust:
         return max((v.halfwidth_deg for v in self.valleys), default=0.0)
 
     def as_dict(self) -> dict:
-        """The JSON form (README, ``trust``)."""
+        """The JSON form (docs/contracts.md, ``trust``)."""
         return {
             "status": self.status, "reasons": list(self.reasons), "tolerance_deg": self.tolerance_deg,
             "radius_px": self.radius_px,
