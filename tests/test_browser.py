@@ -136,7 +136,7 @@ def _has_photo_and_line(bgr, colour: bool = False) -> bool:
 
 
 if __name__ == "__main__":
-    # python tests/test_browser.py REC.rrd OUT.png: a screenshot of the web viewer (for examples/)
+    # python tests/test_browser.py REC.rrd OUT.png: a screenshot of the web viewer (for docs/img/)
     import cv2
 
     shot = viewer_screenshot(Path(sys.argv[1]), lambda s: _has_photo_and_line(s), timeout_s=180, wait_s=15)
