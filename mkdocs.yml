@@ -71,6 +71,7 @@ nav:
       - Harbours: background/harbours.md
       - The ship: background/ship.md
       - Projection centres: background/positions.md
+      - Design notes: background/design-notes.md
       - Mapping: mapping.md
   - Operations:
       - Performance: performance.md

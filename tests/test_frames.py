@@ -60,7 +60,7 @@ def test_enu_round_trip():
 
 
 def test_geocentric_frame_tilt():
-    # geodetic - geocentric latitude ~ 0.18 deg at 54.5 N (NOTES section 1)
+    # geodetic - geocentric latitude ~ 0.18 deg at 54.5 N (docs/background/design-notes.md section 1)
     d = 54.5 - geocentric_latitude_deg(54.5, 0.0)
     assert 0.17 < d < 0.20
     a = enu_from_ecef_rotation(54.5, 18.5, frame="geodetic")[2]

@@ -14,7 +14,7 @@ from shoreviz.cameras.base import CameraModel, PoseModel
 from shoreviz.cameras.mirror import MirrorCamera, mirror_constants, rim_radius_px
 from shoreviz.ship.state import ShipPose, observer_from_enu
 
-A, B, F = 0.0281, 0.0234, 2252.0  # NOTES section 7's example mirror
+A, B, F = 0.0281, 0.0234, 2252.0  # docs/background/design-notes.md section 7's example mirror
 CAM = MirrorCamera(A, B, F, 1600, 1600, cx_px=3.5, cy_px=-2.25)
 
 
@@ -90,7 +90,7 @@ def test_constants():
     assert gamma == pytest.approx(580.0, abs=1.0)
     assert xi**2 + (B * B / (A * A + c * c)) ** 2 == pytest.approx(1.0, abs=1e-12)
     assert CAM.horizon_radius_px == pytest.approx(gamma / xi)
-    # NOTES: ~10.9 px per degree radially at the horizon
+    # docs/background/design-notes.md section 7: ~10.9 px per degree radially at the horizon
     assert 1.0 / CAM.r_nom_deg == pytest.approx(10.85, abs=0.05)
     # the rim radius of a physical rim agrees with eq. 21 at the rim's direction
     rim = rim_radius_px(A, B, F, 0.028)

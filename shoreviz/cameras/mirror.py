@@ -1,5 +1,5 @@
 """The ship's hypercatadioptric camera: a hyperbolic mirror with a pinhole camera at its
-second focus (seed ``001_b7e01fb8f44be958.txt``, eq. 14-21; NOTES section 7).
+second focus (seed ``001_b7e01fb8f44be958.txt``, eq. 14-21; docs/background/design-notes.md section 7).
 
 Camera frame (head-up, the observer frame of the seed with the heading counted
 clockwise): x = starboard, y = bow, z = up, origin at the mirror's inner focus F1 (the
@@ -27,7 +27,7 @@ and its raw image turned by 180 deg (the seed's "inverted by 180 deg") is the mi
 image of head-up: give ``mirror_image=True`` as well.
 
 Pixels: centres at integers, the image centre at ``(W/2 + cx, H/2 + cy)`` (the same
-documented choice as the drone camera, NOTES section 2).
+documented choice as the drone camera, docs/background/design-notes.md section 2).
 """
 
 from __future__ import annotations
@@ -182,7 +182,10 @@ class MirrorCamera:
         return u.astype(np.float32), v.astype(np.float32)
 
     def ray(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Unit directions (N, 3) in the camera frame of pixels: the exact inverse of eq. 21 (NOTES 7)."""
+        """Unit directions (N, 3) in the camera frame of pixels: the exact inverse of eq. 21.
+
+        See docs/background/design-notes.md section 7.
+        """
         u = np.asarray(u, dtype=float)
         v = np.asarray(v, dtype=float)
         u0, v0 = self.centre_px

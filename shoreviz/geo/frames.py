@@ -125,7 +125,7 @@ class LocalFrame:
 def camera_from_enu(yaw_deg: float, pitch_deg: float, roll_deg: float) -> np.ndarray:
     """Rotation whose rows are the camera axes (image right, image up, optical axis) in ENU.
 
-    This is eq. 6-8 of the paper with its lost parentheses restored (NOTES section 1).
+    This is eq. 6-8 of the paper with its lost parentheses restored (docs/background/design-notes.md section 1).
     Camera coordinates of a local point p are ``camera_from_enu(...) @ p``.
     """
     return camera_from_enu_batch(np.radians([yaw_deg]), np.radians([pitch_deg]),

@@ -1,7 +1,7 @@
 """The ENC as a ship's panoramic mirror camera sees it ("dynamic hyperboloidal mapping",
 seed ``001_b7e01fb8f44be958.txt``, its Fig. 5b), and the plain Mercator view (Fig. 5a).
 
-What the camera can see (NOTES section 7):
+What the camera can see (docs/background/design-notes.md section 7):
 
 * Chart lines (COALNE + SLCONS by default, see :mod:`shoreviz.sources.chart`) are put at the
   shore height on the WGS84 ellipsoid and expressed in the geodetic ENU frame of the
@@ -382,7 +382,7 @@ def chart_scene(chart: str | Path, state: ShipState, camera: MirrorCamera,
         vis = (~beyond) & (d <= rng)
         if vis.any():
             vis[vis] = ~occluders.hidden(enu[vis, :2], params.occlusion_tolerance_m)
-        # a pier charted as one line shows as two edges, its sides (NOTES section 4)
+        # a pier charted as one line shows as two edges, its sides (docs/background/design-notes.md section 4)
         unc = params.pier_half_width_m if (f.feature == "SLCONS" and not f.from_polygon) else 0.0
         lines.append(ChartLine(f.feature, ll, _refract(enu, params.refraction_k, radius), vis, beyond, unc))
     marks = []

@@ -1,6 +1,6 @@
 """The ship's pose: heading (and position offsets) -> the head-up observer frame.
 
-Observer frame (NOTES section 7, the seed's eq. 11 with the heading counted clockwise
+Observer frame (docs/background/design-notes.md section 7, the seed's eq. 11 with the heading counted clockwise
 from true north like a gyro compass): rows of ``camera_from_local`` are, in local ENU,
 
 * e1' (starboard) = ( cos A, -sin A, 0)

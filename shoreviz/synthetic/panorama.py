@@ -43,7 +43,8 @@ __all__ = ["DEMO_CAMERA", "DEMO_ORIGIN", "PanoRenderParams", "SimulatedPanorama"
            "render_panorama_image", "ship_demo_case", "simulate_panorama", "write_demo_chart"]
 
 DEMO_CAMERA = MirrorCamera(0.0281, 0.0234, 2252.0, 1600, 1600, inner_px=70.0)
-"""NOTES section 7's example mirror (a = 28.1 mm, b = 23.4 mm, f = 2252 px) on a 1600 x 1600 sensor."""
+"""The example mirror of docs/background/design-notes.md section 7 (a = 28.1 mm, b = 23.4 mm, f = 2252 px)
+on a 1600 x 1600 sensor."""
 
 
 @dataclass(frozen=True)
