@@ -17,7 +17,7 @@ class Status(StrEnum):
 
     @property
     def exit_code(self) -> int:
-        """0 when a correction was computed, 4 when it was but is ambiguous, 3 otherwise (docs/contracts.md)."""
+        """0 when a correction was computed, 4 when it was but is ambiguous, 3 otherwise (README, "Exit codes")."""
         if self == Status.AMBIGUOUS:
             return 4
         return 0 if self in (Status.OK, Status.DEGENERATE) else 3

@@ -296,7 +296,7 @@ def read_camera_file(path: str | Path) -> dict:
     return out
 
 
-# The paper's camera (DJI Phantom 4 RTK, FC6310R), docs/background/design-notes.md section 2.
+# The paper's camera (DJI Phantom 4 RTK, FC6310R), NOTES section 2.
 FC6310R = FrameCamera(
     width_px=5472, height_px=3648, fx_px=3670.0, fy_px=3663.45, cx_px=-2.89, cy_px=-0.88,
     k1=-0.262391, k2=0.111511, p1=0.000859802, p2=-0.000259255, k3=-0.0396721,

@@ -27,7 +27,7 @@ and its raw image turned by 180 deg (the seed's "inverted by 180 deg") is the mi
 image of head-up: give ``mirror_image=True`` as well.
 
 Pixels: centres at integers, the image centre at ``(W/2 + cx, H/2 + cy)`` (the same
-documented choice as the drone camera, docs/background/design-notes.md section 2).
+documented choice as the drone camera, NOTES section 2).
 """
 
 from __future__ import annotations

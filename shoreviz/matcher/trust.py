@@ -103,7 +103,7 @@ class Valley:
     rise: float = 0.0  # the cost rise that marks the valley's edge
 
     def as_dict(self) -> dict:
-        """The JSON form (docs/contracts.md, ``trust.valleys``)."""
+        """The JSON form (README, ``trust.valleys``)."""
         return {"direction": {f"{n}": float(c) for n, c in zip(NAMES, self.direction)}, "words": self.words,
                 "halfwidth_deg": float(self.halfwidth_deg), "saturated": self.saturated, "rise": float(self.rise)}
 
@@ -121,7 +121,7 @@ class Ambiguity:
     n_seeds: int
 
     def as_dict(self) -> dict:
-        """The JSON form (docs/contracts.md, ``trust.ambiguity``)."""
+        """The JSON form (README, ``trust.ambiguity``)."""
         ru = None if self.runner_up_deg is None else dict(zip(("yaw_deg", "pitch_deg", "roll_deg"),
                                                               map(float, self.runner_up_deg)))
         return {"runner_up": ru, "runner_up_ratio": float(self.runner_up_ratio), "best_share": float(self.best_share),
@@ -152,7 +152,7 @@ class Trust:
         return max((v.halfwidth_deg for v in self.valleys), default=0.0)
 
     def as_dict(self) -> dict:
-        """The JSON form (docs/contracts.md, ``trust``)."""
+        """The JSON form (README, ``trust``)."""
         return {
             "status": self.status, "reasons": list(self.reasons), "tolerance_deg": self.tolerance_deg,
             "radius_px": self.radius_px,

@@ -77,7 +77,7 @@ class LocateParams:
     ambiguity_ratio: float = 0.9  # a rival heading whose score gain is >= this x the best's: ambiguous
     ambiguity_separation_deg: float = 0.5
     # the median chart point must lie this far outside the sea horizon circle, or the water line merges
-    # with the horizon and the skyline edges (calibrated on bench_locate --seed 11, see docs/background/ship.md)
+    # with the horizon and the skyline edges (calibrated on bench_locate --seed 11, see NOTES-ship.md)
     min_horizon_separation_px: float = 2.0
     ambiguity_radius_px: float = 1.0  # the heading profile's neighbourhood radius (on the points across rotation)
     ambiguity_min_points: int = 60  # fewer points across the rotation: too few to judge (observability speaks)
