@@ -59,7 +59,8 @@ def test_ci_installs_and_tests_as_the_readme_says():
     assert install and tests.endswith("&& python -m pytest -q"), tests
     assert f"pip install -q -e '{install.group(1)}'" in ci, install.group(1)
     assert re.search(r"^python -m pytest -q$", ci, flags=re.M)
-    assert "mkdocs build --strict" in ci
+    assert "pip install -q -e '.[docs]'" in ci and "mkdocs build --strict" in ci
+    assert "pip install -e '.[docs]'" in readme and "mkdocs build --strict" in readme
     extras = set(install.group(1)[2:-1].split(","))
     pyproject = (ROOT / "pyproject.toml").read_text()
     missing = [e for e in extras if not re.search(rf"^{e} = \[", pyproject, flags=re.M)]
