@@ -35,4 +35,4 @@ def main():
 def _fail_plain(message: str, code: int):
     err_console.print(f"[bold red]shoreviz: error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     sys.exit(code)
-from . import positions, ship  # noqa: E402,F401
+from . import export, positions, ship  # noqa: E402,F401

@@ -1,0 +1,240 @@
+"""A photo orthorectified onto the water plane: the map grid, the pixel maps from the camera model, cv2.remap.
+
+The output grid is north-up in a projected CRS (default: the photo's UTM zone), at a ground
+resolution chosen from the photo: the footprint of one pixel where the optical axis meets the
+plane (``range / f_px``), two significant digits. Its extent covers the photo's footprint (rays
+through the image border, cut at ``max_range_factor`` times the height above the plane for
+oblique views) under every angle set asked, so the INS and the corrected orthophotos share one
+grid and can be compared pixel for pixel.
+
+The pixel maps are computed exactly (grid -> WGS84 through pyproj -> local level frame -> the
+camera's :meth:`~shoreviz.cameras.frame.FrameCamera.project`, lens included) on a lattice every
+``step_px`` output pixels and interpolated bilinearly in between with ``cv2.resize`` (the maps are
+smooth: the error is far below a pixel, tested); ``cv2.remap`` then samples the photo.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from pyproj import Transformer
+
+from ..cameras.frame import FrameCamera
+from ..errors import InputError
+from ..geo.frames import LocalFrame, camera_from_enu
+from .grid import WGS84_3D, GridCRS
+
+Progress = Callable[[int, int], None]  # (done, total) rows
+
+
+@dataclass(frozen=True)
+class OrthoGrid:
+    """A north-up raster grid in a projected CRS: the west/north edges, the pixel size, the size."""
+
+    grid: GridCRS
+    west: float
+    north: float
+    gsd_m: float
+    width_px: int
+    height_px: int
+
+    @property
+    def transform(self) -> tuple[float, float, float, float, float, float]:
+        """GDAL/rasterio affine (a, b, c, d, e, f): x = c + a col, y = f + e row (pixel corners)."""
+        return (self.gsd_m, 0.0, self.west, 0.0, -self.gsd_m, self.north)
+
+    def pixel_of(self, x, y) -> tuple[np.ndarray, np.ndarray]:
+        """Column, row (OpenCV convention: pixel (0, 0)'s centre at (0, 0)) of grid coordinates."""
+        return ((np.asarray(x) - self.west) / self.gsd_m - 0.5, (self.north - np.asarray(y)) / self.gsd_m - 0.5)
+
+    def xy_of(self, col, row) -> tuple[np.ndarray, np.ndarray]:
+        """Grid coordinates of pixel centres (inverse of :meth:`pixel_of`)."""
+        return (self.west + (np.asarray(col) + 0.5) * self.gsd_m, self.north - (np.asarray(row) + 0.5) * self.gsd_m)
+
+
+def _to_grid(grid: GridCRS) -> Transformer:
+    h = grid.horizontal
+    return Transformer.from_crs(WGS84_3D, h if len(h.axis_info) >= 3 else h.to_3d(), always_xy=True)
+
+
+def footprint_enu(camera: FrameCamera, angles_deg, dz_m: float, max_range_m: float, n: int = 33) -> np.ndarray:
+    """Ground points (M, 2), local metres, where rays through the image border meet the plane (cut at a range)."""
+    w, h = camera.width_px, camera.height_px
+    t = np.linspace(0.0, 1.0, n)
+    us = np.concatenate([t * w, np.full(n, w), (1 - t) * w, np.zeros(n)]) - 0.5
+    vs = np.concatenate([np.zeros(n), t * h, np.full(n, h), (1 - t) * h]) - 0.5
+    d = camera.ray(us, vs) @ camera_from_enu(*angles_deg)  # ENU directions (N, 3)
+    down = d[:, 2] < -1e-9
+    s = np.where(down, dz_m / np.where(down, d[:, 2], -1.0), np.inf)
+    s = np.minimum(s, max_range_m / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9))
+    return d[:, :2] * s[:, None]
+
+
+def ground_resolution_m(camera: FrameCamera, angles_deg, height_above_plane_m: float) -> float:
+    """One pixel's ground size where the optical axis meets the plane (the nadir GSD if it does not)."""
+    axis = camera_from_enu(*angles_deg)[2]
+    rng = height_above_plane_m / -axis[2] if axis[2] < -0.05 else height_above_plane_m
+    gsd = rng / camera.focal_px
+    digits = 1 - math.floor(math.log10(gsd))
+    return math.floor(gsd * 10**digits) / 10**digits  # two significant digits, rounded down
+
+
+def choose_grid(camera: FrameCamera, frame: LocalFrame, angle_sets: Sequence[tuple[float, float, float]],
+                plane_height_m: float, grid: GridCRS, gsd_m: float | None = None, max_range_factor: float = 8.0,
+                max_pixels: int = 80_000_000) -> OrthoGrid:
+    """The grid covering the photo's footprint under every angle set, at the photo's resolution."""
+    if not grid.is_projected:
+        raise InputError(f"--crs {grid.label()} is not projected: an orthophoto needs a grid in metres")
+    dz = plane_height_m - frame.h_m
+    if dz >= -1.0:
+        raise InputError(f"the camera ({frame.h_m:.2f} m) is not above the water plane ({plane_height_m:.2f} m)")
+    if gsd_m is None:
+        gsd_m = ground_resolution_m(camera, angle_sets[-1], -dz)
+    if not gsd_m > 0:
+        raise InputError(f"--gsd must be positive, not {gsd_m}")
+    pts = np.vstack([footprint_enu(camera, a, dz, max_range_factor * -dz) for a in angle_sets])
+    enu = np.column_stack([pts, np.full(len(pts), dz)])
+    lat, lon, h = frame.geodetic_from_enu(enu)
+    x, y, _ = _to_grid(grid).transform(np.ravel(lon), np.ravel(lat), np.ravel(h))
+    x, y = np.asarray(x), np.asarray(y)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise InputError(f"--crs {grid.label()}: the photo lies outside its area of use")
+    west = math.floor(x.min() / gsd_m) * gsd_m
+    north = math.ceil(y.max() / gsd_m) * gsd_m
+    w = int(math.ceil((x.max() - west) / gsd_m))
+    hgt = int(math.ceil((north - y.min()) / gsd_m))
+    if w * hgt > max_pixels:
+        f = math.sqrt(w * hgt / max_pixels)
+        return choose_grid(camera, frame, angle_sets, plane_height_m, grid, gsd_m * f * 1.001, max_range_factor,
+                           max_pixels)
+    return OrthoGrid(grid, west, north, gsd_m, w, hgt)
+
+
+def pixel_maps(camera: FrameCamera, frame: LocalFrame, angles_deg, plane_height_m: float, og: OrthoGrid,
+               step_px: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """(map_u, map_v) float32 (H, W): the photo pixel that each output pixel sees on the plane.
+
+    Exact on a lattice every ``step_px`` output pixels (one lattice cell beyond each edge), bilinear in
+    between (``cv2.resize``'s half-pixel convention puts lattice node j at output pixel
+    ``step (j - 1) + (step - 1) / 2``). Pixels whose ray misses the camera get -1e4 (outside).
+    """
+    nx = -(-og.width_px // step_px) + 2
+    ny = -(-og.height_px // step_px) + 2
+    off = (step_px - 1) / 2.0 - step_px
+    cols = off + step_px * np.arange(nx)
+    rows = off + step_px * np.arange(ny)
+    cc, rr = np.meshgrid(cols, rows)
+    x, y = og.xy_of(cc.ravel(), rr.ravel())
+    back = Transformer.from_crs(_to_grid(og.grid).target_crs, WGS84_3D, always_xy=True)
+    lon, lat, _ = back.transform(x, y, np.full(x.shape, plane_height_m))
+    enu = frame.enu_from_geodetic(np.asarray(lat), np.asarray(lon), np.full(x.shape, plane_height_m))
+    u, v = camera.project(enu, camera_from_enu(*angles_deg)[None])
+    u, v = u[0], v[0]
+    bad = ~(np.isfinite(u) & np.isfinite(v))
+    u[bad] = -1e4
+    v[bad] = -1e4
+    big = (nx * step_px, ny * step_px)
+    mu = cv2.resize(u.reshape(ny, nx).astype(np.float32), big, interpolation=cv2.INTER_LINEAR)
+    mv = cv2.resize(v.reshape(ny, nx).astype(np.float32), big, interpolation=cv2.INTER_LINEAR)
+    s = step_px
+    return (np.ascontiguousarray(mu[s:s + og.height_px, s:s + og.width_px]),
+            np.ascontiguousarray(mv[s:s + og.height_px, s:s + og.width_px]))
+
+
+def remap(image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, progress: Progress | None = None,
+          strips: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """The orthophoto (H, W[, C]) and its valid mask (H, W) bool, in row strips (``progress`` after each)."""
+    h = map_u.shape[0]
+    out = np.zeros((h, map_u.shape[1]) + image.shape[2:], dtype=image.dtype)
+    hi, wi = image.shape[:2]
+    edges = np.linspace(0, h, strips + 1).astype(int)
+    for k in range(strips):
+        a, b = edges[k], edges[k + 1]
+        if b > a:
+            out[a:b] = cv2.remap(image, map_u[a:b], map_v[a:b], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                                 borderValue=0).reshape(out[a:b].shape)
+        if progress is not None:
+            progress(int(b), h)
+    valid = (map_u >= -0.5) & (map_u <= wi - 0.5) & (map_v >= -0.5) & (map_v <= hi - 0.5)
+    return out, valid
+
+
+def orthophoto(image: np.ndarray, camera: FrameCamera, frame: LocalFrame, angles_deg, plane_height_m: float,
+               og: OrthoGrid, progress: Progress | None = None, step_px: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """The photo on the plane in the grid ``og`` under ``angles_deg``: (image, valid mask)."""
+    if image.shape[0] != camera.height_px or image.shape[1] != camera.width_px:
+        raise InputError(f"the photo is {image.shape[1]}x{image.shape[0]} but the camera is "
+                         f"{camera.width_px}x{camera.height_px}")
+    mu, mv = pixel_maps(camera, frame, angles_deg, plane_height_m, og, step_px)
+    return remap(image, mu, mv, progress)
+
+
+def lines_in_grid(lines_lonlat: Sequence[np.ndarray], og: OrthoGrid) -> list[np.ndarray]:
+    """Chart lines (lon, lat) as (M, 2) float32 pixel polylines of the grid."""
+    t = _to_grid(og.grid)
+    out = []
+    for line in lines_lonlat:
+        a = np.asarray(line, dtype=float)
+        if len(a) < 2:
+            continue
+        x, y, _ = t.transform(a[:, 0], a[:, 1], np.zeros(len(a)))
+        c, r = og.pixel_of(np.asarray(x), np.asarray(y))
+        out.append(np.column_stack([c, r]).astype(np.float32))
+    return out
+
+
+def ground_shift_m(camera: FrameCamera, frame: LocalFrame, before_deg, after_deg, plane_height_m: float,
+                   points_enu: np.ndarray) -> np.ndarray:
+    """How far (m, on the plane) each chart point's image lands from it with ``before_deg`` (``after_deg`` true).
+
+    The point's pixel under ``after_deg``, cast back onto the plane with ``before_deg``: the chart line's
+    offset in the INS orthophoto. NaN for points outside the photo.
+    """
+    p = np.asarray(points_enu, dtype=float)
+    u, v = camera.project(p, camera_from_enu(*after_deg)[None])
+    u, v = u[0], v[0]
+    inside = camera.in_frame(u, v)
+    out = np.full(len(p), np.nan)
+    if not np.any(inside):
+        return out
+    d = camera.ray(u[inside], v[inside]) @ camera_from_enu(*before_deg)
+    dz = plane_height_m - frame.h_m
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(d[:, 2] < -1e-9, dz / d[:, 2], np.nan)
+    g = d[:, :2] * s[:, None]
+    out[inside] = np.hypot(g[:, 0] - p[inside, 0], g[:, 1] - p[inside, 1])
+    return out
+
+
+def write_geotiff(path, image: np.ndarray, valid: np.ndarray, og: OrthoGrid) -> None:
+    """A tiled, deflate-compressed GeoTIFF with the valid mask, written to a temporary name and renamed."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    import rasterio
+    from rasterio.transform import Affine
+
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp.tif", dir=p.parent)
+    os.close(fd)
+    bands = image if image.ndim == 3 else image[:, :, None]
+    rgb = bands[:, :, ::-1] if bands.shape[2] == 3 else bands  # OpenCV's BGR -> RGB
+    try:
+        with rasterio.Env(GDAL_TIFF_INTERNAL_MASK=True), rasterio.open(
+                tmp, "w", driver="GTiff", width=og.width_px, height=og.height_px, count=rgb.shape[2],
+                dtype=rgb.dtype.name, crs=og.grid.horizontal.to_wkt(),
+                transform=Affine(*og.transform), tiled=True, blockxsize=512, blockysize=512,
+                compress="deflate", zlevel=1, predictor=2,
+                photometric="RGB" if rgb.shape[2] == 3 else "MINISBLACK") as dst:
+            dst.write(np.moveaxis(rgb, 2, 0))
+            dst.write_mask(valid.astype(np.uint8) * 255)
+        os.replace(tmp, p)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
