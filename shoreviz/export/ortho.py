@@ -2,7 +2,8 @@
 
 The output grid is north-up in a projected CRS (default: the photo's UTM zone), at a ground
 resolution chosen from the photo: the footprint of one pixel where the optical axis meets the
-plane (``range / f_px``), two significant digits. Its extent covers the photo's footprint (rays
+plane (``range / f_px``), two significant digits; coarser when the grid would hold more than twice
+the photo's pixels. Its extent covers the photo's footprint (rays
 through the image border, cut at ``max_range_factor`` times the height above the plane for
 oblique views) under every angle set asked, so the INS and the corrected orthophotos share one
 grid and can be compared pixel for pixel.
@@ -85,8 +86,14 @@ def ground_resolution_m(camera: FrameCamera, angles_deg, height_above_plane_m: f
 
 def choose_grid(camera: FrameCamera, frame: LocalFrame, angle_sets: Sequence[tuple[float, float, float]],
                 plane_height_m: float, grid: GridCRS, gsd_m: float | None = None, max_range_factor: float = 8.0,
-                max_pixels: int = 80_000_000) -> OrthoGrid:
-    """The grid covering the photo's footprint under every angle set, at the photo's resolution."""
+                max_pixels: int | None = None) -> OrthoGrid:
+    """The grid covering the photo's footprint under every angle set, at the photo's resolution.
+
+    At most ``max_pixels`` (default twice the photo's): a wider footprint (oblique views, a grid
+    not aligned with the photo) gets a coarser resolution rather than a huge file.
+    """
+    if max_pixels is None:
+        max_pixels = 2 * camera.width_px * camera.height_px
     if not grid.is_projected:
         raise InputError(f"--crs {grid.label()} is not projected: an orthophoto needs a grid in metres")
     dz = plane_height_m - frame.h_m
@@ -108,9 +115,10 @@ def choose_grid(camera: FrameCamera, frame: LocalFrame, angle_sets: Sequence[tup
     w = int(math.ceil((x.max() - west) / gsd_m))
     hgt = int(math.ceil((north - y.min()) / gsd_m))
     if w * hgt > max_pixels:
-        f = math.sqrt(w * hgt / max_pixels)
-        return choose_grid(camera, frame, angle_sets, plane_height_m, grid, gsd_m * f * 1.001, max_range_factor,
-                           max_pixels)
+        g = gsd_m * math.sqrt(w * hgt / max_pixels)
+        digits = 1 - math.floor(math.log10(g))
+        return choose_grid(camera, frame, angle_sets, plane_height_m, grid, math.ceil(g * 10**digits) / 10**digits,
+                           max_range_factor, max_pixels)
     return OrthoGrid(grid, west, north, gsd_m, w, hgt)
 
 
@@ -211,7 +219,7 @@ def ground_shift_m(camera: FrameCamera, frame: LocalFrame, before_deg, after_deg
 
 
 def write_geotiff(path, image: np.ndarray, valid: np.ndarray, og: OrthoGrid) -> None:
-    """A tiled, deflate-compressed GeoTIFF with the valid mask, written to a temporary name and renamed."""
+    """A tiled GeoTIFF (JPEG in YCbCr, as orthophotos are kept) with the valid mask; written under a temporary name."""
     import os
     import tempfile
     from pathlib import Path
@@ -230,8 +238,8 @@ def write_geotiff(path, image: np.ndarray, valid: np.ndarray, og: OrthoGrid) -> 
                 tmp, "w", driver="GTiff", width=og.width_px, height=og.height_px, count=rgb.shape[2],
                 dtype=rgb.dtype.name, crs=og.grid.horizontal.to_wkt(),
                 transform=Affine(*og.transform), tiled=True, blockxsize=512, blockysize=512,
-                compress="deflate", zlevel=1, predictor=2,
-                photometric="RGB" if rgb.shape[2] == 3 else "MINISBLACK") as dst:
+                compress="jpeg", jpeg_quality=90,
+                photometric="YCBCR" if rgb.shape[2] == 3 else "MINISBLACK") as dst:
             dst.write(np.moveaxis(rgb, 2, 0))
             dst.write_mask(valid.astype(np.uint8) * 255)
         os.replace(tmp, p)
