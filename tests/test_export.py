@@ -9,6 +9,7 @@ import warnings
 
 import numpy as np
 import pytest
+from conftest import in_ci
 from pyproj import CRS, Proj, Transformer
 from typer.testing import CliRunner
 
@@ -24,8 +25,6 @@ from shoreviz.export.formats import (
 )
 from shoreviz.export.grid import grid_crs, grid_frames
 from shoreviz.geo.frames import LocalFrame, camera_from_enu
-
-from conftest import in_ci
 
 
 def orthority_or_skip():

@@ -10,8 +10,8 @@ grid and can be compared pixel for pixel.
 
 The pixel maps are computed exactly (grid -> WGS84 through pyproj -> local level frame -> the
 camera's :meth:`~shoreviz.cameras.frame.FrameCamera.project`, lens included) on a lattice every
-``step_px`` output pixels and interpolated bilinearly in between with ``cv2.resize`` (the maps are
-smooth: the error is far below a pixel, tested); ``cv2.remap`` then samples the photo.
+``step_px`` output pixels (8) and interpolated bilinearly in between with ``cv2.resize`` (the maps are
+smooth: the error is below 0.1 px, tested); ``cv2.remap`` then samples the photo.
 """
 
 from __future__ import annotations
@@ -123,7 +123,7 @@ def choose_grid(camera: FrameCamera, frame: LocalFrame, angle_sets: Sequence[tup
 
 
 def pixel_maps(camera: FrameCamera, frame: LocalFrame, angles_deg, plane_height_m: float, og: OrthoGrid,
-               step_px: int = 16) -> tuple[np.ndarray, np.ndarray]:
+               step_px: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """(map_u, map_v) float32 (H, W): the photo pixel that each output pixel sees on the plane.
 
     Exact on a lattice every ``step_px`` output pixels (one lattice cell beyond each edge), bilinear in
@@ -172,7 +172,7 @@ def remap(image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, progress: Pro
 
 
 def orthophoto(image: np.ndarray, camera: FrameCamera, frame: LocalFrame, angles_deg, plane_height_m: float,
-               og: OrthoGrid, progress: Progress | None = None, step_px: int = 16) -> tuple[np.ndarray, np.ndarray]:
+               og: OrthoGrid, progress: Progress | None = None, step_px: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """The photo on the plane in the grid ``og`` under ``angles_deg``: (image, valid mask)."""
     if image.shape[0] != camera.height_px or image.shape[1] != camera.width_px:
         raise InputError(f"the photo is {image.shape[1]}x{image.shape[0]} but the camera is "
