@@ -122,35 +122,49 @@ def choose_grid(camera: FrameCamera, frame: LocalFrame, angle_sets: Sequence[tup
     return OrthoGrid(grid, west, north, gsd_m, w, hgt)
 
 
+def _nodes(n: int, r: int) -> np.ndarray:
+    """Positions (in the finer level's indices) of the coarse nodes that :func:`_upsample` interpolates from.
+
+    ``cv2.resize`` by ``r`` samples source index ``(i + 0.5) / r - 0.5``: node ``J`` (0 .. ceil(n/r) + 1, one
+    beyond each edge) sits at fine index ``r (J - 1/2) - 1/2``.
+    """
+    return r * (np.arange(-(-n // r) + 2) - 0.5) - 0.5
+
+
+def _upsample(a: np.ndarray, r: int, ny: int, nx: int) -> np.ndarray:
+    """Bilinear values at fine indices 0 .. ny-1, 0 .. nx-1 of a coarse array sampled at :func:`_nodes`."""
+    big = cv2.resize(a, (a.shape[1] * r, a.shape[0] * r), interpolation=cv2.INTER_LINEAR)
+    return big[r:r + ny, r:r + nx]
+
+
 def pixel_maps(camera: FrameCamera, frame: LocalFrame, angles_deg, plane_height_m: float, og: OrthoGrid,
-               step_px: int = 8) -> tuple[np.ndarray, np.ndarray]:
+               step_px: int = 8, enu_step: int = 8) -> tuple[np.ndarray, np.ndarray]:
     """(map_u, map_v) float32 (H, W): the photo pixel that each output pixel sees on the plane.
 
-    Exact on a lattice every ``step_px`` output pixels (one lattice cell beyond each edge), bilinear in
-    between (``cv2.resize``'s half-pixel convention puts lattice node j at output pixel
-    ``step (j - 1) + (step - 1) / 2``). Pixels whose ray misses the camera get -1e4 (outside).
+    The camera model (lens included) is evaluated exactly on a lattice every ``step_px`` output pixels
+    (one node beyond each edge) and interpolated bilinearly in between. The lattice's local (ENU)
+    coordinates come from pyproj every ``enu_step`` lattice nodes, interpolated bilinearly between
+    (the grid -> ENU map is affine to nanometres over such cells). Pixels whose ray misses the camera
+    get -1e4 (outside).
     """
-    nx = -(-og.width_px // step_px) + 2
-    ny = -(-og.height_px // step_px) + 2
-    off = (step_px - 1) / 2.0 - step_px
-    cols = off + step_px * np.arange(nx)
-    rows = off + step_px * np.arange(ny)
-    cc, rr = np.meshgrid(cols, rows)
+    fx = _nodes(og.width_px, step_px)  # output pixel of each lattice node
+    fy = _nodes(og.height_px, step_px)
+    cx = _nodes(len(fx), enu_step)  # lattice index of each coarse node
+    cy = _nodes(len(fy), enu_step)
+    cc, rr = np.meshgrid(step_px * (cx - 0.5) - 0.5, step_px * (cy - 0.5) - 0.5)  # their output pixels
     x, y = og.xy_of(cc.ravel(), rr.ravel())
     back = Transformer.from_crs(_to_grid(og.grid).target_crs, WGS84_3D, always_xy=True)
     lon, lat, _ = back.transform(x, y, np.full(x.shape, plane_height_m))
-    enu = frame.enu_from_geodetic(np.asarray(lat), np.asarray(lon), np.full(x.shape, plane_height_m))
-    u, v = camera.project(enu, camera_from_enu(*angles_deg)[None])
+    enu_c = frame.enu_from_geodetic(np.asarray(lat), np.asarray(lon), np.full(x.shape, plane_height_m))
+    enu = _upsample(enu_c.reshape(len(cy), len(cx), 3), enu_step, len(fy), len(fx)).reshape(-1, 3)
+    u, v = camera.project(np.ascontiguousarray(enu), camera_from_enu(*angles_deg)[None])
     u, v = u[0], v[0]
     bad = ~(np.isfinite(u) & np.isfinite(v))
     u[bad] = -1e4
     v[bad] = -1e4
-    big = (nx * step_px, ny * step_px)
-    mu = cv2.resize(u.reshape(ny, nx).astype(np.float32), big, interpolation=cv2.INTER_LINEAR)
-    mv = cv2.resize(v.reshape(ny, nx).astype(np.float32), big, interpolation=cv2.INTER_LINEAR)
-    s = step_px
-    return (np.ascontiguousarray(mu[s:s + og.height_px, s:s + og.width_px]),
-            np.ascontiguousarray(mv[s:s + og.height_px, s:s + og.width_px]))
+    mu = _upsample(u.reshape(len(fy), len(fx)).astype(np.float32), step_px, og.height_px, og.width_px)
+    mv = _upsample(v.reshape(len(fy), len(fx)).astype(np.float32), step_px, og.height_px, og.width_px)
+    return np.ascontiguousarray(mu), np.ascontiguousarray(mv)
 
 
 def remap(image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, progress: Progress | None = None,
