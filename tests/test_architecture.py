@@ -85,7 +85,7 @@ def test_readme_layout_is_generated_from_the_current_code():
 
 
 USE_CASES = ("shoreviz.drone", "shoreviz.ship", "shoreviz.positions")
-SHARED = ("shoreviz.matcher", "shoreviz.cameras", "shoreviz.geo", "shoreviz.sources")
+SHARED = ("shoreviz.matcher", "shoreviz.cameras", "shoreviz.geo", "shoreviz.sources", "shoreviz.export")
 
 
 def _within(mod: str, pkg: str) -> bool:

@@ -157,14 +157,14 @@ def pixel_maps(camera: FrameCamera, frame: LocalFrame, angles_deg, plane_height_
     lon, lat, _ = back.transform(x, y, np.full(x.shape, plane_height_m))
     enu_c = frame.enu_from_geodetic(np.asarray(lat), np.asarray(lon), np.full(x.shape, plane_height_m))
     enu = _upsample(enu_c.reshape(len(cy), len(cx), 3), enu_step, len(fy), len(fx)).reshape(-1, 3)
-    u, v = camera.project(np.ascontiguousarray(enu), camera_from_enu(*angles_deg)[None])
+    u, v = camera.project(enu, camera_from_enu(*angles_deg)[None])
     u, v = u[0], v[0]
     bad = ~(np.isfinite(u) & np.isfinite(v))
     u[bad] = -1e4
     v[bad] = -1e4
     mu = _upsample(u.reshape(len(fy), len(fx)).astype(np.float32), step_px, og.height_px, og.width_px)
     mv = _upsample(v.reshape(len(fy), len(fx)).astype(np.float32), step_px, og.height_px, og.width_px)
-    return np.ascontiguousarray(mu), np.ascontiguousarray(mv)
+    return mu, mv  # views with a row stride (cv2.remap takes them; a copy would cost as much as the resize)
 
 
 def remap(image: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, progress: Progress | None = None,
