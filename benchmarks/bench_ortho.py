@@ -19,6 +19,7 @@ the water, pitch/roll within 5 deg, as benchmarks/bench_correct.py) and oblique 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import tempfile
@@ -48,8 +49,9 @@ def bench_ortho(repeats: int, folder: Path) -> None:
     grid = grid_crs(utm_crs(*DEMO_ORIGIN))
     og = choose_grid(FC6310R, frame, [sp.reported.angles(), truth.angles()], scene.shore_height_m, grid)
     print(f"grid: {og.width_px}x{og.height_px} px ({og.width_px * og.height_px / 1e6:.1f} MP) at {og.gsd_m} m")
-    maps_s, remap_s, total_s = [], [], []
+    maps_s, remap_s, total_s, cpu_s = [], [], [], []
     for _ in range(repeats):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         mu, mv = pixel_maps(FC6310R, frame, truth.angles(), scene.shore_height_m, og)
         t1 = time.perf_counter()
@@ -58,8 +60,10 @@ def bench_ortho(repeats: int, folder: Path) -> None:
         maps_s.append(t1 - t0)
         remap_s.append(t2 - t1)
         total_s.append(t2 - t0)
+        cpu_s.append(time.process_time() - c0)
     print(f"orthophoto (median of {repeats}): maps {statistics.median(maps_s):.2f} s + remap "
-          f"{statistics.median(remap_s):.2f} s = {statistics.median(total_s):.2f} s (target < 3 s)")
+          f"{statistics.median(remap_s):.2f} s = {statistics.median(total_s):.2f} s wall (target < 3 s); "
+          f"{statistics.median(cpu_s):.2f} s CPU (all threads; load average {os.getloadavg()[0]:.1f})")
     t = time.perf_counter()
     write_geotiff(folder / "corrected.tif", out, ok, og)
     print(f"GeoTIFF write: {time.perf_counter() - t:.2f} s ({(folder / 'corrected.tif').stat().st_size / 1e6:.1f} MB)")
@@ -109,11 +113,12 @@ def bench_round_trip(n: int, folder: Path) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--poses", type=int, default=30)
+    ap.add_argument("--poses", type=int, default=30, help="poses per line of the round trip (0: none)")
     a = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as d:
         bench_ortho(a.repeats, Path(d))
-        bench_round_trip(a.poses, Path(d))
+        if a.poses:
+            bench_round_trip(a.poses, Path(d))
     return 0
 
 
