@@ -212,10 +212,14 @@ def test_csv_columns_and_angle_std(tmp_path):
     for k in ("filename", "x", "y", "z", "omega", "phi", "kappa", "gimbal_yaw_deg", "gimbal_pitch_deg",
               "gimbal_roll_deg", "std_yaw_deg", "std_pitch_deg", "std_roll_deg", "std_omega_deg"):
         assert r0[k] != "", k
-    # the std of omega/phi/kappa propagated from yaw/pitch/roll: a rotation keeps the total variance
-    s_ypr = sum(float(r0[f"std_{a}_deg"]) ** 2 for a in ("yaw", "pitch", "roll"))
-    s_opk = sum(float(r0[f"std_{a}_deg"]) ** 2 for a in ("omega", "phi", "kappa"))
-    assert s_opk == pytest.approx(s_ypr, rel=0.2)
+    # the std of omega/phi/kappa propagated from yaw/pitch/roll: against a Monte Carlo of the same angles
+    lat, lon, h, ang, _ = POSES[0]
+    rot = grid_frames(grid_crs("EPSG:32756"), [lat], [lon], [h]).grid_from_enu[0]
+    rng = np.random.default_rng(1)
+    samples = np.array(ang) + rng.normal(size=(4000, 3)) * np.array([0.01, 0.02, 0.03])
+    opk = np.degrees([opk_from_rotation(world_from_patb(a, rot)) for a in samples])
+    for k, name in enumerate(("omega", "phi", "kappa")):
+        assert float(r0[f"std_{name}_deg"]) == pytest.approx(np.std(opk[:, k]), rel=0.06), name
     CRS.from_wkt((tmp_path / "c" / "exterior.prj").read_text())
 
 
