@@ -252,7 +252,7 @@ def write_geotiff(path, image: np.ndarray, valid: np.ndarray, og: OrthoGrid) -> 
                 tmp, "w", driver="GTiff", width=og.width_px, height=og.height_px, count=rgb.shape[2],
                 dtype=rgb.dtype.name, crs=og.grid.horizontal.to_wkt(),
                 transform=Affine(*og.transform), tiled=True, blockxsize=512, blockysize=512,
-                compress="jpeg", jpeg_quality=90,
+                compress="jpeg", jpeg_quality=90, num_threads="ALL_CPUS",
                 photometric="YCBCR" if rgb.shape[2] == 3 else "MINISBLACK") as dst:
             dst.write(np.moveaxis(rgb, 2, 0))
             dst.write_mask(valid.astype(np.uint8) * 255)
