@@ -58,6 +58,8 @@ def test_ci_installs_and_tests_as_the_readme_says():
     install = re.search(r"pip install -e '(\.\[[^\]]*\])'", tests)
     assert install and tests.endswith("&& python -m pytest -q"), tests
     assert f"pip install -q -e '{install.group(1)}'" in ci, install.group(1)
+    for extra in re.findall(r"pip install --no-deps '([^']+)'", tests):  # e.g. orthority without its opencv
+        assert f"pip install -q --no-deps '{extra}'" in ci, extra
     assert re.search(r"^python -m pytest -q$", ci, flags=re.M)
     assert "pip install -q -e '.[docs]'" in ci and "mkdocs build --strict" in ci
     assert "pip install -e '.[docs]'" in readme and "mkdocs build --strict" in readme
