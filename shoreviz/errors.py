@@ -2,16 +2,23 @@
 
 Every error a user can cause derives from :class:`InputError`; the CLI turns it into a
 one-line message and exit code 2. :class:`NoShorelineError` means the input was fine
-but no correction can be computed (exit code 3).
+but no correction can be computed (exit code 3). :class:`OutputError` (exit code 5): an
+output could not be written (a full disk, a quota, a read-only folder);
+:class:`FolderBusyError` (exit code 6): another run holds the output folder. Each class's
+``exit_code`` is the code the command line leaves with.
 """
 
 
 class ShorevizError(Exception):
     """Base class of all shoreviz errors."""
 
+    exit_code = 3
+
 
 class InputError(ShorevizError, ValueError):
     """Bad input given by the user (exit code 2)."""
+
+    exit_code = 2
 
 
 class MetadataError(InputError):
@@ -32,3 +39,15 @@ class ChartError(InputError):
 
 class NoShorelineError(ShorevizError):
     """No charted shoreline is in view: no correction can be computed (exit code 3)."""
+
+
+class OutputError(ShorevizError):
+    """An output could not be written: the message names the folder, the file and why (exit code 5)."""
+
+    exit_code = 5
+
+
+class FolderBusyError(ShorevizError):
+    """Another run holds the output folder's run lock; the message names it (exit code 6)."""
+
+    exit_code = 6

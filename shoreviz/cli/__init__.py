@@ -4,7 +4,8 @@ Typer is imported only in this package. Each command parses its arguments and ca
 library function; options shared by several commands are defined once in :mod:`.options`.
 Commands live by subject: :mod:`.drone` (correct, view, check-shape, batch, reference,
 evaluate) and :mod:`.simulate` (simulate, demo). User errors (:class:`ShorevizError`) become
-one line on stderr and exit code 2 (bad input) or 3.
+one line on stderr and the error's exit code: 2 (bad input), 3, 5 (an output could not be
+written) or 6 (the output folder is in use by another run).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import sys
 
 from rich.markup import escape
 
-from ..errors import InputError, ShorevizError
+from ..errors import ShorevizError
 from . import drone, simulate  # noqa: F401  (the commands register on ``app``)
 from .app import app, err_console
 
@@ -25,9 +26,7 @@ def main():
     try:
         app()
     except ShorevizError as e:
-        if isinstance(e, InputError):
-            _fail_plain(str(e), 2)
-        _fail_plain(str(e), 3)
+        _fail_plain(str(e), e.exit_code)
     except KeyboardInterrupt:
         _fail_plain("interrupted", 130)
 

@@ -24,7 +24,7 @@ from ..drone.report import CorrectionResult
 from ..drone.resolve import Overrides
 from ..drone.view import plan_shape
 from ..geo.frames import FRAMES, wrap_deg
-from ..io import atomic_write_text
+from ..io import atomic_write_text, remove_orphans_beside
 from ..recording import Recorder, open_viewer, record_evaluation
 from . import options as o
 from .app import app, console_for, err_console, fail, write_json
@@ -136,6 +136,7 @@ def correct(
         keep_image=not no_recording, tolerance=tolerance)
     ov = o.overrides(lat, lon, alt, yaw, pitch, roll, camera)
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
+    remove_orphans_beside(rec_path, json_out)
     result = run_recorded(photo, chart, params, ov, rec_path, record_all_candidates)
     if json_out:
         write_json(json_out, result.as_dict())
@@ -228,6 +229,7 @@ def batch(
     jobs: Annotated[int, typer.Option("--jobs", "-j", help="Photos corrected in parallel (processes).")] = 1,
     executor: Annotated[str, typer.Option("--executor", help=r"process (this machine) or dask (a running dask.distributed scheduler; pip install 'shoreviz\[dask]').")] = "process",
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="Address of the dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask).")] = None,
+    wait: Annotated[bool, typer.Option("--wait", help="Another run is working in --out: start when it ends (default: stop with exit code 6, naming it).")] = False,
     shore_height: o.ShoreHeight = None,
     geoid_height: o.GeoidHeight = None,
     water_level: o.WaterLevel = 0.0,
@@ -266,7 +268,7 @@ def batch(
     opts = BatchOptions(charts=str(charts), out_dir=str(out), params=params,
                         overrides=o.overrides(lat, lon, alt, yaw, pitch, roll, camera),
                         record=not no_recording, record_all_candidates=record_all_candidates,
-                        jobs=jobs, executor=executor, scheduler=scheduler)
+                        jobs=jobs, executor=executor, scheduler=scheduler, wait=wait)
     console = Console()
     counts: Counter = Counter()
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
@@ -291,8 +293,20 @@ def batch(
             progress.console.print(escape(f"{Path(row['file']).name}: {row['status']} ({chart}, {row['seconds']:.1f} s)"
                                           + (f"  {note}" if note else "")), highlight=False)
 
+    def on_wait(owner):
+        who = owner.describe() if owner is not None else "another run"
+        console.print(f"{out} is in use by {who}; waiting for it to end (Ctrl-C to give up)", highlight=False,
+                      soft_wrap=True)
+
+    def on_lock(stale, removed):
+        if stale is not None:
+            console.print(f"{out}: the run {stale.describe()} ended without releasing the folder; taking it over",
+                          highlight=False, soft_wrap=True)
+        if removed:
+            console.print(f"removed {len(removed)} temporary files left by interrupted runs", highlight=False)
+
     try:
-        report = run_batch(photos, opts, on_start, on_row)
+        report = run_batch(photos, opts, on_start, on_row, on_wait, on_lock)
     finally:
         if progress.live.is_started:
             progress.stop()

@@ -9,13 +9,22 @@ Layout of the output folder ``DIR``:
 * ``summary.csv`` and ``summary.json``, rebuilt from the results at the end of every run
   (also an interrupted one);
 * ``batch.json``: the correction options, so that a re-run with other options cannot mix
-  its results with these.
+  its results with these;
+* ``.shoreviz.lock``: held while a run works in ``DIR`` (shoreviz.io.run_lock): a second run
+  on the same folder waits (``wait``) or stops with a message naming the first, so that no
+  photo is corrected twice. A run first removes the temporary files that interrupted runs
+  left in ``DIR``, ``results/`` and ``recordings/`` (shoreviz.io.remove_orphans).
 
 Every file is written under a temporary name and renamed, the recording before the
 result: a result file is the proof that a photo is done. A re-run skips the photos whose
 result holds a correction status (``ok``, ``degenerate``, ``ambiguous``, ``no_shoreline``, ``failed``) and,
 when recording, whose recording exists; ``error`` and ``no_chart`` photos are tried again
 (they cost no search, and the input may have been fixed).
+
+An output that cannot be written (a full disk, a quota, a read-only folder) stops the run:
+the photos not started are cancelled, the running workers are stopped, their temporary
+files removed, and the :class:`~shoreviz.errors.OutputError` is raised once the summary of
+the results so far is written (if it can be). The next run resumes.
 
 Photos run in this process (one job), in a pool of spawned processes, or as tasks of a
 running dask.distributed scheduler (photos, charts and ``DIR`` must then be at the same
@@ -40,8 +49,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .. import __version__
-from ..errors import InputError, ShorevizError
-from ..io import atomic_write_bytes
+from ..errors import InputError, OutputError, ShorevizError
+from ..io import LockOwner, atomic_write_bytes, remove_orphans, run_lock
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
 from .params import CorrectParams
 from .pipeline import correct
@@ -70,6 +79,7 @@ class BatchOptions:
     jobs: int = 1
     executor: str = "process"
     scheduler: str | None = None
+    wait: bool = False  # another run holds DIR: wait for it (or stop with FolderBusyError)
 
     def __post_init__(self):
         if self.jobs < 1:
@@ -204,6 +214,8 @@ def process_photo(task: PhotoTask) -> dict:
             more = selection.warning()
             if more is not None:
                 data["warnings"].append({"code": more[0], "message": more[1]})
+    except OutputError:
+        raise  # not the photo's fault: the run stops
     except ShorevizError as e:
         data = _no_result(task, "error", chart, str(e), t0)
     except Exception as e:  # a bug must not stop the batch: the photo reports it
@@ -272,12 +284,25 @@ def _run_pool(tasks: Sequence[PhotoTask], jobs: int, on_row: Callable[[dict], No
                 except BrokenProcessPool:
                     raise ShorevizError(f"a worker process died (out of memory?) while correcting {task.photo} or "
                                         "another photo; run the same command again to resume") from None
+                except OutputError:
+                    _stop_workers(pool)  # the others would fail the same way: do not wait for them
+                    raise
                 on_row(row)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
         for future in running:  # those that finished after Ctrl-C
             if future.done() and not future.cancelled() and future.exception() is None:
                 on_row(future.result())
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """Terminate the pool's worker processes and wait for them to be gone (their temporary files
+    are then orphans that :func:`shoreviz.io.remove_orphans` removes)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # no public API before Python 3.14
+    for p in procs:
+        p.terminate()
+    for p in procs:
+        p.join(10)
 
 
 def _run_dask(tasks: Sequence[PhotoTask], scheduler: str, on_row: Callable[[dict], None]) -> None:
@@ -302,11 +327,26 @@ def _run_dask(tasks: Sequence[PhotoTask], scheduler: str, on_row: Callable[[dict
 # --------------------------------------------------------------------------- the batch
 def run_batch(photos: Sequence[str | os.PathLike], opts: BatchOptions,
               on_start: Callable[[int, int, tuple[Cell, ...]], None] = lambda n, done, cells: None,
-              on_row: Callable[[dict, bool], None] = lambda row, skipped: None) -> BatchReport:
+              on_row: Callable[[dict, bool], None] = lambda row, skipped: None,
+              on_wait: Callable[[LockOwner | None], None] = lambda owner: None,
+              on_lock: Callable[[LockOwner | None, list[Path]], None] = lambda stale, removed: None) -> BatchReport:
     """Correct every photo not done yet; write the summary. ``on_start(n_photos, n_done, cells)``
-    is called once, ``on_row(row, skipped)`` once per photo (skipped: done by an earlier run)."""
+    is called once, ``on_row(row, skipped)`` once per photo (skipped: done by an earlier run).
+    ``on_wait(owner)``: another run holds DIR and ``opts.wait`` is set; ``on_lock(stale, removed)``:
+    DIR is ours, after the lock of a run that died (``stale``) and orphaned temporary files
+    (``removed``)."""
     paths = list_photos(photos)
     cells = open_catalog(opts.charts)
+    out = Path(opts.out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out}: --out must be a folder, and this is a file")
+    with run_lock(out, "shoreviz batch", wait=opts.wait, on_wait=on_wait) as lock:
+        removed = remove_orphans(out, out / "results", out / "recordings")
+        on_lock(lock.stale, removed)
+        return _run_locked(paths, cells, opts, on_start, on_row)
+
+
+def _run_locked(paths, cells, opts: BatchOptions, on_start, on_row) -> BatchReport:
     _claim_out_dir(opts)
     out = Path(opts.out_dir)
     tasks, done = [], []
@@ -324,6 +364,7 @@ def run_batch(photos: Sequence[str | os.PathLike], opts: BatchOptions,
         on_row(summary_row(data), True)
     t0 = time.perf_counter()
     interrupted = False
+    failure: OutputError | None = None
     n_ran = 0
 
     def ran(row):
@@ -341,11 +382,22 @@ def run_batch(photos: Sequence[str | os.PathLike], opts: BatchOptions,
             _run_pool(tasks, opts.jobs, ran)
     except KeyboardInterrupt:
         interrupted = True
+    except OutputError as e:
+        interrupted, failure = True, e
+    if failure is not None:
+        remove_orphans(out, out / "results", out / "recordings")  # those of the stopped workers
     wall_s = time.perf_counter() - t0
     results = [_load_result(out / "results" / f"{p.stem}.json") for p in paths]
     rows = tuple(summary_row(d) for d in results if d is not None)
     summary = _summary(rows, len(paths), len(done), n_ran, wall_s, opts, cells, interrupted)
-    _write_summary(out, rows, summary)
+    try:
+        _write_summary(out, rows, summary)
+    except OutputError:
+        if failure is None:
+            raise
+    if failure is not None:
+        raise OutputError(f"{failure}; stopped with {len(rows)} of {len(paths)} photos done (their results are "
+                          "kept): make room and run the same command again to resume") from failure
     return BatchReport(rows, summary, interrupted)
 
 
