@@ -1,0 +1,384 @@
+"""Faults a long run meets (issue 22): a full disk, orphaned temporary files, the umask, two runs
+on one output folder, a SIGKILL.
+
+The fast tests use tiny grey photos inside US5MD1MC (no shoreline in view: each costs a fraction
+of a second, and still gets a result and a recording). The slow ones use ten 1368 x 912 photos
+rendered from the chart (the paper's camera at a quarter of its resolution), once per module.
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import re
+import signal
+import stat
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+from conftest import ENC, MD, need
+from test_batch import _small_photo
+
+from shoreviz.drone.batch import BatchOptions, run_batch
+from shoreviz.drone.params import CorrectParams
+from shoreviz.errors import FolderBusyError, OutputError
+from shoreviz.io import (
+    LOCK_NAME,
+    STALE_AFTER_S,
+    AtomicFile,
+    atomic_write_bytes,
+    host_name,
+    is_orphan,
+    remove_orphans,
+    run_lock,
+)
+
+N = 10
+
+
+def _cli(*args, timeout=600, **kw):
+    return subprocess.run([sys.executable, "-m", "shoreviz", *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout, **kw)
+
+
+def _temporary(out: Path) -> list[Path]:
+    return [f for f in out.rglob("*") if f.suffix == ".tmp"]
+
+
+def _results(out: Path) -> dict:
+    return {f.stem: json.loads(f.read_text()) for f in sorted((out / "results").glob("*.json"))}
+
+
+def _one_line(err: str) -> str:
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("shoreviz: error:") and "Traceback" not in err, err
+    return lines[0]
+
+
+@pytest.fixture
+def grey(tmp_path):
+    """Ten tiny photos inside US5MD1MC (statuses no_shoreline / failed, each with a recording)."""
+    need(MD)
+    folder = tmp_path / "grey"
+    folder.mkdir()
+    for i in range(N):
+        _small_photo(folder / f"g{i:02d}.jpg", 38.97 + 0.001 * i, -76.48)
+    return folder
+
+
+def _opts(out, **kw):
+    return BatchOptions(charts=str(ENC), out_dir=str(out), params=CorrectParams(shore_height_m=0.0, keep_image=True),
+                        **kw)
+
+
+# --------------------------------------------------------------------------- permissions
+def test_outputs_get_the_umask_permissions(tmp_path, grey):
+    old = os.umask(0o022)
+    try:
+        atomic_write_bytes(tmp_path / "new.json", b"{}")
+        kept = tmp_path / "private.json"
+        kept.write_bytes(b"old")
+        kept.chmod(0o600)
+        atomic_write_bytes(kept, b"new")  # replacing a file keeps its mode, as a normal write does
+        out = tmp_path / "out"
+        run_batch([grey], _opts(out))
+        os.umask(0o077)
+        atomic_write_bytes(tmp_path / "strict.json", b"{}")
+    finally:
+        os.umask(old)
+    mode = lambda p: stat.S_IMODE(p.stat().st_mode)  # noqa: E731
+    assert mode(tmp_path / "new.json") == 0o644
+    assert mode(kept) == 0o600 and kept.read_bytes() == b"new"
+    assert mode(tmp_path / "strict.json") == 0o600
+    files = [out / "summary.json", out / "summary.csv", out / "batch.json", *(out / "results").iterdir(),
+             *(out / "recordings").iterdir()]
+    assert len(files) == 3 + 2 * N
+    assert {p.name: mode(p) for p in files} == {p.name: 0o644 for p in files}
+
+
+# --------------------------------------------------------------------------- full disk (patched write)
+def _failing_write(monkeypatch, folder: str, after: int, code: int = errno.ENOSPC):
+    """os.write fails with ``code`` on the temporary files of ``<out>/<folder>/`` once ``after`` of
+    them have been written (the kernel's answer on a full disk)."""
+    real = os.write
+    seen: set[str] = set()
+
+    def write(fd, data):
+        try:
+            target = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            return real(fd, data)
+        if Path(target).parent.name == folder and target.endswith(".tmp"):
+            seen.add(target)
+            if len(seen) > after:
+                raise OSError(code, os.strerror(code))
+        return real(fd, data)
+
+    if not Path("/proc/self/fd").is_dir():
+        pytest.skip("needs /proc to tell the files apart")
+    monkeypatch.setattr(os, "write", write)
+
+
+@pytest.mark.parametrize("folder", ["recordings", "results"])
+def test_full_disk_stops_cleanly_and_resumes(tmp_path, grey, monkeypatch, folder):
+    out = tmp_path / "out"
+    with monkeypatch.context() as m:
+        _failing_write(m, folder, after=3)
+        with pytest.raises(OutputError) as e:
+            run_batch([grey], _opts(out))
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(f"{out / folder}: cannot write g03.") and "no space left on device" in msg
+    assert "3 of 10 photos done" in msg and "run the same command again" in msg
+    assert not _temporary(out), _temporary(out)
+    done = _results(out)
+    assert sorted(done) == ["g00", "g01", "g02"]  # the finished ones intact, the failing one absent
+    # the recording is written before the result: a result is the proof that a photo is done
+    assert sorted(p.stem for p in (out / "recordings").iterdir()) == sorted(done) + (["g03"] if folder == "results" else [])
+    s = json.loads((out / "summary.json").read_text())
+    assert s["interrupted"] and s["n_results"] == 3 and s["n_pending"] == N - 3
+
+    report = run_batch([grey], _opts(out))  # space again: the rest is done, the first three skipped
+    assert report.summary["n_results"] == N and report.summary["timing"]["this_run"]["photos_skipped"] == 3
+    assert not _temporary(out)
+    assert {k: v["status"] for k, v in _results(out).items() if k in done} == {k: v["status"] for k, v in done.items()}
+
+
+@pytest.mark.parametrize("code, words", [(errno.EDQUOT, "disk quota exceeded"), (errno.EROFS, "read-only file system")])
+def test_quota_and_read_only_are_named(tmp_path, monkeypatch, code, words):
+    with monkeypatch.context() as m:
+        _failing_write(m, "deep", after=0, code=code)
+        with pytest.raises(OutputError, match=f"^{re.escape(str(tmp_path / 'deep'))}: cannot write x.json: {words}$"):
+            atomic_write_bytes(tmp_path / "deep" / "x.json", b"{}" * 1000)
+    assert not list((tmp_path / "deep").iterdir())
+
+
+def test_unwritable_folder_is_one_line_exit_5(tmp_path, grey):
+    """The command line: an output folder that cannot be created (a file is in the way) is one line
+    naming it, exit code 5."""
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "results").write_text("in the way")
+    p = _cli("batch", grey, "--charts", ENC, "--out", tmp_path / "out", "--shore-height", "0")
+    assert p.returncode == 5, p.stderr
+    line = _one_line(p.stderr)
+    assert str(tmp_path / "out") in line and "cannot write" in line
+
+
+def _tmpfs(path: Path, size: str):
+    path.mkdir()
+    p = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)], capture_output=True)
+    if p.returncode != 0:
+        pytest.skip(f"cannot mount a tmpfs here: {p.stderr.decode().strip()}")
+
+
+# --------------------------------------------------------------------------- orphaned temporary files
+def _dead_writer(folder: Path, name: str) -> Path:
+    """A temporary file left by a writer killed half-way (a real process, SIGKILLed while writing)."""
+    code = ("import os, signal, sys; from shoreviz.io import AtomicFile; f = AtomicFile(sys.argv[1]); "
+            "f.write(b'half'); print(f.tmp, flush=True); os.kill(os.getpid(), signal.SIGKILL)")
+    p = subprocess.run([sys.executable, "-c", code, str(folder / name)], capture_output=True, text=True)
+    assert p.returncode == -signal.SIGKILL
+    tmp = Path(p.stdout.strip())
+    assert tmp.is_file()
+    return tmp
+
+
+def test_orphans_are_removed_and_live_files_kept(tmp_path):
+    dead = _dead_writer(tmp_path, "a.json")
+    live = AtomicFile(tmp_path / "b.json")  # this process is writing it
+    other_host = tmp_path / ".c.json.shoreviz-elsewhere-1-0123abcd.tmp"
+    old_other_host = tmp_path / ".d.json.shoreviz-elsewhere-1-0123abcd.tmp"
+    legacy_old, legacy_new = tmp_path / ".e.rrd.1a2b3c4d.tmp", tmp_path / ".f.json.abc_1234.tmp"
+    not_ours = tmp_path / ".notes.tmp"
+    for p in (other_host, old_other_host, legacy_old, legacy_new, not_ours):
+        p.write_bytes(b"x")
+    t = time.time() - STALE_AFTER_S - 60
+    for p in (old_other_host, legacy_old, not_ours):
+        os.utime(p, (t, t))
+    assert host_name() != "elsewhere"
+    removed = remove_orphans(tmp_path)
+    assert sorted(removed) == sorted([dead, old_other_host, legacy_old])
+    assert all(p.exists() for p in (live.tmp, other_host, legacy_new, not_ours))
+    assert not is_orphan(live.tmp)
+    live.write(b"{}")
+    live.commit()
+    assert (tmp_path / "b.json").read_bytes() == b"{}"
+
+
+def test_batch_removes_earlier_orphans(tmp_path, grey):
+    out = tmp_path / "out"
+    (out / "results").mkdir(parents=True)
+    orphans = [_dead_writer(out / "results", "g00.json"), _dead_writer(out / "recordings", "g00.rrd")]
+    p = _cli("batch", grey, "--charts", ENC, "--out", out, "--shore-height", "0")
+    assert p.returncode == 0, p.stderr
+    assert "removed 2 temporary files left by interrupted runs" in p.stdout
+    assert not any(o.exists() for o in orphans) and not _temporary(out)
+    assert len(_results(out)) == N
+
+
+# --------------------------------------------------------------------------- two runs on one folder
+def test_second_run_is_refused_naming_the_first(tmp_path, grey):
+    out = tmp_path / "out"
+    with run_lock(out, "shoreviz batch (the test)"):
+        p = _cli("batch", grey, "--charts", ENC, "--out", out, "--shore-height", "0")
+        with pytest.raises(FolderBusyError, match=f"pid {os.getpid()} on {host_name()}"):
+            run_batch([grey], _opts(out))
+    assert p.returncode == 6, p.stderr
+    line = _one_line(p.stderr)
+    assert f"{out}: in use by shoreviz batch (the test) (pid {os.getpid()} on {host_name()}, since " in line
+    assert "--wait" in line
+    assert not (out / "results").exists()  # nothing was done
+    assert (out / LOCK_NAME).read_text() == ""  # released: no owner
+
+
+def test_waiting_run_starts_when_the_first_ends(tmp_path, grey):
+    out = tmp_path / "out"
+    with run_lock(out, "shoreviz batch (the test)"):
+        proc = subprocess.Popen([sys.executable, "-m", "shoreviz", "batch", str(grey), "--charts", str(ENC), "--out",
+                                 str(out), "--shore-height", "0", "--wait"], stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True)
+        first = proc.stdout.readline()  # printed (and flushed) before it waits
+        assert f"in use by shoreviz batch (the test) (pid {os.getpid()}" in first and "waiting" in first, first
+        time.sleep(1)
+        assert proc.poll() is None and not (out / "results").exists()  # waiting, nothing done
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 0, stderr
+    assert "10 photos" in stdout
+    assert len(_results(out)) == N
+
+
+def test_stale_lock_of_a_dead_run_is_taken_over(tmp_path, grey):
+    out = tmp_path / "out"
+    out.mkdir()
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    pid = int(dead.stdout)
+    (out / LOCK_NAME).write_text(json.dumps({"pid": pid, "host": host_name(), "command": "shoreviz batch",
+                                             "started_utc": "2026-01-01 00:00:00 UTC"}))
+    p = _cli("batch", grey, "--charts", ENC, "--out", out, "--shore-height", "0")
+    assert p.returncode == 0, p.stderr
+    assert f"the run shoreviz batch (pid {pid} on {host_name()}" in p.stdout and "taking it over" in p.stdout
+    assert len(_results(out)) == N
+
+
+def test_positions_out_is_locked_and_atomic(tmp_path):
+    from test_positions import LEVER, _flight, _model_csv, _photos
+
+    rows = _flight(n_strip=4)
+    folder, traj = _photos(tmp_path, rows)
+    model = tmp_path / "eo.csv"
+    _model_csv(model, rows)
+    out = tmp_path / "out"
+    args = ("positions", folder, "--at", model, "--at-crs", "EPSG:4979", "--lever-arm", ",".join(map(str, LEVER)),
+            "--out", out, "-q")
+    orphan = _dead_writer(out, "positions.csv")
+    with run_lock(out, "shoreviz positions (the test)"):
+        p = _cli(*args)
+    assert p.returncode == 6 and "in use by shoreviz positions (the test)" in _one_line(p.stderr)
+    old = os.umask(0o022)
+    try:
+        p = _cli(*args)
+    finally:
+        os.umask(old)
+    assert p.returncode == 0, p.stderr
+    assert not orphan.exists() and not _temporary(out)
+    assert {f.name: stat.S_IMODE(f.stat().st_mode) for f in out.iterdir() if f.name != LOCK_NAME} == \
+        {n: 0o644 for n in ("positions.csv", "table2.csv", "table3.csv", "positions.json")}
+
+
+# --------------------------------------------------------------------------- slow: rendered photos
+@pytest.fixture(scope="module")
+def flight(tmp_path_factory):
+    """Ten 1368 x 912 photos over US5MD1MC with INS errors (~2 s each to render)."""
+    from shoreviz.cameras.frame import FC6310R
+    from shoreviz.synthetic import pick_views
+    from shoreviz.synthetic.drone import scene_from_chart, simulate_photo
+
+    chart = need(MD)
+    s = 4
+    cam = replace(FC6310R, width_px=FC6310R.width_px // s, height_px=FC6310R.height_px // s,
+                  fx_px=FC6310R.fx_px / s, fy_px=FC6310R.fy_px / s, cx_px=FC6310R.cx_px / s, cy_px=FC6310R.cy_px / s)
+    folder = tmp_path_factory.mktemp("small") / "photos"
+    folder.mkdir()
+    for i, pose in enumerate(pick_views(chart, N, seed=5, camera=cam)):
+        d = 0.003
+        scene = scene_from_chart(chart, (pose.lon_deg - 1.5 * d, pose.lat_deg - d, pose.lon_deg + 1.5 * d,
+                                         pose.lat_deg + d), 0.0, seed=i)
+        simulate_photo(folder / f"s{i:02d}.jpg", scene, pose, (0.8, -0.4, 0.3), camera=cam, seed=i)
+    assert len(list(folder.glob("*.jpg"))) == N
+    return folder
+
+
+def _run_line(stdout: str) -> int:
+    m = re.search(r"this run\s+(\d+)\s+photos", stdout)
+    assert m, stdout
+    return int(m.group(1))
+
+
+@pytest.mark.slow  # ten rendered photos, corrected once (~40 s on a shared machine)
+def test_two_concurrent_batches_share_no_work(tmp_path, flight):
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "shoreviz", "batch", str(flight), "--charts", str(ENC), "--out", str(out),
+            "--shore-height", "0", "--wait"]
+    procs = [subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [p.communicate(timeout=900) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], [e for _, e in outs]
+    ran = sorted(_run_line(o) for o, _ in outs)
+    assert ran == [0, N], ran  # 10 corrections in all, not 20
+    assert sum("waiting for it to end" in o for o, _ in outs) == 1
+    results = _results(out)
+    assert len(results) == N and all(r["status"] == "ok" for r in results.values())
+    assert not _temporary(out)
+
+
+@pytest.mark.slow  # ten rendered photos
+def test_sigkill_mid_batch_then_resume_leaves_no_temporary_file(tmp_path, flight):
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "shoreviz", "batch", str(flight), "--charts", str(ENC), "--out", str(out),
+            "--shore-height", "0", "--jobs", "2"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.monotonic() + 600
+    while len(list((out / "results").glob("*.json"))) < 3 and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the batch and its workers, as the OOM killer or a power cut would
+    proc.communicate(timeout=60)
+    done = _results(out)
+    assert 3 <= len(done) < N
+    p = subprocess.run(args, capture_output=True, text=True, timeout=900)
+    assert p.returncode == 0, p.stderr
+    assert "ended without releasing the folder; taking it over" in p.stdout
+    assert not _temporary(out), _temporary(out)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["n_results"] == N and s["timing"]["this_run"]["photos_skipped"] >= len(done)
+    assert len(list((out / "recordings").glob("*.rrd"))) == N
+
+
+@pytest.mark.slow  # ten rendered photos, on a real full disk
+def test_real_full_disk_is_one_line_and_resumes(tmp_path, flight):
+    """A 3 MB tmpfs (where one can be mounted): the recordings (~0.8 MB each) fill it mid-batch."""
+    disk = tmp_path / "disk"
+    _tmpfs(disk, "3m")
+    try:
+        out = disk / "out"
+        args = ("batch", flight, "--charts", ENC, "--out", out, "--shore-height", "0", "--jobs", "2")
+        p = _cli(*args)
+        assert p.returncode == 5, p.stderr
+        line = _one_line(p.stderr)
+        assert "no space left on device" in line and str(out) in line and "run the same command again" in line
+        assert not _temporary(out), _temporary(out)
+        done = _results(out)
+        assert 0 < len(done) < N and all(r["status"] == "ok" for r in done.values())
+        moved = tmp_path / "moved"
+        subprocess.run(["cp", "-a", str(out), str(moved)], check=True)
+        subprocess.run(["umount", str(disk)], check=True)
+        p = _cli(*args[:4], "--out", moved, *args[6:])  # the same folder, on a disk with room
+        assert p.returncode == 0, p.stderr
+        assert len(_results(moved)) == N and not _temporary(moved)
+        assert {k: v["corrected"] for k, v in _results(moved).items() if k in done} == \
+            {k: v["corrected"] for k, v in done.items()}
+    finally:
+        subprocess.run(["umount", str(disk)], capture_output=True)
