@@ -170,7 +170,9 @@ def test_other_options_do_not_mix_with_the_results(flight, first_run):
 
 
 def _temporary(out):
-    return [f for f in out.rglob("*") if f.name.startswith(".") or f.suffix == ".tmp"]
+    from shoreviz.io import LOCK_NAME  # the folder's run lock stays (empty): not a temporary file
+
+    return [f for f in out.rglob("*") if f.name != LOCK_NAME and (f.name.startswith(".") or f.suffix == ".tmp")]
 
 
 @pytest.mark.slow  # uses the 20 MP flight

@@ -138,7 +138,8 @@ def test_full_disk_stops_cleanly_and_resumes(tmp_path, grey, monkeypatch, folder
     done = _results(out)
     assert sorted(done) == ["g00", "g01", "g02"]  # the finished ones intact, the failing one absent
     # the recording is written before the result: a result is the proof that a photo is done
-    assert sorted(p.stem for p in (out / "recordings").iterdir()) == sorted(done) + (["g03"] if folder == "results" else [])
+    recorded = sorted(p.stem for p in (out / "recordings").iterdir())
+    assert recorded == sorted(done) + (["g03"] if folder == "results" else [])
     s = json.loads((out / "summary.json").read_text())
     assert s["interrupted"] and s["n_results"] == 3 and s["n_pending"] == N - 3
 

@@ -56,24 +56,36 @@ def positions(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No tables.")] = False,
 ) -> None:
     """Projection centres from GNSS (+ lever arm) against the AT: DX/DY/DZ, Tables 2 and 3, time offset, angles."""
-    from ..io import atomic_write_text, remove_orphans_beside, run_lock
-    from ..positions.compare import compare_positions, parse_lever_arm
-    from ..positions.exterior import read_exterior
+    import contextlib
+
+    from ..io import remove_orphans_beside, run_lock
+    from ..positions.compare import parse_lever_arm
 
     lever = parse_lever_arm(lever_arm)
     files = _photo_list(photos)
+    with contextlib.ExitStack() as held:
+        if out is not None:  # one run at a time in --out (docs/long-runs.md)
+            held.enter_context(run_lock(out, "shoreviz positions"))
+        remove_orphans_beside(None if out is None else out / "positions.csv", reference_out, json_out, recording)
+        _positions(files, at, fmt, at_crs, crs, lever, trajectory, out, recording, reference_out, json_out,
+                   require_all, quiet)
+
+
+def _positions(files, at, fmt, at_crs, crs, lever, trajectory, out, recording, reference_out, json_out, require_all,
+               quiet) -> None:
+    from ..io import atomic_write_text
+    from ..positions.compare import compare_positions
+    from ..positions.exterior import read_exterior
+
     model = read_exterior(at, fmt, at_crs)
     result = compare_positions(files, model, crs, lever, trajectory, require_all=require_all)
-    remove_orphans_beside(reference_out, json_out, recording)
     if out is not None:
         import json
 
-        with run_lock(out, "shoreviz positions"):  # refused while another run writes there
-            remove_orphans_beside(out / "positions.csv")
-            atomic_write_text(out / "positions.csv", result.positions_csv())
-            atomic_write_text(out / "table2.csv", result.table2_csv())
-            atomic_write_text(out / "table3.csv", result.table3_csv())
-            atomic_write_text(out / "positions.json", json.dumps(result.as_dict(), indent=2, allow_nan=False) + "\n")
+        atomic_write_text(out / "positions.csv", result.positions_csv())
+        atomic_write_text(out / "table2.csv", result.table2_csv())
+        atomic_write_text(out / "table3.csv", result.table3_csv())
+        atomic_write_text(out / "positions.json", json.dumps(result.as_dict(), indent=2, allow_nan=False) + "\n")
     if reference_out is not None:
         atomic_write_text(reference_out, result.reference_csv())
     if json_out:
