@@ -15,7 +15,8 @@ orphans, one run per output folder (docs/long-runs.md):
 * :func:`run_lock`: one run at a time in an output folder (``<folder>/.shoreviz.lock``, an
   OS lock plus the owner's pid, host, command and start time); the second run waits or is
   refused with a message naming the first (:class:`~shoreviz.errors.FolderBusyError`, exit
-  code 6). The OS drops the lock of a process that dies, so a stale lock never blocks.
+  code 6). The OS drops the lock of a process that dies, so a stale lock never blocks; a
+  clean end removes the file.
 """
 
 from __future__ import annotations
@@ -262,33 +263,43 @@ def run_lock(folder: str | Path, command: str, wait: bool = False,
     Held by a live run: with ``wait``, ``on_wait(owner)`` is called once and the lock is tried
     again every ``poll_s`` seconds; without, :class:`FolderBusyError` names the owner. A lock
     left by a process that died is taken over (the OS released it; ``RunLock.stale`` names
-    that run). The file stays (empty) after the run, so that no two runs ever lock two files.
+    that run). A clean end removes the file; a run that was killed leaves it, with its owner.
     """
     path = Path(folder) / LOCK_NAME
     try:
         Path(folder).mkdir(parents=True, exist_ok=True)
-        fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
     except OSError as e:
         raise output_error(e, path) from e
-    try:
-        told = False
-        while True:
+    told = False
+    while True:
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+        except OSError as e:
+            raise output_error(e, path) from e
+        try:
             got = _try_flock(fd)
+            if got and not _same_file(fd, path):  # the holder removed the file as we opened it: again
+                os.close(fd)
+                continue
             previous = _read_owner(fd)
             if got is None:  # no OS lock: the owner record decides (a live or unknown owner holds it)
                 got = previous is None or previous.alive() is False
-            if got:
-                break
-            if not wait:
-                who = previous.describe() if previous is not None else "another run (owner unknown)"
-                raise FolderBusyError(f"{folder}: in use by {who}; wait for it to finish, add --wait to start "
-                                      "after it, or choose another output folder")
-            if not told:
-                on_wait(previous)
-                told = True
-            time.sleep(poll_s)
-        me = LockOwner(os.getpid(), host_name(), command,
-                       datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"))
+        except BaseException:
+            os.close(fd)
+            raise
+        if got:
+            break
+        os.close(fd)
+        if not wait:
+            who = previous.describe() if previous is not None else "another run (owner unknown)"
+            raise FolderBusyError(f"{folder}: in use by {who}; wait for it to finish, add --wait to start "
+                                  "after it, or choose another output folder")
+        if not told:
+            on_wait(previous)
+            told = True
+        time.sleep(poll_s)
+    try:
+        me = LockOwner(os.getpid(), host_name(), command, datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"))
         try:
             os.ftruncate(fd, 0)
             os.lseek(fd, 0, os.SEEK_SET)
@@ -300,9 +311,17 @@ def run_lock(folder: str | Path, command: str, wait: bool = False,
             yield RunLock(path, me, stale)
         finally:
             with contextlib.suppress(OSError):
-                os.ftruncate(fd, 0)  # a clean end: no owner (the OS lock goes with the descriptor)
+                path.unlink()  # a clean end: no lock file (removed while held, so that no one locks a removed file)
     finally:
         os.close(fd)
+
+
+def _same_file(fd: int, path: Path) -> bool:
+    try:
+        a, b = os.fstat(fd), os.stat(path)
+    except OSError:
+        return False
+    return (a.st_dev, a.st_ino) == (b.st_dev, b.st_ino)
 
 
 def remove_orphans_beside(*paths: str | Path | None) -> list[Path]:

@@ -233,7 +233,7 @@ def test_second_run_is_refused_naming_the_first(tmp_path, grey):
     assert f"{out}: in use by shoreviz batch (the test) (pid {os.getpid()} on {host_name()}, since " in line
     assert "--wait" in line
     assert not (out / "results").exists()  # nothing was done
-    assert (out / LOCK_NAME).read_text() == ""  # released: no owner
+    assert not (out / LOCK_NAME).exists()  # released: removed
 
 
 def test_waiting_run_starts_when_the_first_ends(tmp_path, grey):
@@ -286,8 +286,54 @@ def test_positions_out_is_locked_and_atomic(tmp_path):
         os.umask(old)
     assert p.returncode == 0, p.stderr
     assert not orphan.exists() and not _temporary(out)
-    assert {f.name: stat.S_IMODE(f.stat().st_mode) for f in out.iterdir() if f.name != LOCK_NAME} == \
+    assert {f.name: stat.S_IMODE(f.stat().st_mode) for f in out.iterdir()} == \
         {n: 0o644 for n in ("positions.csv", "table2.csv", "table3.csv", "positions.json")}
+
+
+def test_export_removes_orphans_locks_and_gets_the_umask_mode(tmp_path):
+    from test_export import _batch
+
+    d = _batch(tmp_path)
+    out = tmp_path / "o"
+    args = ("export", d, "--format", "csv", "--crs", "EPSG:32756", "--out", out, "-q")
+    orphan = _dead_writer(out, "exterior.csv")  # a killed export's file: not "other files" in the folder
+    with run_lock(out, "shoreviz export (the test)"):
+        p = _cli(*args)
+    assert p.returncode == 6 and "in use by shoreviz export (the test)" in _one_line(p.stderr)
+    old = os.umask(0o022)
+    try:
+        p = _cli(*args)
+    finally:
+        os.umask(old)
+    assert p.returncode == 0, p.stderr
+    assert not orphan.exists()
+    assert {f.name: stat.S_IMODE(f.stat().st_mode) for f in out.iterdir()} == \
+        {n: 0o644 for n in ("exterior.csv", "exterior.prj", "export.json")}
+
+
+def test_geotiff_on_a_full_disk_is_an_output_error(tmp_path, monkeypatch):
+    import numpy as np
+
+    from shoreviz.export.grid import grid_crs
+    from shoreviz.export.ortho import OrthoGrid, write_geotiff
+
+    og = OrthoGrid(grid_crs("EPSG:32756"), 500000.0, 6000000.0, 0.1, 64, 64)
+    img = np.full((64, 64, 3), 100, np.uint8)
+    ok = np.ones((64, 64), bool)
+    old = os.umask(0o022)
+    try:
+        write_geotiff(tmp_path / "a.tif", img, ok, og)
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "a.tif").stat().st_mode) == 0o644
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    monkeypatch.setattr(os, "replace", full)
+    with pytest.raises(OutputError, match=f"^{re.escape(str(tmp_path))}: cannot write b.tif: no space left on device$"):
+        write_geotiff(tmp_path / "b.tif", img, ok, og)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.tif"]
 
 
 # --------------------------------------------------------------------------- slow: rendered photos

@@ -42,7 +42,7 @@ from .. import __version__
 from ..cameras.frame import FrameCamera
 from ..errors import InputError
 from ..geo.frames import camera_from_enu, dji_from_paper
-from ..io import atomic_write_text
+from ..io import LOCK_NAME, atomic_write_text, remove_orphans, run_lock
 from .grid import GridCRS, grid_frames
 
 FORMATS = ("orthority", "odm", "csv")
@@ -291,12 +291,16 @@ def exterior_csv(poses: Sequence[GridPose], grid: GridCRS) -> str:
 
 # --------------------------------------------------------------------------- the export
 def check_out_dir(out_dir: str | Path, overwrite: bool) -> Path:
-    """The output folder: new or empty, or (with ``overwrite``) anything; InputError otherwise."""
+    """The output folder: new or empty, or (with ``overwrite``) anything; InputError otherwise.
+    The temporary files of interrupted runs are removed first, and the run lock does not count
+    (docs/long-runs.md)."""
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InputError(f"{out}: --out must be a folder, and this is a file")
+    if out.is_dir():
+        remove_orphans(out)
     if out.is_dir() and not overwrite:
-        others = sorted(p.name for p in out.iterdir())
+        others = sorted(p.name for p in out.iterdir() if p.name != LOCK_NAME)
         if others:
             raise InputError(f"{out}: the output folder holds other files ({', '.join(others[:3])}"
                              f"{' ...' if len(others) > 3 else ''}); give an empty folder or --overwrite")
@@ -357,6 +361,7 @@ def export(records: Sequence[PhotoRecord], fmt: str, grid: GridCRS, out_dir: str
     report = ExportReport(str(out), fmt, grid.label(), grid.height_datum, (*texts, LISTING), tuple(poses),
                           tuple(skipped), wanted, tuple(warnings))
     texts[LISTING] = json.dumps(report.as_dict(), indent=2, allow_nan=False) + "\n"
-    for name, text in texts.items():
-        atomic_write_text(out / name, text)
+    with run_lock(out, "shoreviz export"):  # two exports into one folder do not mix their files
+        for name, text in texts.items():
+            atomic_write_text(out / name, text)
     return report

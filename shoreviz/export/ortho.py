@@ -235,16 +235,21 @@ def ground_shift_m(camera: FrameCamera, frame: LocalFrame, before_deg, after_deg
 def write_geotiff(path, image: np.ndarray, valid: np.ndarray, og: OrthoGrid) -> None:
     """A tiled GeoTIFF (JPEG in YCbCr, as orthophotos are kept) with the valid mask; written under a temporary name."""
     import os
-    import tempfile
     from pathlib import Path
 
     import rasterio
+    from rasterio.errors import RasterioError
     from rasterio.transform import Affine
 
+    from ..errors import OutputError
+    from ..io import output_error, temp_path
+
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp.tif", dir=p.parent)
-    os.close(fd)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise output_error(e, p) from e
+    tmp = temp_path(p)  # GDAL creates it with the umask's mode; the project's name (docs/long-runs.md)
     bands = image if image.ndim == 3 else image[:, :, None]
     rgb = bands[:, :, ::-1] if bands.shape[2] == 3 else bands  # OpenCV's BGR -> RGB
     try:
@@ -257,6 +262,10 @@ def write_geotiff(path, image: np.ndarray, valid: np.ndarray, og: OrthoGrid) -> 
             dst.write(np.moveaxis(rgb, 2, 0))
             dst.write_mask(valid.astype(np.uint8) * 255)
         os.replace(tmp, p)
-    except BaseException:
+    except BaseException as e:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(e, OSError):
+            raise output_error(e, p) from e
+        if isinstance(e, RasterioError):  # GDAL's write errors (a full disk: "Free disk space available is ...")
+            raise OutputError(f"{p.parent}: cannot write {p.name}: {str(e).splitlines()[0] if str(e) else e}") from e
         raise
