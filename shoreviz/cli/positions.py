@@ -56,12 +56,27 @@ def positions(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No tables.")] = False,
 ) -> None:
     """Projection centres from GNSS (+ lever arm) against the AT: DX/DY/DZ, Tables 2 and 3, time offset, angles."""
-    from ..io import atomic_write_text
-    from ..positions.compare import compare_positions, parse_lever_arm
-    from ..positions.exterior import read_exterior
+    import contextlib
+
+    from ..io import remove_orphans_beside, run_lock
+    from ..positions.compare import parse_lever_arm
 
     lever = parse_lever_arm(lever_arm)
     files = _photo_list(photos)
+    with contextlib.ExitStack() as held:
+        if out is not None:  # one run at a time in --out (docs/long-runs.md)
+            held.enter_context(run_lock(out, "shoreviz positions"))
+        remove_orphans_beside(None if out is None else out / "positions.csv", reference_out, json_out, recording)
+        _positions(files, at, fmt, at_crs, crs, lever, trajectory, out, recording, reference_out, json_out,
+                   require_all, quiet)
+
+
+def _positions(files, at, fmt, at_crs, crs, lever, trajectory, out, recording, reference_out, json_out, require_all,
+               quiet) -> None:
+    from ..io import atomic_write_text
+    from ..positions.compare import compare_positions
+    from ..positions.exterior import read_exterior
+
     model = read_exterior(at, fmt, at_crs)
     result = compare_positions(files, model, crs, lever, trajectory, require_all=require_all)
     if out is not None:
