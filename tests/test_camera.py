@@ -4,8 +4,9 @@ import cv2
 import numpy as np
 import pytest
 
-from shoreviz.cameras import FC6310R, FC6310R_DEWARP, FrameCamera, parse_dewarp_data, read_camera_file
+from shoreviz.cameras import FC6310R, FC6310R_DEWARP, FrameCamera, parse_dewarp_data
 from shoreviz.errors import CameraError
+from shoreviz.sources.camera_files import read_camera_file
 
 
 def test_parse_dewarp_data():

@@ -9,10 +9,10 @@
 """
 
 from .base import CameraModel, PoseModel, in_image
-from .frame import FC6310R, FC6310R_DEWARP, FrameCamera, parse_dewarp_data, read_camera_file
+from .frame import FC6310R, FC6310R_DEWARP, FrameCamera, parse_dewarp_data
 from .pose import ATTITUDE, AttitudePose, normal_jacobian, pixels, pixels_at
 
 __all__ = [
     "ATTITUDE", "FC6310R", "FC6310R_DEWARP", "AttitudePose", "CameraModel", "FrameCamera", "PoseModel",
-    "in_image", "normal_jacobian", "parse_dewarp_data", "pixels", "pixels_at", "read_camera_file",
+    "in_image", "normal_jacobian", "parse_dewarp_data", "pixels", "pixels_at",
 ]

@@ -25,10 +25,8 @@ pinhole parameters but ``image_is_undistorted`` tells the edge step not to undis
 from __future__ import annotations
 
 import functools
-import json
 import math
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -241,59 +239,6 @@ def parse_dewarp_data(text: str, source: str = "DewarpData") -> dict[str, float]
     except ValueError:
         raise CameraError(f"{source}: DewarpData holds a value that is not a number: {text!r}") from None
     return dict(zip(names, values))
-
-
-_FILE_KEYS = {
-    "width_px": ("width_px", "width", "w"),
-    "height_px": ("height_px", "height", "h"),
-    "fx_px": ("fx_px", "fx"),
-    "fy_px": ("fy_px", "fy"),
-    "cx_px": ("cx_px", "cx"),
-    "cy_px": ("cy_px", "cy"),
-    **{k: (k,) for k in DIST_NAMES},
-    "image_is_undistorted": ("image_is_undistorted", "undistorted"),
-}
-
-
-def read_camera_file(path: str | Path) -> dict:
-    """Read a camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 (and optionally
-    width/height), or a text file holding a DJI DewarpData string.
-
-    Returns the keyword arguments of :class:`Camera` it provides.
-    """
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except (OSError, UnicodeDecodeError) as e:
-        raise CameraError(f"{p}: cannot read camera file ({e.__class__.__name__})") from None
-    text = text.strip()
-    if not text.startswith("{"):
-        return parse_dewarp_data(text, source=str(p))
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise CameraError(f"{p}: camera file is not valid JSON ({e.msg} at line {e.lineno})") from None
-    if not isinstance(data, dict):
-        raise CameraError(f"{p}: camera file must hold a JSON object")
-    if "dewarp_data" in data:
-        out = parse_dewarp_data(str(data["dewarp_data"]), source=str(p))
-    else:
-        out = {}
-    for key, aliases in _FILE_KEYS.items():
-        for a in aliases:
-            if a in data:
-                try:
-                    out[key] = bool(data[a]) if key == "image_is_undistorted" else float(data[a])
-                except (TypeError, ValueError):
-                    raise CameraError(f"{p}: camera value {a!r} is not a number: {data[a]!r}") from None
-                break
-    for key in ("width_px", "height_px"):
-        if key in out:
-            out[key] = int(out[key])
-    missing = [k for k in ("fx_px", "fy_px") if k not in out]
-    if missing:
-        raise CameraError(f"{p}: camera file lacks {', '.join(k[:2] for k in missing)}")
-    return out
 
 
 # The paper's camera (DJI Phantom 4 RTK, FC6310R), NOTES section 2.

@@ -40,7 +40,7 @@ Alt = Annotated[Optional[float], typer.Option("--alt", help="Camera ellipsoidal 
 Yaw = Annotated[Optional[float], typer.Option("--yaw", help="Yaw (deg): azimuth of image-up.")]
 Pitch = Annotated[Optional[float], typer.Option("--pitch", help="Pitch (deg), paper convention: 0 = nadir (DJI gimbal pitch + 90).")]
 Roll = Annotated[Optional[float], typer.Option("--roll", help="Roll (deg), > 0 = right side down.")]
-CameraFile = Annotated[Optional[Path], typer.Option("--camera", help="Camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 (and width, height), or a DewarpData string.")]
+CameraFile = Annotated[Optional[Path], typer.Option("--camera", help="Camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 (and width, height), where cx, cy are offsets from the image centre (DJI DewarpData's form) unless a \"convention\" key says \"opencv\" (absolute pixels); an OpenSfM/ODM cameras.json; an orthority interior YAML; or a DewarpData string. See docs/formats/camera.md.")]
 BlurSigma = Annotated[float, typer.Option("--blur-sigma", help="Gaussian blur sigma (px) before Canny.")]
 CannyLow = Annotated[float, typer.Option("--canny-low", help="Canny hysteresis: low threshold.")]
 CannyHigh = Annotated[float, typer.Option("--canny-high", help="Canny hysteresis: high threshold.")]

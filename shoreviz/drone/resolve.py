@@ -8,9 +8,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..cameras import FC6310R, FrameCamera, parse_dewarp_data, read_camera_file
+from ..cameras import FC6310R, FrameCamera, parse_dewarp_data
 from ..errors import MetadataError
 from ..geo.frames import LocalFrame, paper_from_dji, wrap_deg
+from ..sources.camera_files import read_camera_file
 from ..sources.metadata import PhotoMetadata
 from ..status import Warning_
 
@@ -104,10 +105,12 @@ def resolve_camera(meta: PhotoMetadata, ov: Overrides) -> FrameCamera:
         if meta.height_px and meta.calibrated_optical_center_y_px is not None:
             kw["cy_px"] = meta.calibrated_optical_center_y_px - meta.height_px / 2.0
     if ov.camera_file:
-        kw.update(read_camera_file(ov.camera_file))
+        size = (meta.width_px, meta.height_px) if meta.width_px and meta.height_px else None
+        kw.update(read_camera_file(ov.camera_file, size))
     if "fx_px" not in kw:
         raise MetadataError(f"{name}: no camera calibration (DewarpData) in the photo's metadata; "
-                            "give one with --camera FILE (JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3)")
+                            "give one with --camera FILE (JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3; "
+                            "see docs/formats/camera.md)")
     kw.setdefault("width_px", meta.width_px)
     kw.setdefault("height_px", meta.height_px)
     if kw["width_px"] is None or kw["height_px"] is None:
