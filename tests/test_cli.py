@@ -96,9 +96,10 @@ def test_missing_metadata(tmp_path, chart_lines):
     code, _, err = run("correct", photo, "--chart", chart_lines, "--shore-height", "0", "--lat", "54.515",
                        "--lon", "18.54", "--alt", "100", "--yaw", "0", "--pitch", "0", "--roll", "0")
     _one_line_error(code, err, 2, "--camera")
-    # a real DJI photo without DewarpData
-    code, _, err = run("correct", need(PHOTOS / "DJI_0030.JPG"), "--chart", chart_lines, "--shore-height", "0")
-    _one_line_error(code, err, 2, "DJI_0030.JPG", "--camera")
+    # a real DJI photo without DewarpData, of a model the sensor table does not know
+    code, _, err = run("correct", need(PHOTOS / "DJI_Zenmuse_XT2_640_R_13mm.jpg"), "--chart", chart_lines,
+                       "--shore-height", "0")
+    _one_line_error(code, err, 2, "DJI_Zenmuse_XT2_640_R_13mm.jpg", "--camera")
     # heights are required
     photo2 = _small_photo(tmp_path / "b.jpg", 54.515, 18.54)
     code, _, err = run("correct", photo2, "--chart", chart_lines)

@@ -15,7 +15,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColum
 from rich.table import Table
 from rich.text import Text
 
-from ..drone.batch import BatchOptions, run_batch
+from ..drone.batch import BatchOptions, list_photos, run_batch
 from ..drone.evaluate import evaluate as run_evaluation
 from ..drone.params import CorrectParams
 from ..drone.pipeline import correct as correct_photo
@@ -26,6 +26,7 @@ from ..drone.view import plan_shape
 from ..geo.frames import FRAMES, wrap_deg
 from ..io import atomic_write_text
 from ..recording import Recorder, open_viewer, record_evaluation
+from ..sources.poses import check_poses_cover
 from . import options as o
 from .app import app, console_for, err_console, fail, write_json
 
@@ -115,6 +116,8 @@ def correct(
     pitch: o.Pitch = None,
     roll: o.Roll = None,
     camera: o.CameraFile = None,
+    poses: o.Poses = None,
+    height_datum: o.HeightDatum = None,
     blur_sigma: o.BlurSigma = 1.0,
     canny_low: o.CannyLow = 150.0,
     canny_high: o.CannyHigh = 225.0,
@@ -134,7 +137,7 @@ def correct(
         nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
         canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
         keep_image=not no_recording, tolerance=tolerance)
-    ov = o.overrides(lat, lon, alt, yaw, pitch, roll, camera)
+    ov = o.overrides(lat, lon, alt, yaw, pitch, roll, camera, poses, height_datum)
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
     result = run_recorded(photo, chart, params, ov, rec_path, record_all_candidates)
     if json_out:
@@ -246,6 +249,8 @@ def batch(
     pitch: o.Pitch = None,
     roll: o.Roll = None,
     camera: o.CameraFile = None,
+    poses: o.Poses = None,
+    height_datum: o.HeightDatum = None,
     blur_sigma: o.BlurSigma = 1.0,
     canny_low: o.CannyLow = 150.0,
     canny_high: o.CannyHigh = 225.0,
@@ -264,9 +269,11 @@ def batch(
         canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
         keep_image=not no_recording, tolerance=tolerance)
     opts = BatchOptions(charts=str(charts), out_dir=str(out), params=params,
-                        overrides=o.overrides(lat, lon, alt, yaw, pitch, roll, camera),
+                        overrides=o.overrides(lat, lon, alt, yaw, pitch, roll, camera, poses, height_datum),
                         record=not no_recording, record_all_candidates=record_all_candidates,
                         jobs=jobs, executor=executor, scheduler=scheduler)
+    if poses is not None:
+        check_poses_cover(poses, list_photos(photos))
     console = Console()
     counts: Counter = Counter()
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),

@@ -20,6 +20,7 @@ from ..matcher.edges import EdgeParams
 from ..matcher.refine import RefineParams
 from ..matcher.search import SearchParams
 from ..matcher.trust import TrustParams
+from ..sources.poses import read_poses
 
 Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
 ShoreHeight = Annotated[Optional[float], typer.Option("--shore-height", help="Ellipsoidal height (m) of the charted shoreline.")]
@@ -36,7 +37,9 @@ NominalWidths = Annotated[bool, typer.Option("--nominal-widths", help="Two-sided
 Frame = Annotated[str, typer.Option("--frame", help="Local level frame: geodetic (ellipsoid normal) or geocentric (the paper's eq. 3-5).")]
 Lat = Annotated[Optional[float], typer.Option("--lat", help="Camera latitude (deg), overrides the metadata.")]
 Lon = Annotated[Optional[float], typer.Option("--lon", help="Camera longitude (deg).")]
-Alt = Annotated[Optional[float], typer.Option("--alt", help="Camera ellipsoidal height (m).")]
+Alt = Annotated[Optional[float], typer.Option("--alt", help="Camera height (m): ellipsoidal, or in the sea-level datum of --shore-height (AHD, NAVD88) when both are given in it (see --height-datum).")]
+Poses = Annotated[Optional[Path], typer.Option("--poses", help="Pose file (CSV): per photo name, lat_deg, lon_deg, a height column (alt_m or height_<datum>_m) and angles (yaw/pitch/roll in the paper's or DJI's convention, or azimuth/tilt/swing); for photos without DJI XMP. The flags above win over it. See docs/formats/poses.md.")]
+HeightDatum = Annotated[Optional[str], typer.Option("--height-datum", help="The datum of --alt and --shore-height (e.g. ahd, navd88, ellipsoidal): a camera height known to be in another datum (an RTK fix's ellipsoidal AbsoluteAltitude, a pose file's height_<datum>_m) is an error.")]
 Yaw = Annotated[Optional[float], typer.Option("--yaw", help="Yaw (deg): azimuth of image-up.")]
 Pitch = Annotated[Optional[float], typer.Option("--pitch", help="Pitch (deg), paper convention: 0 = nadir (DJI gimbal pitch + 90).")]
 Roll = Annotated[Optional[float], typer.Option("--roll", help="Roll (deg), > 0 = right side down.")]
@@ -63,10 +66,15 @@ def parse_features(value: str | None) -> tuple[str, ...] | None:
 
 
 def overrides(lat: float | None, lon: float | None, alt: float | None, yaw: float | None, pitch: float | None,
-              roll: float | None, camera: Path | None) -> Overrides:
-    """The metadata overrides given on the command line."""
+              roll: float | None, camera: Path | None, poses: Path | None = None,
+              height_datum: str | None = None) -> Overrides:
+    """The metadata overrides given on the command line (the pose file is read here: a bad one is an
+    error before anything runs)."""
+    if poses is not None:
+        read_poses(poses)
     return Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
-                     camera_file=str(camera) if camera else None)
+                     camera_file=str(camera) if camera else None, poses_file=str(poses) if poses else None,
+                     height_datum=height_datum.strip().lower() if height_datum else None)
 
 
 def correct_inputs(*, shore_height: float | None, geoid_height: float | None, water_level: float,

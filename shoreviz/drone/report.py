@@ -8,7 +8,14 @@ import numpy as np
 
 from .. import __version__
 from ..cameras import FrameCamera
-from ..geo.frames import LocalFrame, dji_from_paper, wrap_deg
+from ..geo.frames import (
+    LocalFrame,
+    ats_from_camera,
+    camera_from_enu,
+    dji_from_paper,
+    rotation_angle_deg,
+    wrap_deg,
+)
 from ..geo.projection import ShorePoints
 from ..matcher.edges import EdgeMap
 from ..matcher.observability import Observability
@@ -86,6 +93,10 @@ class CorrectionResult:
             "corrected": _angles(self.corrected_deg),
             "correction": _angles(self.correction_deg),
             "corrected_gimbal": _angles(dji_from_paper(*self.corrected_deg) if self.corrected_deg else None),
+            "corrected_ats": _ats(self.corrected_deg),
+            "correction_rotation_deg": (rotation_angle_deg(camera_from_enu(*s.initial_deg),
+                                                           camera_from_enu(*self.corrected_deg))
+                                        if self.corrected_deg else None),
             "iterations": [it.as_dict() for it in self.iterations],
             "warnings": [w.as_dict() for w in self.warnings],
             "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
@@ -109,6 +120,14 @@ class CorrectionResult:
             "version": __version__,
         }
         return out
+
+
+def _ats(a) -> dict | None:
+    """Azimuth (of the optical axis, from true north), tilt (from the nadir) and swing of paper angles."""
+    if a is None:
+        return None
+    az, tilt, swing = ats_from_camera(camera_from_enu(*a))
+    return {"azimuth_deg": az, "tilt_deg": tilt, "swing_deg": swing}
 
 
 def _angles(a) -> dict | None:

@@ -19,6 +19,7 @@ API and radians inside. Conventions (see README, "Angle conventions"):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -207,3 +208,42 @@ def nadir_from_enu(yaw_deg: float) -> np.ndarray:
     """Rows: image-right, image-up, up of the nadir frame at a given yaw (z up)."""
     s, c = np.sin(np.radians(yaw_deg)), np.cos(np.radians(yaw_deg))
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _about(axis: np.ndarray, angle_rad: float) -> np.ndarray:
+    """Rotation matrix of a right-handed turn by ``angle_rad`` about the unit ``axis`` (Rodrigues)."""
+    x, y, z = axis / np.linalg.norm(axis)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + math.sin(angle_rad) * k + (1.0 - math.cos(angle_rad)) * (k @ k)
+
+
+def camera_from_ats(azimuth_deg: float, tilt_deg: float, swing_deg: float) -> np.ndarray:
+    """camera_from_enu of azimuth / tilt / swing (the coastal-imaging convention, CIRN/Argus).
+
+    azimuth: of the optical axis, clockwise from *true* north (a grid azimuth must first be
+    turned by the grid's convergence); tilt: of the optical axis from the nadir; swing: about
+    the optical axis. With swing 0 this is the paper's (yaw = azimuth, pitch = tilt, roll = 0);
+    a positive swing turns the image axes clockwise about the optical axis as seen from behind
+    the camera. Checked against the shared truth files, whose rows give both forms (to 4e-4 deg).
+    """
+    r = camera_from_enu(azimuth_deg, tilt_deg, 0.0)
+    q = _about(r[2], -math.radians(swing_deg))
+    return np.array([q @ r[0], q @ r[1], r[2]])
+
+
+def ats_from_camera(r: np.ndarray) -> tuple[float, float, float]:
+    """Inverse of :func:`camera_from_ats`: (azimuth_deg, tilt_deg, swing_deg)."""
+    r = np.asarray(r, dtype=float)
+    d = r[2]
+    tilt = math.degrees(math.acos(float(np.clip(-d[2], -1.0, 1.0))))
+    azimuth = math.degrees(math.atan2(d[0], d[1]))
+    r0 = camera_from_enu(azimuth, tilt, 0.0)
+    # the swing turns r0's image axes into r's about the optical axis
+    swing = -math.degrees(math.atan2(float(np.dot(np.cross(r0[0], r[0]), d)), float(np.dot(r0[0], r[0]))))
+    return float(wrap_deg(azimuth)), tilt, float(wrap_deg(swing))
+
+
+def rotation_angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """The angle (deg) of the one rotation that takes orientation ``a`` to ``b`` (3x3 each)."""
+    m = np.asarray(a, dtype=float) @ np.asarray(b, dtype=float).T
+    return math.degrees(math.acos(float(np.clip((np.trace(m) - 1.0) / 2.0, -1.0, 1.0))))
