@@ -81,7 +81,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    features: str | None, method: str, sigma_max: float, radius_factor: float, keep_best: int,
                    structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
-                   keep_image: bool, tolerance: float = 0.05) -> CorrectParams:
+                   keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None) -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
     try:
         params = CorrectParams(
@@ -90,7 +90,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
             search=SearchParams(method=method, sigma_max_deg=sigma_max, radius_factor=radius_factor,  # type: ignore[arg-type]
                                 keep_best=keep_best),
             edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
-                             sobel_aperture=sobel_aperture, undistort=undistort),
+                             sobel_aperture=sobel_aperture, undistort=undistort, high_percentile=canny_percentile),
             refine=RefineParams(enabled=not no_refine),
             trust=TrustParams(tolerance_deg=tolerance),
             widths=WidthParams(estimate=not nominal_widths),

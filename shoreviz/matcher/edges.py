@@ -34,6 +34,10 @@ class EdgeParams:
     # None: the method's default (see CorrectParams.resolved_edges)
     undistort: bool | None = None  # False: edges on the original photo, the chart projected through the lens
     exact_distance: bool | None = None  # False: OpenCV's 5x5 distance mask (<= 2% error, ~1.6x faster)
+    # image-adapted thresholds: high = this percentile of the blurred image's gradient magnitude (Canny's
+    # L1 Sobel norm), low = low_ratio * high; None keeps canny_low/canny_high
+    high_percentile: float | None = None
+    low_ratio: float = 0.5
 
     def __post_init__(self):
         if self.sobel_aperture not in (3, 5, 7):
@@ -42,6 +46,10 @@ class EdgeParams:
             raise ValueError("Canny thresholds must satisfy 0 <= low <= high")
         if self.blur_sigma_px < 0:
             raise ValueError("blur sigma must be >= 0")
+        if self.high_percentile is not None and not 50.0 <= self.high_percentile < 100.0:
+            raise ValueError("the Canny percentile must lie in [50, 100)")
+        if not 0.0 < self.low_ratio <= 1.0:
+            raise ValueError("the low/high threshold ratio must lie in (0, 1]")
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,10 +153,24 @@ def blur(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
 
 def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams(), blurred: np.ndarray | None = None
                  ) -> np.ndarray:
-    """Gaussian blur then Canny (uint8, 255 on edges)."""
+    """Gaussian blur then Canny (uint8, 255 on edges), at fixed or image-adapted thresholds."""
     b = blur(grey, params) if blurred is None else blurred
-    return cv2.Canny(b, params.canny_low, params.canny_high,
-                     apertureSize=params.sobel_aperture, L2gradient=params.l2_gradient)
+    low, high = canny_thresholds(b, params)
+    return cv2.Canny(b, low, high, apertureSize=params.sobel_aperture, L2gradient=params.l2_gradient)
+
+
+def canny_thresholds(blurred: np.ndarray, params: EdgeParams) -> tuple[float, float]:
+    """(low, high): the fixed ones, or ``high_percentile`` of the gradient magnitude Canny computes
+    (L1 norm of the Sobel derivatives at ``sobel_aperture``) and ``low_ratio`` of it."""
+    if params.high_percentile is None:
+        return params.canny_low, params.canny_high
+    step = max(1, int(np.sqrt(blurred.size / 2_000_000)))  # a regular sample of about 2 Mpx is plenty
+    sample = np.ascontiguousarray(blurred[::step, ::step])
+    gx = cv2.Sobel(sample, cv2.CV_32F, 1, 0, ksize=params.sobel_aperture)
+    gy = cv2.Sobel(sample, cv2.CV_32F, 0, 1, ksize=params.sobel_aperture)
+    mag = np.hypot(gx, gy) if params.l2_gradient else np.abs(gx) + np.abs(gy)
+    high = max(float(np.percentile(mag, params.high_percentile)), 1.0)
+    return params.low_ratio * high, high
 
 
 _REMAP_COLS = 16_384  # cv2.remap maps must stay below SHRT_MAX in each dimension
