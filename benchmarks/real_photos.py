@@ -132,7 +132,8 @@ def run_one(job) -> dict:
         start = None
         ov = Overrides()
     else:
-        start = gimbal_error_start(fr.truth_deg, np.random.default_rng(1000 * seed + zlib.crc32(fr.photo.name.encode()) % 1000))
+        rng = np.random.default_rng(1000 * seed + zlib.crc32(fr.photo.name.encode()) % 1000)
+        start = gimbal_error_start(fr.truth_deg, rng)
         ov = Overrides(lat_deg=fr.lat_deg, lon_deg=fr.lon_deg, alt_m=fr.alt_m, yaw_deg=start[0], pitch_deg=start[1],
                        roll_deg=start[2], camera_file=str(fr.camera) if fr.camera else None)
     t0 = time.perf_counter()
