@@ -13,6 +13,7 @@ class Status(StrEnum):
     DEGENERATE = "degenerate"
     AMBIGUOUS = "ambiguous"  # a correction, but a second answer fits almost as well (shoreviz/matcher/trust.py)
     NO_SHORELINE = "no_shoreline"
+    HORIZON_ONLY = "horizon_only"  # no shoreline in view: pitch and roll from a sharp sea horizon, azimuth as given
     FAILED = "failed"
 
     @property
@@ -20,7 +21,7 @@ class Status(StrEnum):
         """0 when a correction was computed, 4 when it was but is ambiguous, 3 otherwise (README, "Exit codes")."""
         if self == Status.AMBIGUOUS:
             return 4
-        return 0 if self in (Status.OK, Status.DEGENERATE) else 3
+        return 0 if self in (Status.OK, Status.DEGENERATE, Status.HORIZON_ONLY) else 3
 
 
 @dataclass(frozen=True)

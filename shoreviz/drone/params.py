@@ -9,6 +9,7 @@ from ..errors import InputError
 from ..geo.frames import FRAMES
 from ..geo.heights import shore_height_m
 from ..matcher.edges import EdgeParams
+from ..matcher.horizon import HorizonParams
 from ..matcher.observability import ObservabilityParams
 from ..matcher.refine import RefineParams
 from ..matcher.search import SearchParams
@@ -33,6 +34,7 @@ class CorrectParams:
     shape: ShapeParams = field(default_factory=ShapeParams)
     refine: RefineParams = field(default_factory=RefineParams)
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
+    horizon: HorizonParams = field(default_factory=HorizonParams)  # the sea horizon (matcher/horizon.py)
     trust: TrustParams = field(default_factory=TrustParams)  # the trust decision (shoreviz/matcher/trust.py)
     keep_image: bool = False  # keep the undistorted photo in the result (for display)
 

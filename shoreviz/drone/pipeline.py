@@ -17,9 +17,10 @@ from typing import Protocol
 import numpy as np
 
 from ..cameras import FrameCamera
-from ..geo.frames import wrap_deg
+from ..geo.frames import angles_from_camera_rotation, camera_from_enu, wrap_deg
 from ..geo.projection import ShorePoints
 from ..matcher.edges import EdgeMap, prepare_photo
+from ..matcher.horizon import HorizonFit, fit_horizon, horizon_disagreement_deg, predicted_horizon_px
 from ..matcher.observability import from_jacobian, observability
 from ..matcher.refine import inliers, refine
 from ..matcher.search import Iteration, search
@@ -106,8 +107,17 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         features = ", ".join(setup.shoreline.requested)
         warnings.append(Warning_("no_shoreline", f"no charted shoreline in view ({setup.n_in_view} chart points "
                                  f"in the photo at the initial angles; features {features})"))
+        status, corrected, hz, edge_map = Status.NO_SHORELINE, None, None, None
+        if params.horizon.enabled and horizon_in_view(setup, params):
+            edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
+            with timer("horizon"):
+                hz = sea_horizon(setup, edge_map, params)
+            warnings.extend(horizon_warnings(hz))
+            if hz is not None and hz.sharp:
+                status, corrected = Status.HORIZON_ONLY, angles_from_camera_rotation(hz.rotation)
         timings["total"] = time.perf_counter() - t_start
-        result = CorrectionResult(setup, Status.NO_SHORELINE, (), None, tuple(warnings), timings, None, params)
+        result = CorrectionResult(setup, status, (), corrected, tuple(warnings), timings, edge_map, params,
+                                  horizon=hz)
         for ob in observers:
             ob.on_result(result)
         return result
@@ -115,6 +125,11 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     timings.update(edge_map.timings_s)
     for ob in observers:
         ob.on_edges(edge_map, setup)
+    hz = None
+    if params.horizon.enabled and horizon_in_view(setup, params):
+        with timer("horizon"):
+            hz = sea_horizon(setup, edge_map, params)
+        warnings.extend(horizon_warnings(hz))
     iterations = []
     pinhole = edge_map.camera_for(setup.camera)
     gsd = setup.points.spacing_m
@@ -170,13 +185,61 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
             f"{obs.eigen_ratio:.1e} of the largest (< {params.observability.min_eigen_ratio:g}); the corrected angles "
             f"are reported but one combination of them is unreliable (std yaw {std[0]:.3g}, pitch {std[1]:.3g}, "
             f"roll {std[2]:.3g} deg)")))
+    if hz is not None and hz.sharp and status == Status.OK:
+        disagree = horizon_check(hz, corrected, params)
+        if disagree is not None:
+            status = Status.AMBIGUOUS
+            warnings.append(disagree)
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != Status.FAILED else None,
                               tuple(warnings), timings, edge_map, params, obs, refinement, points,
-                              fit.widths, tuple(fit.history), trust)
+                              fit.widths, tuple(fit.history), trust, hz)
     for ob in observers:
         ob.on_result(result)
     return result
+
+
+# --------------------------------------------------------------------------- the sea horizon
+def horizon_in_view(setup: Setup, params: CorrectParams) -> bool:
+    """Whether the predicted horizon lies on the photo, or within the search range of it, at the start."""
+    cam = setup.camera.undistorted()
+    h = setup.frame.h_m - setup.shore_height_m
+    if h <= 0:
+        return False
+    margin = params.horizon.search_deg * cam.fx_px * np.pi / 180.0
+    u, _v = predicted_horizon_px(cam, camera_from_enu(*setup.initial_deg), h, params.horizon.refraction_k, margin)
+    return len(u) >= params.horizon.min_profiles
+
+
+def sea_horizon(setup: Setup, edge_map: EdgeMap, params: CorrectParams) -> HorizonFit | None:
+    """The sea horizon near its prediction at the start (:func:`shoreviz.matcher.horizon.fit_horizon`)."""
+    cam = edge_map.camera_for(setup.camera)
+    grey = edge_map.blurred if edge_map.blurred is not None else edge_map.image
+    if grey is None:
+        return None
+    return fit_horizon(grey, cam, camera_from_enu(*setup.initial_deg), setup.frame.h_m - setup.shore_height_m,
+                       cam.fx_px * np.pi / 180.0, params.horizon)
+
+
+def horizon_warnings(hz: HorizonFit | None) -> list[Warning_]:
+    """A warning when the boundary near the predicted horizon is not a sharp horizon (haze)."""
+    if hz is None or hz.sharp:
+        return []
+    return [Warning_("horizon_not_sharp", (
+        f"the sea-sky boundary near the predicted horizon is not a sharp horizon ({hz.reason}): it decides "
+        "nothing (a haze edge can lie a degree below the horizon)"))]
+
+
+def horizon_check(hz: HorizonFit, corrected, params: CorrectParams) -> Warning_ | None:
+    """A warning when the shoreline's answer disagrees with a sharp horizon."""
+    d_tilt, d_swing = horizon_disagreement_deg(hz, camera_from_enu(*corrected))
+    tol_t = params.horizon.agree_tilt_deg + 3.0 * hz.std_deg[0]
+    tol_s = params.horizon.agree_swing_deg + 3.0 * hz.std_deg[1]
+    if abs(d_tilt) <= tol_t and abs(d_swing) <= tol_s:
+        return None
+    return Warning_("horizon_disagrees", (
+        f"the answer disagrees with the sharp sea horizon by {d_tilt:+.3f} deg in tilt and {d_swing:+.3f} deg in "
+        f"swing (tolerance {tol_t:.3f}, {tol_s:.3f}): the shoreline may not be where the chart has it today"))
 
 
 def _refine(points: ShorePoints, pinhole: FrameCamera, edge_map: EdgeMap, grid, sigma_deg: float, fit: WidthFit,

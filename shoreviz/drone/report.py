@@ -10,6 +10,7 @@ from .. import __version__
 from ..cameras import FrameCamera
 from ..geo.frames import (
     LocalFrame,
+    angles_from_camera_rotation,
     ats_from_camera,
     camera_from_enu,
     dji_from_paper,
@@ -18,6 +19,7 @@ from ..geo.frames import (
 )
 from ..geo.projection import ShorePoints
 from ..matcher.edges import EdgeMap
+from ..matcher.horizon import HorizonFit
 from ..matcher.observability import Observability
 from ..matcher.refine import Refinement
 from ..matcher.search import Iteration
@@ -69,6 +71,7 @@ class CorrectionResult:
     structures: tuple[StructureWidth, ...] = ()  # final structure widths
     width_history: tuple[tuple[StructureWidth, ...], ...] = ()  # widths after each estimate
     trust: Trust | None = None  # valley widths, the runner-up, the honest std (shoreviz/matcher/trust.py)
+    horizon: HorizonFit | None = None  # the sea horizon, where it was in view (shoreviz/matcher/horizon.py)
 
     @property
     def correction_deg(self) -> tuple[float, float, float] | None:
@@ -116,10 +119,24 @@ class CorrectionResult:
             "observability": self.observability.as_dict() if self.observability else None,
             "refinement": self.refinement.as_dict() if self.refinement else None,
             "trust": self.trust.as_dict() if self.trust else None,
+            "horizon": _horizon(self.horizon),
             "method": str(self.params.search.method) if self.params else None,
             "version": __version__,
         }
         return out
+
+
+def _horizon(h: HorizonFit | None) -> dict | None:
+    """The horizon's measures and, where it is sharp, the camera's angles it gives (its azimuth is
+    the start's: the horizon does not fix it)."""
+    if h is None:
+        return None
+    out = h.as_dict()
+    if h.sharp:
+        angles = angles_from_camera_rotation(h.rotation)
+        out["angles"] = _angles(angles)
+        out["ats"] = _ats(angles)
+    return out
 
 
 def _ats(a) -> dict | None:

@@ -1,0 +1,249 @@
+"""The sea horizon as a feature: find the sea-sky boundary near the predicted horizon, tell a
+sharp horizon from a haze line, and fit the two angles it fixes.
+
+The horizon is the set of directions at elevation ``-dip`` (:mod:`shoreviz.geo.horizon`). Along
+the predicted line (at the start pose) the image is sampled across the line, ``+-search_deg``,
+after a blur of ``blur_deg`` (angular units, so the measures do not depend on the lens); the
+strongest step in each profile is the boundary there. Three measures decide whether it is the
+horizon:
+
+* ``contrast``: the step between the mean grey ``flank_deg`` above and below it, / 255;
+* ``gradient_per_deg``: the steepest slope of the step (grey levels per degree);
+* ``residual_iqr_deg``: after the fit, the spread of the boundary's elevations about the
+  fitted horizon (a true horizon is one level line; a haze edge wanders).
+
+A boundary that fails any of them is *not* the horizon and decides nothing (at Narrabeen the
+visible haze edge lies 0.5-1.2 deg below the true horizon; the tower frames at Duck show a sharp
+one). A sharp one fixes the camera's rotation about the two axes that move the horizon: the
+fit is a robust Gauss-Newton over small rotations about the camera's image-right axis (tilt)
+and optical axis (swing) around the start; the rotation about the vertical slides the horizon
+along itself and is left as it was.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from ..cameras.base import CameraModel
+from ..geo.horizon import DEFAULT_REFRACTION, horizon_dip_deg, horizon_points_enu
+
+__all__ = [
+    "HorizonFit", "HorizonParams", "fit_horizon", "horizon_disagreement_deg", "predicted_horizon_px",
+    "rotate_about_camera_axes",
+]
+
+
+@dataclass(frozen=True)
+class HorizonParams:
+    """How the horizon is looked for, and what makes it sharp enough to decide."""
+
+    enabled: bool = True
+    refraction_k: float = DEFAULT_REFRACTION
+    search_deg: float = 3.0  # +- across the predicted line
+    refine_deg: float = 0.3  # +- across the first fit, in the second pass
+    blur_deg: float = 0.02
+    flank_deg: float = 0.15
+    n_profiles: int = 240
+    min_profiles: int = 40
+    min_contrast: float = 0.08
+    min_gradient_per_deg: float = 120.0
+    max_residual_iqr_deg: float = 0.1
+    # a shoreline answer disagreeing with a sharp horizon by more than this (+ 3 std) is not trusted
+    agree_tilt_deg: float = 0.15
+    agree_swing_deg: float = 0.5
+
+
+@dataclass(frozen=True)
+class HorizonFit:
+    """What the horizon said: the measures, whether it is sharp, and the rotation it fixes."""
+
+    dip_deg: float
+    n_profiles: int
+    contrast: float
+    gradient_per_deg: float
+    residual_iqr_deg: float
+    sharp: bool
+    reason: str  # why it is not sharp ("" when it is)
+    tilt_deg: float  # the correction about the image-right axis
+    swing_deg: float  # about the optical axis
+    std_deg: tuple[float, float]
+    rotation: np.ndarray  # camera_from_local with the correction applied
+    boundary_u_px: np.ndarray
+    boundary_v_px: np.ndarray
+
+    def as_dict(self) -> dict:
+        """JSON form."""
+        return {"dip_deg": self.dip_deg, "n_profiles": self.n_profiles, "contrast": round(self.contrast, 4),
+                "gradient_per_deg": round(self.gradient_per_deg, 1),
+                "residual_iqr_deg": round(self.residual_iqr_deg, 4), "sharp": self.sharp, "reason": self.reason,
+                "tilt_correction_deg": self.tilt_deg, "swing_correction_deg": self.swing_deg,
+                "std_deg": {"tilt": self.std_deg[0], "swing": self.std_deg[1]}}
+
+
+def _axis_rotation(axis: int, angle_rad: float) -> np.ndarray:
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    r = np.eye(3)
+    i, j = [k for k in range(3) if k != axis]
+    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+    return r
+
+
+def rotate_about_camera_axes(rotation: np.ndarray, tilt_deg: float, swing_deg: float) -> np.ndarray:
+    """camera_from_local turned by ``tilt_deg`` about the camera's image-right axis and ``swing_deg``
+    about its optical axis (camera coordinates ``c' = E c``)."""
+    e = _axis_rotation(0, math.radians(tilt_deg)) @ _axis_rotation(2, math.radians(swing_deg))
+    return e @ np.asarray(rotation, dtype=float)
+
+
+def predicted_horizon_px(camera: CameraModel, rotation: np.ndarray, height_above_water_m: float,
+                         refraction_k: float = DEFAULT_REFRACTION, margin_px: float = 0.0
+                         ) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (u, v) of the predicted horizon on the image (or within ``margin_px`` of it), in
+    azimuth order."""
+    pts = horizon_points_enu(height_above_water_m, refraction_k).astype(np.float64)
+    u, v = camera.project(pts, np.asarray(rotation, dtype=float)[None])
+    u, v = u[0].astype(float), v[0].astype(float)
+    on = camera.in_frame(u, np.clip(v, 0.0, None), margin_px=0.0) & (v > -margin_px)
+    w, h = _size(camera)
+    on &= (v < h - 1 + margin_px)
+    return u[on], v[on]
+
+
+def _size(camera: CameraModel) -> tuple[int, int]:
+    return int(camera.width_px), int(camera.height_px)  # type: ignore[attr-defined]
+
+
+def _profiles(blurred: np.ndarray, u: np.ndarray, v: np.ndarray, nu: np.ndarray, nv: np.ndarray,
+              half_px: int) -> np.ndarray:
+    """Grey levels (P, 2 half + 1) along the normals (nu, nv) through (u, v), bilinear."""
+    t = np.arange(-half_px, half_px + 1, dtype=np.float32)
+    mu = (u[:, None] + nu[:, None] * t[None]).astype(np.float32)
+    mv = (v[:, None] + nv[:, None] * t[None]).astype(np.float32)
+    return cv2.remap(blurred, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)
+
+
+def _elevation_deg(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    rays = camera.ray(u, v)  # (N, 3) in the camera frame
+    enu = rays @ np.asarray(rotation, dtype=float)  # R^T c for each row
+    return np.degrees(np.arcsin(np.clip(enu[:, 2] / np.linalg.norm(enu, axis=1), -1.0, 1.0)))
+
+
+def fit_horizon(grey: np.ndarray, camera: CameraModel, rotation: np.ndarray, height_above_water_m: float,
+                px_per_deg: float, params: HorizonParams = HorizonParams()) -> HorizonFit | None:
+    """The sea-sky boundary near the horizon predicted at ``rotation`` (camera_from_local), its
+    measures and, from it, the tilt and swing corrections; None when the predicted horizon is not
+    in view (or too little of it).
+
+    Two passes: ``+-search_deg`` about the prediction, then ``+-refine_deg`` about the first
+    fit (the corrections are the sum of both, from ``rotation``)."""
+    img = cv2.GaussianBlur(np.asarray(grey, dtype=np.float32), (0, 0), max(params.blur_deg * px_per_deg, 0.7))
+    first = _one_pass(img, camera, rotation, height_above_water_m, px_per_deg, params, params.search_deg)
+    if first is None:
+        return first
+    second = _one_pass(img, camera, first.rotation, height_above_water_m, px_per_deg, params, params.refine_deg)
+    if second is None:
+        return first
+    r = second.rotation
+    return dataclasses.replace(second, tilt_deg=first.tilt_deg + second.tilt_deg,
+                               swing_deg=first.swing_deg + second.swing_deg, rotation=r)
+
+
+def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height_above_water_m: float,
+              px_per_deg: float, params: HorizonParams, search_deg: float) -> HorizonFit | None:
+    dip = horizon_dip_deg(height_above_water_m, params.refraction_k)
+    half = int(math.ceil((search_deg + params.flank_deg) * px_per_deg))
+    u, v = predicted_horizon_px(camera, rotation, height_above_water_m, params.refraction_k,
+                                margin_px=search_deg * px_per_deg)
+    if len(u) < params.min_profiles:
+        return None
+    pick = np.linspace(0, len(u) - 1, min(params.n_profiles, len(u))).round().astype(int)
+    u, v = u[pick], v[pick]
+    tu, tv = np.gradient(u), np.gradient(v)
+    norm = np.hypot(tu, tv) + 1e-12
+    nu, nv = -tv / norm, tu / norm  # across the line; pointing down the image when the line runs left to right
+    flip = nv < 0
+    nu[flip], nv[flip] = -nu[flip], -nv[flip]
+    prof = _profiles(img, u, v, nu, nv, half)
+    valid = prof >= 0  # off the image: -1
+    flank = max(1, int(round(params.flank_deg * px_per_deg)))
+    # sky over sea: the grey level falls down the profile at the horizon (daylight: the sky is brighter
+    # than the water under it); a bright line below (surf, a beach) or a dark banner above (a camera's
+    # caption bar) steps the other way
+    grad = -np.gradient(prof, axis=1) * px_per_deg  # grey levels per degree, > 0 where it darkens downwards
+    ok = valid.copy()  # a step needs image content a flank either side of it
+    ok[:, :flank] = False
+    ok[:, -flank - 1:] = False
+    for d in range(1, flank + 1):
+        ok[:, d:] &= valid[:, :-d]
+        ok[:, :-d] &= valid[:, d:]
+    grad[~ok] = -1.0
+    k = np.argmax(grad, axis=1)
+    rows = np.arange(len(k))
+    found = grad[rows, k] > 0
+    above = np.array([prof[i, j - flank:j - flank // 3].mean() if f else np.nan for i, j, f in zip(rows, k, found)])
+    below = np.array([prof[i, j + flank // 3 + 1:j + flank + 1].mean() if f else np.nan
+                      for i, j, f in zip(rows, k, found)])
+    contrast = np.abs(above - below) / 255.0
+    peak = grad[rows, k]
+    keep = found & np.isfinite(contrast)
+    if keep.sum() < params.min_profiles:
+        return None
+    t = (k - half).astype(float)
+    bu, bv = u + nu * t, v + nv * t
+    bu, bv, contrast, peak = bu[keep], bv[keep], contrast[keep], peak[keep]
+    tilt, swing, std, resid = _fit(camera, rotation, bu, bv, -dip)
+    iqr = float(np.subtract(*np.percentile(resid, [75, 25]))) if len(resid) else math.inf
+    med_c, med_g = float(np.median(contrast)), float(np.median(peak))
+    reasons = []
+    if med_c < params.min_contrast:
+        reasons.append(f"contrast {med_c:.3f} < {params.min_contrast:g}")
+    if med_g < params.min_gradient_per_deg:
+        reasons.append(f"gradient {med_g:.0f} < {params.min_gradient_per_deg:g} grey levels per deg")
+    if iqr > params.max_residual_iqr_deg:
+        reasons.append(f"the boundary wanders: residual IQR {iqr:.3f} > {params.max_residual_iqr_deg:g} deg")
+    return HorizonFit(dip, int(len(bu)), med_c, med_g, iqr, not reasons, "; ".join(reasons), tilt, swing, std,
+                      rotate_about_camera_axes(rotation, tilt, swing), bu, bv)
+
+
+def _fit(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, target_deg: float,
+         iterations: int = 8) -> tuple[float, float, tuple[float, float], np.ndarray]:
+    """Robust Gauss-Newton: the (tilt, swing) that put the boundary at elevation ``target_deg``."""
+    x = np.zeros(2)
+    w = np.ones(len(u))
+    h = 1e-3
+    for _ in range(iterations):
+        r0 = _elevation_deg(camera, rotate_about_camera_axes(rotation, *x), u, v) - target_deg
+        jac = np.column_stack([
+            (_elevation_deg(camera, rotate_about_camera_axes(rotation, *(x + h * e)), u, v) - target_deg - r0) / h
+            for e in np.eye(2)])
+        scale = 1.4826 * np.median(np.abs(r0 - np.median(r0))) + 1e-6
+        w = 1.0 / np.maximum(1.0, np.abs(r0) / (2.5 * scale))  # Huber
+        a = jac.T @ (jac * w[:, None])
+        try:
+            step = np.linalg.solve(a, -(jac.T @ (w * r0)))
+        except np.linalg.LinAlgError:
+            break
+        x += step
+        if np.abs(step).max() < 1e-5:
+            break
+    resid = _elevation_deg(camera, rotate_about_camera_axes(rotation, *x), u, v) - target_deg
+    s2 = float(np.sum(w * resid ** 2) / max(1, len(resid) - 2))
+    try:
+        cov = s2 * np.linalg.inv(jac.T @ (jac * w[:, None]))
+        std = (float(math.sqrt(max(cov[0, 0], 0.0))), float(math.sqrt(max(cov[1, 1], 0.0))))
+    except np.linalg.LinAlgError:
+        std = (math.inf, math.inf)
+    return float(x[0]), float(x[1]), std, resid
+
+
+def horizon_disagreement_deg(fit: HorizonFit, rotation: np.ndarray) -> tuple[float, float]:
+    """(tilt, swing) by which ``rotation`` (camera_from_local) differs from the horizon's, about the
+    camera's image-right and optical axes (deg)."""
+    d = np.asarray(rotation, dtype=float) @ fit.rotation.T
+    w = np.array([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]]) / 2.0
+    return float(np.degrees(w[0])), float(np.degrees(w[2]))
