@@ -128,6 +128,7 @@ def correct(
     no_refine: o.NoRefine = False,
     undistort: o.Undistort = None,
     tolerance: o.Tolerance = 0.05,
+    refraction: o.Refraction = 0.13,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
 ) -> None:
     """Correct one photo's yaw, pitch and roll against a chart; record every iteration to Rerun."""
@@ -136,7 +137,7 @@ def correct(
         method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
         nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
         canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
-        keep_image=not no_recording, tolerance=tolerance)
+        keep_image=not no_recording, tolerance=tolerance, refraction=refraction)
     ov = o.overrides(lat, lon, alt, yaw, pitch, roll, camera, poses, height_datum)
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
     result = run_recorded(photo, chart, params, ov, rec_path, record_all_candidates)
@@ -260,6 +261,7 @@ def batch(
     no_refine: o.NoRefine = False,
     undistort: o.Undistort = None,
     tolerance: o.Tolerance = 0.05,
+    refraction: o.Refraction = 0.13,
 ) -> None:
     """Correct every photo of a flight against the best chart cell, with progress and resume."""
     params = o.correct_inputs(
@@ -267,7 +269,7 @@ def batch(
         method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
         nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
         canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
-        keep_image=not no_recording, tolerance=tolerance)
+        keep_image=not no_recording, tolerance=tolerance, refraction=refraction)
     opts = BatchOptions(charts=str(charts), out_dir=str(out), params=params,
                         overrides=o.overrides(lat, lon, alt, yaw, pitch, roll, camera, poses, height_datum),
                         record=not no_recording, record_all_candidates=record_all_candidates,

@@ -17,6 +17,7 @@ from ..drone.resolve import Overrides
 from ..drone.structures import WidthParams
 from ..errors import InputError
 from ..matcher.edges import EdgeParams
+from ..matcher.horizon import HorizonParams
 from ..matcher.refine import RefineParams
 from ..matcher.search import SearchParams
 from ..matcher.trust import TrustParams
@@ -51,6 +52,7 @@ SobelAperture = Annotated[int, typer.Option("--sobel-aperture", help="Sobel kern
 NoRecording = Annotated[bool, typer.Option("--no-recording", help="Do not write a recording.")]
 RecordAll = Annotated[bool, typer.Option("--record-all-candidates", help="Also record the projected line of every candidate (large files; deep debugging).")]
 NoRefine = Annotated[bool, typer.Option("--no-refine", help="Keep the pure brute-force answer (no continuous refinement).")]
+Refraction = Annotated[float, typer.Option("--refraction", help="Refraction coefficient k of the line of sight to the sea horizon (its dip: sqrt(2 h (1 - k) / R)); 0.13 is the standard atmosphere's, 0 the geometric horizon.")]
 Tolerance = Annotated[float, typer.Option("--tolerance", help="Status degenerate when the cost's valley along a combination of the angles is wider than +-this (deg); see shoreviz/matcher/trust.py.")]
 Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
 
@@ -81,7 +83,8 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    features: str | None, method: str, sigma_max: float, radius_factor: float, keep_best: int,
                    structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
-                   keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None) -> CorrectParams:
+                   keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None,
+                   refraction: float = 0.13) -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
     try:
         params = CorrectParams(
@@ -93,6 +96,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                              sobel_aperture=sobel_aperture, undistort=undistort, high_percentile=canny_percentile),
             refine=RefineParams(enabled=not no_refine),
             trust=TrustParams(tolerance_deg=tolerance),
+            horizon=HorizonParams(refraction_k=refraction),
             widths=WidthParams(estimate=not nominal_widths),
             keep_image=keep_image,
         )

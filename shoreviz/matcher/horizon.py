@@ -57,6 +57,10 @@ class HorizonParams:
     agree_tilt_deg: float = 0.15
     agree_swing_deg: float = 0.5
 
+    def __post_init__(self):
+        if not 0.0 <= self.refraction_k < 1.0:
+            raise ValueError(f"--refraction must lie in [0, 1), not {self.refraction_k}")
+
 
 @dataclass(frozen=True)
 class HorizonFit:

@@ -45,7 +45,10 @@ import rerun.blueprint as rrb
 
 from ..cameras import ATTITUDE, in_image, pixels_at
 from ..drone.pipeline import BaseObserver
+from ..geo.frames import camera_from_enu
+from ..geo.horizon import DEFAULT_REFRACTION
 from ..geo.projection import polylines_px
+from ..matcher.horizon import predicted_horizon_px
 from .photo import Background, edge_points, encoded_photo, original_photo, shows_file_pixels
 from .stream import RecordingFile
 
@@ -299,6 +302,7 @@ class Recorder(BaseObserver):
             self._log_line("photo/enc/refined", u, v, COLORS["refined"])
         self._log_structures(result)
         self._log_trust(result)
+        self._log_horizon(result)
         obs = result.observability
         if obs is not None:
             for name, value in zip(("yaw_deg", "pitch_deg", "roll_deg"), obs.std):
@@ -315,6 +319,29 @@ class Recorder(BaseObserver):
             text = f"status {result.status}: no correction"
         rec.log("log", rr.TextLog(text, level=rr.TextLogLevel.INFO if result.exit_code == 0 else rr.TextLogLevel.ERROR))
         self.close()
+
+    def _log_horizon(self, result):
+        """``photo/horizon``: the horizon predicted at the start (yellow), the sea-sky boundary found
+        near it (points), and the horizon of the answer (green when sharp, grey when not)."""
+        hz = getattr(result, "horizon", None)
+        if hz is None or self.rec is None:
+            return
+        s = result.setup
+        h = s.frame.h_m - s.shore_height_m
+        k = result.params.horizon.refraction_k if result.params else DEFAULT_REFRACTION
+        fitted_colour = (60, 220, 60) if hz.sharp else (150, 150, 150)
+        for entity, rot, colour in (("photo/horizon/predicted", camera_from_enu(*s.initial_deg), (255, 220, 0)),
+                                    ("photo/horizon/fitted", hz.rotation, fitted_colour)):
+            u, v = predicted_horizon_px(self._camera, rot, h, k)
+            if len(u) > 1:
+                self.rec.log(entity, rr.LineStrips2D([np.column_stack([u, v])], colors=colour,
+                                                     radii=rr.Radius.ui_points(1.5)))
+        self.rec.log("photo/horizon/boundary", rr.Points2D(np.column_stack([hz.boundary_u_px, hz.boundary_v_px]),
+                                                           colors=(255, 80, 80), radii=rr.Radius.ui_points(2.0)))
+        self.rec.log("photo/horizon/sharp", rr.TextDocument(
+            f"sharp: {hz.sharp}" + (f" ({hz.reason})" if hz.reason else "") +
+            f"\ncontrast {hz.contrast:.3f}, slope {hz.gradient_per_deg:.0f} grey/deg, "
+            f"IQR {hz.residual_iqr_deg:.3f} deg; tilt {hz.tilt_deg:+.3f}, swing {hz.swing_deg:+.3f} deg"))
 
     def _log_trust(self, result):
         """The trust decision: the runner-up's chart line (orange) beside the answer's, the
