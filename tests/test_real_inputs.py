@@ -179,3 +179,24 @@ def test_bad_real_inputs_through_the_cli(tmp_path):
         assert "Traceback" not in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
         assert words in p.stderr, p.stderr
         assert not (tmp_path / "out.json").exists()
+
+
+def test_lines_with_their_own_heights(tmp_path):
+    import shapely
+
+    from shoreviz.geo.frames import LocalFrame
+    from shoreviz.geo.projection import lines_to_enu
+    from shoreviz.sources.chart import read_shoreline
+
+    p = tmp_path / "lines.geojson"
+    p.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {"name": "deck"},
+         "geometry": {"type": "LineString", "coordinates": [[-75.750, 36.183, 7.4], [-75.745, 36.1832, 7.4]]}},
+        {"type": "Feature", "properties": {"name": "survey"},
+         "geometry": {"type": "LineString", "coordinates": [[-75.752, 36.181, 0.0], [-75.752, 36.186, 0.0]]}}]}))
+    lines = read_shoreline(p).lines
+    assert sorted(shapely.has_z(g) for g in lines) == [False, True]
+    frame = LocalFrame(36.1832, -75.7519, 79.0)
+    enu = lines_to_enu(lines, frame, 0.4)
+    heights = sorted(round(float(e[:, 2].mean()) + 79.0, 1) for e in enu)
+    assert heights == [0.4, 7.4]  # the deck at its own height, the 2-D line at --shore-height

@@ -34,13 +34,16 @@ class ShorePoints:
 
 
 def lines_to_enu(lines_lonlat, frame: LocalFrame, height_m: float) -> list[np.ndarray]:
-    """Each (lon, lat) line as an (M, 3) array of local coordinates at ``height_m``."""
+    """Each (lon, lat) line as an (M, 3) array of local coordinates at ``height_m``; a line with its
+    own heights (lon, lat, z with some z != 0: a 3-D line, e.g. a pier deck) at those, in the same
+    datum as ``height_m``."""
     out = []
     for line in lines_lonlat:
-        xy = np.asarray(line.coords if hasattr(line, "coords") else line, dtype=float)[:, :2]
-        if len(xy) < 2:
+        c = np.asarray(line.coords if hasattr(line, "coords") else line, dtype=float)
+        if len(c) < 2:
             continue
-        out.append(frame.enu_from_geodetic(xy[:, 1], xy[:, 0], height_m))
+        h = c[:, 2] if c.shape[1] > 2 and np.any(c[:, 2]) else height_m
+        out.append(frame.enu_from_geodetic(c[:, 1], c[:, 0], h))
     return out
 
 

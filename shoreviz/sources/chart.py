@@ -237,11 +237,14 @@ def _attributes(values: Mapping[str, np.ndarray], i: int) -> Mapping[str, object
 
 
 def _as_lines(geom: shapely.Geometry) -> tuple[list[shapely.LineString], bool]:
-    """Split a geometry into 2-D LineStrings: lines as they are, polygon rings.
+    """Split a geometry into LineStrings: lines as they are, polygon rings.
 
-    Returns the lines and whether they came from polygons. Points give no lines.
+    Returns the lines and whether they came from polygons. Points give no lines. A line keeps its
+    z only where some vertex has z != 0 (a 3-D line above the water, e.g. a pier deck); a file
+    written with z = 0 everywhere is read as 2-D, at ``--shore-height``.
     """
-    geom = shapely.force_2d(geom)
+    if not shapely.has_z(geom) or not np.any(shapely.get_coordinates(geom, include_z=True)[:, 2]):
+        geom = shapely.force_2d(geom)
     lines: list[shapely.LineString] = []
     from_polygon = False
     for part in shapely.get_parts(geom):
@@ -421,11 +424,18 @@ def _reproject(geoms: np.ndarray, transformer) -> np.ndarray:
     if transformer is None:
         return geoms
 
-    def fn(xy: np.ndarray) -> np.ndarray:
+    def fn(xy: np.ndarray) -> np.ndarray:  # horizontal only: a z stays in the user's height datum
         x, y = transformer.transform(xy[:, 0], xy[:, 1])
-        return np.column_stack([x, y])
+        return np.column_stack([x, y, *xy.T[2:]])
 
-    return shapely.transform(geoms, fn)
+    geoms = np.asarray(geoms, dtype=object)
+    out = geoms.copy()
+    has_z = np.array([g is not None and shapely.has_z(g) for g in geoms], dtype=bool)
+    if (~has_z).any():
+        out[~has_z] = shapely.transform(geoms[~has_z], fn)
+    if has_z.any():
+        out[has_z] = shapely.transform(geoms[has_z], fn, include_z=True)
+    return out
 
 
 def _layer_bbox(bbox: BBox | None, transformer) -> BBox | None:
