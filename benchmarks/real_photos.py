@@ -13,6 +13,9 @@ a random rotation of azimuth +-2, tilt +-2 and swing +-1 deg (uniform, per seed)
 camera; its reference is the mean of the video frames' GCP solutions (the same hover, the
 same second; a different camera).
 
+``duck+pier`` adds a 3-D line along the pier deck through GCPs 1-3 (at their own heights) to the
+survey line, which is not this storm day's waterline (``duck`` alone must never be ``ok``).
+
 Printed per run: the status, the start's and the answer's total rotation from the truth
 (one angle, deg), and the answer's azimuth / tilt / swing errors. Then per site: ``ok``
 count, ``ok`` within the site's tolerance (1.0 deg at Narrabeen, whose truth is loose; 0.3
@@ -27,6 +30,7 @@ import json
 import math
 import shlex
 import sys
+import tempfile
 import time
 import zlib
 from concurrent.futures import ProcessPoolExecutor
@@ -49,7 +53,7 @@ from shoreviz.geo.frames import (
 
 ROOT = Path(__file__).resolve().parents[1]
 REAL = ROOT.parent / "shared" / "data" / "real"
-TOL_DEG = {"narrabeen": 1.0, "still": 1.0, "duck": 0.3, "tower": 0.3}
+TOL_DEG = {"narrabeen": 1.0, "still": 1.0, "duck": 0.3, "duck+pier": 0.3, "tower": 0.3}
 
 
 @dataclass(frozen=True)
@@ -72,7 +76,23 @@ def _rows(path: Path):
     return list(csv.DictReader(path.open()))
 
 
-def frames(sites: set[str], n_max: int | None) -> list[Frame]:
+def duck_pier_chart(out: Path) -> Path:
+    """The Duck survey line plus a 3-D line along the pier deck through GCPs 1-3 (NC State Plane,
+    NAVD88; GCP 4 is a dune target, not on the deck), as one GeoJSON the tool reads as a chart."""
+    from pyproj import Transformer
+
+    to_ll = Transformer.from_crs("EPSG:32119", "EPSG:4326", always_xy=True)
+    rows = [[float(x) for x in ln.split(",")] for ln in (REAL / "duck" / "gcps_ncsp_navd88.txt").read_text().split()]
+    deck = [list(to_ll.transform(x, y)) + [z] for n, x, y, z in rows if int(n) in (1, 2, 3)]
+    survey = json.loads((REAL / "duck" / "DUCK_reference_shoreline.geojson").read_text())
+    survey["features"].append({"type": "Feature", "properties": {"name": "pier deck, GCPs 1-3"},
+                               "geometry": {"type": "LineString", "coordinates": deck}})
+    survey.pop("crs", None)
+    out.write_text(json.dumps(survey))
+    return out
+
+
+def frames(sites: set[str], n_max: int | None, pier_chart: Path | None = None) -> list[Frame]:
     out: list[Frame] = []
     nb = REAL / "narrabeen"
     nb_line = nb / "NARRABEEN_reference_shoreline.geojson"
@@ -90,11 +110,13 @@ def frames(sites: set[str], n_max: int | None) -> list[Frame]:
         out.append(Frame("still", nb / "snapshotNarrabeen.JPG", None, nb_line, 0.7, math.nan, math.nan, math.nan,
                          ref, from_xmp=True))
     dk = REAL / "duck"
-    if "duck" in sites:
+    for site, chart in (("duck", dk / "DUCK_reference_shoreline.geojson"), ("duck+pier", pier_chart)):
+        if site not in sites:
+            continue
         rows = _rows(dk / "truth_2hz.csv")
-        out += [Frame("duck", dk / f"{1000 + int(r['tif_frame']):08d}.jpg", dk / "camera.json",
-                      dk / "DUCK_reference_shoreline.geojson", 0.4, float(r["lat_deg"]), float(r["lon_deg"]),
-                      float(r["height_navd88_m"]), (float(r["yaw_deg"]), float(r["pitch_deg"]), float(r["roll_deg"])))
+        out += [Frame(site, dk / f"{1000 + int(r['tif_frame']):08d}.jpg", dk / "camera.json", chart, 0.4,
+                      float(r["lat_deg"]), float(r["lon_deg"]), float(r["height_navd88_m"]),
+                      (float(r["yaw_deg"]), float(r["pitch_deg"]), float(r["roll_deg"])))
                 for r in rows[:n_max] if (dk / f"{1000 + int(r['tif_frame']):08d}.jpg").exists()]
     tw = REAL / "duck_tower"
     if "tower" in sites:
@@ -185,7 +207,7 @@ def summary(rows: list[dict]) -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=1)
-    ap.add_argument("--sites", default="narrabeen,still,duck,tower")
+    ap.add_argument("--sites", default="narrabeen,still,duck,duck+pier,tower")
     ap.add_argument("--frames", type=int, default=None, help="at most this many frames per site")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--json", type=Path, default=None, help="write every run's row here")
@@ -202,7 +224,8 @@ def main(argv=None) -> int:
             extra[k] = float(v)
         except ValueError:
             extra[k] = v
-    fs = frames(set(a.sites.split(",")), a.frames)
+    tmp = Path(tempfile.mkdtemp(prefix="shoreviz-real-"))
+    fs = frames(set(a.sites.split(",")), a.frames, duck_pier_chart(tmp / "duck_survey_and_pier.geojson"))
     jobs = [(f, s, extra) for s in range(a.seeds) for f in fs if not (f.from_xmp and s > 0)]
     rows = []
     t0 = time.perf_counter()
