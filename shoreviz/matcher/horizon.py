@@ -34,7 +34,7 @@ from ..geo.horizon import DEFAULT_REFRACTION, horizon_dip_deg, horizon_points_en
 
 __all__ = [
     "HorizonFit", "HorizonParams", "fit_horizon", "horizon_disagreement_deg", "predicted_horizon_px",
-    "rotate_about_camera_axes",
+    "rotate_about_camera_axes", "tilt_swing_between",
 ]
 
 
@@ -54,8 +54,8 @@ class HorizonParams:
     min_gradient_per_deg: float = 120.0
     max_residual_iqr_deg: float = 0.1
     # a shoreline answer disagreeing with a sharp horizon by more than this (+ 3 std) is not trusted
-    agree_tilt_deg: float = 0.15
-    agree_swing_deg: float = 0.5
+    agree_tilt_deg: float = 0.15  # and tilt within 0.11 deg (benchmarks/real_horizon.py)
+    agree_swing_deg: float = 1.0  # measured: sharp tower horizons gave swing within 0.87 deg of the GCP truth
 
     def __post_init__(self):
         if not 0.0 <= self.refraction_k < 1.0:
@@ -245,9 +245,14 @@ def _fit(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray
     return float(x[0]), float(x[1]), std, resid
 
 
-def horizon_disagreement_deg(fit: HorizonFit, rotation: np.ndarray) -> tuple[float, float]:
-    """(tilt, swing) by which ``rotation`` (camera_from_local) differs from the horizon's, about the
-    camera's image-right and optical axes (deg)."""
-    d = np.asarray(rotation, dtype=float) @ fit.rotation.T
+def tilt_swing_between(rotation: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
+    """(tilt, swing) by which ``rotation`` differs from ``reference`` (both camera_from_local), about
+    the camera's image-right and optical axes (deg): the two angles a horizon fixes."""
+    d = np.asarray(rotation, dtype=float) @ np.asarray(reference, dtype=float).T
     w = np.array([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]]) / 2.0
     return float(np.degrees(w[0])), float(np.degrees(w[2]))
+
+
+def horizon_disagreement_deg(fit: HorizonFit, rotation: np.ndarray) -> tuple[float, float]:
+    """(tilt, swing) by which ``rotation`` (camera_from_local) differs from the horizon's."""
+    return tilt_swing_between(rotation, fit.rotation)
