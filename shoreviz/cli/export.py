@@ -30,7 +30,8 @@ def _records(results: Path, centres: str, camera: Optional[Path], ground_height:
         if is_positions_file(data):
             cam = None
             if camera is not None:
-                from ..cameras.frame import FrameCamera, read_camera_file
+                from ..cameras.frame import FrameCamera
+                from ..sources.camera_files import read_camera_file
 
                 kw = read_camera_file(camera)
                 if "width_px" not in kw or "height_px" not in kw:

@@ -12,9 +12,10 @@ import json
 import math
 from pathlib import Path
 
-from ..cameras.frame import DIST_NAMES, FrameCamera, read_camera_file
+from ..cameras.frame import DIST_NAMES, FrameCamera
 from ..errors import InputError
 from ..export.formats import PhotoRecord
+from ..sources.camera_files import read_camera_file
 
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")
 

@@ -109,7 +109,7 @@ def make_ortho(photo: str | Path, result: str | Path, out_dir: str | Path, crs: 
     rpath = Path(result)
     data = load_result(rpath)
     out = check_out_dir(out_dir, overwrite)
-    from ..cameras.frame import read_camera_file
+    from ..sources.camera_files import read_camera_file
 
     camera, why = camera_of_result(data, rpath, read_camera_file(camera_file) if camera_file else None)
     if camera is None:
