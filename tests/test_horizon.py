@@ -9,7 +9,12 @@ from conftest import SHARED, need
 from shoreviz.cameras import FrameCamera
 from shoreviz.geo.frames import ats_from_camera, camera_from_enu
 from shoreviz.geo.horizon import horizon_dip_deg, horizon_points_enu
-from shoreviz.matcher.horizon import fit_horizon, horizon_disagreement_deg, rotate_about_camera_axes
+from shoreviz.matcher.horizon import (
+    fit_horizon,
+    horizon_disagreement_deg,
+    rotate_about_camera_axes,
+    tilt_swing_between,
+)
 
 CAM = FrameCamera(1000, 700, 800.0, 800.0)
 
@@ -88,3 +93,38 @@ def test_real_frames_sharp_tower_hazy_narrabeen():
             d_tilt, d_swing = horizon_disagreement_deg(fit, truth)
             assert abs(d_tilt) < 0.1 and abs(d_swing) < 0.25, (fr.photo.name, d_tilt, d_swing)
     assert seen_sharp >= 4
+
+
+@pytest.mark.slow
+def test_no_shoreline_in_view_gives_pitch_and_roll_from_a_sharp_horizon(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    tw = REAL / "duck_tower"
+    photo = need(tw / "c4_1444314601_timex.jpg")
+    import csv
+
+    row = next(r for r in csv.DictReader((tw / "truth.csv").open()) if r["frame"] == photo.name)
+    truth = camera_from_enu(float(row["yaw_deg"]), float(row["pitch_deg"]), float(row["roll_deg"]))
+    start = rotate_about_camera_axes(truth, 0.8, 0.0)
+    from shoreviz.geo.frames import angles_from_camera_rotation
+
+    yaw, pitch, roll = angles_from_camera_rotation(start)
+    # a shoreline behind the camera (west, inland, and 13 km north): none in view
+    line = tmp_path / "behind.geojson"
+    coords = [[-75.80, 36.15], [-75.80, 36.30], [-75.70, 36.30]]
+    line.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "properties": {}, "geometry": {"type": "LineString", "coordinates": coords}}]}))
+    out = tmp_path / "r.json"
+    p = subprocess.run([sys.executable, "-m", "shoreviz", "correct", str(photo), "--chart", str(line), "--camera",
+                        str(tw / "camera_c4.json"), "--shore-height", "0.4", "--lat", row["lat_deg"], "--lon",
+                        row["lon_deg"], "--alt", row["height_navd88_m"], "--yaw", str(yaw), "--pitch", str(pitch),
+                        "--roll", str(roll), "--json", str(out), "--no-recording", "-q"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    r = json.loads(out.read_text())
+    assert r["status"] == "horizon_only", r["warnings"]
+    c = r["corrected"]
+    d_tilt, _d_swing = tilt_swing_between(camera_from_enu(c["yaw_deg"], c["pitch_deg"], c["roll_deg"]), truth)
+    assert abs(d_tilt) < 0.1, d_tilt  # the start was 0.8 deg off in tilt
