@@ -132,7 +132,7 @@ def test_no_shoreline_in_view_exit_3(tmp_path, chart_lines):
     data = json.loads(out.read_text())
     assert data["status"] == "no_shoreline"
     assert data["corrected"] is None and data["correction"] is None
-    assert data["warnings"][0]["code"] == "no_shoreline"
+    assert "no_shoreline" in [w["code"] for w in data["warnings"]]  # (after barometric_altitude: no RtkFlag)
 
 
 def test_bad_option_values(tmp_path, chart_lines):
