@@ -18,6 +18,7 @@ from shoreviz.cli import app
 from shoreviz.cli import options as o
 from shoreviz.drone.batch import BatchOptions
 from shoreviz.drone.params import CorrectParams
+from shoreviz.drone.resolve import Overrides
 from shoreviz.ship.locate import LocateParams
 from shoreviz.ship.state import ShipState
 
@@ -30,6 +31,9 @@ def _field_default(cls, name):
     return f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
 
 
+OV = Overrides()
+OVERRIDES = {"lat": OV.lat_deg, "lon": OV.lon_deg, "alt": OV.alt_m, "yaw": OV.yaw_deg, "pitch": OV.pitch_deg,
+             "roll": OV.roll_deg, "camera": OV.camera_file, "poses": OV.poses_file, "height_datum": OV.height_datum}
 CORRECTION = {
     "shore_height": P.shore_height_m, "geoid_height": P.geoid_height_m, "water_level": P.water_level_m,
     "features": P.features, "method": P.search.method, "sigma_max": P.search.sigma_max_deg,
@@ -37,6 +41,7 @@ CORRECTION = {
     "nominal_widths": not P.widths.estimate, "frame": P.frame, "blur_sigma": P.edges.blur_sigma_px,
     "canny_low": P.edges.canny_low, "canny_high": P.edges.canny_high, "sobel_aperture": P.edges.sobel_aperture,
     "undistort": P.edges.undistort, "no_refine": not P.refine.enabled, "tolerance": P.trust.tolerance_deg,
+    "refraction": P.horizon.refraction_k,
 }
 MIRROR = {"mirror_image": _field_default(MirrorCamera, "mirror_image"),
           "camera_below": _field_default(MirrorCamera, "camera_below"),
@@ -46,8 +51,8 @@ MIRROR = {"mirror_image": _field_default(MirrorCamera, "mirror_image"),
           "water_level": L.panorama.water_level_m, "refraction": L.panorama.refraction_k}
 
 EXPECTED = {
-    "correct": CORRECTION,
-    "batch": CORRECTION | {"jobs": _field_default(BatchOptions, "jobs"),
+    "correct": CORRECTION | OVERRIDES,
+    "batch": CORRECTION | OVERRIDES | {"jobs": _field_default(BatchOptions, "jobs"),
                            "executor": _field_default(BatchOptions, "executor"),
                            "scheduler": _field_default(BatchOptions, "scheduler"),
                            "wait": _field_default(BatchOptions, "wait")},

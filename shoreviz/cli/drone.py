@@ -15,7 +15,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColum
 from rich.table import Table
 from rich.text import Text
 
-from ..drone.batch import BatchOptions, run_batch
+from ..drone.batch import BatchOptions, list_photos, run_batch
 from ..drone.evaluate import evaluate as run_evaluation
 from ..drone.params import CorrectParams
 from ..drone.pipeline import correct as correct_photo
@@ -26,6 +26,7 @@ from ..drone.view import plan_shape
 from ..geo.frames import FRAMES, wrap_deg
 from ..io import atomic_write_text, remove_orphans_beside
 from ..recording import Recorder, open_viewer, record_evaluation
+from ..sources.poses import check_poses_cover
 from . import options as o
 from .app import app, console_for, err_console, fail, write_json
 
@@ -214,6 +215,8 @@ def batch(
                         overrides=metadata.overrides(), record=not no_recording,
                         record_all_candidates=record_all_candidates, jobs=jobs, executor=executor,
                         scheduler=scheduler, wait=wait)
+    if metadata.poses is not None:
+        check_poses_cover(metadata.poses, list_photos(photos))
     console = Console()
     counts: Counter = Counter()
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
