@@ -22,26 +22,15 @@ from dataclasses import dataclass
 
 import numpy as np
 from pyproj import CRS, Transformer
-from pyproj.exceptions import CRSError
 from pyproj.transformer import TransformerGroup
 
 from ..errors import InputError
+from ..geo.crs import parse_crs
 from ..geo.frames import ecef_from_geodetic, enu_from_ecef_rotation
 
 WGS84_3D = CRS.from_epsg(4979)
 ECEF = CRS.from_epsg(4978)
 STEP_M = 1.0  # the numerical derivative's step (the grid is smooth at this scale: error ~1e-12)
-
-
-def parse_crs(text: str | int | CRS, what: str = "--crs") -> CRS:
-    """A pyproj CRS from 'EPSG:n', 'EPSG:a+b', a bare number, WKT or PROJ text; InputError when unknown."""
-    if isinstance(text, CRS):
-        return text
-    s = str(text).strip()
-    try:
-        return CRS.from_epsg(int(s)) if s.isdigit() else CRS.from_user_input(s)
-    except (CRSError, ValueError, TypeError):
-        raise InputError(f"{what}: unknown coordinate reference system {s!r}") from None
 
 
 @dataclass(frozen=True)

@@ -44,9 +44,9 @@ from pathlib import Path
 
 import numpy as np
 from pyproj import CRS, Transformer
-from pyproj.exceptions import CRSError
 
 from ..errors import InputError
+from ..geo.crs import parse_crs
 from ..geo.frames import angles_from_camera_rotation, camera_from_enu, geodetic_from_ecef
 
 __all__ = [
@@ -102,17 +102,6 @@ class ExteriorModel:
 
 
 # --------------------------------------------------------------------------- geodesy helpers
-def parse_crs(text: str | int | CRS, what: str = "--crs") -> CRS:
-    """A pyproj CRS from 'EPSG:n', a bare number, WKT or PROJ text; InputError when unknown."""
-    if isinstance(text, CRS):
-        return text
-    s = str(text).strip()
-    try:
-        return CRS.from_epsg(int(s)) if s.isdigit() else CRS.from_user_input(s)
-    except (CRSError, ValueError):
-        raise InputError(f"{what}: unknown coordinate reference system {s!r}") from None
-
-
 def _to_3d(crs: CRS) -> CRS:
     return crs if crs.is_geocentric or len(crs.axis_info) >= 3 else crs.to_3d()
 
