@@ -1,10 +1,22 @@
 """Shared test helpers: where the shared data lives, and ``need`` for tests that use it."""
 
 import os
+import shutil
 import struct
+import tempfile
 from pathlib import Path
 
 import pytest
+
+# The parsed-chart cache of the tests (and of the commands they run) is a folder of this session,
+# never the user's cache: a test cannot be served an entry that an earlier session left.
+_CACHE = tempfile.mkdtemp(prefix="shoreviz-test-cache-")
+os.environ["SHOREVIZ_CACHE_DIR"] = _CACHE
+os.environ.pop("SHOREVIZ_NO_CACHE", None)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    shutil.rmtree(_CACHE, ignore_errors=True)
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 ENC = SHARED / "data" / "enc"

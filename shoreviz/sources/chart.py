@@ -18,12 +18,19 @@ Generic OGR vector files (GeoPackage, GeoJSON, Shapefile, ...) contribute the li
 polygon rings of every layer (or of the layers named in ``features``), reprojected to
 WGS84 when the layer has another CRS; a layer without CRS is taken as lon/lat.
 
+Every result is built once for the whole file (GDAL's parse of an S-57 cell costs as much
+for a small bbox as for the whole cell) and kept, in this process and in the parsed-chart
+cache on disk (:mod:`shoreviz.sources.cache`, keyed by the content of the file and of its
+update files); a ``bbox`` then clips the kept lines and polygons. GDAL (pyogrio) is imported
+only when a file is actually parsed: a cached chart never loads it.
+
 Errors are raised as :class:`shoreviz.errors.ChartError` with a one-line message naming
 the file and the problem.
 """
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -32,11 +39,11 @@ from pathlib import Path
 from types import MappingProxyType
 
 import numpy as np
-import pyogrio
 import shapely
-from pyogrio.raw import read as _raw_read
 
 from shoreviz.errors import ChartError
+
+from . import cache as _cache
 
 __all__ = [
     "DEFAULT_FEATURES",
@@ -149,8 +156,16 @@ class _Chart:
         return S57_OPEN_OPTIONS if self.is_s57 else {}
 
 
-def _open(path: str | os.PathLike) -> _Chart:
-    """Check that ``path`` is a vector dataset GDAL can open; list its layers."""
+def _pyogrio():
+    """pyogrio (GDAL), imported on the first chart that is actually parsed."""
+    import pyogrio
+    import pyogrio.raw
+
+    return pyogrio
+
+
+def _stamp(path: str | os.PathLike) -> tuple[int, int]:
+    """(mtime, size) of a chart file; ChartError when it is missing or a directory."""
     p = Path(path)
     name = str(path)
     if not p.exists():
@@ -158,11 +173,17 @@ def _open(path: str | os.PathLike) -> _Chart:
     if p.is_dir():
         raise ChartError(f"{name}: not a vector chart (it is a directory)")
     st = p.stat()
-    return _open_cached(name, (st.st_mtime_ns, st.st_size))
+    return (st.st_mtime_ns, st.st_size)
+
+
+def _open(path: str | os.PathLike) -> _Chart:
+    """Check that ``path`` is a vector dataset GDAL can open; list its layers."""
+    return _open_cached(str(path), _stamp(path))
 
 
 @lru_cache(maxsize=32)
 def _open_cached(name: str, stamp: tuple[int, int]) -> _Chart:
+    pyogrio = _pyogrio()
     try:
         layers = pyogrio.list_layers(name)
     except Exception as exc:  # pyogrio.errors.DataSourceError and friends
@@ -183,7 +204,7 @@ def _one_line(exc: BaseException) -> str:
 def _read(chart: _Chart, layer: str, columns: Sequence[str] = (), bbox: BBox | None = None):
     """Read one layer: (geometries as a shapely array, {column name: values})."""
     try:
-        meta, _fids, wkb, fields = _raw_read(
+        meta, _fids, wkb, fields = _pyogrio().raw.read(
             chart.path,
             layer=layer,
             columns=list(columns),
@@ -304,7 +325,7 @@ def is_s57(path: str | os.PathLike) -> bool:
 
     Raises :class:`ChartError` if the file is not a vector dataset GDAL can open.
     """
-    return _open(path).is_s57
+    return bool(_info(path)["is_s57"])
 
 
 def read_coverage(path: str | os.PathLike) -> shapely.Geometry | None:
@@ -312,7 +333,7 @@ def read_coverage(path: str | os.PathLike) -> shapely.Geometry | None:
 
     Returns None for non-S-57 files and for cells without such M_COVR features.
     """
-    return _coverage(_open(path))
+    return _info(path)["coverage"]
 
 
 @lru_cache(maxsize=16)
@@ -343,7 +364,8 @@ class DatasetInfo:
 
 def read_dataset_info(path: str | os.PathLike) -> DatasetInfo:
     """Usage band and compilation scale of an S-57 cell; both None for generic files."""
-    return _dataset_info(_open(path))
+    info = _info(path)
+    return DatasetInfo(info["usage_band"], info["scale"])
 
 
 @lru_cache(maxsize=16)
@@ -367,14 +389,25 @@ def chart_bounds(path: str | os.PathLike) -> BBox:
     S-57: the bounds of the coverage (M_COVR CATCOV = 1) when present; otherwise (and for
     generic files) the total extent of all spatial layers, reprojected to WGS84.
     """
+    bounds = _info(path)["bounds"]
+    if bounds is None:
+        raise ChartError(f"{path}: no spatial data (cannot compute the chart bounds)")
+    return tuple(float(v) for v in bounds)  # type: ignore[return-value]
+
+
+def _build_info(path: str | os.PathLike) -> dict:
     chart = _open(path)
     coverage = _coverage(chart)
-    if coverage is not None:
-        return tuple(float(v) for v in coverage.bounds)  # type: ignore[return-value]
-    bounds = _total_extent(chart)
-    if bounds is None:
-        raise ChartError(f"{chart.path}: no spatial data (cannot compute the chart bounds)")
-    return bounds
+    bounds = coverage.bounds if coverage is not None else _total_extent(chart)
+    ds = _dataset_info(chart)
+    return {"is_s57": chart.is_s57, "coverage": coverage,
+            "bounds": None if bounds is None else [float(v) for v in bounds],
+            "usage_band": ds.usage_band, "scale": ds.scale}
+
+
+def _info(path: str | os.PathLike) -> dict:
+    """Driver, coverage, bounds, usage band and scale of a chart file (kept)."""
+    return _kept(path, "info", None, lambda: _build_info(path), lambda raw: raw)
 
 
 def _total_extent(chart: _Chart) -> BBox | None:
@@ -383,7 +416,7 @@ def _total_extent(chart: _Chart) -> BBox | None:
         if gtype is None and not chart.is_s57:
             continue  # attribute table
         try:
-            info = pyogrio.read_info(chart.path, layer=name, force_total_bounds=True, **chart.options)
+            info = _pyogrio().read_info(chart.path, layer=name, force_total_bounds=True, **chart.options)
         except Exception:
             continue
         b = info.get("total_bounds")
@@ -462,7 +495,7 @@ def _s57_lines(chart: _Chart, layer: str, bbox: BBox | None) -> list[ShorelineFe
 
 @lru_cache(maxsize=64)
 def _layer_fields(path: str, layer: str, options: tuple) -> frozenset[str]:
-    return frozenset(str(f) for f in pyogrio.read_info(path, layer=layer, **dict(options))["fields"])
+    return frozenset(str(f) for f in _pyogrio().read_info(path, layer=layer, **dict(options))["fields"])
 
 
 def _present_columns(chart: _Chart, layer: str) -> list[str]:
@@ -591,7 +624,7 @@ def _generic_layer(
     gtype = chart.layers.get(layer)
     if gtype is None or (gtype and "point" in gtype.lower()):
         return []  # attribute table or a point layer: nothing to draw
-    info = pyogrio.read_info(chart.path, layer=layer)
+    info = _pyogrio().read_info(chart.path, layer=layer)
     transformer = _to_wgs84(info.get("crs"))
     fields = {str(f) for f in info["fields"]}
     columns = [c for c in USEFUL_ATTRIBUTES if c in fields]
@@ -610,6 +643,59 @@ def _read_generic(chart: _Chart, selection: tuple[str, ...], bbox: BBox | None) 
     return out
 
 
+# --------------------------------------------------------------------------- whole-file results, kept
+
+_MEMO: dict[tuple, object] = {}
+_MEMO_SIZE = 32
+
+
+def _kept(path: str | os.PathLike, kind: str, selection, build, decode):
+    """``decode(build())`` for the whole file, kept in this process and in the disk cache.
+
+    ``build`` returns plain data (lists, dicts, numbers, strings, shapely geometries): what
+    the disk cache stores. ``selection`` (JSON-able) tells results of one kind apart.
+    """
+    memo_key = (os.path.abspath(path), _stamp(path), kind, json.dumps(selection))
+    hit = _MEMO.get(memo_key)
+    if hit is None:
+        hit = decode(_cache.cached(path, kind, selection, build))
+        while len(_MEMO) >= _MEMO_SIZE:
+            _MEMO.pop(next(iter(_MEMO)))
+        _MEMO[memo_key] = hit
+    return hit
+
+
+def _encode_features(features: Sequence[ShorelineFeature]) -> list:
+    return [[f.geometry, f.feature, dict(f.attributes), f.from_polygon] for f in features]
+
+
+def _decode_features(raw: Sequence) -> tuple[ShorelineFeature, ...]:
+    return tuple(ShorelineFeature(g, str(name), MappingProxyType(dict(attrs)), bool(poly))
+                 for g, name, attrs, poly in raw)
+
+
+def _clip_features(features: tuple[ShorelineFeature, ...], geoms: np.ndarray,
+                   bbox: BBox | None) -> list[ShorelineFeature]:
+    """The features' lines clipped to ``bbox`` (as :func:`_clip_lines`), in their order."""
+    if bbox is None:
+        return list(features)
+    if not features:
+        return []
+    box = shapely.box(*bbox)
+    hit = shapely.intersects(geoms, box)
+    inside = shapely.within(geoms, box)
+    out: list[ShorelineFeature] = []
+    for i in np.flatnonzero(hit):
+        f = features[i]
+        if inside[i]:
+            out.append(f)
+            continue
+        for g in _line_parts(shapely.intersection(f.geometry, box)):
+            if g.length > 0:
+                out.append(ShorelineFeature(g, f.feature, f.attributes, f.from_polygon))
+    return out
+
+
 # --------------------------------------------------------------------------- public: reading
 
 
@@ -623,51 +709,47 @@ def read_shoreline(
     ``features``: for S-57 cells a subset of :data:`KNOWN_FEATURES` (case-insensitive;
     default :data:`DEFAULT_FEATURES`); for generic OGR files layer names (default: every
     layer). ``bbox`` = (lon_min, lat_min, lon_max, lat_max): only features intersecting it
-    are read, and they are clipped to it.
+    are returned, clipped to it (the lines are extracted from the whole file once, and kept).
 
     Raises :class:`ChartError` if the file is not a vector chart, a feature name is
     unknown, or the selection holds no shoreline in the whole file. A selection that is
     empty only inside ``bbox`` gives a :class:`Shoreline` with ``features == ()``.
     """
-    chart = _open(path)
+    _stamp(path)
     bbox = _check_bbox(bbox)
-    if chart.is_s57:
-        requested = _s57_selection(chart, features)
-        reader = _read_s57
-    else:
-        requested = _generic_selection(chart, features)
-        reader = _read_generic
-    found = reader(chart, requested, bbox)
-    if not found and (bbox is None or not _has_shoreline(chart, requested, reader)):
-        what = ", ".join(requested) if requested else "no spatial layers"
-        raise ChartError(f"{chart.path}: no shoreline features ({what}) in the chart")
+    if isinstance(features, str):
+        features = [features]
+    selection = None if features is None else [str(f) for f in features]
+    requested, s57, coverage, found, geoms = _kept(path, "shoreline", selection,
+                                                   lambda: _build_shoreline(path, selection), _decode_shoreline)
     return Shoreline(
-        path=chart.path,
-        features=tuple(found),
+        path=str(path),
+        features=tuple(_clip_features(found, geoms, bbox)),
         requested=requested,
-        coverage=_coverage(chart),
-        is_s57=chart.is_s57,
+        coverage=coverage,
+        is_s57=s57,
     )
 
 
-@lru_cache(maxsize=64)
-def _has_shoreline(chart: _Chart, requested: tuple[str, ...], reader) -> bool:
-    """Whether the selection has any shoreline in the whole file (asked on an empty bbox).
+def _build_shoreline(path: str | os.PathLike, features: Sequence[str] | None) -> dict:
+    chart = _open(path)
+    if chart.is_s57:
+        requested = _s57_selection(chart, features)
+        found = _read_s57(chart, requested, None)
+    else:
+        requested = _generic_selection(chart, features)
+        found = _read_generic(chart, requested, None)
+    if not found:
+        what = ", ".join(requested) if requested else "no spatial layers"
+        raise ChartError(f"{chart.path}: no shoreline features ({what}) in the chart")
+    return {"requested": list(requested), "is_s57": chart.is_s57, "coverage": _coverage(chart),
+            "features": _encode_features(found)}
 
-    Cached per opened file and selection: a caller scanning many photos outside the
-    chart pays for the full read once.
-    """
-    counts = []
-    for layer in requested:
-        if layer not in chart.layers:
-            continue
-        try:
-            counts.append(pyogrio.read_info(chart.path, layer=layer, **chart.options)["features"])
-        except Exception:
-            counts.append(-1)
-    if all(c == 0 for c in counts):
-        return False
-    return bool(reader(chart, requested, None))
+
+def _decode_shoreline(raw: dict):
+    found = _decode_features(raw["features"])
+    geoms = np.array([f.geometry for f in found], dtype=object)
+    return tuple(str(r) for r in raw["requested"]), bool(raw["is_s57"]), raw["coverage"], found, geoms
 
 
 def read_land(path: str | os.PathLike, bbox: BBox | None = None) -> list[shapely.Polygon]:
@@ -676,24 +758,28 @@ def read_land(path: str | os.PathLike, bbox: BBox | None = None) -> list[shapely
     S-57: the LNDARE polygons. Generic files: the polygons of all polygon layers.
     Returns an empty list if there are none.
     """
-    chart = _open(path)
+    _stamp(path)
     bbox = _check_bbox(bbox)
+    candidates = _kept(path, "land", None, lambda: _build_land(path), list)
+    if bbox is None:
+        return list(candidates)
+    box = shapely.box(*bbox)
+    return [p for c in candidates if shapely.intersects(c, box) for p in _polygons(shapely.intersection(c, box))]
+
+
+def _build_land(path: str | os.PathLike) -> list:
+    chart = _open(path)
     if chart.is_s57:
         if "LNDARE" not in chart.layers:
             return []
-        geoms, _ = _read(chart, "LNDARE", (), bbox)
-        candidates = [p for g in geoms if g is not None for p in _polygons(g)]
-    else:
-        candidates = [
-            p
-            for layer in _generic_selection(chart, None)
-            for geom, _ in _generic_layer(chart, layer, bbox)
-            for p in _polygons(shapely.force_2d(geom))
-        ]
-    if bbox is None:
-        return candidates
-    box = shapely.box(*bbox)
-    return [p for c in candidates for p in _polygons(shapely.intersection(c, box))]
+        geoms, _ = _read(chart, "LNDARE", (), None)
+        return [p for g in geoms if g is not None for p in _polygons(g)]
+    return [
+        p
+        for layer in _generic_selection(chart, None)
+        for geom, _ in _generic_layer(chart, layer, None)
+        for p in _polygons(shapely.force_2d(geom))
+    ]
 
 
 def read_structures(path: str | os.PathLike, bbox: BBox | None = None) -> list[ShorelineFeature]:
@@ -704,25 +790,34 @@ def read_structures(path: str | os.PathLike, bbox: BBox | None = None) -> list[S
     as polygons, so their rings stay closed (``shapely.Polygon(f.geometry)`` restores the
     area, to fill a polygon pier). Generic files have no S-57 structures: ``[]``.
     """
-    chart = _open(path)
+    _stamp(path)
     bbox = _check_bbox(bbox)
-    if not chart.is_s57 or "SLCONS" not in chart.layers:
-        return []
-    geoms, values = _read(chart, "SLCONS", _present_columns(chart, "SLCONS"), bbox)
+    kept = _kept(path, "structures", None, lambda: _build_structures(path),
+                 lambda raw: [(MappingProxyType(dict(a)), list(ps), list(ls)) for a, ps, ls in raw])
     box = shapely.box(*bbox) if bbox is not None else None
     out: list[ShorelineFeature] = []
-    for i in np.flatnonzero(_structure_mask(values, len(geoms))):
-        g = geoms[i]
-        if g is None:
-            continue
-        attrs = _attributes(values, int(i))
-        polygons = _polygons(g)
+    for attrs, polygons, lines in kept:
         if box is not None:
             polygons = [q for p in polygons for q in _polygons(shapely.intersection(p, box))]
         for p in polygons:
             for ring in _rings(p):
                 out.append(ShorelineFeature(ring, "SLCONS", attrs, True))
-        lines = [part for part in shapely.get_parts(g) if shapely.get_type_id(part) == 1]
         for line in _clip_lines(lines, bbox):
             out.append(ShorelineFeature(line, "SLCONS", attrs, False))
+    return out
+
+
+def _build_structures(path: str | os.PathLike) -> list:
+    """Per kept SLCONS feature: [attributes, its polygons, its lines] (unclipped)."""
+    chart = _open(path)
+    if not chart.is_s57 or "SLCONS" not in chart.layers:
+        return []
+    geoms, values = _read(chart, "SLCONS", _present_columns(chart, "SLCONS"), None)
+    out = []
+    for i in np.flatnonzero(_structure_mask(values, len(geoms))):
+        g = geoms[i]
+        if g is None:
+            continue
+        lines = [part for part in shapely.get_parts(g) if shapely.get_type_id(part) == 1]
+        out.append([dict(_attributes(values, int(i))), _polygons(g), lines])
     return out
