@@ -5,33 +5,28 @@ from __future__ import annotations
 import sys
 from collections import Counter
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import TYPE_CHECKING, Annotated, Optional
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.panel import Panel
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
 
-from ..drone.batch import BatchOptions, run_batch
-from ..drone.evaluate import evaluate as run_evaluation
-from ..drone.params import CorrectParams
-from ..drone.pipeline import correct as correct_photo
-from ..drone.reference import parse_point, reference_for_photo, update_reference_csv
-from ..drone.report import CorrectionResult
-from ..drone.resolve import Overrides
-from ..drone.view import plan_shape
-from ..geo.frames import FRAMES, wrap_deg
-from ..io import atomic_write_text
-from ..recording import Recorder, open_viewer, record_evaluation
 from . import options as o
 from .app import app, console_for, err_console, fail, write_json
+
+if TYPE_CHECKING:  # the library is imported by each command, when it runs (`shoreviz --help` needs typer and rich only)
+    from ..drone.params import CorrectParams
+    from ..drone.report import CorrectionResult
+    from ..drone.resolve import Overrides
 
 
 def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, float, float] | None = None) -> None:
     """The result as people read it: angles, iterations, std, structures, warnings."""
+    from ..geo.frames import wrap_deg
+
     t = Table(title=f"{Path(result.setup.photo).name}: status [bold]{result.status}[/]")
     t.add_column("angle")
     t.add_column("initial (deg)", justify="right")
@@ -150,8 +145,12 @@ def correct(
 def run_recorded(photo: Path, chart: Path, params: CorrectParams, overrides: Overrides, rec_path: Path | None,
                  record_all_candidates: bool = False) -> CorrectionResult:
     """Run ``correct`` with a Recorder observer when ``rec_path`` is set; no partial file on failure."""
+    from ..drone.pipeline import correct as correct_photo
+
     if rec_path is None:
         return correct_photo(photo, chart, params, overrides)
+    from ..recording import Recorder
+
     with Recorder(rec_path, record_all_candidates=record_all_candidates) as recorder:
         return correct_photo(photo, chart, params, overrides, observers=[recorder])
 
@@ -166,6 +165,8 @@ def view(
     """Open a recording in the Rerun viewer."""
     if not path.is_file():
         fail(f"{path}: no such recording")
+    from ..recording import open_viewer
+
     raise typer.Exit(open_viewer(path, web=web, web_port=web_port, grpc_port=grpc_port))
 
 
@@ -188,6 +189,9 @@ def check_shape_cmd(
     json_out: Annotated[Optional[str], typer.Option("--json", help="Write the measures as JSON to PATH or '-'.")] = None,
 ) -> None:
     """Before any photo exists: is the charted shoreline in view too straight to trust?"""
+    from ..drone.params import CorrectParams
+    from ..drone.view import plan_shape
+
     if photo is None:
         pitch = 0.0 if pitch is None else pitch
         roll = 0.0 if roll is None else roll
@@ -213,11 +217,15 @@ def check_shape_cmd(
                   f"{params.shape.straight_spread:g}", highlight=False)
 
 
-class _SecondsPerPhoto(ProgressColumn):
-    """Progress column: seconds per photo."""
+def _seconds_per_photo_column():
+    """Progress column: seconds per photo (rich.progress is imported by ``batch`` only)."""
+    from rich.progress import ProgressColumn
 
-    def render(self, task) -> Text:  # type: ignore[no-untyped-def]
-        return Text(f"{1.0 / task.speed:.2f} s/photo" if task.speed else "- s/photo", style="progress.data.speed")
+    class SecondsPerPhoto(ProgressColumn):
+        def render(self, task) -> Text:  # type: ignore[no-untyped-def]
+            return Text(f"{1.0 / task.speed:.2f} s/photo" if task.speed else "- s/photo", style="progress.data.speed")
+
+    return SecondsPerPhoto()
 
 
 @app.command()
@@ -257,6 +265,10 @@ def batch(
     tolerance: o.Tolerance = 0.05,
 ) -> None:
     """Correct every photo of a flight against the best chart cell, with progress and resume."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from ..drone.batch import BatchOptions, run_batch
+
     params = o.correct_inputs(
         shore_height=shore_height, geoid_height=geoid_height, water_level=water_level, features=features,
         method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
@@ -270,7 +282,7 @@ def batch(
     console = Console()
     counts: Counter = Counter()
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                        _SecondsPerPhoto(), TimeRemainingColumn(), TextColumn("{task.fields[counts]}"),
+                        _seconds_per_photo_column(), TimeRemainingColumn(), TextColumn("{task.fields[counts]}"),
                         console=console)
     task = progress.add_task("photos", total=None, counts="")
 
@@ -320,6 +332,9 @@ def reference(
     csv_out: Optional[Path] = typer.Option(None, "--csv", help="Add (or replace) the photo's row in this reference CSV, for evaluate."),
 ):
     """Reference pitch and roll from ground control points (the paper's eq. 21-22)."""
+    from ..drone.reference import parse_point, reference_for_photo, update_reference_csv
+    from ..geo.frames import FRAMES
+
     if frame not in FRAMES:
         fail(f"--frame must be one of {', '.join(FRAMES)}, not {frame!r}")
     center = parse_point(center_point, "--center-point")
@@ -351,6 +366,9 @@ def evaluate(
     recording: Optional[Path] = typer.Option(None, "--recording", help="Also write the per-photo differences and the statistics as a Rerun recording."),
 ):
     """The paper's Table 3: differences of the source and corrected angles from reference angles."""
+    from ..drone.evaluate import evaluate as run_evaluation
+    from ..io import atomic_write_text
+
     ev = run_evaluation(results, references, tuple(s.strip() for s in statuses.split(",") if s.strip()), tolerance)
     csv_path = csv_out or str(results / "evaluation.csv")
     if csv_path == "-":
@@ -360,6 +378,8 @@ def evaluate(
     if json_out:
         write_json(json_out, ev.as_dict())
     if recording is not None:
+        from ..recording import record_evaluation
+
         record_evaluation(recording, ev)
     con = err_console if "-" in (csv_path, json_out) else Console()
     t = Table(title=f"differences from the reference angles (deg), {ev.stats[0].n} photos with status "

@@ -8,18 +8,15 @@ both commands list it, so a new option is one alias plus one line in each comman
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import TYPE_CHECKING, Annotated, Optional
 
 import typer
 
-from ..drone.params import CorrectParams
-from ..drone.resolve import Overrides
-from ..drone.structures import WidthParams
 from ..errors import InputError
-from ..matcher.edges import EdgeParams
-from ..matcher.refine import RefineParams
-from ..matcher.search import SearchParams
-from ..matcher.trust import TrustParams
+
+if TYPE_CHECKING:  # imported when a command parses its values, not by `shoreviz --help`
+    from ..drone.params import CorrectParams
+    from ..drone.resolve import Overrides
 
 Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
 ShoreHeight = Annotated[Optional[float], typer.Option("--shore-height", help="Ellipsoidal height (m) of the charted shoreline.")]
@@ -65,6 +62,8 @@ def parse_features(value: str | None) -> tuple[str, ...] | None:
 def overrides(lat: float | None, lon: float | None, alt: float | None, yaw: float | None, pitch: float | None,
               roll: float | None, camera: Path | None) -> Overrides:
     """The metadata overrides given on the command line."""
+    from ..drone.resolve import Overrides
+
     return Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
                      camera_file=str(camera) if camera else None)
 
@@ -75,6 +74,13 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
                    keep_image: bool, tolerance: float = 0.05) -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
+    from ..drone.params import CorrectParams
+    from ..drone.structures import WidthParams
+    from ..matcher.edges import EdgeParams
+    from ..matcher.refine import RefineParams
+    from ..matcher.search import SearchParams
+    from ..matcher.trust import TrustParams
+
     try:
         params = CorrectParams(
             shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,

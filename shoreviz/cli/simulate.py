@@ -9,16 +9,9 @@ import tempfile
 from pathlib import Path
 from typing import Annotated, Optional
 
-import numpy as np
 import typer
 from rich.console import Console
 
-from ..drone.params import CorrectParams
-from ..drone.resolve import Overrides
-from ..ship.locate import LocateParams
-from ..ship.scene import PanoramaParams
-from ..synthetic import Pose, RenderParams, demo_case, scene_for, simulate_photo
-from ..synthetic.panorama import DEMO_CAMERA, PanoRenderParams, ship_demo_case, simulate_panorama, write_demo_chart
 from .app import app, fail, write_json
 from .drone import angle_table, run_recorded
 from .ship import SIZE_HELP, mirror_camera, parse_pair, result_table, run_locate, ship_state
@@ -41,6 +34,8 @@ def simulate(
     seed: Annotated[int, typer.Option("--seed", help="Random seed of the clutter.")] = 0,
 ) -> None:
     """Render a synthetic DJI photo of a chart with known true angles."""
+    from ..synthetic import Pose, RenderParams, scene_for, simulate_photo
+
     try:
         err = tuple(float(x) for x in ins_error.split(","))
         if len(err) != 3:
@@ -68,6 +63,10 @@ def demo(
     ship: Annotated[bool, typer.Option("--ship", help="The ship case: a generated bay, a mirror panorama, heading and position located (recording demo_ship.rrd beside --recording).")] = False,
 ) -> None:
     """Generate a harbour chart and a photo of it, correct the photo, print true vs corrected angles."""
+    from ..drone.params import CorrectParams
+    from ..drone.resolve import Overrides
+    from ..synthetic import demo_case
+
     if ship:
         raise typer.Exit(run_ship_demo(out, seed, None if no_recording else recording.with_name("demo_ship.rrd")))
     console = Console()
@@ -114,6 +113,8 @@ def simulate_panorama_cmd(
     seed: int = typer.Option(0, "--seed"),
 ):
     """Render a synthetic panoramic mirror-camera image of a charted coast, with its truth."""
+    from ..synthetic.panorama import PanoRenderParams, simulate_panorama, write_demo_chart
+
     cam = mirror_camera(mirror_a, mirror_b, focal_px, size, None, False, False, None, inner_px)
     if chart is None:
         chart, origin = write_demo_chart(Path(out).with_name(Path(out).stem + ".chart.geojson"))
@@ -130,6 +131,12 @@ def simulate_panorama_cmd(
 
 def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
     """``shoreviz demo --ship``: a generated bay, a simulated panorama, heading and position located."""
+    import numpy as np
+
+    from ..ship.locate import LocateParams
+    from ..ship.scene import PanoramaParams
+    from ..synthetic.panorama import DEMO_CAMERA, ship_demo_case, simulate_panorama
+
     console = Console()
     tmp = None
     if out is None:
