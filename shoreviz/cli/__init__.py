@@ -3,7 +3,9 @@
 Typer is imported only in this package. Each command parses its arguments and calls one
 library function; options shared by several commands are defined once in :mod:`.options`.
 Commands live by subject: :mod:`.drone` (correct, view, check-shape, batch, reference,
-evaluate) and :mod:`.simulate` (simulate, demo). User errors (:class:`ShorevizError`) become
+evaluate), :mod:`.simulate` (simulate, demo) and :mod:`.cache` (cache info, cache clear).
+Each command imports the library it needs when it runs: ``import shoreviz.cli`` (and
+``shoreviz --help``) loads typer and rich only, no rerun, GDAL or OpenCV. User errors (:class:`ShorevizError`) become
 one line on stderr and exit code 2 (bad input) or 3.
 """
 
@@ -14,7 +16,7 @@ import sys
 from rich.markup import escape
 
 from ..errors import InputError, ShorevizError
-from . import drone, simulate  # noqa: F401  (the commands register on ``app``)
+from . import cache, drone, simulate  # noqa: F401  (the commands register on ``app``)
 from .app import app, err_console
 
 __all__ = ["app", "main"]

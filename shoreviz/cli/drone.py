@@ -1,7 +1,5 @@
 """The drone commands: correct, view, check-shape, batch, reference, evaluate."""
 
-from __future__ import annotations
-
 import sys
 from collections import Counter
 from pathlib import Path
@@ -23,7 +21,7 @@ if TYPE_CHECKING:  # the library is imported by each command, when it runs (`sho
     from ..drone.resolve import Overrides
 
 
-def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, float, float] | None = None) -> None:
+def angle_table(result: "CorrectionResult", console: Console, truth: tuple[float, float, float] | None = None) -> None:
     """The result as people read it: angles, iterations, std, structures, warnings."""
     from ..geo.frames import wrap_deg
 
@@ -69,7 +67,7 @@ def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, 
         console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
 
 
-def trust_lines(result: CorrectionResult, console: Console) -> None:
+def trust_lines(result: "CorrectionResult", console: Console) -> None:
     """The trust measurements (shoreviz/matcher/trust.py) under the table, and the ambiguous panel."""
     t = result.trust
     if t is None:
@@ -142,8 +140,8 @@ def correct(
     raise typer.Exit(result.exit_code)
 
 
-def run_recorded(photo: Path, chart: Path, params: CorrectParams, overrides: Overrides, rec_path: Path | None,
-                 record_all_candidates: bool = False) -> CorrectionResult:
+def run_recorded(photo: Path, chart: Path, params: "CorrectParams", overrides: "Overrides", rec_path: Path | None,
+                 record_all_candidates: bool = False) -> "CorrectionResult":
     """Run ``correct`` with a Recorder observer when ``rec_path`` is set; no partial file on failure."""
     from ..drone.pipeline import correct as correct_photo
 

@@ -1,7 +1,5 @@
 """``shoreviz positions``: GNSS projection centres (with the lever arm) against an aerial triangulation."""
 
-from __future__ import annotations
-
 from pathlib import Path
 from typing import Annotated, Optional
 

@@ -1,7 +1,5 @@
 """Ship commands: ``panorama`` (the chart as the mirror camera sees it) and ``locate`` (heading and position)."""
 
-from __future__ import annotations
-
 from pathlib import Path
 
 import typer

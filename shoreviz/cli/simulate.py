@@ -3,8 +3,6 @@
 The only commands that import :mod:`shoreviz.synthetic` (a test fixture, outside the library).
 """
 
-from __future__ import annotations
-
 import tempfile
 from pathlib import Path
 from typing import Annotated, Optional

@@ -44,7 +44,6 @@ from ..errors import InputError, ShorevizError
 from ..io import atomic_write_bytes
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
 from .params import CorrectParams
-from .pipeline import correct
 from .resolve import Overrides
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
@@ -213,6 +212,8 @@ def process_photo(task: PhotoTask) -> dict:
 
 
 def _correct(task: PhotoTask, chart: str):
+    from .pipeline import correct  # not imported by a resume that has nothing to do
+
     if task.recording_path is None:
         return correct(task.photo, chart, task.params, task.overrides)
     from ..recording import Recorder

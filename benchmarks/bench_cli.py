@@ -1,0 +1,184 @@
+"""Benchmark of the command line as a user runs it: start-up, one photo against its floor, a batch resume.
+
+    python benchmarks/bench_cli.py [--repeats 5] [--photos 3] [--batch 8] [--batch-repeats 2]
+
+Every figure is the median of runs that alternate with the runs they are compared to (the
+machine is shared and noisy: alternating spreads its load over both sides):
+
+* ``shoreviz --help`` against ``python -c "import typer, rich.console"`` (the cost of the
+  interface library alone);
+* ``shoreviz correct PHOTO --no-recording -q`` per photo against the floor: one process that
+  reads the same photo, blurs it, runs Canny and the distance transform (what any edge
+  matcher must pay); with the parsed-chart cache warm (one discarded run per photo), as
+  for every photo of a flight after the first. The same with the recording (the default)
+  is printed beside it. Then where the time of one ``correct`` goes: the stage times the
+  command reports (``--json``), and the rest of the process (start-up and imports);
+* ``shoreviz batch`` of --batch photos (-j 1, no recording) from an empty output folder,
+  against the same command run again on the finished folder (resume: nothing to do).
+
+Photos: simulated 5472 x 3648 photos over the two shared charts (as bench_correct.py).
+The chart cache is a temporary folder of this run (SHOREVIZ_CACHE_DIR), never the user's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+ENC = ROOT.parent / "shared" / "data" / "enc"
+SHOREVIZ = str(Path(sys.executable).with_name("shoreviz"))
+
+FLOOR = ("import sys, cv2\n"
+         "img = cv2.imread(sys.argv[1], cv2.IMREAD_GRAYSCALE)\n"
+         "edges = cv2.Canny(cv2.GaussianBlur(img, (0, 0), 1.0), 150, 225)\n"
+         "d = cv2.distanceTransform(cv2.compare(edges, 0, cv2.CMP_EQ), cv2.DIST_L2, cv2.DIST_MASK_5)\n")
+
+# the stages `correct` reports in timings_s, in the order they run
+STAGES = ("metadata", "chart", "decode", "undistort", "edges", "distance_field", "search", "refine",
+          "observability", "trust")
+
+
+def wall(cmd: list[str], env: dict, check: bool = True) -> float:
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, check=False)
+    t = time.perf_counter() - t0
+    if check and p.returncode not in (0, 1):
+        sys.exit(f"{' '.join(cmd)}: exit {p.returncode}\n{p.stderr}")
+    return t
+
+
+def alternate(a: list[str], b: list[str], n: int, env: dict) -> tuple[list[float], list[float]]:
+    """n runs of a and of b: a, b, b, a, a, b, ... (after one discarded run of each)."""
+    wall(a, env)
+    wall(b, env)
+    ta, tb = [], []
+    for i in range(n):
+        first, second = (a, b) if i % 2 == 0 else (b, a)
+        t1, t2 = wall(first, env), wall(second, env)
+        (ta, tb)[first is b].append(t1)
+        (ta, tb)[second is b].append(t2)
+    return ta, tb
+
+
+def make_photos(folder: Path, n: int, seed: int):
+    from shoreviz.synthetic import RenderParams, pick_views, scene_from_chart, simulate_photo
+
+    cells = sorted(ENC.glob("*/*.000"))
+    if not cells:
+        sys.exit(f"no shared charts under {ENC}")
+    rng = np.random.default_rng(seed)
+    per = [n // len(cells) + (1 if i < n % len(cells) else 0) for i in range(len(cells))]
+    out, k = [], 0
+    for j, (cell, m) in enumerate(zip(cells, per)):
+        for pose in pick_views(cell, m, seed=seed + 31 * j):
+            d = 0.01
+            scene = scene_from_chart(cell, (pose.lon_deg - 2 * d, pose.lat_deg - d, pose.lon_deg + 2 * d,
+                                            pose.lat_deg + d), 0.0, seed=seed + k)
+            err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
+            sp = simulate_photo(folder / f"{cell.stem}_{k}.jpg", scene, pose, err, params=RenderParams(),
+                                seed=seed + k)
+            out.append((sp, cell))
+            k += 1
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=5, help="runs each way per comparison")
+    ap.add_argument("--photos", type=int, default=3, help="photos for the correct/floor comparison")
+    ap.add_argument("--batch", type=int, default=8, help="photos in the batch (0: skip the batch)")
+    ap.add_argument("--batch-repeats", type=int, default=2, help="first runs and resumes of the batch")
+    ap.add_argument("--seed", type=int, default=900)
+    args = ap.parse_args()
+
+    tmp = Path(tempfile.mkdtemp(prefix="shoreviz-bench-cli-"))
+    env = dict(os.environ, SHOREVIZ_CACHE_DIR=str(tmp / "cache"))
+    env.pop("SHOREVIZ_NO_CACHE", None)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # as installed: the bytecode of shoreviz is cached, as it is of typer
+    try:
+        # --- start-up
+        base, helped = alternate([sys.executable, "-c", "import typer, rich.console"], [SHOREVIZ, "--help"],
+                                 args.repeats, env)
+        mb, mh = statistics.median(base), statistics.median(helped)
+        print(f"shoreviz --help: {mh:.3f} s; python -c 'import typer, rich.console': {mb:.3f} s; "
+              f"ratio {mh / mb:.2f} (median of {args.repeats} alternating runs each)")
+
+        # --- one photo against the floor
+        n_photos = max(args.photos, args.batch)
+        print(f"rendering {n_photos} photos (5472 x 3648) ...", flush=True)
+        photos = make_photos(tmp / "photos", n_photos, args.seed)
+        ratios, rec_ratios, fl, co, cr = [], [], [], [], []
+        stage_rows = []
+        for sp, cell in photos[:args.photos]:
+            base_cmd = [SHOREVIZ, "correct", str(sp.path), "--chart", str(cell), "--shore-height",
+                        str(sp.shore_height_m), "-q"]
+            floor_cmd = [sys.executable, "-c", FLOOR, str(sp.path)]
+            f, c = alternate(floor_cmd, base_cmd + ["--no-recording"], args.repeats, env)
+            f2, r = alternate(floor_cmd, base_cmd + ["--recording", str(tmp / "r.rrd")], max(2, args.repeats // 2),
+                              env)
+            fl.append(statistics.median(f))
+            co.append(statistics.median(c))
+            cr.append(statistics.median(r))
+            ratios.append(statistics.median(c) / statistics.median(f))
+            rec_ratios.append(statistics.median(r) / statistics.median(f2))
+            js = tmp / "one.json"
+            t0 = time.perf_counter()
+            subprocess.run(base_cmd + ["--no-recording", "--json", str(js)], env=env, check=False,
+                           stdout=subprocess.DEVNULL)
+            w = time.perf_counter() - t0
+            timings = json.loads(js.read_text())["timings_s"]
+            stage_rows.append((w, timings))
+        print(f"shoreviz correct --no-recording: {statistics.median(co):.2f} s per photo; floor (read + Canny + "
+              f"distance transform, one process): {statistics.median(fl):.2f} s; ratio {statistics.median(ratios):.2f} "
+              f"(median over {args.photos} photos of per-photo medians of {args.repeats} alternating runs; chart "
+              "cache warm)")
+        print(f"shoreviz correct with its recording: {statistics.median(cr):.2f} s per photo; ratio to the floor "
+              f"{statistics.median(rec_ratios):.2f}")
+        print("where the time of one `shoreviz correct --no-recording` goes (median over the photos, s):")
+        walls = [w for w, _ in stage_rows]
+        totals = [t.get("total", float("nan")) for _, t in stage_rows]
+        for s in STAGES:
+            vals = [t.get(s, 0.0) for _, t in stage_rows]
+            print(f"  {s:<16} {statistics.median(vals):6.3f}")
+        other = [t - sum(tt.get(s, 0.0) for s in STAGES) for t, (_, tt) in zip(totals, stage_rows)]
+        print(f"  {'other (in correct)':<16} {statistics.median(other):6.3f}")
+        print(f"  {'= correct()':<16} {statistics.median(totals):6.3f}")
+        rest = [w - t for w, t in zip(walls, totals)]
+        print(f"  {'start-up, imports, output':<16} {statistics.median(rest):6.3f}")
+        print(f"  {'= process':<16} {statistics.median(walls):6.3f}")
+
+        # --- batch: first run against resume
+        if args.batch:
+            folder = tmp / "flight"
+            folder.mkdir()
+            for sp, _cell in photos[:args.batch]:
+                shutil.copy(sp.path, folder / Path(sp.path).name)
+            shore = photos[0][0].shore_height_m
+            first, resume = [], []
+            for i in range(args.batch_repeats):
+                out = tmp / f"batch{i}"
+                cmd = [SHOREVIZ, "batch", str(folder), "--charts", str(ENC), "--out", str(out), "--shore-height",
+                       str(shore), "--no-recording"]
+                first.append(wall(cmd, env))
+                resume.append(wall(cmd, env))
+            mf, mr = statistics.median(first), statistics.median(resume)
+            print(f"shoreviz batch of {args.batch} photos: first run {mf:.2f} s, resume of the finished batch "
+                  f"{mr:.2f} s = {100 * mr / mf:.1f}% (median of {args.batch_repeats} first runs, each followed by "
+                  "its resume)")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
