@@ -118,67 +118,74 @@ def main() -> None:
         n_photos = max(args.photos, args.batch)
         print(f"rendering {n_photos} photos (5472 x 3648) ...", flush=True)
         photos = make_photos(tmp / "photos", n_photos, args.seed)
-        ratios, rec_ratios, fl, co, cr = [], [], [], [], []
-        stage_rows = []
-        for sp, cell in photos[:args.photos]:
-            base_cmd = [SHOREVIZ, "correct", str(sp.path), "--chart", str(cell), "--shore-height",
-                        str(sp.shore_height_m), "-q"]
-            floor_cmd = [sys.executable, "-c", FLOOR, str(sp.path)]
-            f, c = alternate(floor_cmd, base_cmd + ["--no-recording"], args.repeats, env)
-            f2, r = alternate(floor_cmd, base_cmd + ["--recording", str(tmp / "r.rrd")], max(2, args.repeats // 2),
-                              env)
-            fl.append(statistics.median(f))
-            co.append(statistics.median(c))
-            cr.append(statistics.median(r))
-            ratios.append(statistics.median(c) / statistics.median(f))
-            rec_ratios.append(statistics.median(r) / statistics.median(f2))
-            js = tmp / "one.json"
-            t0 = time.perf_counter()
-            subprocess.run(base_cmd + ["--no-recording", "--json", str(js)], env=env, check=False,
-                           stdout=subprocess.DEVNULL)
-            w = time.perf_counter() - t0
-            timings = json.loads(js.read_text())["timings_s"]
-            stage_rows.append((w, timings))
-        print(f"shoreviz correct --no-recording: {statistics.median(co):.2f} s per photo; floor (read + Canny + "
-              f"distance transform, one process): {statistics.median(fl):.2f} s; ratio {statistics.median(ratios):.2f} "
-              f"(median over {args.photos} photos of per-photo medians of {args.repeats} alternating runs; chart "
-              "cache warm)")
-        print(f"shoreviz correct with its recording: {statistics.median(cr):.2f} s per photo; ratio to the floor "
-              f"{statistics.median(rec_ratios):.2f}")
-        print("where the time of one `shoreviz correct --no-recording` goes (median over the photos, s):")
-        walls = [w for w, _ in stage_rows]
-        totals = [t.get("total", float("nan")) for _, t in stage_rows]
-        for s in STAGES:
-            vals = [t.get(s, 0.0) for _, t in stage_rows]
-            print(f"  {s:<16} {statistics.median(vals):6.3f}")
-        other = [t - sum(tt.get(s, 0.0) for s in STAGES) for t, (_, tt) in zip(totals, stage_rows)]
-        print(f"  {'other (in correct)':<16} {statistics.median(other):6.3f}")
-        print(f"  {'= correct()':<16} {statistics.median(totals):6.3f}")
-        rest = [w - t for w, t in zip(walls, totals)]
-        print(f"  {'start-up, imports, output':<16} {statistics.median(rest):6.3f}")
-        print(f"  {'= process':<16} {statistics.median(walls):6.3f}")
-
-        # --- batch: first run against resume
+        if args.photos:
+            correct_against_floor(photos[:args.photos], args.repeats, env, tmp)
         if args.batch:
-            folder = tmp / "flight"
-            folder.mkdir()
-            for sp, _cell in photos[:args.batch]:
-                shutil.copy(sp.path, folder / Path(sp.path).name)
-            shore = photos[0][0].shore_height_m
-            first, resume = [], []
-            for i in range(args.batch_repeats):
-                out = tmp / f"batch{i}"
-                cmd = [SHOREVIZ, "batch", str(folder), "--charts", str(ENC), "--out", str(out), "--shore-height",
-                       str(shore), "--no-recording"]
-                first.append(wall(cmd, env))
-                resume.append(wall(cmd, env))
-            mf, mr = statistics.median(first), statistics.median(resume)
-            print(f"shoreviz batch of {args.batch} photos: first run {mf:.2f} s, resume of the finished batch "
-                  f"{mr:.2f} s = {100 * mr / mf:.1f}% (median of {args.batch_repeats} first runs, each followed by "
-                  "its resume)")
+            batch_resume(photos[:args.batch], args.batch_repeats, env, tmp)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 
+
+def correct_against_floor(photos, repeats: int, env: dict, tmp: Path) -> None:
+    """`shoreviz correct` per photo against the read+Canny+distance floor, and its stage times."""
+    ratios, rec_ratios, fl, co, cr = [], [], [], [], []
+    stage_rows = []
+    for sp, cell in photos:
+        base_cmd = [SHOREVIZ, "correct", str(sp.path), "--chart", str(cell), "--shore-height",
+                    str(sp.shore_height_m), "-q"]
+        floor_cmd = [sys.executable, "-c", FLOOR, str(sp.path)]
+        f, c = alternate(floor_cmd, base_cmd + ["--no-recording"], repeats, env)
+        f2, r = alternate(floor_cmd, base_cmd + ["--recording", str(tmp / "r.rrd")], max(2, repeats // 2),
+                          env)
+        fl.append(statistics.median(f))
+        co.append(statistics.median(c))
+        cr.append(statistics.median(r))
+        ratios.append(statistics.median(c) / statistics.median(f))
+        rec_ratios.append(statistics.median(r) / statistics.median(f2))
+        js = tmp / "one.json"
+        t0 = time.perf_counter()
+        subprocess.run(base_cmd + ["--no-recording", "--json", str(js)], env=env, check=False,
+                       stdout=subprocess.DEVNULL)
+        w = time.perf_counter() - t0
+        timings = json.loads(js.read_text())["timings_s"]
+        stage_rows.append((w, timings))
+    print(f"shoreviz correct --no-recording: {statistics.median(co):.2f} s per photo; floor (read + Canny + "
+          f"distance transform, one process): {statistics.median(fl):.2f} s; ratio {statistics.median(ratios):.2f} "
+          f"(median over {len(photos)} photos of per-photo medians of {repeats} alternating runs; chart "
+          "cache warm)")
+    print(f"shoreviz correct with its recording: {statistics.median(cr):.2f} s per photo; ratio to the floor "
+          f"{statistics.median(rec_ratios):.2f}")
+    print("where the time of one `shoreviz correct --no-recording` goes (median over the photos, s):")
+    walls = [w for w, _ in stage_rows]
+    totals = [t.get("total", float("nan")) for _, t in stage_rows]
+    for s in STAGES:
+        vals = [t.get(s, 0.0) for _, t in stage_rows]
+        print(f"  {s:<16} {statistics.median(vals):6.3f}")
+    other = [t - sum(tt.get(s, 0.0) for s in STAGES) for t, (_, tt) in zip(totals, stage_rows)]
+    print(f"  {'other (in correct)':<16} {statistics.median(other):6.3f}")
+    print(f"  {'= correct()':<16} {statistics.median(totals):6.3f}")
+    rest = [w - t for w, t in zip(walls, totals)]
+    print(f"  {'start-up, imports, output':<16} {statistics.median(rest):6.3f}")
+    print(f"  {'= process':<16} {statistics.median(walls):6.3f}")
+
+
+def batch_resume(photos, repeats: int, env: dict, tmp: Path) -> None:
+    """A batch's first run (-j 1, no recording) against the resume of the finished batch."""
+    folder = tmp / "flight"
+    folder.mkdir()
+    for sp, _cell in photos:
+        shutil.copy(sp.path, folder / Path(sp.path).name)
+    shore = photos[0][0].shore_height_m
+    first, resume = [], []
+    for i in range(repeats):
+        out = tmp / f"batch{i}"
+        cmd = [SHOREVIZ, "batch", str(folder), "--charts", str(ENC), "--out", str(out), "--shore-height",
+               str(shore), "--no-recording"]
+        first.append(wall(cmd, env))
+        resume.append(wall(cmd, env))
+    mf, mr = statistics.median(first), statistics.median(resume)
+    print(f"shoreviz batch of {len(photos)} photos: first run {mf:.2f} s, resume of the finished batch {mr:.2f} s "
+          f"= {100 * mr / mf:.1f}% (median of {repeats} first runs, each followed by its resume)")
 
 if __name__ == "__main__":
     main()
