@@ -28,7 +28,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import pyogrio
 import shapely
 
 from ..cameras.mirror import MirrorCamera
@@ -311,6 +310,9 @@ def _read_marks(chart: str, bbox, frame: LocalFrame, h: float) -> list[tuple[str
     """(class, name, lon, lat, height above the water line) of the navigation marks in the bbox."""
     if not is_s57(chart):
         return []
+    import pyogrio  # the marks are read from the cell itself (not kept in the parsed-chart cache)
+    import pyogrio.raw
+
     out = []
     for name, _gtype in pyogrio.list_layers(chart):
         name = str(name)
