@@ -4,22 +4,38 @@ Paper defaults: grey, Gaussian blur sigma = 1, Canny with hysteresis (150, 225) 
 Sobel kernels. A distance transform of the edge map then answers every nearest-edge
 query (the paper's d_min) in O(1).
 
-OpenCV is imported by the functions that process an image, not with :class:`EdgeParams`:
-a command that builds its parameters but reads no image does not load it.
+OpenCV is imported on its first use, by the functions that process an image, not with
+:class:`EdgeParams`: a command that builds its parameters but reads no image does not load it.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..cameras import FrameCamera
 from ..errors import PhotoError
 from ..timing import StageTimer
+
+if TYPE_CHECKING:
+    import cv2
+else:
+
+    class _OnFirstUse:
+        """``cv2`` until its first attribute is asked for: then the module itself, here and after."""
+
+        def __getattr__(self, attr):
+            module = importlib.import_module("cv2")
+            globals()["cv2"] = module
+            return getattr(module, attr)
+
+    cv2 = _OnFirstUse()
 
 OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
 
@@ -105,7 +121,6 @@ class NeutralCost:
 
 def decode_photo(path: str | Path, color: bool = False) -> np.ndarray:
     """Decode a photo; PhotoError naming the file if it is not a readable image."""
-    import cv2
     p = Path(path)
     try:
         data = np.fromfile(str(p), dtype=np.uint8)
@@ -120,7 +135,6 @@ def decode_photo(path: str | Path, color: bool = False) -> np.ndarray:
 
 @functools.lru_cache(maxsize=4)
 def _undistort_maps(camera: FrameCamera):
-    import cv2
     k = camera.matrix
     return cv2.initUndistortRectifyMap(k, camera.dist_coeffs, None, k, (camera.width_px, camera.height_px),
                                        cv2.CV_16SC2)
@@ -128,7 +142,6 @@ def _undistort_maps(camera: FrameCamera):
 
 def undistort_image(img: np.ndarray, camera: FrameCamera) -> tuple[np.ndarray, np.ndarray]:
     """Undistorted image with the same camera matrix, and its validity mask."""
-    import cv2
     h, w = img.shape[:2]
     if camera.image_is_undistorted or not camera.has_distortion:
         return img, np.ones((h, w), dtype=bool)
@@ -141,7 +154,6 @@ def undistort_image(img: np.ndarray, camera: FrameCamera) -> tuple[np.ndarray, n
 
 def blur(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
     """Grey conversion (if needed) and the Gaussian blur Canny sees."""
-    import cv2
     if grey.ndim == 3:
         grey = cv2.cvtColor(grey, cv2.COLOR_BGR2GRAY)
     if params.blur_sigma_px > 0:
@@ -152,7 +164,6 @@ def blur(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
 def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams(), blurred: np.ndarray | None = None
                  ) -> np.ndarray:
     """Gaussian blur then Canny (uint8, 255 on edges)."""
-    import cv2
     b = blur(grey, params) if blurred is None else blurred
     return cv2.Canny(b, params.canny_low, params.canny_high,
                      apertureSize=params.sobel_aperture, L2gradient=params.l2_gradient)
@@ -165,7 +176,6 @@ def read_nearest(field: np.ndarray, u_px: np.ndarray, v_px: np.ndarray, off_imag
     """``field`` (float32 image) at the nearest pixel of each (u, v), any array shape;
     ``off_image`` off the image and at NaN coordinates (``cv2.remap``: one C pass,
     multi-threaded)."""
-    import cv2
     shape = np.shape(u_px)
     u = np.asarray(u_px, dtype=np.float32)
     v = np.asarray(v_px, dtype=np.float32)
@@ -191,7 +201,6 @@ def distance_field(edges: np.ndarray, valid: np.ndarray | None = None, exact: bo
 
     ``exact=False`` uses OpenCV's 5x5 mask: at most 2% relative error, about 1.6x faster.
     """
-    import cv2
     src = cv2.compare(edges, 0, cv2.CMP_EQ)  # type: ignore[call-overload]  # 255 off the edges, 0 on them
     if cv2.countNonZero(src) == src.size:
         d = np.full(edges.shape, np.float32(np.hypot(*edges.shape)), dtype=np.float32)
@@ -210,7 +219,6 @@ def edge_map_from_image(image: np.ndarray, params: EdgeParams = EdgeParams(), va
     the border of the no-data region is not taken as an edge. ``undistorted`` records
     whether the pixels are pinhole pixels (see :meth:`EdgeMap.camera_for`).
     """
-    import cv2
     timer = StageTimer()
     with timer("edges"):
         blurred = blur(image, params)
