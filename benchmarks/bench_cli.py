@@ -148,6 +148,9 @@ def correct_against_floor(photos, repeats: int, env: dict, tmp: Path) -> None:
                        stdout=subprocess.DEVNULL)
         w = time.perf_counter() - t0
         timings = json.loads(js.read_text())["timings_s"]
+        subprocess.run([SHOREVIZ, "--no-cache", *base_cmd[1:], "--no-recording", "--json", str(js)], env=env,
+                       check=False, stdout=subprocess.DEVNULL)
+        timings["chart_no_cache"] = json.loads(js.read_text())["timings_s"].get("chart", float("nan"))
         stage_rows.append((w, timings))
     print(f"shoreviz correct --no-recording: {statistics.median(co):.2f} s per photo; floor (read + Canny + "
           f"distance transform, one process): {statistics.median(fl):.2f} s; ratio {statistics.median(ratios):.2f} "
@@ -160,14 +163,17 @@ def correct_against_floor(photos, repeats: int, env: dict, tmp: Path) -> None:
     totals = [t.get("total", float("nan")) for _, t in stage_rows]
     for s in STAGES:
         vals = [t.get(s, 0.0) for _, t in stage_rows]
-        print(f"  {s:<16} {statistics.median(vals):6.3f}")
+        note = ""
+        if s == "chart":
+            no_cache = statistics.median(t["chart_no_cache"] for _, t in stage_rows)
+            note = f"   (with --no-cache: {no_cache:.3f}; both include the first pyproj import)"
+        print(f"  {s:<28} {statistics.median(vals):6.3f}{note}")
     other = [t - sum(tt.get(s, 0.0) for s in STAGES) for t, (_, tt) in zip(totals, stage_rows)]
-    print(f"  {'other (in correct)':<16} {statistics.median(other):6.3f}")
-    print(f"  {'= correct()':<16} {statistics.median(totals):6.3f}")
+    print(f"  {'other, in correct()':<28} {statistics.median(other):6.3f}")
+    print(f"  {'= correct()':<28} {statistics.median(totals):6.3f}")
     rest = [w - t for w, t in zip(walls, totals)]
-    print(f"  {'start-up, imports, output':<16} {statistics.median(rest):6.3f}")
-    print(f"  {'= process':<16} {statistics.median(walls):6.3f}")
-
+    print(f"  {'start-up, imports, output':<28} {statistics.median(rest):6.3f}")
+    print(f"  {'= the process':<28} {statistics.median(walls):6.3f}")
 
 def batch_resume(photos, repeats: int, env: dict, tmp: Path) -> None:
     """A batch's first run (-j 1, no recording) against the resume of the finished batch."""
