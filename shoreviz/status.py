@@ -7,7 +7,7 @@ from enum import StrEnum
 
 
 class Status(StrEnum):
-    """What a result means (README, exit codes): ``ok`` and ``degenerate`` give a correction."""
+    """What a result means (docs/contracts.md, "Statuses and exit codes"): ok and degenerate give a correction."""
 
     OK = "ok"
     DEGENERATE = "degenerate"

@@ -1,4 +1,4 @@
-"""The result of ``correct`` and its JSON form (the README's contract)."""
+"""The result of ``correct`` and its JSON form (the contract in docs/contracts.md)."""
 
 from __future__ import annotations
 
@@ -72,11 +72,11 @@ class CorrectionResult:
 
     @property
     def exit_code(self) -> int:
-        """The command's exit code (README): 0 with a correction, 3 without."""
+        """The command's exit code (docs/contracts.md): 0 with a correction, 3 without."""
         return Status(self.status).exit_code
 
     def as_dict(self) -> dict:
-        """The JSON contract of the README ("Writing the result")."""
+        """The JSON contract (docs/contracts.md, "correct")."""
         s = self.setup
         out = {
             "photo": s.photo,
@@ -93,7 +93,8 @@ class CorrectionResult:
             "shore_height_m": s.shore_height_m,
             "camera": {"width_px": s.camera.width_px, "height_px": s.camera.height_px,
                        "fx_px": s.camera.fx_px, "fy_px": s.camera.fy_px, "cx_px": s.camera.cx_px,
-                       "cy_px": s.camera.cy_px, "r_nom_deg": s.camera.r_nom_deg,
+                       "cy_px": s.camera.cy_px, "k1": s.camera.k1, "k2": s.camera.k2, "p1": s.camera.p1,
+                       "p2": s.camera.p2, "k3": s.camera.k3, "r_nom_deg": s.camera.r_nom_deg,
                        "image_is_undistorted": s.camera.image_is_undistorted},
             "shoreline": {"features": list(s.shoreline.requested), "n_lines": len(s.shoreline.features),
                           "n_points": len(s.points), "n_in_view": s.n_in_view,
