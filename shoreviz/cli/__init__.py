@@ -5,8 +5,9 @@ library function; options shared by several commands are defined once in :mod:`.
 Commands live by subject: :mod:`.drone` (correct, view, check-shape, batch, reference,
 evaluate), :mod:`.simulate` (simulate, demo) and :mod:`.cache` (cache info, cache clear).
 Each command imports the library it needs when it runs: ``import shoreviz.cli`` (and
-``shoreviz --help``) loads typer and rich only, no rerun, GDAL or OpenCV. User errors (:class:`ShorevizError`) become
-one line on stderr and exit code 2 (bad input) or 3.
+``shoreviz --help``) loads typer and rich only, no rerun, GDAL or OpenCV. User errors
+(:class:`ShorevizError`) become one line on stderr and the error's exit code: 2 (bad input),
+3, 5 (an output could not be written) or 6 (the output folder is in use by another run).
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import sys
 
 from rich.markup import escape
 
-from ..errors import InputError, ShorevizError
+from ..errors import ShorevizError
 from . import cache, drone, simulate  # noqa: F401  (the commands register on ``app``)
 from .app import app, err_console
 
@@ -27,9 +28,7 @@ def main():
     try:
         app()
     except ShorevizError as e:
-        if isinstance(e, InputError):
-            _fail_plain(str(e), 2)
-        _fail_plain(str(e), 3)
+        _fail_plain(str(e), e.exit_code)
     except KeyboardInterrupt:
         _fail_plain("interrupted", 130)
 
