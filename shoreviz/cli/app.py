@@ -52,8 +52,6 @@ import typer  # noqa: E402
 from rich.console import Console  # noqa: E402
 from rich.markup import escape  # noqa: E402
 
-from ..io import atomic_write_text  # noqa: E402
-
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help="Correct a drone camera's yaw, pitch and roll by matching an ENC shoreline to the photo's edges.")
 
@@ -80,6 +78,8 @@ def write_json(path: str, data: dict) -> None:
     if path == "-":
         sys.stdout.write(text + "\n")
         return
+    from ..io import atomic_write_text  # (with its locks and sockets) when a file is written
+
     atomic_write_text(path, text + "\n")
 
 

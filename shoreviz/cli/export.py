@@ -1,13 +1,10 @@
 """The mapping commands: ``export`` (orthority, ODM, Metashape/Pix4D files) and ``ortho`` (before/after orthophotos)."""
 
-from __future__ import annotations
-
 import json
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from ..errors import InputError
@@ -108,6 +105,8 @@ def ortho_cmd(
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Write into a folder that holds other files.")] = False,
 ) -> None:
     """Orthorectify a photo onto the water plane with the INS and the corrected angles, the chart line over both."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
     from ..drone.ortho import make_ortho
 
     progress = Progress(TextColumn("[bold]orthophotos"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
