@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -49,10 +50,20 @@ STAGES = ("metadata", "chart", "decode", "undistort", "edges", "distance_field",
           "observability", "trust")
 
 
+CPU: dict[str, list[float]] = {}  # per command line: the CPU seconds (user + system) of each timed run
+
+
+def _children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def wall(cmd: list[str], env: dict, check: bool = True) -> float:
-    t0 = time.perf_counter()
+    """Wall seconds of one run of ``cmd``; its CPU seconds (all its threads) are kept in CPU."""
+    c0, t0 = _children_cpu(), time.perf_counter()
     p = subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, check=False)
     t = time.perf_counter() - t0
+    CPU.setdefault(" ".join(cmd), []).append(_children_cpu() - c0)
     if check and p.returncode not in (0, 1):
         sys.exit(f"{' '.join(cmd)}: exit {p.returncode}\n{p.stderr}")
     return t
@@ -108,14 +119,18 @@ def main() -> None:
     env.pop("PYTHONDONTWRITEBYTECODE", None)  # as installed: the bytecode of shoreviz is cached, as it is of typer
     try:
         # --- start-up
-        base, helped = alternate([sys.executable, "-c", "import typer, rich.console"], [SHOREVIZ, "--help"],
-                                 args.repeats, env)
+        base_cmd, help_cmd = [sys.executable, "-c", "import typer, rich.console"], [SHOREVIZ, "--help"]
+        base, helped = alternate(base_cmd, help_cmd, args.repeats, env)
         mb, mh = statistics.median(base), statistics.median(helped)
+        cb, ch = (statistics.median(CPU[" ".join(c)][1:]) for c in (base_cmd, help_cmd))  # without the warm-up
         print(f"shoreviz --help: {mh:.3f} s; python -c 'import typer, rich.console': {mb:.3f} s; "
-              f"ratio {mh / mb:.2f} (median of {args.repeats} alternating runs each)")
+              f"ratio {mh / mb:.2f} (median of {args.repeats} alternating runs each); CPU time "
+              f"{ch:.3f} s against {cb:.3f} s, ratio {ch / cb:.2f}")
 
         # --- one photo against the floor
         n_photos = max(args.photos, args.batch)
+        if not n_photos:
+            return
         print(f"rendering {n_photos} photos (5472 x 3648) ...", flush=True)
         photos = make_photos(tmp / "photos", n_photos, args.seed)
         if args.photos:

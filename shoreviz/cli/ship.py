@@ -7,7 +7,6 @@ from rich.console import Console
 from rich.table import Table
 
 from ..errors import InputError
-from ..io import remove_orphans_beside
 from .app import app, err_console
 from .app import fail as _fail
 from .app import write_json as _write_json
@@ -238,6 +237,8 @@ def locate(
     except ValueError as e:
         _fail(str(e))
     rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")
+    from ..io import remove_orphans_beside
+
     remove_orphans_beside(rec_path, json_out)
     result = run_locate(image, chart, cam, state, params, rec_path)
     if json_out:
