@@ -108,6 +108,8 @@ def correct(
     pitch: o.Pitch = None,
     roll: o.Roll = None,
     camera: o.CameraFile = None,
+    poses: o.Poses = None,
+    height_datum: o.HeightDatum = None,
     blur_sigma: o.BlurSigma = 1.0,
     canny_low: o.CannyLow = 150.0,
     canny_high: o.CannyHigh = 225.0,
@@ -118,6 +120,7 @@ def correct(
     no_refine: o.NoRefine = False,
     undistort: o.Undistort = None,
     tolerance: o.Tolerance = 0.05,
+    refraction: o.Refraction = 0.13,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
 ) -> None:
     """Correct one photo's yaw, pitch and roll against a chart; record every iteration to Rerun."""
@@ -126,8 +129,8 @@ def correct(
         method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
         nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
         canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
-        keep_image=not no_recording, tolerance=tolerance)
-    ov = o.overrides(lat, lon, alt, yaw, pitch, roll, camera)
+        keep_image=not no_recording, tolerance=tolerance, refraction=refraction)
+    ov = o.overrides(lat, lon, alt, yaw, pitch, roll, camera, poses, height_datum)
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
     from ..io import remove_orphans_beside
 
@@ -256,6 +259,8 @@ def batch(
     pitch: o.Pitch = None,
     roll: o.Roll = None,
     camera: o.CameraFile = None,
+    poses: o.Poses = None,
+    height_datum: o.HeightDatum = None,
     blur_sigma: o.BlurSigma = 1.0,
     canny_low: o.CannyLow = 150.0,
     canny_high: o.CannyHigh = 225.0,
@@ -265,6 +270,7 @@ def batch(
     no_refine: o.NoRefine = False,
     undistort: o.Undistort = None,
     tolerance: o.Tolerance = 0.05,
+    refraction: o.Refraction = 0.13,
 ) -> None:
     """Correct every photo of a flight against the best chart cell, with progress and resume."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
@@ -276,11 +282,16 @@ def batch(
         method=method, sigma_max=sigma_max, radius_factor=radius_factor, keep_best=keep_best, structures=structures,
         nominal_widths=nominal_widths, frame=frame, blur_sigma=blur_sigma, canny_low=canny_low,
         canny_high=canny_high, sobel_aperture=sobel_aperture, undistort=undistort, no_refine=no_refine,
-        keep_image=not no_recording, tolerance=tolerance)
+        keep_image=not no_recording, tolerance=tolerance, refraction=refraction)
     opts = BatchOptions(charts=str(charts), out_dir=str(out), params=params,
-                        overrides=o.overrides(lat, lon, alt, yaw, pitch, roll, camera),
+                        overrides=o.overrides(lat, lon, alt, yaw, pitch, roll, camera, poses, height_datum),
                         record=not no_recording, record_all_candidates=record_all_candidates,
                         jobs=jobs, executor=executor, scheduler=scheduler, wait=wait)
+    if poses is not None:
+        from ..drone.batch import list_photos
+        from ..sources.poses import check_poses_cover
+
+        check_poses_cover(poses, list_photos(photos))
     console = Console()
     counts: Counter = Counter()
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),

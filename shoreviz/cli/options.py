@@ -33,11 +33,13 @@ NominalWidths = Annotated[bool, typer.Option("--nominal-widths", help="Two-sided
 Frame = Annotated[str, typer.Option("--frame", help="Local level frame: geodetic (ellipsoid normal) or geocentric (the paper's eq. 3-5).")]
 Lat = Annotated[Optional[float], typer.Option("--lat", help="Camera latitude (deg), overrides the metadata.")]
 Lon = Annotated[Optional[float], typer.Option("--lon", help="Camera longitude (deg).")]
-Alt = Annotated[Optional[float], typer.Option("--alt", help="Camera ellipsoidal height (m).")]
+Alt = Annotated[Optional[float], typer.Option("--alt", help="Camera height (m): ellipsoidal, or in the sea-level datum of --shore-height (AHD, NAVD88) when both are given in it (see --height-datum).")]
+Poses = Annotated[Optional[Path], typer.Option("--poses", help="Pose file (CSV): per photo name, lat_deg, lon_deg, a height column (alt_m or height_<datum>_m) and angles (yaw/pitch/roll in the paper's or DJI's convention, or azimuth/tilt/swing); for photos without DJI XMP. The flags above win over it. See docs/formats/poses.md.")]
+HeightDatum = Annotated[Optional[str], typer.Option("--height-datum", help="The datum of --alt and --shore-height (e.g. ahd, navd88, ellipsoidal): a camera height known to be in another datum (an RTK fix's ellipsoidal AbsoluteAltitude, a pose file's height_<datum>_m) is an error.")]
 Yaw = Annotated[Optional[float], typer.Option("--yaw", help="Yaw (deg): azimuth of image-up.")]
 Pitch = Annotated[Optional[float], typer.Option("--pitch", help="Pitch (deg), paper convention: 0 = nadir (DJI gimbal pitch + 90).")]
 Roll = Annotated[Optional[float], typer.Option("--roll", help="Roll (deg), > 0 = right side down.")]
-CameraFile = Annotated[Optional[Path], typer.Option("--camera", help="Camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 (and width, height), or a DewarpData string.")]
+CameraFile = Annotated[Optional[Path], typer.Option("--camera", help="Camera file: JSON with fx, fy, cx, cy, k1, k2, p1, p2, k3 (and width, height), where cx, cy are offsets from the image centre (DJI DewarpData's form) unless a \"convention\" key says \"opencv\" (absolute pixels); an OpenSfM/ODM cameras.json; an orthority interior YAML; or a DewarpData string. See docs/formats/camera.md.")]
 BlurSigma = Annotated[float, typer.Option("--blur-sigma", help="Gaussian blur sigma (px) before Canny.")]
 CannyLow = Annotated[float, typer.Option("--canny-low", help="Canny hysteresis: low threshold.")]
 CannyHigh = Annotated[float, typer.Option("--canny-high", help="Canny hysteresis: high threshold.")]
@@ -45,6 +47,7 @@ SobelAperture = Annotated[int, typer.Option("--sobel-aperture", help="Sobel kern
 NoRecording = Annotated[bool, typer.Option("--no-recording", help="Do not write a recording.")]
 RecordAll = Annotated[bool, typer.Option("--record-all-candidates", help="Also record the projected line of every candidate (large files; deep debugging).")]
 NoRefine = Annotated[bool, typer.Option("--no-refine", help="Keep the pure brute-force answer (no continuous refinement).")]
+Refraction = Annotated[float, typer.Option("--refraction", help="Refraction coefficient k of the line of sight to the sea horizon (its dip: sqrt(2 h (1 - k) / R)); 0.13 is the standard atmosphere's, 0 the geometric horizon.")]
 Tolerance = Annotated[float, typer.Option("--tolerance", help="Status degenerate when the cost's valley along a combination of the angles is wider than +-this (deg); see shoreviz/matcher/trust.py.")]
 Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
 
@@ -60,23 +63,32 @@ def parse_features(value: str | None) -> tuple[str, ...] | None:
 
 
 def overrides(lat: float | None, lon: float | None, alt: float | None, yaw: float | None, pitch: float | None,
-              roll: float | None, camera: Path | None) -> Overrides:
-    """The metadata overrides given on the command line."""
+              roll: float | None, camera: Path | None, poses: Path | None = None,
+              height_datum: str | None = None) -> Overrides:
+    """The metadata overrides given on the command line (the pose file is read here: a bad one is an
+    error before anything runs)."""
     from ..drone.resolve import Overrides
 
+    if poses is not None:
+        from ..sources.poses import read_poses
+
+        read_poses(poses)
     return Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
-                     camera_file=str(camera) if camera else None)
+                     camera_file=str(camera) if camera else None, poses_file=str(poses) if poses else None,
+                     height_datum=height_datum.strip().lower() if height_datum else None)
 
 
 def correct_inputs(*, shore_height: float | None, geoid_height: float | None, water_level: float,
                    features: str | None, method: str, sigma_max: float, radius_factor: float, keep_best: int,
                    structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
-                   keep_image: bool, tolerance: float = 0.05) -> CorrectParams:
+                   keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None,
+                   refraction: float = 0.13) -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
     from ..drone.params import CorrectParams
     from ..drone.structures import WidthParams
     from ..matcher.edges import EdgeParams
+    from ..matcher.horizon import HorizonParams
     from ..matcher.refine import RefineParams
     from ..matcher.search import SearchParams
     from ..matcher.trust import TrustParams
@@ -88,9 +100,10 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
             search=SearchParams(method=method, sigma_max_deg=sigma_max, radius_factor=radius_factor,  # type: ignore[arg-type]
                                 keep_best=keep_best),
             edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
-                             sobel_aperture=sobel_aperture, undistort=undistort),
+                             sobel_aperture=sobel_aperture, undistort=undistort, high_percentile=canny_percentile),
             refine=RefineParams(enabled=not no_refine),
             trust=TrustParams(tolerance_deg=tolerance),
+            horizon=HorizonParams(refraction_k=refraction),
             widths=WidthParams(estimate=not nominal_widths),
             keep_image=keep_image,
         )
