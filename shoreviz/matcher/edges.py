@@ -3,21 +3,39 @@
 Paper defaults: grey, Gaussian blur sigma = 1, Canny with hysteresis (150, 225) and 3x3
 Sobel kernels. A distance transform of the edge map then answers every nearest-edge
 query (the paper's d_min) in O(1).
+
+OpenCV is imported on its first use, by the functions that process an image, not with
+:class:`EdgeParams`: a command that builds its parameters but reads no image does not load it.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import cv2
 import numpy as np
 
 from ..cameras import FrameCamera
 from ..errors import PhotoError
 from ..timing import StageTimer
+
+if TYPE_CHECKING:
+    import cv2
+else:
+
+    class _OnFirstUse:
+        """``cv2`` until its first attribute is asked for: then the module itself, here and after."""
+
+        def __getattr__(self, attr):
+            module = importlib.import_module("cv2")
+            globals()["cv2"] = module
+            return getattr(module, attr)
+
+    cv2 = _OnFirstUse()
 
 OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
 
