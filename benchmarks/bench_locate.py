@@ -9,12 +9,20 @@ camera 10-25 m above the water, random heading; the reported heading is off by u
 2. ``--solve heading,position`` with the reported position also off by up to 30 m: position
    within 5 m where observable (status ok), RMSE of heading and position.
 
+Each row is decided by the one verdict (shoreviz/matcher/trust.py, as `correct`'s). `--json rows.json`
+keeps the rows with the trust measurements (valley profiles, runner-up, match share);
+`--redecide rows.json` decides them again with `shoreviz.matcher.trust.decide` and the ship's
+TrustParams (or those given with --tolerance / --ambiguous-ratio / --min-match-share): the
+calibration, without rendering. A wrong answer: |heading error| > 0.1 deg.
+
 Run:  python benchmarks/bench_locate.py --n 32        (about 15 minutes on 2 cores)
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import math
 import sys
 import tempfile
@@ -57,21 +65,74 @@ def run(n: int, seed: int, folder: Path, solve: str, verbose: bool) -> list[dict
             r = locate(img, chart, DEMO_CAMERA, sim.reported,
                        LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve=solve, mask=sim.mask))
             dt = time.perf_counter() - t0
-            row = {"chart": chart.stem, "scene": j, "status": r.status, "time_s": dt, "herr_in": herr,
-                   "perr_in_m": math.hypot(*perr), "height_m": truth.height_m}
+            row = {"chart": chart.stem, "scene": j, "status": str(r.status), "time_s": dt, "herr_in": herr,
+                   "perr_in_m": math.hypot(*perr), "height_m": truth.height_m, "solve": solve,
+                   "warnings": [w.code for w in r.warnings], "horizon_separation_px": r.horizon_separation_px,
+                   "timings_s": r.timings_s}
             if r.corrected is not None:
                 row["heading_err"] = wrap(r.corrected.heading_deg - truth.heading_deg)
                 frame = LocalFrame(sim.reported.lat_deg, sim.reported.lon_deg, sim.reported.height_m)
                 want = frame.enu_from_geodetic(truth.lat_deg, truth.lon_deg, truth.height_m).reshape(3)
                 row["pos_err_m"] = math.hypot(r.offset_m[0] - want[0], r.offset_m[1] - want[1])
-                row["spread_m"] = r.position_spread_m
+            if r.trust is not None:
+                answer = [r.corrected.heading_deg, *r.offset_m] if solve != "heading" else [r.corrected.heading_deg]
+                row["trust"] = trust_row(r.trust, r.params.search.sigma_max_deg, answer)
             rows.append(row)
             if verbose:
+                t = row.get("trust", {})
                 print(f"  {chart.stem} #{j}: {r.status:10s} heading err {row.get('heading_err', float('nan')):+.3f} deg"
-                      + (f", position err {row['pos_err_m']:.2f} m (in {row['perr_in_m']:.1f} m, spread "
-                         f"{row['spread_m']})" if solve != "heading" and "pos_err_m" in row else "")
-                      + f", h {truth.height_m:.1f} m, {dt:.2f} s", flush=True)
+                      + (f", position err {row['pos_err_m']:.2f} m (in {row['perr_in_m']:.1f} m)"
+                         if solve != "heading" and "pos_err_m" in row else "")
+                      + f", h {truth.height_m:.1f} m, {dt:.2f} s; valley {t.get('halfwidth_deg')}, runner-up "
+                      f"{t.get('runner_up_ratio', float('nan')):.3f}, match {t.get('match_share', float('nan')):.2f}, "
+                      f"horizon {r.horizon_separation_px:.1f} px", flush=True)
     return rows
+
+
+def trust_row(t, sigma_max_deg: float, answer: list[float]) -> dict:
+    """The trust measurements a re-decision needs (see calibrate_trust.py)."""
+    ru = None if t.ambiguity.runner_up is None else list(t.ambiguity.runner_up)
+    diff = None if ru is None else [wrap(ru[0] - answer[0])] + [x - y for x, y in zip(ru[1:], answer[1:])]
+    return {"halfwidth_deg": [v.halfwidth_deg for v in t.valleys], "match_share": t.match_share,
+            "runner_up_ratio": t.ambiguity.runner_up_ratio, "runner_up": ru, "runner_up_diff": diff,
+            "runner_up_px": t.ambiguity.displacement_px, "runner_up_source": t.ambiguity.source,
+            "linearised_std": t.linearised_std.tolist(), "std": t.std.tolist(), "n_matched": t.n_matched,
+            "scale": list(t.pose.scale), "sigma_max_deg": sigma_max_deg, "reasons": list(t.reasons),
+            "valleys": [{"t": v.offsets_deg.tolist(), "s": v.cost.tolist(), "rise": v.rise,
+                         "direction": list(v.direction)} for v in t.valleys], "timings_s": t.timings_s}
+
+
+def redecide(rows: list[dict], params) -> list[dict]:
+    """The rows decided again from their trust measurements with ``params`` (exact where the new
+    valley rise is at most 4 times the run's: the walk stops at 4 rises)."""
+    from shoreviz.matcher.trust import decide, halfwidth, valley_rise
+
+    out = []
+    for r in rows:
+        r = dict(r)
+        t = r.get("trust")
+        if t is not None:
+            rise = valley_rise(t["n_matched"], t["match_share"], params)
+            hws = [halfwidth(v["t"], v["s"], rise, t["sigma_max_deg"])[0] for v in t["valleys"]]
+            diff = t.get("runner_up_diff")
+            status, _, _ = decide(hws, [v["direction"] for v in t["valleys"]], t["runner_up_ratio"], diff,
+                                  t["match_share"], t["linearised_std"], params, tuple(t["scale"]))
+            r["status"] = str(status)
+        out.append(r)
+    return out
+
+
+def table(rows: list[dict]) -> None:
+    """Per chart: ok / flagged, wrong ok (|err| > 0.1 deg), ok within 0.1 deg, ok beyond 0.2 deg."""
+    for solve in sorted({r.get("solve", "heading") for r in rows}):
+        sel = [r for r in rows if r.get("solve", "heading") == solve]
+        ok = [r for r in sel if r["status"] == "ok"]
+        wrong = [r for r in ok if abs(r.get("heading_err", math.inf)) > 0.1]
+        far = [r for r in ok if abs(r.get("heading_err", math.inf)) > 0.2]
+        print(f"[{solve}] ok {len(ok)}, flagged {len(sel) - len(ok)}; ok within 0.1 deg {len(ok) - len(wrong)}; "
+              f"wrong ok (> 0.1 deg) {len(wrong)}"
+              + (" (" + ", ".join(f"{r['chart']} #{r['scene']} {r['heading_err']:+.3f}" for r in wrong) + ")"
+                 if wrong else "") + f"; ok beyond 0.2 deg {len(far)}")
 
 
 def report(rows: list[dict], solve: str) -> None:
@@ -109,7 +170,26 @@ def main() -> None:
     ap.add_argument("--solve", default="both", choices=("both", "heading", "heading,position"))
     ap.add_argument("--out", type=Path, default=None, help="keep the images here (default: a temporary folder)")
     ap.add_argument("-v", "--verbose", action="store_true")
+    ap.add_argument("--json", type=Path, default=None, help="write the rows (with the trust measurements) here")
+    ap.add_argument("--redecide", type=Path, nargs="+", default=None,
+                    help="decide the rows of earlier --json runs again (no rendering)")
+    ap.add_argument("--tolerance", type=float, default=None, help="with --redecide: TrustParams.tolerance_deg")
+    ap.add_argument("--ambiguous-ratio", type=float, default=None, help="with --redecide: ambiguous_ratio")
+    ap.add_argument("--min-match-share", type=float, default=None, help="with --redecide: min_match_share")
+    ap.add_argument("--valley-rise", type=float, default=None, help="with --redecide: valley_rise_px")
     a = ap.parse_args()
+    if a.redecide:
+        tp = LocateParams().trust
+        for k, v in (("tolerance_deg", a.tolerance), ("ambiguous_ratio", a.ambiguous_ratio),
+                     ("min_match_share", a.min_match_share), ("valley_rise_px", a.valley_rise)):
+            if v is not None:
+                tp = dataclasses.replace(tp, **{k: v})
+        print(f"re-decided with {tp}")
+        for path in a.redecide:
+            rows = redecide(json.loads(path.read_text()), tp)
+            print(f"{path}:")
+            table(rows)
+        return
     for c in CHARTS:
         if not c.is_file():
             sys.exit(f"missing chart {c}")
@@ -126,6 +206,9 @@ def main() -> None:
         results[m] = run(a.n, a.seed, folder, m, a.verbose)
     for m in modes:
         report(results[m], m)
+    table([r for m in modes for r in results[m]])
+    if a.json:
+        a.json.write_text(json.dumps([r for m in modes for r in results[m]], indent=1))
     if tmp is not None:
         tmp.cleanup()
 

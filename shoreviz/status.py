@@ -17,10 +17,30 @@ class Status(StrEnum):
 
     @property
     def exit_code(self) -> int:
-        """0 when a correction was computed, 4 when it was but is ambiguous, 3 otherwise (README, "Exit codes")."""
-        if self == Status.AMBIGUOUS:
-            return 4
-        return 0 if self in (Status.OK, Status.DEGENERATE) else 3
+        """The process exit code of every command (:data:`EXIT_CODES`)."""
+        return EXIT_CODES[self]
+
+    @property
+    def answered(self) -> bool:
+        """Whether the result carries an answer (ok, degenerate and ambiguous do)."""
+        return self in (Status.OK, Status.DEGENERATE, Status.AMBIGUOUS)
+
+
+#: The exit code of each status, the same for every command (``correct``, ``locate``, ``batch``, the demos):
+#: 0 an answer (ok; degenerate, flagged in its warnings), 4 an answer that is ambiguous, 3 no answer.
+#: Bad input exits 2 (:class:`shoreviz.errors.InputError`), before any status exists.
+EXIT_CODES: dict[Status, int] = {Status.OK: 0, Status.DEGENERATE: 0, Status.AMBIGUOUS: 4,
+                                 Status.NO_SHORELINE: 3, Status.FAILED: 3}
+EXIT_BAD_INPUT = 2
+
+
+def exit_code(statuses) -> int:
+    """The exit code of several results (a batch): the worst, in the order 0 < 4 < 3."""
+    codes = [Status(s).exit_code for s in statuses]
+    for c in (3, 4):
+        if c in codes:
+            return c
+    return 0
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ from ..drone.view import plan_shape
 from ..geo.frames import FRAMES, wrap_deg
 from ..io import atomic_write_text
 from ..recording import Recorder, open_viewer, record_evaluation
+from ..status import Status
 from . import options as o
 from .app import app, console_for, err_console, fail, write_json
 
@@ -66,7 +67,7 @@ def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, 
                       f"): {shown}", highlight=False)
     if result.trust is not None:
         trust_lines(result, console)
-    if result.status == "degenerate":
+    if result.status == Status.DEGENERATE:
         console.print(Panel("[bold]DEGENERATE[/]: one combination of the angles is not determined by this photo; "
                             "the corrected angles above are unreliable in that direction (see the warnings).",
                             style="bold red"))
@@ -85,7 +86,7 @@ def trust_lines(result: CorrectionResult, console: Console) -> None:
           f"roll {a.runner_up_deg[2]:.4f} ({a.displacement_px:.0f} px away)")
     console.print(f"trust: valley half-width {t.valley_halfwidth_deg:.4f} deg (tolerance {t.tolerance_deg:g}); "
                   f"runner-up {ru}; match {100 * t.match_share:.0f}% within {t.match_radius_px:g} px", highlight=False)
-    if result.status == "ambiguous":
+    if result.status == Status.AMBIGUOUS:
         why = ("a second answer fits this photo almost as well" if "runner_up" in t.reasons
                else "most of the chart line finds no edge in the photo")
         console.print(Panel(f"[bold]AMBIGUOUS[/]: {why}; the corrected angles above may be wrong as a whole "

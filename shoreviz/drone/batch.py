@@ -42,14 +42,15 @@ from pathlib import Path
 from .. import __version__
 from ..errors import InputError, ShorevizError
 from ..io import atomic_write_bytes
+from ..status import Status
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
 from .params import CorrectParams
 from .pipeline import correct
 from .resolve import Overrides
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
-CORRECTED = ("ok", "degenerate")  # a correction was computed (exit code 0 of correct)
-DONE = CORRECTED + ("ambiguous", "no_shoreline", "failed")  # the statuses of correct: nothing to redo
+CORRECTED = tuple(s for s in Status if s.exit_code == 0)  # a correction was computed (exit code 0 of correct)
+DONE = tuple(Status)  # the statuses of correct: nothing to redo
 EXECUTORS = ("process", "dask")
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")
 COLUMNS = (("file", "status", "chart")

@@ -38,28 +38,68 @@ Thresholds are calibrated with ``benchmarks/calibrate_trust.py`` (see the README
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import time
 from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
 
 from ..cameras.base import CameraModel as Camera
+from ..cameras.base import PoseModel
 from ..cameras.pose import ATTITUDE, pixels, pixels_at
-from ..geo.frames import wrap_deg
+from ..status import Status, Warning_
 from .edges import EdgeMap
-from .search import Method, SearchParams, search
+from .observability import Observability
+from .search import Method, SearchParams, search, sigma_levels_deg
 
-NAMES = ("yaw", "pitch", "roll")
-STATUSES = ("ok", "degenerate", "ambiguous")
+
+class Space:
+    """The pose model's parameters in *search units* (each parameter over its ``scale``: degrees
+    for angles at scale 1), where the trust decision works: one rule for every pose model.
+
+    Angle parameters (unit ``deg``) wrap at 360 deg (a period of 360 / scale search units)."""
+
+    def __init__(self, pose: PoseModel):
+        self.pose = pose
+        self.scale = np.asarray(pose.scale, dtype=float)
+        self.period = np.array([360.0 / s if u == "deg" else math.inf for u, s in zip(pose.units, self.scale)])
+        self.n = len(self.scale)
+
+    def to_search(self, params) -> np.ndarray:
+        """Parameters (..., P) in their units -> search units."""
+        return np.asarray(params, dtype=float) / self.scale
+
+    def to_params(self, x) -> np.ndarray:
+        """Search units (..., P) -> the parameters' units."""
+        return np.asarray(x, dtype=float) * self.scale
+
+    def diff(self, a, b) -> np.ndarray:
+        """a - b in search units, angles wrapped to the nearest turn."""
+        d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+        fin = np.isfinite(self.period)
+        d[..., fin] -= self.period[fin] * np.round(d[..., fin] / self.period[fin])
+        return d
+
+    def keys(self) -> list[str]:
+        """JSON keys ``<name>_<unit>`` of the parameters."""
+        return [f"{n}_{u}" for n, u in zip(self.pose.names, self.pose.units)]
 
 
 @dataclass(frozen=True)
 class TrustParams:
-    """Parameters of the trust decision (calibrated: ``benchmarks/calibrate_trust.py``)."""
+    """Parameters of the trust decision (calibrated: ``benchmarks/calibrate_trust.py`` for the
+    drone, ``benchmarks/bench_locate.py`` for the ship; docs/background/trust.md).
+
+    Angles and offsets ``*_deg`` are in *search degrees* (:class:`Space`): parameter k of the
+    pose model moves by ``x * scale[k]`` in its own unit (deg for an angle at scale 1, metres
+    for the ship's position at 10 m per search degree), so one value applies to every pose
+    model; :meth:`tolerances` gives the per-parameter tolerance. Costs are in px^2, shares in 0..1."""
 
     enabled: bool = True
-    tolerance_deg: float = 0.05  # degenerate when the valley half-width exceeds this (--tolerance)
+    # degenerate when a valley half-width exceeds this (search deg; --tolerance; per parameter: tolerances())
+    tolerance_deg: float = 0.05
     # the valley's edge: where the cost has risen as much as if every matched point had moved by this
     # (rms, px), about the common edge bias of observability's systematic floor (0.04 px); calibrated in
     # benchmarks/calibrate_trust.py (0.06 flags right answers on straight quays charted exactly, 0.03-0.05 none)
@@ -88,22 +128,27 @@ class TrustParams:
         if not self.tolerance_deg > 0:
             raise ValueError(f"--tolerance must be positive (deg), not {self.tolerance_deg}")
 
+    def tolerances(self, pose: PoseModel) -> dict[str, float]:
+        """The tolerance of each parameter in its own unit, keyed ``<name>_<unit>``."""
+        return {k: self.tolerance_deg * float(sc) for k, sc in zip(Space(pose).keys(), pose.scale)}
+
 
 @dataclass(frozen=True, eq=False)
 class Valley:
     """The cost along one direction through the answer."""
 
-    direction: tuple[float, ...]  # unit, (yaw, pitch, roll)
+    direction: tuple[float, ...]  # unit, in search units (the pose's parameters over their scale)
     words: str
     halfwidth_deg: float  # half the distance between the rise crossings (sigma_max when none is reached)
     saturated: bool  # no rise within the scan on at least one side
     offsets_deg: np.ndarray = field(repr=False)  # (M,) ascending
     cost: np.ndarray = field(repr=False)  # (M,) S at each offset minus S at the answer
     rise: float = 0.0  # the cost rise that marks the valley's edge
+    names: tuple[str, ...] = ATTITUDE.names  # the pose's parameter names
 
     def as_dict(self) -> dict:
-        """The JSON form (README, ``trust.valleys``)."""
-        return {"direction": {f"{n}": float(c) for n, c in zip(NAMES, self.direction)}, "words": self.words,
+        """The JSON form (docs, ``trust.valleys``)."""
+        return {"direction": {f"{n}": float(c) for n, c in zip(self.names, self.direction)}, "words": self.words,
                 "halfwidth_deg": float(self.halfwidth_deg), "saturated": self.saturated, "rise": float(self.rise)}
 
 
@@ -111,18 +156,23 @@ class Valley:
 class Ambiguity:
     """The best distinct runner-up basin."""
 
-    runner_up_deg: tuple[float, ...] | None
+    runner_up: tuple[float, ...] | None  # the runner-up's parameters, in their units
     runner_up_ratio: float  # matched share of the runner-up / the answer's (0 when none)
     best_share: float  # the answer's matched share 1 - S / (n l^2)
     runner_up_share: float
     displacement_px: float  # median move of the chart line from the answer to the runner-up
     source: str  # "level <i>" or "scan <direction>" or "none"
     n_seeds: int
+    keys: tuple[str, ...] = ("yaw_deg", "pitch_deg", "roll_deg")  # the parameters' JSON keys
+
+    @property
+    def runner_up_deg(self) -> tuple[float, ...] | None:
+        """The runner-up of an all-angle pose (the drone's yaw, pitch, roll), degrees."""
+        return self.runner_up
 
     def as_dict(self) -> dict:
-        """The JSON form (README, ``trust.ambiguity``)."""
-        ru = None if self.runner_up_deg is None else dict(zip(("yaw_deg", "pitch_deg", "roll_deg"),
-                                                              map(float, self.runner_up_deg)))
+        """The JSON form (docs, ``trust.ambiguity``)."""
+        ru = None if self.runner_up is None else dict(zip(self.keys, map(float, self.runner_up)))
         return {"runner_up": ru, "runner_up_ratio": float(self.runner_up_ratio), "best_share": float(self.best_share),
                 "runner_up_share": float(self.runner_up_share), "displacement_px": float(self.displacement_px),
                 "source": self.source, "n_seeds": self.n_seeds}
@@ -132,7 +182,7 @@ class Ambiguity:
 class Trust:
     """The trust decision and the measurements it was made from."""
 
-    status: str  # "ok", "degenerate" or "ambiguous"
+    status: Status  # ok, degenerate or ambiguous
     n_matched: int  # cost points within the radius at the answer
     reasons: tuple[str, ...]  # "runner_up", "low_match" (-> ambiguous), "wide_valley" (-> degenerate)
     tolerance_deg: float
@@ -142,84 +192,172 @@ class Trust:
     match_radius_px: float
     valleys: tuple[Valley, ...]
     ambiguity: Ambiguity
-    std_deg: np.ndarray  # (3,) honest std (>= the linearised one)
-    linearised_std_deg: np.ndarray
+    std: np.ndarray  # (P,) honest std (>= the linearised one), in the parameters' units
+    linearised_std: np.ndarray
+    pose: PoseModel = ATTITUDE
+    timings_s: dict = field(default_factory=dict)  # valley, runner_up_seeds, runner_up_descents
+
+    @property
+    def std_deg(self) -> np.ndarray:
+        """The std of an all-angle pose (the drone's yaw, pitch, roll), degrees."""
+        return self.std
+
+    @property
+    def linearised_std_deg(self) -> np.ndarray:
+        """The linearised std of an all-angle pose, degrees."""
+        return self.linearised_std
 
     @property
     def valley_halfwidth_deg(self) -> float:
-        """The wider of the scanned valleys' half-widths (deg)."""
+        """The wider of the scanned valleys' half-widths (search deg)."""
         return max((v.halfwidth_deg for v in self.valleys), default=0.0)
 
     def as_dict(self) -> dict:
-        """The JSON form (README, ``trust``)."""
+        """The JSON form (docs, ``trust``)."""
+        sp = Space(self.pose)
         return {
-            "status": self.status, "reasons": list(self.reasons), "tolerance_deg": self.tolerance_deg,
+            "status": str(self.status), "reasons": list(self.reasons), "tolerance_deg": self.tolerance_deg,
+            "tolerance": {k: self.tolerance_deg * float(c) for k, c in zip(sp.keys(), sp.scale)},
             "radius_px": self.radius_px,
             "n_points": self.n_points, "n_matched": self.n_matched, "match_share": float(self.match_share),
             "match_radius_px": self.match_radius_px,
             "valley_halfwidth_deg": float(self.valley_halfwidth_deg),
             "valleys": [v.as_dict() for v in self.valleys],
             "ambiguity": self.ambiguity.as_dict(),
-            "std_deg": _std_dict(self.std_deg), "linearised_std_deg": _std_dict(self.linearised_std_deg),
+            "std_deg": _std_dict(self.std, sp), "linearised_std_deg": _std_dict(self.linearised_std, sp),
+            "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
         }
 
 
-def _std_dict(s) -> dict:
-    return {f"{n}_deg": (float(x) if math.isfinite(x) else None) for n, x in zip(NAMES, s)}
+def _std_dict(s, space: Space) -> dict:
+    return {k: (float(x) if math.isfinite(x) else None) for k, x in zip(space.keys(), s)}
 
 
-def describe(vec) -> str:
-    """A unit combination of (yaw, pitch, roll) in words (as the observability's)."""
+def describe(vec, names: tuple[str, ...] = ATTITUDE.names) -> str:
+    """A unit combination of the parameters in words (as the observability's)."""
     from .observability import describe as words
 
-    return words(np.asarray(vec, dtype=float))
+    return words(np.asarray(vec, dtype=float), names)
 
 
 # --------------------------------------------------------------------------- the cost
 class Cost:
-    """Truncated quadratic cost of poses on a fixed set of chart points, bilinear read."""
+    """Truncated quadratic cost of poses on a fixed set of chart points, bilinear read.
 
-    def __init__(self, points_enu: np.ndarray, camera: Camera, distance_px: np.ndarray, radius_px: float):
+    Poses are in search units (:class:`Space`): (K, P) or one (P,)."""
+
+    def __init__(self, points_enu: np.ndarray, camera: Camera, distance_px: np.ndarray, radius_px: float,
+                 pose: PoseModel = ATTITUDE):
         self.points = np.asarray(points_enu, dtype=np.float32)
         self.camera = camera
+        self.pose = pose
+        self.scale = np.asarray(pose.scale, dtype=float)
         self.field = np.ascontiguousarray(distance_px, dtype=np.float32)
         self.radius_px = float(radius_px)
         self.n = len(self.points)
+        self._pixels_of: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # pixels and derivatives at poses
 
-    def pixels(self, angles_deg) -> tuple[np.ndarray, np.ndarray]:
+    def subset(self, points_enu: np.ndarray, radius_px: float) -> Cost:
+        """The same cost on other points at another radius."""
+        return Cost(points_enu, self.camera, self.field, radius_px, self.pose)
+
+    def pixels(self, x) -> tuple[np.ndarray, np.ndarray]:
         """Pixels (N,) of the cost's points at one pose."""
-        return pixels_at(self.camera, ATTITUDE, self.points, np.asarray(angles_deg, dtype=float))
+        return pixels_at(self.camera, self.pose, self.points, np.asarray(x, dtype=float) * self.scale)
 
-    def distances(self, angles_deg) -> np.ndarray:
+    def distances(self, x) -> np.ndarray:
         """(N,) bilinear distance to the nearest edge, NaN off the photo or without content."""
-        u, v = self.pixels(angles_deg)
-        d = _bilinear(self.field, u, v)
-        return d
+        u, v = self.pixels(x)
+        return _bilinear(self.field, u, v)
 
-    def __call__(self, angles_deg: np.ndarray, radius_px: float | None = None) -> np.ndarray:
-        """S of each pose (K, 3) (or one pose (3,))."""
-        a = np.atleast_2d(np.asarray(angles_deg, dtype=float))
+    def __call__(self, x: np.ndarray, radius_px: float | None = None) -> np.ndarray:
+        """S of each pose (K, P) (or one pose (P,))."""
+        a = np.atleast_2d(np.asarray(x, dtype=float))
         l2 = (self.radius_px if radius_px is None else float(radius_px)) ** 2
         out = np.empty(len(a))
         chunk = max(1, 2_000_000 // max(self.n, 1))
         for s in range(0, len(a), chunk):
-            u, v = pixels(self.camera, ATTITUDE, self.points, a[s:s + chunk])
+            u, v = pixels(self.camera, self.pose, self.points, a[s:s + chunk] * self.scale)
             d = _bilinear(self.field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
             out[s:s + chunk] = np.sum(np.where(np.isfinite(d), np.minimum(d * d, l2), l2), axis=1)
         return out
 
-    def share(self, angles_deg, radius_px: float | None = None) -> float:
+    def share(self, x, radius_px: float | None = None) -> float:
         """Matched share 1 - S / (n l^2) of one pose."""
         r = self.radius_px if radius_px is None else float(radius_px)
-        return float(1.0 - self(np.asarray(angles_deg, dtype=float)[None], r)[0] / max(self.n * r * r, 1e-12))
+        return float(1.0 - self(np.asarray(x, dtype=float)[None], r)[0] / max(self.n * r * r, 1e-12))
 
-    def displacement_px(self, a_deg, b_deg) -> float:
+    def displacement_px(self, a, b) -> float:
         """Median move (px) of the points in the photo at both poses."""
-        ua, va = self.pixels(a_deg)
-        ub, vb = self.pixels(b_deg)
-        m = np.hypot(ub.astype(float) - ua, vb.astype(float) - va)
-        m = m[np.isfinite(m)]
-        return float(np.median(m)) if len(m) else float("inf")
+        return float(self.displacements_px(np.asarray(a, dtype=float)[None], b)[0])
+
+    def _pixels_at(self, b) -> tuple[np.ndarray, np.ndarray]:
+        key = tuple(np.asarray(b, dtype=float).tolist())
+        if key not in self._pixels_of:  # the answer's, asked for again and again
+            self._pixels_of[key] = self.pixels(b)
+        return self._pixels_of[key]
+
+    def displacements_px(self, xs: np.ndarray, b) -> np.ndarray:
+        """(K,) median move (px) of the points from pose ``b`` to each of K poses."""
+        ub, vb = self._pixels_at(b)
+        xs = np.atleast_2d(np.asarray(xs, dtype=float))
+        out = np.full(len(xs), np.inf)
+        chunk = max(1, 2_000_000 // max(self.n, 1))
+        for s in range(0, len(xs), chunk):
+            u, v = pixels(self.camera, self.pose, self.points, xs[s:s + chunk] * self.scale)
+            m = np.hypot(ub.astype(float)[None] - u, vb.astype(float)[None] - v)
+            for i in range(len(m)):
+                mi = m[i][np.isfinite(m[i])]
+                if len(mi):
+                    out[s + i] = float(np.median(mi))
+        return out
+
+    def first_distinct(self, xs: np.ndarray, b, threshold_px: float) -> int | None:
+        """The index of the first of the poses whose median move from ``b`` exceeds the threshold
+        (as :meth:`distinct`, projecting a few at a time), None when none does."""
+        xs = np.atleast_2d(np.asarray(xs, dtype=float))
+        for i in np.flatnonzero(~(self._estimate_px(xs, b) < 0.5 * threshold_px)):
+            if self.displacements_px(xs[i:i + 1], b)[0] > threshold_px:
+                return int(i)
+        return None
+
+    def _estimate_px(self, xs: np.ndarray, b) -> np.ndarray:
+        """(K,) the median move from ``b`` estimated from the pixels' derivatives at ``b``."""
+        ju, jv = self._jacobian(b)
+        if not ju.shape[1]:
+            return np.full(len(xs), np.inf)
+        dx = Space(self.pose).diff(xs, np.asarray(b, dtype=float)[None])
+        return np.median(np.hypot(dx @ ju, dx @ jv), axis=1)
+
+    def distinct(self, xs: np.ndarray, b, threshold_px: float) -> np.ndarray:
+        """(K,) bool: the median move from ``b`` exceeds ``threshold_px``. The move is first
+        estimated from the pixels' derivatives at ``b`` (no projection); a pose whose estimate is
+        below half the threshold is not distinct (a linear estimate is off by far less than 2x
+        for the moves of a few px this decides), the others are projected."""
+        xs = np.atleast_2d(np.asarray(xs, dtype=float))
+        if not len(xs):
+            return np.zeros(0, dtype=bool)
+        out = np.zeros(len(xs), dtype=bool)
+        check = ~(self._estimate_px(xs, b) < 0.5 * threshold_px)
+        if check.any():
+            out[check] = self.displacements_px(xs[check], b) > threshold_px
+        return out
+
+    def _jacobian(self, b, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+        """(P, M) pixel derivatives per search unit at ``b`` (central differences) of up to ~500 of
+        the points imaged there."""
+        key = ("jac",) + tuple(np.asarray(b, dtype=float).tolist())
+        if key not in self._pixels_of:
+            b = np.asarray(b, dtype=float)
+            steps = np.vstack([b + h * e for e in np.eye(len(b))] + [b - h * e for e in np.eye(len(b))])
+            u, v = pixels(self.camera, self.pose, self.points, steps * self.scale)
+            p = len(b)
+            ju = (u[:p].astype(float) - u[p:]) / (2 * h)
+            jv = (v[:p].astype(float) - v[p:]) / (2 * h)
+            keep = np.flatnonzero(np.isfinite(ju).all(axis=0) & np.isfinite(jv).all(axis=0))
+            keep = keep[:: max(1, len(keep) // 500)]  # an estimate: a few hundred points tell the median
+            self._pixels_of[key] = (ju[:, keep], jv[:, keep])
+        return self._pixels_of[key]
 
 
 def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -251,60 +389,68 @@ def _offsets(sigma_max_deg: float) -> np.ndarray:
     return np.concatenate([-pos[::-1], [0.0], pos])
 
 
-def _spacing_px(cost: Cost, angles) -> float:
-    u, v = cost.pixels(angles)
-    ok = np.isfinite(u)
-    u, v = u[ok].astype(float), v[ok].astype(float)
-    return float(np.median(np.hypot(np.diff(u), np.diff(v)))) if len(u) > 2 else 1.0
+def _unit_grid(n: int) -> np.ndarray:
+    """(3^n, n) the moves -1, 0, 1 along n directions (the last varying fastest)."""
+    if n == 0:
+        return np.zeros((1, 0))
+    return np.stack(np.meshgrid(*([np.array([-1.0, 0.0, 1.0])] * n), indexing="ij"), -1).reshape(-1, n)
 
 
-def valley(cost: Cost, answer_deg, direction, sigma_max_deg: float, rise: float,
+def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
            across: np.ndarray | None = None, across_step_deg=None) -> Valley:
-    """Walk the cost's valley along a unit direction from the answer over +-sigma_max.
+    """Walk the cost's valley along a unit direction (search units) from the answer over +-sigma_max.
 
     At each offset t along ``direction`` the cost is minimised over small moves along the
-    two ``across`` directions (columns; steps ``across_step_deg``), starting from the
-    previous offset's: a valley that bends in angle space (a straight shore's does) is
-    followed, not left. The walk on a side stops once the cost is 4 rises up.
+    ``across`` directions (columns; steps ``across_step_deg``), starting from the previous
+    offset's: a valley that bends in parameter space (a straight shore's does) is followed,
+    not left. The walk on a side stops once the cost is 4 rises up.
     """
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
     if d[np.argmax(np.abs(d))] < 0:
         d = -d
-    ans = np.asarray(answer_deg, dtype=float)
+    ans = np.asarray(answer, dtype=float)
     t_all = _offsets(sigma_max_deg)
     mid = len(t_all) // 2
     pos = t_all[mid + 1:]
     s0 = float(cost(ans[None])[0])
     prof = {0.0: 0.0}
-    grid = None
-    if across is not None:
-        g = np.stack(np.meshgrid([-1.0, 0.0, 1.0], [-1.0, 0.0, 1.0], indexing="ij"), -1).reshape(-1, 2)
-        grid = g
+    walk = across is not None and across.shape[1] > 0
+    moves_by_h: list[np.ndarray] = []
+    if across is not None and walk:
+        grid = _unit_grid(across.shape[1])
+        moves_by_h = [(grid * (h * np.asarray(across_step_deg))[None]) @ across.T for h in (1.0, 0.5)]
     for side in (1.0, -1.0):
-        o = np.zeros(3)
+        if not walk:  # a straight walk: the offsets in batches, up to the first 4 rises up
+            for b in range(0, len(pos), 32):
+                ts = pos[b:b + 32]
+                cs = cost(ans[None] + (side * ts)[:, None] * d[None]) - s0
+                up = np.flatnonzero(cs > 4.0 * rise)
+                stop = up[0] + 1 if len(up) else len(ts)
+                prof.update(zip((side * ts[:stop]).tolist(), cs[:stop].tolist()))
+                if len(up):
+                    break
+            continue
+        o = np.zeros(len(ans))
         for t in pos:
             p = ans + side * t * d + o
-            if grid is None or across is None:
-                c = float(cost(p[None])[0])
-            else:
-                best_c = np.inf
-                for h in (1.0, 0.5):
-                    moves = (grid * (h * np.asarray(across_step_deg))[None]) @ across.T
-                    cs = cost(p[None] + moves)
-                    j = int(np.argmin(cs))
-                    if cs[j] < best_c:
-                        best_c = float(cs[j])
-                        p = p + moves[j]
-                c = best_c
-                o = p - (ans + side * t * d)
+            best_c = np.inf
+            for moves in moves_by_h:
+                cs = cost(p[None] + moves)
+                j = int(np.argmin(cs))
+                if cs[j] < best_c:
+                    best_c = float(cs[j])
+                    p = p + moves[j]
+            c = best_c
+            o = p - (ans + side * t * d)
             prof[side * t] = c - s0
             if c - s0 > 4.0 * rise:
                 break
     t = np.array(sorted(prof))
     s = np.array([prof[x] for x in t])
     hw, saturated = halfwidth(t, s, rise, sigma_max_deg)
-    return Valley(tuple(map(float, d)), describe(d), hw, saturated, t, s, float(rise))
+    names = tuple(cost.pose.names)
+    return Valley(tuple(map(float, d)), describe(d, names), hw, saturated, t, s, float(rise), names)
 
 
 def valley_rise(n_matched: int, match_share: float, params: TrustParams) -> float:
@@ -344,87 +490,94 @@ def halfwidth(t: np.ndarray, s: np.ndarray, rise: float, sigma_max_deg: float) -
 
 # --------------------------------------------------------------------------- runner-up
 def _local_minima(t: np.ndarray, s: np.ndarray, window: int) -> np.ndarray:
-    """Indices of strict local minima of s within +-window samples."""
-    out = []
-    for i in range(len(s)):
-        lo, hi = max(0, i - window), min(len(s), i + window + 1)
-        if s[i] <= s[lo:hi].min() and np.isfinite(s[i]):
-            out.append(i)
-    return np.array(out, dtype=int)
+    """Indices of local minima of s: no lower sample within +-window samples."""
+    s = np.asarray(s, dtype=float)
+    n = len(s)
+    pad = np.concatenate([np.full(window, np.inf), np.where(np.isnan(s), np.inf, s), np.full(window, np.inf)])
+    lowest = np.lib.stride_tricks.sliding_window_view(pad, 2 * window + 1).min(axis=1)[:n]
+    return np.flatnonzero(np.isfinite(s) & (s <= lowest)).astype(int)
 
 
-def _descend(points_enu, camera: Camera, edge_map: EdgeMap, seed_deg, sigma_deg: float,
-             search_params: SearchParams, uncertainty_px) -> tuple[float, ...] | None:
-    """A short coarse-to-fine search from a seed, starting at ``sigma_deg``."""
+def _descend(points_enu, camera: Camera, edge_map: EdgeMap, seed, sigma_deg: float,
+             search_params: SearchParams, uncertainty_px, space: Space) -> np.ndarray | None:
+    """A short coarse-to-fine search from a seed (search units), starting at ``sigma_deg``."""
     if sigma_deg < camera.r_nom_deg:
-        return tuple(map(float, seed_deg))
+        return np.asarray(seed, dtype=float)
     p = SearchParams(method=Method.ROBUST, sigma_max_deg=float(sigma_deg), radius_factor=search_params.radius_factor,
                      keep_best=2, common_support=search_params.common_support)
     last = None
-    for it in search(points_enu, camera, edge_map, tuple(map(float, seed_deg)), p, uncertainty_px=uncertainty_px):
+    for it in search(points_enu, camera, edge_map, tuple(map(float, space.to_params(seed))), p,
+                     uncertainty_px=uncertainty_px, pose=space.pose):
         last = it
-    return None if last is None else tuple(map(float, last.best))
+    return None if last is None else space.to_search(last.best)
 
 
-def _polish(cost: Cost, a_deg, step_deg: float) -> np.ndarray:
-    """The best of a 3^3 grid around a pose: a grid answer to a fraction of its step."""
-    a = np.asarray(a_deg, dtype=float)
-    g = np.stack(np.meshgrid(*([np.array([-1.0, 0.0, 1.0])] * 3), indexing="ij"), -1).reshape(-1, 3)
+def _polish(cost: Cost, a, step_deg: float) -> np.ndarray:
+    """The best of a 3^P grid around a pose: a grid answer to a fraction of its step."""
+    a = np.asarray(a, dtype=float)
+    g = _unit_grid(len(a))
     s = cost(a[None] + step_deg * g)
     return a + step_deg * g[int(np.argmin(s))]
 
 
-def _angle_gap(a, b) -> float:
-    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
-    d[0] = float(wrap_deg(d[0]))
-    return float(np.abs(d).max())
-
-
-def ambiguity(cost: Cost, answer_deg, iterations, eigenvectors: np.ndarray, camera: Camera, edge_map: EdgeMap,
-              points_enu: np.ndarray, uncertainty_px, search_params: SearchParams, params: TrustParams,
-              rise: float) -> Ambiguity:
-    """The best distinct runner-up basin (see the module docstring)."""
-    ans = np.asarray(answer_deg, dtype=float)
-    distinct = max(params.distinct_px, params.distinct_radii * cost.radius_px)
-    seeds: list[tuple[np.ndarray, float, str]] = []  # (angles, start sigma, source)
+def _seeds(cost: Cost, ans: np.ndarray, iterations, eigenvectors: np.ndarray, space: Space,
+           search_params: SearchParams, params: TrustParams, distinct: float) -> list[tuple[np.ndarray, float, str]]:
+    """Runner-up seeds (search units, the descent's start sigma, where from), deduplicated."""
+    camera = cost.camera
+    seeds: list[tuple[np.ndarray, float, str]] = []
     # 1. every level's best distinct candidates (the search prunes to keep_best; others survive here)
     for it in iterations[1:]:
         c = it.candidates
-        order = np.argsort(c[:, 3], kind="stable")[:40]
-        for j in order:
-            if cost.displacement_px(c[j, :3], ans) > distinct:
-                seeds.append((c[j, :3].copy(), it.sigma_deg / 2.0, f"level {it.index}"))
-                break
+        order = np.argsort(c[:, -1], kind="stable")[:40]
+        xs = space.to_search(c[order, :-1])
+        j = cost.first_distinct(xs, ans, distinct)  # in the order of their scores
+        if j is not None:
+            seeds.append((xs[j].copy(), it.sigma_deg / 2.0, f"level {it.index}"))
     # 2. local minima of 1-D scans along the eigen-directions at a moderate radius
     sigma_max = search_params.sigma_max_deg
     step = camera.r_nom_deg  # about a pixel
     t = np.arange(-sigma_max, sigma_max + 1e-9, step)
-    sub = Cost(cost.points[:: max(1, cost.n // 600)], cost.camera, cost.field, params.scan_radius_px)
+    sub = cost.subset(cost.points[:: max(1, cost.n // 600)], params.scan_radius_px)
     window = max(1, round(params.scan_radius_px * camera.r_nom_deg / step))
     scan_seeds = []
-    for k in range(3):
+    names = space.pose.names
+    for k in range(space.n):
         d = eigenvectors[:, k] / np.linalg.norm(eigenvectors[:, k])
         poses = ans[None] + t[:, None] * d[None]
-        s = sub(poses)
-        for i in _local_minima(t, s, window):
-            if cost.displacement_px(poses[i], ans) > distinct:
-                scan_seeds.append((s[i], poses[i], f"scan {NAMES[int(np.argmax(np.abs(d)))]}-like direction {k}"))
+        prof = sub(poses)
+        minima = _local_minima(t, prof, window)
+        if len(minima):
+            for i in minima[cost.distinct(poses[minima], ans, distinct)]:
+                scan_seeds.append((prof[i], poses[i], f"scan {names[int(np.argmax(np.abs(d)))]}-like direction {k}"))
     scan_seeds.sort(key=lambda x: x[0])
     for _, p, src in scan_seeds[:3]:
         seeds.append((p, 4.0 * camera.r_nom_deg, src))
     # dedupe seeds closer than a few steps to each other
     kept: list[tuple[np.ndarray, float, str]] = []
     for s_ang, sig, src in seeds:
-        if all(_angle_gap(s_ang, k[0]) > 2 * camera.r_nom_deg for k in kept):
+        if all(float(np.abs(space.diff(s_ang, k[0])).max()) > 2 * camera.r_nom_deg for k in kept):
             kept.append((s_ang, sig, src))
-    kept = kept[: params.max_seeds]
+    return kept[: params.max_seeds]
+
+
+def ambiguity(cost: Cost, answer, iterations, eigenvectors: np.ndarray, edge_map: EdgeMap,
+              points_enu: np.ndarray, uncertainty_px, search_params: SearchParams, params: TrustParams,
+              rise: float, timings_s: dict | None = None) -> Ambiguity:
+    """The best distinct runner-up basin (see the module docstring); ``answer`` in search units."""
+    space = Space(cost.pose)
+    camera = cost.camera
+    ans = np.asarray(answer, dtype=float)
+    distinct = max(params.distinct_px, params.distinct_radii * cost.radius_px)
+    t0 = time.perf_counter()
+    kept = _seeds(cost, ans, iterations, eigenvectors, space, search_params, params, distinct)
+    t1 = time.perf_counter()
     best_share = cost.share(ans)
     s_ans = cost(ans[None])[0]
     best: tuple = (None, 0.0, 0.0, 0.0, "none")
     for s_ang, sig, src in kept:
-        gap = _angle_gap(s_ang, ans)
+        gap = float(np.abs(space.diff(s_ang, ans)).max())
         start = min(sig, gap / 4.0)  # the descent's total reach stays below half the gap
-        found = _descend(points_enu, camera, edge_map, s_ang, start, search_params, uncertainty_px)
+        found = _descend(points_enu, camera, edge_map, s_ang, start, search_params, uncertainty_px, space)
         if found is None:
             continue
         end = _polish(cost, found, camera.r_nom_deg / 4.0)
@@ -439,29 +592,37 @@ def ambiguity(cost: Cost, answer_deg, iterations, eigenvectors: np.ndarray, came
         share = cost.share(end)
         ratio = share / best_share if best_share > 0 else 0.0
         if ratio > best[1]:
-            best = (tuple(map(float, end)), ratio, share, disp, src)
-    return Ambiguity(best[0], float(best[1]), best_share, float(best[2]), float(best[3]), best[4], len(kept))
+            best = (tuple(map(float, space.to_params(end))), ratio, share, disp, src)
+    if timings_s is not None:
+        timings_s["runner_up_seeds"] = t1 - t0
+        timings_s["runner_up_descents"] = time.perf_counter() - t1
+    return Ambiguity(best[0], float(best[1]), best_share, float(best[2]), float(best[3]), best[4], len(kept),
+                     tuple(space.keys()))
 
 
 # --------------------------------------------------------------------------- decision
-def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_map: EdgeMap, answer_deg,
+def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_map: EdgeMap, answer,
                  iterations, observability, search_params: SearchParams,
-                 params: TrustParams = TrustParams()) -> Trust | None:
+                 params: TrustParams = TrustParams(), pose: PoseModel = ATTITUDE) -> Trust | None:
     """Valley widths, the runner-up and the honest std at the answer; the status they give.
 
+    Any camera model and pose model: ``answer`` is the pose's parameters in their units (the
+    drone's yaw, pitch, roll in degrees; the ship's heading, and east and north in metres);
     ``points_enu``: the answer's chart points (structure sides at their final widths);
-    ``observability``: the normal matrix at the answer (its eigenvectors are the scan
-    directions, its sigma the noise level); None when there is none (too few points).
+    ``observability``: the normal matrix at the answer (its eigenvectors, in search units, are
+    the scan directions); None when there is none (too few points).
     """
     if observability is None or not iterations:
         return None
-    ans = np.asarray(answer_deg, dtype=float)
+    space = Space(pose)
+    ans = space.to_search(answer)
     pts = np.asarray(points_enu, dtype=np.float32)
     h, w = edge_map.distance_px.shape
-    u, v = pixels_at(camera, ATTITUDE, pts, ans)
+    u, v = pixels_at(camera, pose, pts, np.asarray(answer, dtype=float))
     inside = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
     if inside.sum() < 20:
         return None
+    timings: dict = {}
     # match share at the answer: the answer's points in the photo with an edge within match_radius_px
     d_all = _bilinear(edge_map.distance_px, u[inside], v[inside])
     match_share = float(np.mean(np.nan_to_num(d_all, nan=np.inf) <= params.match_radius_px))
@@ -469,7 +630,7 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     sel = sel[:: max(1, math.ceil(len(sel) / params.max_points))]
     last = iterations[-1]
     radius = max(float(last.radius_px), params.min_radius_px)
-    cost = Cost(pts[sel], camera, edge_map.distance_px, radius)
+    cost = Cost(pts[sel], camera, edge_map.distance_px, radius, pose)
     # the cost rise that marks a valley's edge: the matched points moved by valley_rise_px rms
     # (for a point within the radius, min(d, l)^2 grows by the square of its move)
     d0 = cost.distances(ans)
@@ -481,26 +642,33 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     sens = np.sqrt(np.maximum(np.asarray(observability.eigenvalues, dtype=float), 1e-12)
                    / max(observability.n_points, 1))
     step = np.minimum(0.5 / sens, 0.05)
-    valleys = tuple(valley(cost, ans, evec[:, k], sigma_max, rise, across=evec[:, [i for i in range(3) if i != k]],
-                           across_step_deg=step[[i for i in range(3) if i != k]]) for k in (0, 1))
+    t0 = time.perf_counter()
+    n = space.n
+    valleys = tuple(valley(cost, ans, evec[:, k], sigma_max, rise, across=evec[:, [i for i in range(n) if i != k]],
+                           across_step_deg=step[[i for i in range(n) if i != k]]) for k in range(min(2, n)))
+    timings["valley"] = time.perf_counter() - t0
     barrier = max(n_matched, 1) * params.barrier_rise_px ** 2
-    amb = ambiguity(cost, ans, iterations, evec, camera, edge_map, pts, uncertainty_px, search_params, params,
-                    barrier)
-    lin = np.asarray(observability.std_deg, dtype=float)
+    amb = ambiguity(cost, ans, iterations, evec, edge_map, pts, uncertainty_px, search_params, params, barrier,
+                    timings)
+    lin = np.asarray(observability.std, dtype=float)
     diff = None
-    if amb.runner_up_deg is not None:
-        diff = np.asarray(amb.runner_up_deg) - ans
-        diff[0] = float(wrap_deg(diff[0]))
+    if amb.runner_up is not None:
+        diff = space.to_params(space.diff(space.to_search(amb.runner_up), ans))
     status, reasons, std = decide([vl.halfwidth_deg for vl in valleys], [vl.direction for vl in valleys],
-                                  amb.runner_up_ratio, diff, match_share, lin, params)
+                                  amb.runner_up_ratio, diff, match_share, lin, params, tuple(space.scale))
     return Trust(status, n_matched, reasons, params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
-                 valleys, amb, std, lin)
+                 valleys, amb, std, lin, pose, timings)
 
 
-def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff_deg, match_share: float,
-           linearised_std_deg, params: TrustParams = TrustParams()) -> tuple[str, tuple[str, ...], np.ndarray]:
+def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, match_share: float,
+           linearised_std, params: TrustParams = TrustParams(),
+           scale: tuple[float, ...] | None = None) -> tuple[Status, tuple[str, ...], np.ndarray]:
     """The status, its reasons and the honest std from the measurements (a pure function, so
-    that ``benchmarks/calibrate_trust.py`` can re-decide stored measurements).
+    that the calibrations can re-decide stored measurements).
+
+    ``halfwidths_deg`` and ``directions`` are in search units; ``runner_up_diff`` (runner-up
+    minus answer) and ``linearised_std`` in the parameters' units; ``scale`` the pose model's
+    (units per search degree; None: all 1, the drone's angles).
 
     * ``runner_up``: a distinct runner-up with a ratio >= ``ambiguous_ratio`` -> ambiguous
       (unless it lies along a wide valley, within 45 deg of its direction: then degenerate);
@@ -509,60 +677,139 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff_de
       of the wrong thing), or degenerate with a wide valley.
 
     The std is at least halfwidth / ``rise_sigmas`` along each scanned direction (the
-    linearised std is a floor) and, with a runner-up, |difference| / sqrt 2 per angle.
+    linearised std is a floor) and, with a runner-up, |difference| / sqrt 2 per parameter.
     """
-    lin = np.asarray(linearised_std_deg, dtype=float)
+    lin = np.asarray(linearised_std, dtype=float)
+    sc = np.ones(len(lin)) if scale is None else np.asarray(scale, dtype=float)
     var = np.zeros(len(lin))
     for hw, d in zip(halfwidths_deg, directions):
-        var += (float(hw) / params.rise_sigmas) ** 2 * np.asarray(d, dtype=float) ** 2
+        var += (float(hw) / params.rise_sigmas) ** 2 * (np.asarray(d, dtype=float) * sc) ** 2
     std = np.maximum(lin, np.sqrt(var))
     reasons = []
-    if runner_up_diff_deg is not None and runner_up_ratio >= params.ambiguous_ratio:
+    if runner_up_diff is not None and runner_up_ratio >= params.ambiguous_ratio:
         reasons.append("runner_up")
-        std = np.maximum(std, np.abs(np.asarray(runner_up_diff_deg, dtype=float)) / math.sqrt(2.0))
+        std = np.maximum(std, np.abs(np.asarray(runner_up_diff, dtype=float)) / math.sqrt(2.0))
     if match_share < params.min_match_share:
         reasons.append("low_match")  # most of the chart line finds no edge: a partial fit, maybe of the wrong thing
     if max(halfwidths_deg, default=0.0) > params.tolerance_deg:
         reasons.append("wide_valley")
     along = False  # a runner-up that lies along a wide valley is that valley's other end, not another basin
     if "runner_up" in reasons and "wide_valley" in reasons:
-        diff = np.asarray(runner_up_diff_deg, dtype=float)
+        diff = np.asarray(runner_up_diff, dtype=float) / sc
         for hw, d in zip(halfwidths_deg, directions):
             if hw > params.tolerance_deg:
                 cos = abs(float(np.dot(diff, d))) / max(float(np.linalg.norm(diff) * np.linalg.norm(d)), 1e-12)
                 along = along or cos >= 0.7
     if "runner_up" in reasons and not along:
-        status = "ambiguous"
+        status = Status.AMBIGUOUS
     elif "wide_valley" in reasons:
-        status = "degenerate"  # also with a poor match: the valley says which combination is undetermined
+        status = Status.DEGENERATE  # also with a poor match: the valley says which combination is undetermined
     elif "low_match" in reasons:
-        status = "ambiguous"
+        status = Status.AMBIGUOUS
     else:
-        status = "ok"
+        status = Status.OK
     return status, tuple(reasons), std
 
 
-def trust_warnings(trust: Trust, answer_deg, observability) -> list[tuple[str, str]]:
-    """(code, message) pairs for the trust decision."""
+def _pose_words(space: Space, x) -> str:
+    return ", ".join(f"{n} {float(v):.4f} {u}" for n, u, v in zip(space.pose.names, space.pose.units, x))
+
+
+def trust_warnings(trust: Trust, answer, observability) -> list[tuple[str, str]]:
+    """(code, message) pairs for the trust decision; ``answer`` in the parameters' units."""
     out = []
-    a = answer_deg
-    ru = trust.ambiguity.runner_up_deg
+    space = Space(trust.pose)
+    ru = trust.ambiguity.runner_up
     if "runner_up" in trust.reasons and ru is not None:
         r = trust.ambiguity
-        out.append(("ambiguous", (
-            f"a second basin fits almost as well: the answer (yaw {a[0]:.4f}, pitch {a[1]:.4f}, roll {a[2]:.4f} deg) "
-            f"and the runner-up (yaw {ru[0]:.4f}, pitch {ru[1]:.4f}, roll {ru[2]:.4f} deg, {r.displacement_px:.0f} px "
+        out.append((Status.AMBIGUOUS.value, (
+            f"a second basin fits almost as well: the answer ({_pose_words(space, answer)}) "
+            f"and the runner-up ({_pose_words(space, ru)}, {r.displacement_px:.0f} px "
             f"away, found by {r.source}) match {100 * r.best_share:.0f}% and {100 * r.runner_up_share:.0f}% of "
             f"the chart points at {trust.radius_px:.1f} px (ratio {r.runner_up_ratio:.2f} >= the margin): "
-            "the photo does not say which is right (a parallel edge, a row of piers)")))
+            "the image does not say which is right (a parallel edge, a row of piers)")))
     wide = [vl for vl in trust.valleys if vl.halfwidth_deg > trust.tolerance_deg]
     if wide:
         vl = wide[0]
-        std = trust.std_deg
         more = " (or more: the scan's end)" if vl.saturated else ""
+        std = ", ".join(f"{n} {s:.3g} {u}" for n, u, s in zip(space.pose.names, space.pose.units, trust.std))
         out.append(("weakly_observable", (
-            f"this photo does not determine {vl.words}: the cost stays within its noise for +-{vl.halfwidth_deg:.3f} "
-            f"deg{more} along it (> the tolerance {trust.tolerance_deg:g} deg; eigenvalue ratio "
-            f"{observability.eigen_ratio:.1e}); the corrected angles are reported but unreliable in that direction "
-            f"(std yaw {std[0]:.3g}, pitch {std[1]:.3g}, roll {std[2]:.3g} deg)")))
+            f"this image does not determine {vl.words}: the cost stays within its noise for +-{vl.halfwidth_deg:.3f} "
+            f"search deg{more} along it (> the tolerance {trust.tolerance_deg:g}; eigenvalue ratio "
+            f"{observability.eigen_ratio:.1e}); the answer is reported but unreliable in that direction "
+            f"(std {std})")))
     return out
+
+
+# --------------------------------------------------------------------------- before the trust decision
+@dataclass(frozen=True)
+class CheckParams:
+    """The checks of a search's trace before refinement and trust (:func:`check_search`)."""
+
+    min_points: int = 20  # fewer chart points in view at the answer: failed (no_shoreline)
+    # the match share is read at the level whose radius is nearest this (px): where edge noise does not matter
+    reference_radius_px: float = 8.0
+    min_found_share: float = 0.15  # failed (low_match) below this share of the points in view with an edge ...
+    warn_found_share: float = 0.5  # ... and a low_match warning below this one
+    limit_share: float = 0.95  # search_limit when a correction exceeds this share of the search's reach
+
+
+def check_search(edge_map: EdgeMap, iterations, initial, answer, pose: PoseModel, sigma_max_deg: float,
+                 r_nom_deg: float, params: CheckParams = CheckParams(), canny: tuple[float, float] = (0.0, 0.0),
+                 what: str = "image") -> tuple[Status, list[Warning_]]:
+    """Status (ok or failed) and warnings from a search's trace, for any pose model: edges found,
+    chart points in view, the match share at the reference radius, corrections at the search's reach
+    (per parameter, in its unit: the reach in search degrees times its scale)."""
+    last = iterations[-1]
+    if edge_map.n_edges == 0:
+        return Status.FAILED, [Warning_("no_edges", f"no edges detected in the {what} (Canny thresholds "
+                                        f"{canny[0]:g}/{canny[1]:g})")]
+    if last.n_seeking < params.min_points:
+        return Status.FAILED, [Warning_(Status.NO_SHORELINE.value,
+                                        f"the best pose puts only {last.n_seeking} chart points in view")]
+    ref = min(iterations, key=lambda it: abs(it.radius_px - params.reference_radius_px))
+    frac = ref.n_found / ref.n_seeking if ref.n_seeking else 0.0
+    if frac < params.min_found_share:
+        return Status.FAILED, [Warning_("low_match", f"only {100 * frac:.0f}% of the chart points in view have an "
+                                        f"edge within {ref.radius_px:.1f} px at sigma {ref.sigma_deg:.3g} deg")]
+    warnings = []
+    if frac < params.warn_found_share:
+        warnings.append(Warning_("low_match", f"only {100 * frac:.0f}% of the chart points in view have an edge "
+                                 f"within {ref.radius_px:.1f} px: check the chart, heights and {what}"))
+    space = Space(pose)
+    reach = sum(sigma_levels_deg(sigma_max_deg, r_nom_deg))
+    corr = space.to_params(space.diff(space.to_search(answer), space.to_search(initial)))
+    for name, unit, c, sc in zip(pose.names, pose.units, corr, space.scale):
+        if abs(c) > params.limit_share * reach * sc:
+            warnings.append(Warning_("search_limit", f"the {name} correction {c:+.2f} {unit} is at the edge of the "
+                                     f"search range (+-{reach * sc:.2f} {unit}): the error may be larger; raise "
+                                     "--sigma-max"))
+    return Status.OK, warnings
+
+
+
+def apply_trust(status: Status, obs: Observability | None, trust: Trust | None, answer, warnings: list[Warning_],
+                params: TrustParams, min_eigen_ratio: float) -> tuple[Status, Observability | None, list[Warning_]]:
+    """The result's status, observability (its std the honest one) and warnings after the trust
+    decision; without one (too few points) the eigenvalue ratio's verdict. ``status`` is that of
+    :func:`check_search` (only ok is changed)."""
+    if status != Status.OK or obs is None:
+        return status, obs, warnings
+    if trust is not None:
+        obs = dataclasses.replace(obs, std=trust.std)  # the honest std (the linearised one is a floor)
+        warnings = [w for w in warnings if w.code != "low_match"] + [Warning_(c, m) for c, m in trust_warnings(
+            trust, answer, obs)]
+        if trust.match_share < params.min_match_share:
+            warnings.append(Warning_("low_match", (
+                f"only {100 * trust.match_share:.0f}% of the chart points in the image at the answer have a Canny "
+                f"edge within {trust.match_radius_px:g} px (< {100 * params.min_match_share:.0f}%): check the chart, "
+                "the heights and the image")))
+        return trust.status, obs, warnings
+    if obs.weak:
+        std = ", ".join(f"{k} {v:.3g}" for k, v in obs.std_dict().items() if v is not None)
+        warnings = warnings + [Warning_("weakly_observable", (
+            f"this image does not determine {obs.weakest_words}: the smallest eigenvalue of the normal matrix is "
+            f"{obs.eigen_ratio:.1e} of the largest (< {min_eigen_ratio:g}); the answer is reported but one "
+            f"combination is unreliable (std {std})"))]
+        return Status.DEGENERATE, obs, warnings
+    return status, obs, warnings

@@ -10,12 +10,15 @@ with the project's generic matcher (:func:`shoreviz.matcher.search.search`,
 2. with ``solve="heading,position"``: heading, east and north together, the position
    within +-``sigma_max_deg * metres_per_deg`` (100 m), then refined.
 
-Status: ``ok``; ``degenerate`` (an answer, but one direction of the solved quantities is
-weakly determined: a single straight shore, far coast - the observability says which);
-``ambiguous`` (an answer, but another heading far from it matches almost as well);
-``no_shoreline`` (too few chart points on the usable ring); ``failed`` (no edges, poor
-match). Exit codes as ``correct``: 0 when an answer is given (ok, degenerate, ambiguous),
-3 otherwise; bad input raises :class:`shoreviz.errors.InputError` (exit 2).
+The verdict is the matcher's, the same as ``correct``'s (:mod:`shoreviz.matcher.trust`, docs
+background/trust.md): :func:`~shoreviz.matcher.trust.check_search` (``failed`` without edges or
+with a poor match, ``no_shoreline`` with too few chart points on the usable ring), then the
+trust decision on the ship's pose model: the valley walk (``degenerate`` when the solved
+quantities are not pinned down: a single straight shore, a far coast, a flat position basin),
+the runner-up basin (``ambiguous``: another heading or position matches almost as well), the
+match share and the honest std. Statuses are :class:`shoreviz.status.Status`; the exit codes are
+every command's (:data:`shoreviz.status.EXIT_CODES`: 0 ok and degenerate, 4 ambiguous, 3 no
+answer); bad input raises :class:`shoreviz.errors.InputError` (exit 2).
 
 Observers (a recorder) get ``on_setup(setup)``, ``on_edges(edge_map, setup)``,
 ``on_iteration(iteration, setup)`` and ``on_result(result)``, as for ``correct``.
@@ -37,16 +40,16 @@ from ..cameras.mirror import MirrorCamera
 from ..errors import InputError, PhotoError
 from ..geo.frames import wrap_deg
 from ..matcher.edges import EdgeMap, EdgeParams, decode_photo, edge_map_from_image
-from ..matcher.observability import Observability, ObservabilityParams, from_jacobian, line_normals, observability
+from ..matcher.observability import Observability, ObservabilityParams, from_jacobian, observability
 from ..matcher.refine import Refinement, RefineParams, inliers, refine
-from ..matcher.search import Iteration, SearchParams, score_params, search, sigma_levels_deg
-from ..status import Warning_
+from ..matcher.search import Iteration, SearchParams, search
+from ..matcher.trust import CheckParams, Trust, TrustParams, apply_trust, assess_trust, check_search
+from ..status import Status, Warning_
 from .scene import ChartScene, PanoramaParams, chart_scene, earth_radius_m, read_mask, structure_in_front
 from .state import SOLVE_CHOICES, ShipPose, ShipState
 
-__all__ = ["STATUSES", "LocateParams", "LocateResult", "LocateSetup", "locate"]
+__all__ = ["LocateParams", "LocateResult", "LocateSetup", "locate"]
 
-STATUSES = ("ok", "degenerate", "ambiguous", "no_shoreline", "failed")
 MIN_POINTS = 20
 
 
@@ -71,21 +74,14 @@ class LocateParams:
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
     metres_per_deg: float = 10.0
     mask: str | None = None  # ship-structure mask PNG (non-zero = ship)
-    max_position_std_m: float = 2.5  # a solved position with a larger std is flagged degenerate
-    probe_offset_m: float = 10.0  # the position is refined again from 4 starts this far off the answer ...
-    max_position_spread_m: float = 3.0  # ... and flagged degenerate when they end further apart than this
-    ambiguity_ratio: float = 0.9  # a rival heading whose score gain is >= this x the best's: ambiguous
-    ambiguity_separation_deg: float = 0.5
-    # the median chart point must lie this far outside the sea horizon circle, or the water line merges
-    # with the horizon and the skyline edges (calibrated on bench_locate --seed 11, see NOTES-ship.md)
-    min_horizon_separation_px: float = 2.0
-    ambiguity_radius_px: float = 1.0  # the heading profile's neighbourhood radius (on the points across rotation)
-    ambiguity_min_points: int = 60  # fewer points across the rotation: too few to judge (observability speaks)
+    # the search's checks: the match share at the level nearest 4 px (the arcs have skyline and horizon
+    # edges 3-8 px away: the drone's 8 px would count them)
+    checks: CheckParams = field(default_factory=lambda: CheckParams(min_points=MIN_POINTS, reference_radius_px=4.0))
+    trust: TrustParams = field(default_factory=TrustParams)  # the one verdict (shoreviz/matcher/trust.py)
     # chart points with a line-charted structure less than this far (px, radially) in front of them are
     # given this uncertainty: their image edge may be the structure's (panorama.structure_in_front_px)
     merge_px: float = 3.0
     merge_mode: str = "move"  # "move": to the pier's near side; "uncertain": left out of the fine levels
-    check_better_basin: bool = True  # ambiguous when another heading fits the certain points better (at 1 px)
     keep_image: bool = False
 
     def __post_init__(self):
@@ -121,7 +117,7 @@ class LocateResult:
     """What :func:`locate` found (see the module docstring for the statuses)."""
 
     setup: LocateSetup
-    status: str
+    status: Status
     corrected: ShipState | None
     iterations: tuple[tuple[str, Iteration], ...]  # (stage, iteration)
     warnings: tuple[Warning_, ...]
@@ -131,13 +127,15 @@ class LocateResult:
     observability: Observability | None = None
     refinement: Refinement | None = None
     offset_m: tuple[float, float] = (0.0, 0.0)  # corrected position - initial, east and north (local frame)
-    rival_heading_deg: float | None = None
-    position_spread_m: float | None = None  # how far refinements from probe starts end from the answer
+    trust: Trust | None = None  # valley widths, the runner-up, the honest std (shoreviz/matcher/trust.py)
+    # median distance (px) of the visible chart points outside the sea horizon circle (a diagnostic: under
+    # ~2 px the water line merges with the horizon and the skyline)
+    horizon_separation_px: float | None = None
 
     @property
     def exit_code(self) -> int:
-        """0 when an answer is given (ok, degenerate, ambiguous), 3 otherwise."""
-        return 0 if self.status in ("ok", "degenerate", "ambiguous") else 3
+        """Every command's exit code of the status (shoreviz.status.EXIT_CODES): 0, 4 ambiguous, 3 no answer."""
+        return Status(self.status).exit_code
 
     @property
     def correction(self) -> dict | None:
@@ -156,13 +154,14 @@ class LocateResult:
 
         obs = self.observability
         return {
-            "image": s.image, "chart": s.chart, "status": self.status, "solve": self.params.solve,
+            "image": s.image, "chart": s.chart, "status": str(self.status), "solve": self.params.solve,
             "initial": state(s.initial), "corrected": state(self.corrected), "correction": self.correction,
             "std": obs.std_dict() if obs is not None else None,
             "observability": obs.as_dict() if obs is not None else None,
             "iterations": [{"stage": stage, **it.as_dict()} for stage, it in self.iterations],
             "refinement": self.refinement.as_dict() if self.refinement is not None else None,
-            "rival_heading_deg": self.rival_heading_deg, "position_spread_m": self.position_spread_m,
+            "trust": self.trust.as_dict() if self.trust is not None else None,
+            "horizon_separation_px": self.horizon_separation_px,
             "warnings": [w.as_dict() for w in self.warnings],
             "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
             "height_m": s.initial.height_m, "pitch_deg": s.initial.pitch_deg, "roll_deg": s.initial.roll_deg,
@@ -213,77 +212,10 @@ def prepare(image: str | Path, chart: str | Path, camera: MirrorCamera, initial:
                        (), t), grey
 
 
-def _heading_profile(points32: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, at: tuple[float, ...],
-                     pose: ShipPose, radius_px: float, span_deg: float,
-                     step_deg: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
-    """Scores of the answer's points at headings ``at[0] +- span`` (other parameters fixed)."""
-    hd = at[0] + np.arange(-span_deg, span_deg + step_deg / 2, step_deg)
-    grid = np.tile(np.asarray(at, dtype=float), (len(hd), 1))
-    grid[:, 0] = hd
-    out_cost = edge_map.neutral(radius_px)
-    return hd, score_params(points32, grid, camera, edge_map.distance_px, radius_px, out_cost, pose=pose)
-
-
-def _across_rotation(points: np.ndarray, line_id: np.ndarray, camera: MirrorCamera, pose: ShipPose,
-                     at: tuple[float, ...], min_cos: float = 0.5) -> np.ndarray:
-    """(N,) bool: points whose projected chart line runs across the rotation about the image
-    centre (|cos| of the angle between the line's normal and the tangential direction >= min_cos).
-    A heading change slides the other points along their own line: they cannot tell headings apart."""
-    rot, centres = pose.poses(np.asarray([at], dtype=float))
-    u, v = camera.project(points, rot, centres)
-    u, v = u[0].astype(float), v[0].astype(float)
-    nrm = line_normals(u, v, line_id)
-    u0, v0 = camera.centre_px
-    ru, rv = u - u0, v - v0
-    # the tangential direction is (-rv, ru)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        c = np.abs(nrm[:, 0] * -rv + nrm[:, 1] * ru) / np.hypot(ru, rv)
-    return np.nan_to_num(c, nan=0.0) >= min_cos
-
-
-def _rival(hd: np.ndarray, s: np.ndarray, best_deg: float, neutral_total: float, sep_deg: float,
-           ratio: float) -> float | None:
-    """A heading >= sep from the best whose score gain over the neutral total is >= ratio x the best's."""
-    i_best = int(np.argmin(np.abs(hd - best_deg)))
-    gain_best = neutral_total - s[i_best]
-    if gain_best <= 0:
-        return None
-    far = np.abs(hd - best_deg) >= sep_deg
-    if not far.any():
-        return None
-    # local minima only: a rival is a basin of its own, not the flank of the best one
-    interior = np.zeros_like(far)
-    interior[1:-1] = (s[1:-1] <= s[:-2]) & (s[1:-1] <= s[2:])
-    cand = np.flatnonzero(far & interior)
-    if not len(cand):
-        return None
-    j = cand[np.argmin(s[cand])]
-    return float(hd[j]) if neutral_total - s[j] >= ratio * gain_best else None
-
-
-def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: ShipState,
-           params: LocateParams = LocateParams(), observers: Sequence[object] = ()) -> LocateResult:
-    """Heading (and with ``params.solve = "heading,position"`` the position) of the ship from one panorama."""
-    t_start = time.perf_counter()
-    setup, grey = prepare(image, chart, camera, initial, params)
-    _notify(observers, "on_setup", setup)
-    timings = dict(setup.timings_s)
-    warnings = list(setup.warnings)
-    if setup.n_in_view < MIN_POINTS:
-        warnings.append(Warning_("no_shoreline", f"only {setup.n_in_view} visible chart points fall on the usable "
-                                 "ring of the mirror (outside the ship mask)"))
-        timings["total"] = time.perf_counter() - t_start
-        result = LocateResult(setup, "no_shoreline", None, (), tuple(warnings), timings, params)
-        _notify(observers, "on_result", result)
-        return result
-    t0 = time.perf_counter()
-    valid = camera.ring_mask()
-    if setup.mask is not None:
-        valid &= ~setup.mask
-    edge_map = edge_map_from_image(grey, params.edges, valid=valid, keep_image=params.keep_image)
-    timings.update(edge_map.timings_s)
-    timings["edges_total"] = time.perf_counter() - t0
-    _notify(observers, "on_edges", edge_map, setup)
+def _chart_points(setup: LocateSetup, camera: MirrorCamera, params: LocateParams):
+    """The chart points to match and their uncertainty (px): a pier's half width at its distance,
+    and a coast with a line-charted pier just in front of it moved to the pier's near side."""
+    initial = setup.initial
     pts = setup.scene.points()
     points32 = pts.enu_m.astype(np.float32)
     # a pier's half width in pixels at its distance (tangential scale ~ 1 / r_nom per radian): the
@@ -306,119 +238,112 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
             enu[merged, 2] += 0.5 * curv * (dist_m[merged] ** 2 - d_front[merged] ** 2)
             pts = dataclasses.replace(pts, enu_m=enu)
             points32 = pts.enu_m.astype(np.float32)
-    iterations: list[tuple[str, Iteration]] = []
+    return pts, points32, unc_px
 
-    def run(stage: str, pose: ShipPose,
-            start: tuple[float, ...]) -> tuple[Iteration, tuple[float, ...], Refinement | None]:
+
+def _run_stage(stage: str, pose: ShipPose, start: tuple[float, ...], pts, unc_px, camera: MirrorCamera,
+               edge_map: EdgeMap, setup: LocateSetup, params: LocateParams, iterations: list, warnings: list,
+               timings: dict, observers: Sequence[object]) -> tuple[list[Iteration], tuple[float, ...],
+                                                                     Refinement | None]:
+    """One stage's search, then its refinement (kept only if it loses no inliers and stays near)."""
+    t1 = time.perf_counter()
+    its = []
+    sp = params.search if stage == "heading" else dataclasses.replace(params.search,
+                                                                       keep_best=params.position_keep_best)
+    for it in search(pts.enu_m, camera, edge_map, start, sp, uncertainty_px=unc_px, pose=pose):
+        iterations.append((stage, it))
+        its.append(it)
+        _notify(observers, "on_iteration", it, setup)
+    timings[f"search_{stage}"] = time.perf_counter() - t1
+    answer = its[-1].best
+    ref = None
+    if params.refine.enabled:
         t1 = time.perf_counter()
-        last = None
-        sp = params.search if stage == "heading" else dataclasses.replace(params.search,
-                                                                           keep_best=params.position_keep_best)
-        for it in search(pts.enu_m, camera, edge_map, start, sp, uncertainty_px=unc_px, pose=pose):
-            iterations.append((stage, it))
-            last = it
-            _notify(observers, "on_iteration", it, setup)
-        timings[f"search_{stage}"] = time.perf_counter() - t1
-        assert last is not None
-        answer = last.best
-        ref = None
-        if params.refine.enabled:
-            t1 = time.perf_counter()
-            ref = refine(pts.enu_m, camera, edge_map, answer, params.refine, uncertainty_px=unc_px, pose=pose)
-            if ref is not None:
-                n_grid = inliers(pts.enu_m, camera, edge_map, answer, params.refine, unc_px, pose=pose)
-                n_ref = inliers(pts.enu_m, camera, edge_map, ref.solution, params.refine, unc_px, pose=pose)
-                shift = np.abs((np.asarray(ref.solution) - np.asarray(answer)) / np.asarray(pose.scale))
-                if n_ref >= params.refine.min_inlier_ratio * n_grid and shift.max() <= params.refine.max_shift_deg:
-                    answer = ref.solution
-                else:
-                    warnings.append(Warning_("refine_rejected", f"{stage}: kept the grid answer (refinement moved "
-                                             f"{shift.max():.3f} search units, {n_ref} vs {n_grid} inliers)"))
-                    ref = None
-            timings[f"refine_{stage}"] = time.perf_counter() - t1
-        return last, tuple(map(float, answer)), ref
+        ref = refine(pts.enu_m, camera, edge_map, answer, params.refine, uncertainty_px=unc_px, pose=pose)
+        if ref is not None:
+            n_grid = inliers(pts.enu_m, camera, edge_map, answer, params.refine, unc_px, pose=pose)
+            n_ref = inliers(pts.enu_m, camera, edge_map, ref.solution, params.refine, unc_px, pose=pose)
+            shift = np.abs((np.asarray(ref.solution) - np.asarray(answer)) / np.asarray(pose.scale))
+            if n_ref >= params.refine.min_inlier_ratio * n_grid and shift.max() <= params.refine.max_shift_deg:
+                answer = ref.solution
+            else:
+                warnings.append(Warning_("refine_rejected", f"{stage}: kept the grid answer (refinement moved "
+                                         f"{shift.max():.3f} search units, {n_ref} vs {n_grid} inliers)"))
+                ref = None
+        timings[f"refine_{stage}"] = time.perf_counter() - t1
+    return its, tuple(map(float, answer)), ref
 
-    pose_h = ShipPose(False, initial.pitch_deg, initial.roll_deg, params.metres_per_deg)
-    last, answer, ref = run("heading", pose_h, (initial.heading_deg,))
-    pose = pose_h
+
+def _observability(its: list[Iteration], line_id, camera: MirrorCamera, answer, ref: Refinement | None,
+                   pose: ShipPose, params: LocateParams) -> Observability | None:
+    """The normal matrix at the answer, its std from the refinement's least squares where there is one."""
+    last = its[-1]
+    obs = observability(last.points_enu, line_id, camera, answer, last.found, last.d_min_px, params.observability,
+                        grid_step_deg=last.sigma_deg / 2.0, pose=pose)
+    if obs is not None and ref is not None:
+        lsq = from_jacobian(ref.jacobian, ref.residuals_px, ref.spacing_px, params.observability, 0.0,
+                            ref.weights, pose=pose)
+        if lsq is not None:
+            obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
+    return obs
+
+
+def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: ShipState,
+           params: LocateParams = LocateParams(), observers: Sequence[object] = ()) -> LocateResult:
+    """Heading (and with ``params.solve = "heading,position"`` the position) of the ship from one panorama.
+
+    The verdict is the matcher's (:mod:`shoreviz.matcher.trust`, as ``correct``'s): the search's
+    checks, then the valley walk, the runner-up basin, the match share and the honest std."""
+    t_start = time.perf_counter()
+    setup, grey = prepare(image, chart, camera, initial, params)
+    _notify(observers, "on_setup", setup)
+    timings = dict(setup.timings_s)
+    warnings = list(setup.warnings)
+    if setup.n_in_view < MIN_POINTS:
+        warnings.append(Warning_(Status.NO_SHORELINE.value, f"only {setup.n_in_view} visible chart points fall on "
+                                 "the usable ring of the mirror (outside the ship mask)"))
+        timings["total"] = time.perf_counter() - t_start
+        result = LocateResult(setup, Status.NO_SHORELINE, None, (), tuple(warnings), timings, params)
+        _notify(observers, "on_result", result)
+        return result
+    t0 = time.perf_counter()
+    valid = camera.ring_mask()
+    if setup.mask is not None:
+        valid &= ~setup.mask
+    edge_map = edge_map_from_image(grey, params.edges, valid=valid, keep_image=params.keep_image)
+    timings.update(edge_map.timings_s)
+    timings["edges_total"] = time.perf_counter() - t0
+    _notify(observers, "on_edges", edge_map, setup)
+    pts, points32, unc_px = _chart_points(setup, camera, params)
+    iterations: list[tuple[str, Iteration]] = []
+    stage = (pts, unc_px, camera, edge_map, setup, params, iterations, warnings, timings, observers)
+    pose = ShipPose(False, initial.pitch_deg, initial.roll_deg, params.metres_per_deg)
+    its, answer, ref = _run_stage("heading", pose, (initial.heading_deg,), *stage)
+    start: tuple[float, ...] = (initial.heading_deg,)
     if params.solve_position:
         pose = ShipPose(True, initial.pitch_deg, initial.roll_deg, params.metres_per_deg,
                         params.position_heading_scale)
-        last, answer, ref = run("position", pose, (answer[0], 0.0, 0.0))
-    status, more = _assess(edge_map, [it for _, it in iterations], params, camera, answer, initial, pose)
+        start = (initial.heading_deg, 0.0, 0.0)
+        its, answer, ref = _run_stage("position", pose, (answer[0], 0.0, 0.0), *stage)
+    sp = params.search if not params.solve_position else dataclasses.replace(params.search,
+                                                                             keep_best=params.position_keep_best)
+    status, more = check_search(edge_map, its, start, answer, pose, sp.sigma_max_deg, camera.r_nom_deg,
+                                params.checks, (params.edges.canny_low, params.edges.canny_high))
     warnings.extend(more)
-    spread = None
-    if params.solve_position and status == "ok" and params.refine.enabled:
+    obs = trust = None
+    if status == Status.OK:
         t0 = time.perf_counter()
-        spread = _position_spread(pts.enu_m, unc_px, camera, edge_map, answer, pose, params)
-        timings["position_probe"] = time.perf_counter() - t0
-    # observability of the solved quantities, at the answer
-    t0 = time.perf_counter()
-    obs = None
-    if status == "ok":
-        d = last.d_min_px
-        obs = observability(last.points_enu, pts.line_id, camera, answer, last.found, d, params.observability,
-                            grid_step_deg=last.sigma_deg / 2.0, pose=pose)
-        if obs is not None and ref is not None:
-            lsq = from_jacobian(ref.jacobian, ref.residuals_px, ref.spacing_px, params.observability, 0.0,
-                                ref.weights, pose=pose)
-            if lsq is not None:
-                obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
-    timings["observability"] = time.perf_counter() - t0
-    rival = None
-    if status == "ok":
-        if obs is not None and obs.weak:
-            status = "degenerate"
-            warnings.append(Warning_("weakly_observable", (
-                f"this image does not determine {obs.weakest_words}: the smallest eigenvalue of the normal matrix is "
-                f"{obs.eigen_ratio:.1e} of the largest (< {params.observability.min_eigen_ratio:g}); std "
-                + ", ".join(f"{k} {v:.3g}" for k, v in obs.std_dict().items() if v is not None))))
-        elif spread is not None and spread > params.max_position_spread_m:
-            status = "degenerate"
-            warnings.append(Warning_("weak_position", (
-                f"the position is not pinned down: refined again from {params.probe_offset_m:g} m off the answer it "
-                f"ends up to {spread:.1f} m away (> {params.max_position_spread_m:g} m); the match cannot tell these "
-                "positions apart (a single shore, a far or featureless coast)")))
-        elif obs is not None and params.solve_position and max(obs.std[1:]) > params.max_position_std_m:
-            status = "degenerate"
-            warnings.append(Warning_("weak_position", (
-                f"the position is weakly determined along {obs.weakest_words}: std east {obs.std[1]:.2f} m, north "
-                f"{obs.std[2]:.2f} m (> {params.max_position_std_m:g} m); a single shore or a far coast fixes "
-                "bearings but hardly the range")))
-        sep = _horizon_separation_px(setup.scene, camera)
-        if sep < params.min_horizon_separation_px and status == "ok":
-            status = "degenerate"
-            warnings.append(Warning_("near_horizon", (
-                f"the charted coast in view lies a median {sep:.1f} px outside the sea horizon (< "
-                f"{params.min_horizon_separation_px:g} px; median distance "
-                f"{float(np.median(np.hypot(pts.enu_m[:, 0], pts.enu_m[:, 1]))) / 1000:.1f} km): its water line "
-                "merges with the horizon and the skyline, and the match cannot place it reliably")))
-        # another heading that fits almost as well?
-        radius = params.ambiguity_radius_px
-        informative = _across_rotation(pts.enu_m, pts.line_id, camera, pose, answer)
-        if informative.sum() >= params.ambiguity_min_points:
-            sub = points32[informative]
-            hd, sc = _heading_profile(sub, camera, edge_map, answer, pose, radius, params.search.sigma_max_deg)
-            neutral_total = float(len(sub)) * edge_map.neutral(radius)
-            rival = _rival(hd, sc, answer[0], neutral_total, params.ambiguity_separation_deg, params.ambiguity_ratio)
-        if rival is None and params.check_better_basin:
-            # a heading elsewhere that the certain chart points (those of the fine levels) fit better than the
-            # answer: the search lost that basin on the way down, and the answer cannot be trusted
-            certain = unc_px <= radius / 2.0
-            if certain.sum() >= MIN_POINTS:
-                sub = points32[certain]
-                hd, sc = _heading_profile(sub, camera, edge_map, answer, pose, radius, params.search.sigma_max_deg)
-                rival = _rival(hd, sc, answer[0], float(len(sub)) * edge_map.neutral(radius),
-                               params.ambiguity_separation_deg, 1.0)
-        if rival is not None and status == "ok":
-            status = "ambiguous"
-            warnings.append(Warning_("ambiguous", (
-                f"heading {float(wrap_deg(rival)):.2f} deg matches almost as well as {float(wrap_deg(answer[0])):.2f}"
-                f" deg (score gain >= {params.ambiguity_ratio:g} of the best at {radius:.1f} px): repeated "
-                "structures or clutter; check with another image")))
+        obs = _observability(its, pts.line_id, camera, answer, ref, pose, params)
+        timings["observability"] = time.perf_counter() - t0
+        if params.trust.enabled and obs is not None:
+            t0 = time.perf_counter()
+            trust = assess_trust(pts.enu_m, unc_px, camera, edge_map, answer, its, obs, sp, params.trust, pose)
+            timings["trust"] = time.perf_counter() - t0
+        status, obs, warnings = apply_trust(status, obs, trust, answer, warnings, params.trust,
+                                            params.observability.min_eigen_ratio)
     corrected = None
     offset = (0.0, 0.0)
-    if status in ("ok", "degenerate", "ambiguous"):
+    if status.answered:
         lat, lon = initial.lat_deg, initial.lon_deg
         if params.solve_position:
             offset = (float(answer[1]), float(answer[2]))
@@ -428,7 +353,7 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                                         heading_deg=float(np.mod(answer[0], 360.0)))
     timings["total"] = time.perf_counter() - t_start
     result = LocateResult(setup, status, corrected, tuple(iterations), tuple(warnings), timings, params, edge_map,
-                          obs, ref, offset, rival, spread)
+                          obs, ref, offset, trust, _horizon_separation_px(setup.scene, camera))
     _notify(observers, "on_result", result)
     return result
 
@@ -436,8 +361,6 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
 def _horizon_separation_px(scene: ChartScene, camera: MirrorCamera) -> float:
     """Median radial distance (px) of the visible chart points outside the sea horizon: their apparent
     depression minus the horizon's dip sqrt(2 h (1 - k) / R), at the camera's radial scale near the horizon."""
-    from .scene import earth_radius_m
-
     pts = scene.points().enu_m
     if not len(pts):
         return 0.0
@@ -446,48 +369,3 @@ def _horizon_separation_px(scene: ChartScene, camera: MirrorCamera) -> float:
     dip = math.degrees(math.sqrt(2.0 * max(h_c, 0.0) * (1.0 - k) / earth_radius_m(scene.state.lat_deg)))
     dep = np.degrees(np.arctan2(-pts[:, 2], np.hypot(pts[:, 0], pts[:, 1])))
     return float(np.median(dep - dip) / camera.r_nom_deg)
-
-
-def _position_spread(points: np.ndarray, unc_px: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap,
-                     answer: tuple[float, ...], pose: ShipPose, params: LocateParams) -> float | None:
-    """Largest distance (m) from the answer of a refinement started ``probe_offset_m`` east, west,
-    north or south of it: a flat basin (weak position) lets them stop far apart."""
-    d = params.probe_offset_m
-    worst = 0.0
-    for de, dn in ((d, 0.0), (-d, 0.0), (0.0, d), (0.0, -d)):
-        start = (answer[0], answer[1] + de, answer[2] + dn)
-        ref = refine(points, camera, edge_map, start, params.refine, uncertainty_px=unc_px, pose=pose)
-        if ref is None:
-            return None
-        worst = max(worst, math.hypot(ref.solution[1] - answer[1], ref.solution[2] - answer[2]))
-    return worst
-
-
-def _assess(edge_map: EdgeMap, its: list[Iteration], params: LocateParams, camera: MirrorCamera,
-            answer: tuple[float, ...], initial: ShipState, pose: ShipPose) -> tuple[str, list[Warning_]]:
-    """Status before observability: edges found, chart points in view, match quality, search limits."""
-    warnings = []
-    last = its[-1]
-    if edge_map.n_edges == 0:
-        return "failed", [Warning_("no_edges", "no edges detected in the image (Canny thresholds "
-                                   f"{params.edges.canny_low:g}/{params.edges.canny_high:g})")]
-    if last.n_seeking < MIN_POINTS:
-        return "failed", [Warning_("no_shoreline", f"the best pose puts only {last.n_seeking} chart points on "
-                                   "the usable ring")]
-    ref = min(its, key=lambda it: abs(it.radius_px - 4.0))
-    frac = ref.n_found / ref.n_seeking if ref.n_seeking else 0.0
-    if frac < 0.15:
-        return "failed", [Warning_("low_match", f"only {100 * frac:.0f}% of the chart points in view have an "
-                                   f"edge within {ref.radius_px:.1f} px at sigma {ref.sigma_deg:.3g} deg")]
-    if frac < 0.5:
-        warnings.append(Warning_("low_match", f"only {100 * frac:.0f}% of the chart points in view have an edge "
-                                 f"within {ref.radius_px:.1f} px: check the chart, heights and image"))
-    reach = sum(sigma_levels_deg(params.search.sigma_max_deg, camera.r_nom_deg))
-    d_h = float(wrap_deg(answer[0] - initial.heading_deg))
-    if abs(d_h) > 0.95 * reach:
-        warnings.append(Warning_("search_limit", f"the heading correction {d_h:+.2f} deg is at the edge of the "
-                                 f"search range (+-{reach:.2f} deg)"))
-    if len(answer) == 3 and math.hypot(answer[1], answer[2]) > 0.95 * reach * params.metres_per_deg:
-        warnings.append(Warning_("search_limit", f"the position correction ({answer[1]:+.1f}, {answer[2]:+.1f}) m "
-                                 "is at the edge of the search range"))
-    return "ok", warnings
