@@ -45,6 +45,12 @@ def test_locate_heading(bay):
         d["iterations"][0])
     assert d["corrected"]["lat"] == pytest.approx(truth.lat_deg)
     assert r.exit_code == 0
+    # the one verdict: the matcher's trust decision on the ship's pose model
+    t = d["trust"]
+    assert t["status"] == "ok" and len(t["valleys"]) == 1 and set(t["valleys"][0]["direction"]) == {"heading"}
+    assert 0 < t["valley_halfwidth_deg"] <= t["tolerance"]["heading_deg"]
+    assert d["std"]["heading_deg"] >= t["valleys"][0]["halfwidth_deg"]  # the honest std: at least the valley
+    assert t["match_share"] >= 0.5 and t["ambiguity"]["runner_up_ratio"] < 0.65
 
 
 def test_locate_recording(bay, tmp_path):

@@ -16,9 +16,12 @@ with a poor match, ``no_shoreline`` with too few chart points on the usable ring
 trust decision on the ship's pose model: the valley walk (``degenerate`` when the solved
 quantities are not pinned down: a single straight shore, a far coast, a flat position basin),
 the runner-up basin (``ambiguous``: another heading or position matches almost as well), the
-match share and the honest std. Statuses are :class:`shoreviz.status.Status`; the exit codes are
-every command's (:data:`shoreviz.status.EXIT_CODES`: 0 ok and degenerate, 4 ambiguous, 3 no
-answer); bad input raises :class:`shoreviz.errors.InputError` (exit 2).
+match share and the honest std; the ship's tolerance is its own (``SHIP_TOLERANCE_DEG``).
+One scene rule stays the ship's: ``degenerate`` (``near_horizon``) when the coast in view lies
+a median < 2 px outside the sea horizon, where the cost is pinned by the wrong edge. Statuses
+are :class:`shoreviz.status.Status`; the exit codes are every command's
+(:data:`shoreviz.status.EXIT_CODES`: 0 ok and degenerate, 4 ambiguous, 3 no answer); bad
+input raises :class:`shoreviz.errors.InputError` (exit 2).
 
 Observers (a recorder) get ``on_setup(setup)``, ``on_edges(edge_map, setup)``,
 ``on_iteration(iteration, setup)`` and ``on_result(result)``, as for ``correct``.
@@ -51,6 +54,7 @@ from .state import SOLVE_CHOICES, ShipPose, ShipState
 __all__ = ["LocateParams", "LocateResult", "LocateSetup", "locate"]
 
 MIN_POINTS = 20
+SHIP_TOLERANCE_DEG = 0.15  # TrustParams.tolerance_deg of locate (search deg = heading deg; position: x 10 m)
 
 
 @dataclass(frozen=True)
@@ -77,7 +81,15 @@ class LocateParams:
     # the search's checks: the match share at the level nearest 4 px (the arcs have skyline and horizon
     # edges 3-8 px away: the drone's 8 px would count them)
     checks: CheckParams = field(default_factory=lambda: CheckParams(min_points=MIN_POINTS, reference_radius_px=4.0))
-    trust: TrustParams = field(default_factory=TrustParams)  # the one verdict (shoreviz/matcher/trust.py)
+    # the one verdict (shoreviz/matcher/trust.py) with the ship's tolerance: the heading valley may be
+    # 0.15 deg wide (1.6 px at the mirror's r_nom 0.092 deg; calibrated on bench_locate --seed 11 and 31,
+    # docs/background/trust.md); the other thresholds are the drone's
+    trust: TrustParams = field(default_factory=lambda: TrustParams(tolerance_deg=SHIP_TOLERANCE_DEG))
+    # a scene the match cannot resolve, whatever the cost says: the median chart point must lie this far
+    # outside the sea horizon circle, or the water line merges with the horizon and the skyline edges
+    # (bench_locate --seed 31, US5MD1MC scene 10: 0.9 px, an answer 0.34 deg off with a narrow valley and
+    # 99% matched: the cost is pinned, by the wrong edge)
+    min_horizon_separation_px: float = 2.0
     # chart points with a line-charted structure less than this far (px, radially) in front of them are
     # given this uncertainty: their image edge may be the structure's (panorama.structure_in_front_px)
     merge_px: float = 3.0
@@ -128,8 +140,8 @@ class LocateResult:
     refinement: Refinement | None = None
     offset_m: tuple[float, float] = (0.0, 0.0)  # corrected position - initial, east and north (local frame)
     trust: Trust | None = None  # valley widths, the runner-up, the honest std (shoreviz/matcher/trust.py)
-    # median distance (px) of the visible chart points outside the sea horizon circle (a diagnostic: under
-    # ~2 px the water line merges with the horizon and the skyline)
+    # median distance (px) of the visible chart points outside the sea horizon circle (under
+    # min_horizon_separation_px the water line merges with the horizon and the skyline: degenerate)
     horizon_separation_px: float | None = None
 
     @property
@@ -341,6 +353,14 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
             timings["trust"] = time.perf_counter() - t0
         status, obs, warnings = apply_trust(status, obs, trust, answer, warnings, params.trust,
                                             params.observability.min_eigen_ratio)
+    separation = _horizon_separation_px(setup.scene, camera)
+    if status == Status.OK and separation < params.min_horizon_separation_px:
+        status = Status.DEGENERATE
+        warnings.append(Warning_("near_horizon", (
+            f"the charted coast in view lies a median {separation:.1f} px outside the sea horizon (< "
+            f"{params.min_horizon_separation_px:g} px; median distance "
+            f"{float(np.median(np.hypot(pts.enu_m[:, 0], pts.enu_m[:, 1]))) / 1000:.1f} km): its water line "
+            "merges with the horizon and the skyline, and the match cannot place it reliably")))
     corrected = None
     offset = (0.0, 0.0)
     if status.answered:
@@ -353,7 +373,7 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                                         heading_deg=float(np.mod(answer[0], 360.0)))
     timings["total"] = time.perf_counter() - t_start
     result = LocateResult(setup, status, corrected, tuple(iterations), tuple(warnings), timings, params, edge_map,
-                          obs, ref, offset, trust, _horizon_separation_px(setup.scene, camera))
+                          obs, ref, offset, trust, separation)
     _notify(observers, "on_result", result)
     return result
 
