@@ -23,7 +23,7 @@ from ..matcher.edges import EdgeMap, prepare_photo
 from ..matcher.observability import from_jacobian, observability
 from ..matcher.refine import inliers, refine
 from ..matcher.search import Iteration, search
-from ..matcher.trust import assess_trust, trust_warnings
+from ..matcher.trust import apply_trust, assess_trust
 from ..sources.metadata import read_metadata
 from ..status import Status, Warning_
 from ..timing import StageTimer
@@ -152,24 +152,9 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         with timer("trust"):
             trust = assess_trust(points.enu_m, points.uncertainty_m / gsd, pinhole, edge_map, corrected, iterations,
                                  obs, params.search, params.trust)
-    if trust is not None and obs is not None:
-        status = Status(trust.status)
-        obs = dataclasses.replace(obs, std=trust.std_deg)  # the honest std (the linearised one is a floor)
-        warnings = [w for w in warnings if w.code != "low_match"] + [Warning_(c, m) for c, m in trust_warnings(
-            trust, corrected, obs)]
-        if trust.match_share < params.trust.min_match_share:
-            warnings.append(Warning_("low_match", (
-                f"only {100 * trust.match_share:.0f}% of the chart points in the photo at the answer have a Canny edge "
-                f"within {trust.match_radius_px:g} px (< {100 * params.trust.min_match_share:.0f}%): check the chart, "
-                "the heights and the photo")))
-    elif obs is not None and obs.weak and status == Status.OK:
-        status = Status.DEGENERATE
-        std = obs.std
-        warnings.append(Warning_("weakly_observable", (
-            f"this photo does not determine {obs.weakest_words}: the smallest eigenvalue of the normal matrix is "
-            f"{obs.eigen_ratio:.1e} of the largest (< {params.observability.min_eigen_ratio:g}); the corrected angles "
-            f"are reported but one combination of them is unreliable (std yaw {std[0]:.3g}, pitch {std[1]:.3g}, "
-            f"roll {std[2]:.3g} deg)")))
+    # the one verdict (shoreviz/matcher/trust.py, as locate's): the trust status, the honest std, the warnings
+    status, obs, warnings = apply_trust(status, obs, trust, corrected, warnings, params.trust,
+                                        params.observability.min_eigen_ratio)
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != Status.FAILED else None,
                               tuple(warnings), timings, edge_map, params, obs, refinement, points,
