@@ -7,6 +7,10 @@ on). Each photo is corrected ``--repeats`` times in this process (after one warm
 photo the median of each stage is taken: the search, the trust decision and its parts (the
 valley walk, the runner-up seeds: level candidates and 1-D scans, the runner-up descents).
 Prints per photo and the median over the photos of trust / search and (valley + seeds) / search.
+
+``--clock cpu`` (the default) times every stage in CPU seconds of this process (time.process_time
+in place of time.perf_counter, all threads counted): on a machine shared with other jobs the wall
+clock measures the others too. ``--clock wall`` for the wall clock.
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ import argparse
 import statistics
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,8 +38,11 @@ def main(argv=None) -> int:
     ap.add_argument("--photos", type=int, default=6)
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--repeats", type=int, default=3)
-    ap.add_argument("--keep", type=Path, default=None, help="render the photos here (and reuse them)")
+    ap.add_argument("--keep", type=Path, default=None, help="render the photos here")
+    ap.add_argument("--clock", choices=("cpu", "wall"), default="cpu")
     a = ap.parse_args(argv)
+    if a.clock == "cpu":
+        time.perf_counter = time.process_time  # type: ignore[assignment]  # every stage timer of shoreviz
     tmp = None
     folder = a.keep
     if folder is None:
@@ -53,7 +61,8 @@ def main(argv=None) -> int:
             print(f"{Path(sp.path).name:<16}{r.status:<12} no trust decision")
             continue
         med = {k: statistics.median(x.timings_s.get(k, 0.0) for x in runs) for k in ("search", "trust")}
-        med.update({k: statistics.median(x.trust.timings_s.get(k, 0.0) for x in runs if x.trust) for k in PARTS})
+        parts = [getattr(x.trust, "timings_s", {}) for x in runs if x.trust]  # (not measured before issue 20)
+        med.update({k: statistics.median(p.get(k, float("nan")) for p in parts) for k in PARTS})
         ratio = med["trust"] / med["search"]
         vs = (med["valley"] + med["runner_up_seeds"]) / med["search"]
         ratios.append(ratio)

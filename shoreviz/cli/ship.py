@@ -162,6 +162,11 @@ def result_table(result, console: Console, truth=None) -> None:
             row += [f"{tv:.4f}", "-" if err is None else f"{err:+.4f}"]
         t.add_row(*row)
     console.print(t)
+    tr = getattr(result, "trust", None)
+    if tr is not None:  # the one verdict's measurements (shoreviz/matcher/trust.py)
+        console.print(f"trust: valley half-width {tr.valley_halfwidth_deg:.4f} deg (tolerance {tr.tolerance_deg:g}); "
+                      f"runner-up ratio {tr.ambiguity.runner_up_ratio:.2f}; match {100 * tr.match_share:.0f}% within "
+                      f"{tr.match_radius_px:g} px", highlight=False)
     for w in result.warnings:
         console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
     console.print(f"{len(result.iterations)} iterations, {result.timings_s.get('total', float('nan')):.2f} s",
