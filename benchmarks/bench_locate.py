@@ -103,8 +103,8 @@ def trust_row(t, sigma_max_deg: float, answer: list[float]) -> dict:
 
 
 def redecide(rows: list[dict], params) -> list[dict]:
-    """The rows decided again from their trust measurements with ``params`` (exact where the new
-    valley rise is at most 4 times the run's: the walk stops at 4 rises)."""
+    """The rows decided again from their trust measurements with ``params`` and locate's near-horizon
+    rule (exact where the new valley rise is at most 4 times the run's: the walk stops at 4 rises)."""
     from shoreviz.matcher.trust import decide, halfwidth, valley_rise
 
     out = []
@@ -117,6 +117,9 @@ def redecide(rows: list[dict], params) -> list[dict]:
             diff = t.get("runner_up_diff")
             status, _, _ = decide(hws, [v["direction"] for v in t["valleys"]], t["runner_up_ratio"], diff,
                                   t["match_share"], t["linearised_std"], params, tuple(t["scale"]))
+            sep = r.get("horizon_separation_px")
+            if status == "ok" and sep is not None and sep < LocateParams().min_horizon_separation_px:
+                status = "degenerate"  # locate's near-horizon scene rule
             r["status"] = str(status)
         out.append(r)
     return out
