@@ -191,6 +191,8 @@ def main() -> None:
         for path in a.redecide:
             rows = redecide(json.loads(path.read_text()), tp)
             print(f"{path}:")
+            for m in sorted({r.get("solve", "heading") for r in rows}):
+                report([r for r in rows if r.get("solve", "heading") == m], m)
             table(rows)
         return
     for c in CHARTS:

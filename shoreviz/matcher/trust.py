@@ -540,19 +540,22 @@ def _seeds(cost: Cost, ans: np.ndarray, iterations, eigenvectors: np.ndarray, sp
     t = np.arange(-sigma_max, sigma_max + 1e-9, step)
     sub = cost.subset(cost.points[:: max(1, cost.n // 600)], params.scan_radius_px)
     window = max(1, round(params.scan_radius_px * camera.r_nom_deg / step))
-    scan_seeds = []
+    minima = []
     names = space.pose.names
     for k in range(space.n):
         d = eigenvectors[:, k] / np.linalg.norm(eigenvectors[:, k])
         poses = ans[None] + t[:, None] * d[None]
         prof = sub(poses)
-        minima = _local_minima(t, prof, window)
-        if len(minima):
-            for i in minima[cost.distinct(poses[minima], ans, distinct)]:
-                scan_seeds.append((prof[i], poses[i], f"scan {names[int(np.argmax(np.abs(d)))]}-like direction {k}"))
-    scan_seeds.sort(key=lambda x: x[0])
-    for _, p, src in scan_seeds[:3]:
-        seeds.append((p, 4.0 * camera.r_nom_deg, src))
+        for i in _local_minima(t, prof, window):
+            minima.append((prof[i], poses[i], f"scan {names[int(np.argmax(np.abs(d)))]}-like direction {k}"))
+    minima.sort(key=lambda x: x[0])  # stable: the deepest three distinct minima, checked in that order
+    n_scan = 0
+    for _, p, src in minima:
+        if n_scan == 3:
+            break
+        if cost.distinct(p[None], ans, distinct)[0]:
+            seeds.append((p, 4.0 * camera.r_nom_deg, src))
+            n_scan += 1
     # dedupe seeds closer than a few steps to each other
     kept: list[tuple[np.ndarray, float, str]] = []
     for s_ang, sig, src in seeds:
