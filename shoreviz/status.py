@@ -26,21 +26,12 @@ class Status(StrEnum):
         return self in (Status.OK, Status.DEGENERATE, Status.AMBIGUOUS)
 
 
-#: The exit code of each status, the same for every command (``correct``, ``locate``, ``batch``, the demos):
+#: The exit code of each status, the same for every command (``correct``, ``locate``, the demos; ``batch`` counts
+#: the statuses in its summary and exits 0 when it ran through):
 #: 0 an answer (ok; degenerate, flagged in its warnings), 4 an answer that is ambiguous, 3 no answer.
-#: Bad input exits 2 (:class:`shoreviz.errors.InputError`), before any status exists.
+#: Bad input and failures to write exit with their error's code (:mod:`shoreviz.errors`), before any status exists.
 EXIT_CODES: dict[Status, int] = {Status.OK: 0, Status.DEGENERATE: 0, Status.AMBIGUOUS: 4,
                                  Status.NO_SHORELINE: 3, Status.FAILED: 3}
-EXIT_BAD_INPUT = 2
-
-
-def exit_code(statuses) -> int:
-    """The exit code of several results (a batch): the worst, in the order 0 < 4 < 3."""
-    codes = [Status(s).exit_code for s in statuses]
-    for c in (3, 4):
-        if c in codes:
-            return c
-    return 0
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,7 @@ from shoreviz.matcher.search import SearchParams, search
 from shoreviz.matcher.trust import Space, TrustParams, assess_trust, decide
 from shoreviz.ship.locate import LocateResult
 from shoreviz.ship.state import ShipPose
-from shoreviz.status import EXIT_CODES, Status, exit_code
+from shoreviz.status import EXIT_CODES, Status
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -35,7 +35,6 @@ def test_every_status_has_the_same_exit_code_in_every_command():
         for result in (LocateResult, CorrectionResult):
             assert result.exit_code.fget(SimpleNamespace(status=s)) == EXIT_CODES[s], (result, s)
             assert result.exit_code.fget(SimpleNamespace(status=s.value)) == EXIT_CODES[s]
-    assert exit_code(["ok", "ambiguous"]) == 4 and exit_code(["ambiguous", "failed"]) == 3 and exit_code(["ok"]) == 0
 
 
 def test_no_status_is_spelt_as_a_bare_string():
