@@ -214,7 +214,7 @@ def redecide(rows: list[dict], params) -> list[dict]:
             hws = [halfwidth(v["t"], v["s"], rise, r["sigma_max_deg"])[0] for v in r["valleys"]]
             status, reasons, std = decide(hws, [v["direction"] for v in r["valleys"]], r["runner_up_ratio"],
                                           r["runner_up_diff_deg"], r["match_share"], r["linearised_std_deg"], params)
-            r.update(status=status, reasons=list(reasons), std_deg=std.tolist(), halfwidth_deg=hws)
+            r.update(status=str(status), reasons=list(reasons), std_deg=std.tolist(), halfwidth_deg=hws)
         out.append(r)
     return out
 
