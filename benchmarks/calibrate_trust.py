@@ -1,6 +1,8 @@
 """Calibrate the trust decision (issue 13): never a wrong answer reported `ok`.
 
     python benchmarks/calibrate_trust.py [--n N] [--jobs 2] [--seed 0] [--json rows.json]
+    python benchmarks/calibrate_trust.py --redecide rows.json      # the decision alone, on stored rows
+    python benchmarks/calibrate_trust.py --scene 60 --repeat 2     # one scene, again
 
 Scenes (all rendered with clutter, 5472 x 3648, the paper's camera, 80-120 m, tilt up to
 5 deg, INS errors up to 2 deg yaw and 1 deg pitch/roll), then corrected with the defaults:
@@ -262,7 +264,18 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write the per-scene rows here")
     ap.add_argument("--redecide", type=Path, default=None,
                     help="decide the rows of an earlier --json again with the current thresholds (no rendering)")
+    ap.add_argument("--scene", type=int, default=None, help="run only scene K (its row printed), --repeat times")
+    ap.add_argument("--repeat", type=int, default=1)
     a = ap.parse_args(argv)
+    if a.scene is not None:
+        with tempfile.TemporaryDirectory(prefix="shoreviz-trust-") as tmp:
+            for k, g, kind, spec in tasks(a.seed, None):
+                if k == a.scene:
+                    for _ in range(a.repeat):
+                        row = run_one((k, g, kind, spec, tmp, a.seed))
+                        print(k, kind, row["status"], np.round(row.get("error_deg", []), 4).tolist(),
+                              round(row.get("runner_up_ratio", float("nan")), 3), row.get("reasons"), flush=True)
+        return 0
     if a.redecide:
         from shoreviz.matcher.trust import TrustParams
 
