@@ -13,6 +13,7 @@ class Status(StrEnum):
     DEGENERATE = "degenerate"
     AMBIGUOUS = "ambiguous"  # a correction, but a second answer fits almost as well (shoreviz/matcher/trust.py)
     NO_SHORELINE = "no_shoreline"
+    HORIZON_ONLY = "horizon_only"  # no shoreline in view: pitch and roll from a sharp sea horizon, azimuth as given
     FAILED = "failed"
 
     @property
@@ -28,9 +29,10 @@ class Status(StrEnum):
 
 #: The exit code of each status, the same for every command (``correct``, ``locate``, the demos; ``batch`` counts
 #: the statuses in its summary and exits 0 when it ran through):
-#: 0 an answer (ok; degenerate, flagged in its warnings), 4 an answer that is ambiguous, 3 no answer.
+#: 0 an answer (ok; degenerate, flagged in its warnings; horizon_only: pitch and roll from the sea horizon),
+#: 4 an answer that is ambiguous, 3 no answer.
 #: Bad input and failures to write exit with their error's code (:mod:`shoreviz.errors`), before any status exists.
-EXIT_CODES: dict[Status, int] = {Status.OK: 0, Status.DEGENERATE: 0, Status.AMBIGUOUS: 4,
+EXIT_CODES: dict[Status, int] = {Status.OK: 0, Status.DEGENERATE: 0, Status.HORIZON_ONLY: 0, Status.AMBIGUOUS: 4,
                                  Status.NO_SHORELINE: 3, Status.FAILED: 3}
 
 

@@ -58,8 +58,8 @@ from .pipeline import correct
 from .resolve import Overrides
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
-CORRECTED = tuple(s for s in Status if s.exit_code == 0)  # a correction was computed (exit code 0 of correct)
-DONE = tuple(Status)  # the statuses of correct: nothing to redo
+CORRECTED = (Status.OK, Status.DEGENERATE)  # a correction was computed (exit code 0 of correct)
+DONE = CORRECTED + (Status.AMBIGUOUS, Status.NO_SHORELINE, Status.FAILED)  # the statuses of correct: nothing to redo
 EXECUTORS = ("process", "dask")
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")
 COLUMNS = (("file", "status", "chart")

@@ -8,9 +8,18 @@ import numpy as np
 
 from .. import __version__
 from ..cameras import FrameCamera
-from ..geo.frames import LocalFrame, dji_from_paper, wrap_deg
+from ..geo.frames import (
+    LocalFrame,
+    angles_from_camera_rotation,
+    ats_from_camera,
+    camera_from_enu,
+    dji_from_paper,
+    rotation_angle_deg,
+    wrap_deg,
+)
 from ..geo.projection import ShorePoints
 from ..matcher.edges import EdgeMap
+from ..matcher.horizon import HorizonFit
 from ..matcher.observability import Observability
 from ..matcher.refine import Refinement
 from ..matcher.search import Iteration
@@ -62,6 +71,7 @@ class CorrectionResult:
     structures: tuple[StructureWidth, ...] = ()  # final structure widths
     width_history: tuple[tuple[StructureWidth, ...], ...] = ()  # widths after each estimate
     trust: Trust | None = None  # valley widths, the runner-up, the honest std (shoreviz/matcher/trust.py)
+    horizon: HorizonFit | None = None  # the sea horizon, where it was in view (shoreviz/matcher/horizon.py)
 
     @property
     def correction_deg(self) -> tuple[float, float, float] | None:
@@ -86,6 +96,10 @@ class CorrectionResult:
             "corrected": _angles(self.corrected_deg),
             "correction": _angles(self.correction_deg),
             "corrected_gimbal": _angles(dji_from_paper(*self.corrected_deg) if self.corrected_deg else None),
+            "corrected_ats": _ats(self.corrected_deg),
+            "correction_rotation_deg": (rotation_angle_deg(camera_from_enu(*s.initial_deg),
+                                                           camera_from_enu(*self.corrected_deg))
+                                        if self.corrected_deg else None),
             "iterations": [it.as_dict() for it in self.iterations],
             "warnings": [w.as_dict() for w in self.warnings],
             "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
@@ -106,10 +120,32 @@ class CorrectionResult:
             "observability": self.observability.as_dict() if self.observability else None,
             "refinement": self.refinement.as_dict() if self.refinement else None,
             "trust": self.trust.as_dict() if self.trust else None,
+            "horizon": _horizon(self.horizon),
             "method": str(self.params.search.method) if self.params else None,
             "version": __version__,
         }
         return out
+
+
+def _horizon(h: HorizonFit | None) -> dict | None:
+    """The horizon's measures and, where it is sharp, the camera's angles it gives (its azimuth is
+    the start's: the horizon does not fix it)."""
+    if h is None:
+        return None
+    out = h.as_dict()
+    if h.sharp:
+        angles = angles_from_camera_rotation(h.rotation)
+        out["angles"] = _angles(angles)
+        out["ats"] = _ats(angles)
+    return out
+
+
+def _ats(a) -> dict | None:
+    """Azimuth (of the optical axis, from true north), tilt (from the nadir) and swing of paper angles."""
+    if a is None:
+        return None
+    az, tilt, swing = ats_from_camera(camera_from_enu(*a))
+    return {"azimuth_deg": az, "tilt_deg": tilt, "swing_deg": swing}
 
 
 def _angles(a) -> dict | None:
