@@ -51,13 +51,14 @@ from pathlib import Path
 from .. import __version__
 from ..errors import InputError, OutputError, ShorevizError
 from ..io import LockOwner, atomic_write_bytes, remove_orphans, run_lock
+from ..status import Status
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
 from .params import CorrectParams
 from .resolve import Overrides
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
-CORRECTED = ("ok", "degenerate")  # a correction was computed (exit code 0 of correct)
-DONE = CORRECTED + ("ambiguous", "no_shoreline", "failed")  # the statuses of correct: nothing to redo
+CORRECTED = (Status.OK, Status.DEGENERATE, Status.HORIZON_ONLY)  # a correction was computed (exit code 0 of correct)
+DONE = CORRECTED + (Status.AMBIGUOUS, Status.NO_SHORELINE, Status.FAILED)  # the statuses of correct: nothing to redo
 EXECUTORS = ("process", "dask")
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")
 COLUMNS = (("file", "status", "chart")
