@@ -26,7 +26,6 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from ..cameras.base import CameraModel
@@ -125,6 +124,8 @@ def _size(camera: CameraModel) -> tuple[int, int]:
 def _profiles(blurred: np.ndarray, u: np.ndarray, v: np.ndarray, nu: np.ndarray, nv: np.ndarray,
               half_px: int) -> np.ndarray:
     """Grey levels (P, 2 half + 1) along the normals (nu, nv) through (u, v), bilinear."""
+    import cv2  # OpenCV on first use (the CLI starts without it)
+
     t = np.arange(-half_px, half_px + 1, dtype=np.float32)
     mu = (u[:, None] + nu[:, None] * t[None]).astype(np.float32)
     mv = (v[:, None] + nv[:, None] * t[None]).astype(np.float32)
@@ -145,6 +146,8 @@ def fit_horizon(grey: np.ndarray, camera: CameraModel, rotation: np.ndarray, hei
 
     Two passes: ``+-search_deg`` about the prediction, then ``+-refine_deg`` about the first
     fit (the corrections are the sum of both, from ``rotation``)."""
+    import cv2  # OpenCV on first use (the CLI starts without it)
+
     img = cv2.GaussianBlur(np.asarray(grey, dtype=np.float32), (0, 0), max(params.blur_deg * px_per_deg, 0.7))
     first = _one_pass(img, camera, rotation, height_above_water_m, px_per_deg, params, params.search_deg)
     if first is None:

@@ -44,7 +44,6 @@ import math
 import time
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 
 from ..cameras.base import CameraModel as Camera
@@ -363,6 +362,8 @@ class Cost:
 
 def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Bilinear read of the distance field, NaN off the photo or next to pixels without content."""
+    import cv2  # OpenCV on first use (the CLI starts without it)
+
     n = len(u)
     if n == 0:
         return np.zeros(0, np.float32)
