@@ -18,10 +18,22 @@ class Status(StrEnum):
 
     @property
     def exit_code(self) -> int:
-        """0 when a correction was computed, 4 when it was but is ambiguous, 3 otherwise (README, "Exit codes")."""
-        if self == Status.AMBIGUOUS:
-            return 4
-        return 0 if self in (Status.OK, Status.DEGENERATE, Status.HORIZON_ONLY) else 3
+        """The process exit code of every command (:data:`EXIT_CODES`)."""
+        return EXIT_CODES[self]
+
+    @property
+    def answered(self) -> bool:
+        """Whether the result carries an answer (ok, degenerate and ambiguous do)."""
+        return self in (Status.OK, Status.DEGENERATE, Status.AMBIGUOUS)
+
+
+#: The exit code of each status, the same for every command (``correct``, ``locate``, the demos; ``batch`` counts
+#: the statuses in its summary and exits 0 when it ran through):
+#: 0 an answer (ok; degenerate, flagged in its warnings; horizon_only: pitch and roll from the sea horizon),
+#: 4 an answer that is ambiguous, 3 no answer.
+#: Bad input and failures to write exit with their error's code (:mod:`shoreviz.errors`), before any status exists.
+EXIT_CODES: dict[Status, int] = {Status.OK: 0, Status.DEGENERATE: 0, Status.HORIZON_ONLY: 0, Status.AMBIGUOUS: 4,
+                                 Status.NO_SHORELINE: 3, Status.FAILED: 3}
 
 
 @dataclass(frozen=True)

@@ -3,9 +3,11 @@
 Typer is imported only in this package. Each command parses its arguments and calls one
 library function; options shared by several commands are defined once in :mod:`.options`.
 Commands live by subject: :mod:`.drone` (correct, view, check-shape, batch, reference,
-evaluate) and :mod:`.simulate` (simulate, demo). User errors (:class:`ShorevizError`) become
-one line on stderr and the error's exit code: 2 (bad input), 3, 5 (an output could not be
-written) or 6 (the output folder is in use by another run).
+evaluate), :mod:`.simulate` (simulate, demo) and :mod:`.cache` (cache info, cache clear).
+Each command imports the library it needs when it runs: ``import shoreviz.cli`` (and
+``shoreviz --help``) loads typer and rich only, no rerun, GDAL or OpenCV. User errors
+(:class:`ShorevizError`) become one line on stderr and the error's exit code: 2 (bad input),
+3, 5 (an output could not be written) or 6 (the output folder is in use by another run).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import sys
 from rich.markup import escape
 
 from ..errors import ShorevizError
-from . import drone, simulate  # noqa: F401  (the commands register on ``app``)
+from . import cache, drone, simulate  # noqa: F401  (the commands register on ``app``)
 from .app import app, err_console
 
 __all__ = ["app", "main"]

@@ -1,38 +1,31 @@
 """The drone commands: correct, view, check-shape, batch, reference, evaluate."""
 
-from __future__ import annotations
-
 import sys
 from collections import Counter
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import TYPE_CHECKING, Annotated, Optional
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.panel import Panel
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
 
-from ..drone.batch import BatchOptions, list_photos, run_batch
-from ..drone.evaluate import evaluate as run_evaluation
-from ..drone.params import CorrectParams
-from ..drone.pipeline import correct as correct_photo
-from ..drone.reference import parse_point, reference_for_photo, update_reference_csv
-from ..drone.report import CorrectionResult
-from ..drone.resolve import Overrides
-from ..drone.view import plan_shape
-from ..geo.frames import FRAMES, wrap_deg
-from ..io import atomic_write_text, remove_orphans_beside
-from ..recording import Recorder, open_viewer, record_evaluation
-from ..sources.poses import check_poses_cover
+from ..status import Status
 from . import options as o
 from .app import app, console_for, err_console, fail, write_json
 
+if TYPE_CHECKING:  # the library is imported by each command, when it runs (`shoreviz --help` needs typer and rich only)
+    from ..drone.params import CorrectParams
+    from ..drone.report import CorrectionResult
+    from ..drone.resolve import Overrides
 
-def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, float, float] | None = None) -> None:
+
+def angle_table(result: "CorrectionResult", console: Console, truth: tuple[float, float, float] | None = None) -> None:
     """The result as people read it: angles, iterations, std, structures, warnings."""
+    from ..geo.frames import wrap_deg
+
     t = Table(title=f"{Path(result.setup.photo).name}: status [bold]{result.status}[/]")
     t.add_column("angle")
     t.add_column("initial (deg)", justify="right")
@@ -67,7 +60,7 @@ def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, 
                       f"): {shown}", highlight=False)
     if result.trust is not None:
         trust_lines(result, console)
-    if result.status == "degenerate":
+    if result.status == Status.DEGENERATE:
         console.print(Panel("[bold]DEGENERATE[/]: one combination of the angles is not determined by this photo; "
                             "the corrected angles above are unreliable in that direction (see the warnings).",
                             style="bold red"))
@@ -75,7 +68,7 @@ def angle_table(result: CorrectionResult, console: Console, truth: tuple[float, 
         console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
 
 
-def trust_lines(result: CorrectionResult, console: Console) -> None:
+def trust_lines(result: "CorrectionResult", console: Console) -> None:
     """The trust measurements (shoreviz/matcher/trust.py) under the table, and the ambiguous panel."""
     t = result.trust
     if t is None:
@@ -86,7 +79,7 @@ def trust_lines(result: CorrectionResult, console: Console) -> None:
           f"roll {a.runner_up_deg[2]:.4f} ({a.displacement_px:.0f} px away)")
     console.print(f"trust: valley half-width {t.valley_halfwidth_deg:.4f} deg (tolerance {t.tolerance_deg:g}); "
                   f"runner-up {ru}; match {100 * t.match_share:.0f}% within {t.match_radius_px:g} px", highlight=False)
-    if result.status == "ambiguous":
+    if result.status == Status.AMBIGUOUS:
         why = ("a second answer fits this photo almost as well" if "runner_up" in t.reasons
                else "most of the chart line finds no edge in the photo")
         console.print(Panel(f"[bold]AMBIGUOUS[/]: {why}; the corrected angles above may be wrong as a whole "
@@ -110,6 +103,8 @@ def correct(
     params = correction.params(keep_image=not no_recording)
     ov = metadata.overrides()
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
+    from ..io import remove_orphans_beside
+
     remove_orphans_beside(rec_path, json_out)
     result = run_recorded(photo, chart, params, ov, rec_path, record_all_candidates)
     if json_out:
@@ -122,11 +117,15 @@ def correct(
     raise typer.Exit(result.exit_code)
 
 
-def run_recorded(photo: Path, chart: Path, params: CorrectParams, overrides: Overrides, rec_path: Path | None,
-                 record_all_candidates: bool = False) -> CorrectionResult:
+def run_recorded(photo: Path, chart: Path, params: "CorrectParams", overrides: "Overrides", rec_path: Path | None,
+                 record_all_candidates: bool = False) -> "CorrectionResult":
     """Run ``correct`` with a Recorder observer when ``rec_path`` is set; no partial file on failure."""
+    from ..drone.pipeline import correct as correct_photo
+
     if rec_path is None:
         return correct_photo(photo, chart, params, overrides)
+    from ..recording import Recorder
+
     with Recorder(rec_path, record_all_candidates=record_all_candidates) as recorder:
         return correct_photo(photo, chart, params, overrides, observers=[recorder])
 
@@ -141,6 +140,8 @@ def view(
     """Open a recording in the Rerun viewer."""
     if not path.is_file():
         fail(f"{path}: no such recording")
+    from ..recording import open_viewer
+
     raise typer.Exit(open_viewer(path, web=web, web_port=web_port, grpc_port=grpc_port))
 
 
@@ -163,6 +164,9 @@ def check_shape_cmd(
     json_out: Annotated[Optional[str], typer.Option("--json", help="Write the measures as JSON to PATH or '-'.")] = None,
 ) -> None:
     """Before any photo exists: is the charted shoreline in view too straight to trust?"""
+    from ..drone.params import CorrectParams
+    from ..drone.view import plan_shape
+
     if photo is None:
         pitch = 0.0 if pitch is None else pitch
         roll = 0.0 if roll is None else roll
@@ -188,11 +192,15 @@ def check_shape_cmd(
                   f"{params.shape.straight_spread:g}", highlight=False)
 
 
-class _SecondsPerPhoto(ProgressColumn):
-    """Progress column: seconds per photo."""
+def _seconds_per_photo_column():
+    """Progress column: seconds per photo (rich.progress is imported by ``batch`` only)."""
+    from rich.progress import ProgressColumn
 
-    def render(self, task) -> Text:  # type: ignore[no-untyped-def]
-        return Text(f"{1.0 / task.speed:.2f} s/photo" if task.speed else "- s/photo", style="progress.data.speed")
+    class SecondsPerPhoto(ProgressColumn):
+        def render(self, task) -> Text:  # type: ignore[no-untyped-def]
+            return Text(f"{1.0 / task.speed:.2f} s/photo" if task.speed else "- s/photo", style="progress.data.speed")
+
+    return SecondsPerPhoto()
 
 
 @app.command()
@@ -211,16 +219,23 @@ def batch(
     record_all_candidates: o.RecordAll = False,
 ) -> None:
     """Correct every photo of a flight against the best chart cell, with progress and resume."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from ..drone.batch import BatchOptions, run_batch
+
     opts = BatchOptions(charts=str(charts), out_dir=str(out), params=correction.params(keep_image=not no_recording),
                         overrides=metadata.overrides(), record=not no_recording,
                         record_all_candidates=record_all_candidates, jobs=jobs, executor=executor,
                         scheduler=scheduler, wait=wait)
     if metadata.poses is not None:
+        from ..drone.batch import list_photos
+        from ..sources.poses import check_poses_cover
+
         check_poses_cover(metadata.poses, list_photos(photos))
     console = Console()
     counts: Counter = Counter()
     progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                        _SecondsPerPhoto(), TimeRemainingColumn(), TextColumn("{task.fields[counts]}"),
+                        _seconds_per_photo_column(), TimeRemainingColumn(), TextColumn("{task.fields[counts]}"),
                         console=console)
     task = progress.add_task("photos", total=None, counts="")
 
@@ -286,6 +301,9 @@ def reference(
     csv_out: Optional[Path] = typer.Option(None, "--csv", help="Add (or replace) the photo's row in this reference CSV, for evaluate."),
 ):
     """Reference pitch and roll from ground control points (the paper's eq. 21-22)."""
+    from ..drone.reference import parse_point, reference_for_photo, update_reference_csv
+    from ..geo.frames import FRAMES
+
     if frame not in FRAMES:
         fail(f"--frame must be one of {', '.join(FRAMES)}, not {frame!r}")
     center = parse_point(center_point, "--center-point")
@@ -317,6 +335,9 @@ def evaluate(
     recording: Optional[Path] = typer.Option(None, "--recording", help="Also write the per-photo differences and the statistics as a Rerun recording."),
 ):
     """The paper's Table 3: differences of the source and corrected angles from reference angles."""
+    from ..drone.evaluate import evaluate as run_evaluation
+    from ..io import atomic_write_text
+
     ev = run_evaluation(results, references, tuple(s.strip() for s in statuses.split(",") if s.strip()), tolerance)
     csv_path = csv_out or str(results / "evaluation.csv")
     if csv_path == "-":
@@ -326,6 +347,8 @@ def evaluate(
     if json_out:
         write_json(json_out, ev.as_dict())
     if recording is not None:
+        from ..recording import record_evaluation
+
         record_evaluation(recording, ev)
     con = err_console if "-" in (csv_path, json_out) else Console()
     t = Table(title=f"differences from the reference angles (deg), {ev.stats[0].n} photos with status "

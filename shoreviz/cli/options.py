@@ -16,20 +16,15 @@ import functools
 import inspect
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, Optional, get_type_hints
+from typing import TYPE_CHECKING, Annotated, Any, Optional, get_type_hints
 
 import typer
 
-from ..drone.params import CorrectParams
-from ..drone.resolve import Overrides
-from ..drone.structures import WidthParams
 from ..errors import InputError
-from ..matcher.edges import EdgeParams
-from ..matcher.horizon import HorizonParams
-from ..matcher.refine import RefineParams
-from ..matcher.search import SearchParams
-from ..matcher.trust import TrustParams
-from ..sources.poses import read_poses
+
+if TYPE_CHECKING:  # imported when a command parses its values, not by `shoreviz --help`
+    from ..drone.params import CorrectParams
+    from ..drone.resolve import Overrides
 
 Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
 ShoreHeight = Annotated[Optional[float], typer.Option("--shore-height", help="Ellipsoidal height (m) of the charted shoreline.")]
@@ -80,7 +75,11 @@ def overrides(lat: float | None, lon: float | None, alt: float | None, yaw: floa
               height_datum: str | None = None) -> Overrides:
     """The metadata overrides given on the command line (the pose file is read here: a bad one is an
     error before anything runs)."""
+    from ..drone.resolve import Overrides
+
     if poses is not None:
+        from ..sources.poses import read_poses
+
         read_poses(poses)
     return Overrides(lat_deg=lat, lon_deg=lon, alt_m=alt, yaw_deg=yaw, pitch_deg=pitch, roll_deg=roll,
                      camera_file=str(camera) if camera else None, poses_file=str(poses) if poses else None,
@@ -94,6 +93,14 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None,
                    refraction: float = 0.13) -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
+    from ..drone.params import CorrectParams
+    from ..drone.structures import WidthParams
+    from ..matcher.edges import EdgeParams
+    from ..matcher.horizon import HorizonParams
+    from ..matcher.refine import RefineParams
+    from ..matcher.search import SearchParams
+    from ..matcher.trust import TrustParams
+
     try:
         params = CorrectParams(
             shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,

@@ -1,7 +1,5 @@
 """Ship commands: ``panorama`` (the chart as the mirror camera sees it) and ``locate`` (heading and position)."""
 
-from __future__ import annotations
-
 from pathlib import Path
 
 import typer
@@ -9,7 +7,6 @@ from rich.console import Console
 from rich.table import Table
 
 from ..errors import InputError
-from ..io import remove_orphans_beside
 from .app import app, err_console, fail, write_json
 from .options import parse_features
 
@@ -161,6 +158,11 @@ def result_table(result, console: Console, truth=None) -> None:
             row += [f"{tv:.4f}", "-" if err is None else f"{err:+.4f}"]
         t.add_row(*row)
     console.print(t)
+    tr = getattr(result, "trust", None)
+    if tr is not None:  # the one verdict's measurements (shoreviz/matcher/trust.py)
+        console.print(f"trust: valley half-width {tr.valley_halfwidth_deg:.4f} deg (tolerance {tr.tolerance_deg:g}); "
+                      f"runner-up ratio {tr.ambiguity.runner_up_ratio:.2f}; match {100 * tr.match_share:.0f}% within "
+                      f"{tr.match_radius_px:g} px", highlight=False)
     for w in result.warnings:
         console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
     console.print(f"{len(result.iterations)} iterations, {result.timings_s.get('total', float('nan')):.2f} s",
@@ -240,6 +242,8 @@ def locate(
     except ValueError as e:
         fail(str(e))
     rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")
+    from ..io import remove_orphans_beside
+
     remove_orphans_beside(rec_path, json_out)
     result = run_locate(image, chart, cam, state, params, rec_path)
     if json_out:
