@@ -1,11 +1,11 @@
 """Exception hierarchy.
 
 Every error a user can cause derives from :class:`InputError`; the CLI turns it into a
-one-line message and exit code 2. :class:`NoShorelineError` means the input was fine
-but no correction can be computed (exit code 3). :class:`OutputError` (exit code 5): an
-output could not be written (a full disk, a quota, a read-only folder);
-:class:`FolderBusyError` (exit code 6): another run holds the output folder. Each class's
-``exit_code`` is the code the command line leaves with.
+one-line message and exit code 2. A run whose input was fine but that finds no answer
+(no shoreline in view, ...) is not an error: its result's status says so (exit code 3).
+:class:`OutputError` (exit code 5): an output could not be written (a full disk, a quota,
+a read-only folder); :class:`FolderBusyError` (exit code 6): another run holds the output
+folder. Each class's ``exit_code`` is the code the command line leaves with.
 """
 
 
@@ -35,10 +35,6 @@ class CameraError(InputError):
 
 class ChartError(InputError):
     """A chart cannot be read or holds no usable shoreline."""
-
-
-class NoShorelineError(ShorevizError):
-    """No charted shoreline is in view: no correction can be computed (exit code 3)."""
 
 
 class OutputError(ShorevizError):

@@ -7,10 +7,8 @@ from rich.console import Console
 from rich.table import Table
 
 from ..errors import InputError
-from .app import app, err_console
-from .app import fail as _fail
-from .app import write_json as _write_json
-from .options import parse_features as _features
+from .app import app, err_console, fail, write_json
+from .options import parse_features
 
 SIZE_HELP = "Image size W,H in pixels."
 
@@ -61,7 +59,7 @@ def _pano_params(shore_height, geoid_height, water_level, features, refraction, 
     from ..ship.scene import PanoramaParams
 
     p = PanoramaParams(shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
-                       features=_features(features), refraction_k=refraction, marks=marks)
+                       features=parse_features(features), refraction_k=refraction, marks=marks)
     p.resolved_shore_height_m()
     return p
 
@@ -125,7 +123,7 @@ def panorama(
         atomic_write_bytes(out, cv2.imencode(".png", img)[1].tobytes())
         atomic_write_bytes(out.with_name(out.stem + ".mercator.png"), cv2.imencode(".png", merc)[1].tobytes())
     if json_out:
-        _write_json(json_out, pano.as_dict())
+        write_json(json_out, pano.as_dict())
     if recording is not None:
         from ..recording.ship import record_panorama
 
@@ -179,7 +177,7 @@ def run_locate(image, chart, camera, state, params, rec_path):
         return locate(image, chart, camera, state, params)
     from ..recording.ship import ShipRecorder
 
-    recorder = ShipRecorder(rec_path)
+    recorder = ShipRecorder(rec_path, solve_position=params.solve_position)
     try:
         return locate(image, chart, camera, state, params, observers=[recorder])
     finally:
@@ -221,10 +219,10 @@ def locate(
     quiet: bool = typer.Option(False, "--quiet", "-q"),
 ):
     """A ship's heading (and position) from one panoramic image matched to the chart; every iteration recorded."""
+    import dataclasses
+
     import cv2
 
-    from ..matcher.edges import EdgeParams
-    from ..matcher.search import SearchParams
     from ..ship.locate import LocateParams
 
     probe = cv2.imread(str(image), cv2.IMREAD_UNCHANGED) if image.is_file() else None
@@ -235,19 +233,21 @@ def locate(
     del probe
     state = ship_state(lat, lon, height, heading, pitch, roll)
     try:
+        base = LocateParams()  # the options change these fields of its search and edges, the rest stays
         params = LocateParams(panorama=_pano_params(shore_height, geoid_height, water_level, features, refraction),
-                              solve=solve.replace(" ", ""), search=SearchParams(sigma_max_deg=sigma_max, common_support=False, keep_best=25),
-                              edges=EdgeParams(canny_low=canny_low, canny_high=canny_high),
+                              solve=solve.replace(" ", ""),
+                              search=dataclasses.replace(base.search, sigma_max_deg=sigma_max),
+                              edges=dataclasses.replace(base.edges, canny_low=canny_low, canny_high=canny_high),
                               mask=str(mask) if mask else None, keep_image=not no_recording)
     except ValueError as e:
-        _fail(str(e))
+        fail(str(e))
     rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")
     from ..io import remove_orphans_beside
 
     remove_orphans_beside(rec_path, json_out)
     result = run_locate(image, chart, cam, state, params, rec_path)
     if json_out:
-        _write_json(json_out, result.as_dict())
+        write_json(json_out, result.as_dict())
     if not quiet:
         con = err_console if json_out == "-" else Console()
         result_table(result, con)

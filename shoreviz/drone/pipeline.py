@@ -104,20 +104,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     timings = timer.timings_s
     warnings = list(setup.warnings)
     if setup.n_in_view < MIN_POINTS_IN_VIEW:
-        features = ", ".join(setup.shoreline.requested)
-        warnings.append(Warning_("no_shoreline", f"no charted shoreline in view ({setup.n_in_view} chart points "
-                                 f"in the photo at the initial angles; features {features})"))
-        status, corrected, hz, edge_map = Status.NO_SHORELINE, None, None, None
-        if params.horizon.enabled and horizon_in_view(setup, params):
-            edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
-            with timer("horizon"):
-                hz = sea_horizon(setup, edge_map, params)
-            warnings.extend(horizon_warnings(hz))
-            if hz is not None and hz.sharp:
-                status, corrected = Status.HORIZON_ONLY, angles_from_camera_rotation(hz.rotation)
-        timings["total"] = time.perf_counter() - t_start
-        result = CorrectionResult(setup, status, (), corrected, tuple(warnings), timings, edge_map, params,
-                                  horizon=hz)
+        result = _without_shoreline(photo, setup, params, warnings, timer, t_start)
         for ob in observers:
             ob.on_result(result)
         return result
@@ -125,22 +112,11 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     timings.update(edge_map.timings_s)
     for ob in observers:
         ob.on_edges(edge_map, setup)
-    hz = None
-    if params.horizon.enabled and horizon_in_view(setup, params):
-        with timer("horizon"):
-            hz = sea_horizon(setup, edge_map, params)
-        warnings.extend(horizon_warnings(hz))
-    iterations = []
+    hz = _horizon(setup, edge_map, params, timer, warnings)
     pinhole = edge_map.camera_for(setup.camera)
     gsd = setup.points.spacing_m
     with timer("search"):
-        fit = WidthFit(setup.structure_model, pinhole, edge_map.distance_px, gsd, params.widths)
-        first = fit.points()
-        for it in search(first.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
-                         uncertainty_px=first.uncertainty_m / gsd, refit=fit):
-            iterations.append(it)
-            for ob in observers:
-                ob.on_iteration(it, setup)
+        iterations, fit = _search(setup, pinhole, edge_map, params, observers)
     last = iterations[-1]
     points = fit.points()  # the points of the last level
     grid = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
@@ -155,13 +131,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
             if refinement is not None:
                 corrected = (float(wrap_deg(refinement.solution[0])),) + tuple(refinement.solution[1:])
     with timer("observability"):
-        obs = observability(last.points_enu, points.line_id, pinhole, grid, last.found, last.d_min_px,
-                            params.observability, grid_step_deg=last.sigma_deg / 2.0)
-        if obs is not None and refinement is not None:
-            lsq = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
-                                params.observability, 0.0, refinement.weights)
-            if lsq is not None:
-                obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
+        obs = _observability(last, points, pinhole, grid, refinement, params)
     trust = None
     if params.trust.enabled and obs is not None and status == Status.OK:
         with timer("trust"):
@@ -182,6 +152,63 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     for ob in observers:
         ob.on_result(result)
     return result
+
+
+def _horizon(setup: Setup, edge_map: EdgeMap, params: CorrectParams, timer: StageTimer,
+             warnings: list[Warning_]) -> HorizonFit | None:
+    """The sea horizon when it is enabled and predicted in view (its warnings appended), else None."""
+    if not (params.horizon.enabled and horizon_in_view(setup, params)):
+        return None
+    with timer("horizon"):
+        hz = sea_horizon(setup, edge_map, params)
+    warnings.extend(horizon_warnings(hz))
+    return hz
+
+
+def _without_shoreline(photo: str | Path, setup: Setup, params: CorrectParams, warnings: list[Warning_],
+                       timer: StageTimer, t_start: float) -> CorrectionResult:
+    """The result when no charted shoreline is in view: ``no_shoreline``, or ``horizon_only`` with the
+    tilt and swing of a sharp sea horizon."""
+    features = ", ".join(setup.shoreline.requested)
+    warnings.append(Warning_("no_shoreline", f"no charted shoreline in view ({setup.n_in_view} chart points "
+                             f"in the photo at the initial angles; features {features})"))
+    status, corrected, hz, edge_map = Status.NO_SHORELINE, None, None, None
+    if params.horizon.enabled and horizon_in_view(setup, params):
+        edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
+        hz = _horizon(setup, edge_map, params, timer, warnings)
+        if hz is not None and hz.sharp:
+            status, corrected = Status.HORIZON_ONLY, angles_from_camera_rotation(hz.rotation)
+    timer.timings_s["total"] = time.perf_counter() - t_start
+    return CorrectionResult(setup, status, (), corrected, tuple(warnings), timer.timings_s, edge_map, params,
+                            horizon=hz)
+
+
+def _search(setup: Setup, pinhole: FrameCamera, edge_map: EdgeMap, params: CorrectParams,
+            observers: Sequence[Observer]) -> tuple[list[Iteration], WidthFit]:
+    """The coarse-to-fine search, the structure widths fitted between its levels; each level told to the observers."""
+    gsd = setup.points.spacing_m
+    fit = WidthFit(setup.structure_model, pinhole, edge_map.distance_px, gsd, params.widths)
+    first = fit.points()
+    iterations = []
+    for it in search(first.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
+                     uncertainty_px=first.uncertainty_m / gsd, refit=fit):
+        iterations.append(it)
+        for ob in observers:
+            ob.on_iteration(it, setup)
+    return iterations, fit
+
+
+def _observability(last: Iteration, points: ShorePoints, pinhole: FrameCamera, grid, refinement,
+                   params: CorrectParams):
+    """The observability at the grid answer; with a refinement, its least-squares std and sigma."""
+    obs = observability(last.points_enu, points.line_id, pinhole, grid, last.found, last.d_min_px,
+                        params.observability, grid_step_deg=last.sigma_deg / 2.0)
+    if obs is not None and refinement is not None:
+        lsq = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
+                            params.observability, 0.0, refinement.weights)
+        if lsq is not None:
+            obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
+    return obs
 
 
 # --------------------------------------------------------------------------- the sea horizon
