@@ -115,9 +115,6 @@ def test_the_shared_layers_import_no_use_case_and_no_interface():
 
 # ship/locate.py belongs to the verdict work (issue 19, item 2), which replaces this import of
 # scene's old private name by the public masked_at; remove the entry when it lands.
-PRIVATE_IMPORTS_PENDING = {("shoreviz.ship.locate", "shoreviz.ship.scene._masked")}
-
-
 def _private_uses(mods: dict[str, Path]) -> set[tuple[str, str]]:
     """(module, "other.module._name") for each private name one module takes from another:
     ``from other import _name`` and ``other._name`` on an imported module."""
@@ -150,7 +147,7 @@ def _private_uses(mods: dict[str, Path]) -> set[tuple[str, str]]:
 
 def test_no_module_uses_another_modules_private_names():
     uses = _private_uses(_modules())
-    assert not uses - PRIVATE_IMPORTS_PENDING, sorted(uses - PRIVATE_IMPORTS_PENDING)
+    assert not uses, sorted(uses)
 
 
 def test_the_private_name_check_finds_both_forms(tmp_path):

@@ -95,9 +95,10 @@ def test_no_refine_keeps_grid_answer(simulated):
 
 
 def test_paper_method_runs_literally(simulated):
+    from shoreviz.matcher.search import SearchParams
+
     sp, chart = simulated[-1]
-    r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m,
-                                              search=__import__("shoreviz.matcher.search").search.SearchParams(method="paper")))
+    r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m, search=SearchParams(method="paper")))
     assert len(r.iterations) == 8
     assert all(len(it.candidates) == 125 for it in r.iterations)
     assert all(it.out_cost == 0.0 for it in r.iterations)

@@ -217,9 +217,9 @@ def prepare(image: str | Path, chart: str | Path, camera: MirrorCamera, initial:
     u, v = camera.project(pts.enu_m, initial.rotation()[None])
     inview = camera.in_frame(u[0], v[0])
     if mask is not None:
-        from .scene import _masked
+        from .scene import masked_at
 
-        inview &= ~_masked(mask, u[0].astype(float), v[0].astype(float))
+        inview &= ~masked_at(mask, u[0].astype(float), v[0].astype(float))
     return LocateSetup(str(image), str(chart), camera, initial, scene, len(pts), int(inview.sum()), mask,
                        (), t), grey
 

@@ -483,7 +483,6 @@ def masked_at(mask: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return mask[iv, iu]
 
 
-_masked = masked_at  # the old private name: ship/locate.py still imports it (its owner will switch to masked_at)
 
 
 def structure_in_front_px(scene: ChartScene, camera: MirrorCamera) -> np.ndarray:
