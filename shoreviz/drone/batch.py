@@ -386,8 +386,8 @@ def _run_locked(paths, cells, opts: BatchOptions, on_start, on_row) -> BatchRepo
         interrupted = True
     except OutputError as e:
         interrupted, failure = True, e
-    if failure is not None:
-        remove_orphans(out, out / "results", out / "recordings")  # those of the stopped workers
+    # those of the stopped workers, and of an earlier run's that were still dying when this one began
+    remove_orphans(out, out / "results", out / "recordings")
     wall_s = time.perf_counter() - t0
     results = [_load_result(out / "results" / f"{p.stem}.json") for p in paths]
     rows = tuple(summary_row(d) for d in results if d is not None)
