@@ -82,3 +82,20 @@ def test_flight(tmp_path):
     assert "yaw (corrected)" in out and "roll (source)" in out
     assert len(list((tmp_path / "flight" / "batch" / "recordings").glob("*.rrd"))) == 4
     assert (tmp_path / "flight" / "refs.csv").read_text().count("\n") == 5
+
+
+@pytest.mark.slow
+def test_real_beach(tmp_path):
+    from conftest import SHARED
+
+    need(SHARED / "data" / "real" / "narrabeen" / "truth.csv")
+    out = _run("real_beach.py", "--out", str(tmp_path))
+    rec = tmp_path / "narrabeenFrames0001.rrd"
+    ents = _entities(rec)
+    for e in ("/photo", "/photo/enc/initial", "/photo/enc/best", "/photo/horizon/predicted", "/photo/horizon/boundary"):
+        assert e in ents, e
+    assert "horizon_not_sharp" in _log_text(rec)  # Narrabeen's haze edge is never the horizon
+    first = out.splitlines()[0]
+    assert first.startswith("narrabeenFrames0001.jpg: status "), first
+    if "status ok" in first:  # never a wrong ok: the GCP truth is loose, 1 deg (the data's README)
+        assert float(first.split("answer ")[1].split(" deg")[0]) <= 1.0, first
