@@ -34,8 +34,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 ENC = ROOT.parent / "shared" / "data" / "enc"
 SHOREVIZ = str(Path(sys.executable).with_name("shoreviz"))
@@ -83,25 +81,10 @@ def alternate(a: list[str], b: list[str], n: int, env: dict) -> tuple[list[float
 
 
 def make_photos(folder: Path, n: int, seed: int):
-    from shoreviz.synthetic import RenderParams, pick_views, scene_from_chart, simulate_photo
+    """bench_correct's simulated photos: (photo, chart) pairs over the shared cells."""
+    from bench_correct import photos  # the benchmarks' one photo generator
 
-    cells = sorted(ENC.glob("*/*.000"))
-    if not cells:
-        sys.exit(f"no shared charts under {ENC}")
-    rng = np.random.default_rng(seed)
-    per = [n // len(cells) + (1 if i < n % len(cells) else 0) for i in range(len(cells))]
-    out, k = [], 0
-    for j, (cell, m) in enumerate(zip(cells, per)):
-        for pose in pick_views(cell, m, seed=seed + 31 * j):
-            d = 0.01
-            scene = scene_from_chart(cell, (pose.lon_deg - 2 * d, pose.lat_deg - d, pose.lon_deg + 2 * d,
-                                            pose.lat_deg + d), 0.0, seed=seed + k)
-            err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
-            sp = simulate_photo(folder / f"{cell.stem}_{k}.jpg", scene, pose, err, params=RenderParams(),
-                                seed=seed + k)
-            out.append((sp, cell))
-            k += 1
-    return out
+    return list(photos(folder, n, seed))
 
 
 def main() -> None:
