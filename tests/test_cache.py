@@ -266,6 +266,21 @@ def test_help_and_option_errors_load_typer_and_rich_only(argv):
     assert loaded and loaded[-1].split()[1:] == [], p.stdout + p.stderr
 
 
+@pytest.mark.parametrize("given", [None, "3"])
+def test_the_command_line_runs_blas_on_one_thread_unless_told_otherwise(given):
+    """The matcher's small products are slower on a BLAS thread pool: the CLI asks for one thread
+    before numpy loads, and leaves a user's own setting alone."""
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    code = ("import os, sys\nfrom shoreviz.cli import main\nsys.argv = ['shoreviz', '--help']\n"
+            "try:\n    main()\nexcept SystemExit:\n    pass\n"
+            "print('THREADS', os.environ.get('OPENBLAS_NUM_THREADS'), os.environ.get('MKL_NUM_THREADS'))")
+    p = _run(code, env)
+    line = [ln for ln in p.stdout.splitlines() if ln.startswith("THREADS")]
+    assert line and line[-1].split()[1:] == [given or "1", "1"], p.stdout + p.stderr
+
+
 def test_resume_of_a_finished_batch_parses_no_chart_and_loads_no_pipeline(tmp_path):
     """Photos whose result is done are skipped without GDAL, the pipeline or rerun."""
     cell = need(MD)

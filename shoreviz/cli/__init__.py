@@ -12,6 +12,7 @@ Each command imports the library it needs when it runs: ``import shoreviz.cli`` 
 
 from __future__ import annotations
 
+import os
 import sys
 
 from rich.markup import escape
@@ -25,12 +26,25 @@ __all__ = ["app", "main"]
 
 def main():
     """Console-script entry point: user errors become one line and exit code 2."""
+    one_blas_thread()
     try:
         app()
     except ShorevizError as e:
         _fail_plain(str(e), e.exit_code)
     except KeyboardInterrupt:
         _fail_plain("interrupted", 130)
+
+
+def one_blas_thread() -> None:
+    """BLAS on one thread, unless the user chose otherwise; before numpy loads (this package
+    does not import it). The matcher's products are small (a level's candidates by ten terms of
+    a pixel model by ~700 points; 3 x 3 rotations by the chart points), where waking a BLAS
+    thread pool costs more than it gains: on the shared 2-core machine a (500, 10) @ (10, 700)
+    float32 product took 5.6 ms with OpenBLAS's threads and 0.17 ms on one, and search + trust
+    of one photo 1.0 s against 0.18 s (docs/measurements.md). Batch workers inherit it: one
+    process per core needs no thread pool within. The results are the same."""
+    for var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
 
 
 def _fail_plain(message: str, code: int):
