@@ -11,6 +11,7 @@ from shoreviz.geo.frames import (
     camera_from_enu_batch,
     dji_from_paper,
     ecef_from_geodetic,
+    geodetic_from_ecef,
     enu_from_ecef_rotation,
     geocentric_latitude_deg,
     nadir_from_enu,
@@ -29,6 +30,19 @@ def test_ecef_matches_pyproj(lat, lon, h):
     t = Transformer.from_crs("EPSG:4979", "EPSG:4978", always_xy=True)
     ref = np.array(t.transform(lon, lat, h))
     assert np.allclose(ecef_from_geodetic(lat, lon, h), ref, atol=1e-6)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-90.0, 90.0), lon_s, h_s)
+def test_geodetic_from_ecef_matches_pyproj(lat, lon, h):
+    """The closed form (Bowring, as PROJ's cart) gives pyproj's answer, poles included."""
+    xyz = ecef_from_geodetic(lat, lon, h)
+    t = Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
+    ref_lon, ref_lat, ref_h = t.transform(*xyz)
+    got_lat, got_lon, got_h = geodetic_from_ecef(xyz)
+    assert abs(got_lat - ref_lat) < 1e-12 and abs(got_h - ref_h) < 1e-6
+    assert abs((got_lon - ref_lon + 180.0) % 360.0 - 180.0) < 1e-12 or abs(abs(lat) - 90.0) < 1e-9
+    assert abs(got_lat - lat) < 1e-9 and abs(got_h - h) < 1e-6
 
 
 def test_eq11_sign_matters():
