@@ -279,7 +279,8 @@ class Cost:
         for s in range(0, len(a), chunk):
             u, v = pixels(self.camera, self.pose, self.points, a[s:s + chunk] * self.scale)
             d = _bilinear(self.field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
-            out[s:s + chunk] = np.sum(np.where(np.isfinite(d), np.minimum(d * d, l2), l2), axis=1)
+            d *= d
+            out[s:s + chunk] = np.sum(np.fmin(d, np.float32(l2), out=d), axis=1)  # fmin: NaN (off the photo) -> l2
         return out
 
     def share(self, x, radius_px: float | None = None) -> float:
@@ -316,9 +317,12 @@ class Cost:
         """The index of the first of the poses whose median move from ``b`` exceeds the threshold
         (as :meth:`distinct`, projecting a few at a time), None when none does."""
         xs = np.atleast_2d(np.asarray(xs, dtype=float))
-        for i in np.flatnonzero(~(self._estimate_px(xs, b) < 0.5 * threshold_px)):
-            if self.displacements_px(xs[i:i + 1], b)[0] > threshold_px:
-                return int(i)
+        check = np.flatnonzero(~(self._estimate_px(xs, b) < 0.5 * threshold_px))
+        for s in range(0, len(check), 8):  # a few at a time: the first is often distinct
+            idx = check[s:s + 8]
+            far = np.flatnonzero(self.displacements_px(xs[idx], b) > threshold_px)
+            if len(far):
+                return int(idx[far[0]])
         return None
 
     def _estimate_px(self, xs: np.ndarray, b) -> np.ndarray:
@@ -367,18 +371,21 @@ def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     n = len(u)
     if n == 0:
         return np.zeros(0, np.float32)
+    h, w = field_px.shape
+    u = np.asarray(u, dtype=np.float32)
+    v = np.asarray(v, dtype=np.float32)
+    inside = (u >= 0) & (v >= 0) & (u <= w - 1) & (v <= h - 1)  # NaN: False
     cols = min(n, 30000)
     rows = -(-n // cols)
     uu = np.full(rows * cols, -10.0, np.float32)
     vv = np.full(rows * cols, -10.0, np.float32)
-    uu[:n] = np.nan_to_num(u, nan=-10.0)
-    vv[:n] = np.nan_to_num(v, nan=-10.0)
+    np.copyto(uu[:n], u, where=inside)
+    np.copyto(vv[:n], v, where=inside)
     d = cv2.remap(field_px, uu.reshape(rows, cols), vv.reshape(rows, cols), cv2.INTER_LINEAR,
                   borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).reshape(-1)[:n]
-    h, w = field_px.shape
-    bad = ~np.isfinite(u) | ~np.isfinite(v) | (u < 0) | (v < 0) | (u > w - 1) | (v > h - 1) | (d < 0)
     # a bilinear mix with a negative (no content) pixel is not a distance
-    return np.where(bad, np.nan, d).astype(np.float32)
+    d[~inside | (d < 0)] = np.nan
+    return d
 
 
 # --------------------------------------------------------------------------- valley
