@@ -87,7 +87,7 @@ class _Edges:
     def __init__(self, edge_map: EdgeMap, subpixel: bool):
         self.edges = edge_map.edges
         b = edge_map.blurred
-        self.img = b.astype(np.float32) if b is not None else None
+        self.img = b  # read at the few pixels the fit needs, in float32 there (not a 20 MP copy per fit)
         self.subpixel = subpixel and self.img is not None
         self.h, self.w = self.edges.shape
         self.cache: dict[int, tuple[float, float, float, float]] = {}
@@ -97,7 +97,7 @@ class _Edges:
         im = self.img
         u = np.clip(u, 1, self.w - 2)
         v = np.clip(v, 1, self.h - 2)
-        a = lambda du, dv: im[v + dv, u + du]  # noqa: E731
+        a = lambda du, dv: im[v + dv, u + du].astype(np.float32)  # noqa: E731
         gx = (a(1, -1) + 2 * a(1, 0) + a(1, 1)) - (a(-1, -1) + 2 * a(-1, 0) + a(-1, 1))
         gy = (a(-1, 1) + 2 * a(0, 1) + a(1, 1)) - (a(-1, -1) + 2 * a(0, -1) + a(1, -1))
         return gx, gy
