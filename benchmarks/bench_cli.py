@@ -12,7 +12,9 @@ machine is shared and noisy: alternating spreads its load over both sides):
   matcher must pay); with the parsed-chart cache warm (one discarded run per photo), as
   for every photo of a flight after the first. The same with the recording (the default)
   is printed beside it. Then where the time of one ``correct`` goes: the stage times the
-  command reports (``--json``), and the rest of the process (start-up and imports);
+  command reports (``--json``; trust in its parts: the valley walk, the runner-up seeds with
+  their 1-D scans, the runner-up descents, and issue 20's yardstick, valley walk + seeds
+  over the search), and the rest of the process (start-up and imports);
 * ``shoreviz batch`` of --batch photos (-j 1, no recording) from an empty output folder,
   against the same command run again on the finished folder (resume: nothing to do).
 
@@ -47,6 +49,9 @@ FLOOR = ("import sys, cv2\n"
 STAGES = ("metadata", "chart", "decode", "undistort", "edges", "distance_field", "search", "refine",
           "observability", "trust")
 
+
+# the parts of the trust stage it reports in trust.timings_s
+TRUST_PARTS = ("valley", "runner_up_seeds", "runner_up_descents")
 
 CPU: dict[str, list[float]] = {}  # per command line: the CPU seconds (user + system) of each timed run
 
@@ -145,7 +150,10 @@ def correct_against_floor(photos, repeats: int, env: dict, tmp: Path) -> None:
         subprocess.run(base_cmd + ["--no-recording", "--json", str(js)], env=env, check=False,
                        stdout=subprocess.DEVNULL)
         w = time.perf_counter() - t0
-        timings = json.loads(js.read_text())["timings_s"]
+        data = json.loads(js.read_text())
+        timings = data["timings_s"]
+        for k, v in ((data.get("trust") or {}).get("timings_s") or {}).items():
+            timings[f"trust.{k}"] = v
         subprocess.run([SHOREVIZ, "--no-cache", *base_cmd[1:], "--no-recording", "--json", str(js)], env=env,
                        check=False, stdout=subprocess.DEVNULL)
         timings["chart_no_cache"] = json.loads(js.read_text())["timings_s"].get("chart", float("nan"))
@@ -166,6 +174,13 @@ def correct_against_floor(photos, repeats: int, env: dict, tmp: Path) -> None:
             no_cache = statistics.median(t["chart_no_cache"] for _, t in stage_rows)
             note = f"   (with --no-cache: {no_cache:.3f}; both include the first pyproj import)"
         print(f"  {s:<28} {statistics.median(vals):6.3f}{note}")
+        if s == "trust":
+            for part in TRUST_PARTS:
+                print(f"    {part:<26} {statistics.median(t.get('trust.' + part, 0.0) for _, t in stage_rows):6.3f}")
+            walk = [(t.get("trust.valley", 0.0) + t.get("trust.runner_up_seeds", 0.0)) / t["search"]
+                    for _, t in stage_rows if t.get("search")]
+            if walk:
+                print(f"    (valley walk + runner-up seeds and scans) / search: {statistics.median(walk):.2f}")
     other = [t - sum(tt.get(s, 0.0) for s in STAGES) for t, (_, tt) in zip(totals, stage_rows)]
     print(f"  {'other, in correct()':<28} {statistics.median(other):6.3f}")
     print(f"  {'= correct()':<28} {statistics.median(totals):6.3f}")
