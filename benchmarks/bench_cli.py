@@ -172,7 +172,7 @@ def correct_against_floor(photos, repeats: int, env: dict, tmp: Path) -> None:
         note = ""
         if s == "chart":
             no_cache = statistics.median(t["chart_no_cache"] for _, t in stage_rows)
-            note = f"   (with --no-cache: {no_cache:.3f}; both include the first pyproj import)"
+            note = f"   (with --no-cache: {no_cache:.3f}; both include OpenCV's first import (the footprint's rays))"
         print(f"  {s:<28} {statistics.median(vals):6.3f}{note}")
         if s == "trust":
             for part in TRUST_PARTS:
