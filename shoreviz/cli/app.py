@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib
-import json
 import os
 import sys
 import types
@@ -74,6 +73,8 @@ def fail(message: str, code: int = 2) -> NoReturn:
 
 def write_json(path: str, data: dict) -> None:
     """Write ``data`` as JSON to ``path`` atomically, or to stdout for ``-``."""
+    import json  # on use: --help and option errors do without it
+
     text = json.dumps(data, indent=2, allow_nan=False)
     if path == "-":
         sys.stdout.write(text + "\n")

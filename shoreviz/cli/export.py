@@ -1,6 +1,5 @@
 """The mapping commands: ``export`` (orthority, ODM, Metashape/Pix4D files) and ``ortho`` (before/after orthophotos)."""
 
-import json
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -15,6 +14,8 @@ STATUSES_HELP = "Comma-separated statuses to export (default ok; e.g. ok,degener
 
 def _records(results: Path, centres: str, camera: Optional[Path], ground_height: Optional[float]):
     """Export records of a drone result / batch folder, or of a positions.json."""
+    import json
+
     from ..drone.exports import read_result_records
 
     if results.is_file() and results.suffix.lower() == ".json":
