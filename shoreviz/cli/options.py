@@ -57,6 +57,7 @@ RecordAll = Annotated[bool, typer.Option("--record-all-candidates", help="Also r
 NoRefine = Annotated[bool, typer.Option("--no-refine", help="Keep the pure brute-force answer (no continuous refinement).")]
 Refraction = Annotated[float, typer.Option("--refraction", help="Refraction coefficient k of the line of sight to the sea horizon (its dip: sqrt(2 h (1 - k) / R)); 0.13 is the standard atmosphere's, 0 the geometric horizon.")]
 Tolerance = Annotated[float, typer.Option("--tolerance", help="Status degenerate when the cost's valley along a combination of the angles is wider than +-this (deg); see shoreviz/matcher/trust.py.")]
+EdgesOpt = Annotated[str, typer.Option("--edges", help="The edges the chart line is matched to: grey (the paper's Canny on the grey photo), water (the red-minus-blue water/land boundary of a colour photo, kept where the colour rises landward: real beaches, where grey Canny finds buildings and foam; grey edges with a warning when the photo does not show which side is land) or auto (water when the photo shows it decisively, grey otherwise).")]
 Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
 
 
@@ -91,7 +92,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
                    keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None,
-                   refraction: float = 0.13) -> CorrectParams:
+                   refraction: float = 0.13, edges: str = "grey") -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
     from ..drone.params import CorrectParams
     from ..drone.structures import WidthParams
@@ -108,7 +109,8 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
             search=SearchParams(method=method, sigma_max_deg=sigma_max, radius_factor=radius_factor,  # type: ignore[arg-type]
                                 keep_best=keep_best),
             edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
-                             sobel_aperture=sobel_aperture, undistort=undistort, high_percentile=canny_percentile),
+                             sobel_aperture=sobel_aperture, undistort=undistort, high_percentile=canny_percentile,
+                             source=edges),
             refine=RefineParams(enabled=not no_refine),
             trust=TrustParams(tolerance_deg=tolerance),
             horizon=HorizonParams(refraction_k=refraction),
@@ -146,6 +148,7 @@ class CorrectionOptions:
     undistort: Undistort = None
     tolerance: Tolerance = 0.05
     refraction: Refraction = 0.13
+    edges: EdgesOpt = "grey"
 
     def params(self, keep_image: bool) -> CorrectParams:
         """:class:`CorrectParams` of these values (InputError on a bad one)."""

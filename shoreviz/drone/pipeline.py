@@ -110,6 +110,9 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         return result
     edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
     timings.update(edge_map.timings_s)
+    if params.edges.source != "grey":
+        with timer("water_edges"):
+            edge_map = water_or_grey(setup, edge_map, params, warnings)
     for ob in observers:
         ob.on_edges(edge_map, setup)
     hz = _horizon(setup, edge_map, params, timer, warnings)
@@ -209,6 +212,28 @@ def _observability(last: Iteration, points: ShorePoints, pinhole: FrameCamera, g
         if lsq is not None:
             obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
     return obs
+
+
+# --------------------------------------------------------------------------- water/land edges
+def water_or_grey(setup: Setup, edge_map: EdgeMap, params: CorrectParams, warnings: list[Warning_]) -> EdgeMap:
+    """The water/land edge map (:mod:`shoreviz.matcher.water`) when the photo shows the land side
+    of the chart line decisively at the start, else the grey one (a warning when "water" was asked)."""
+    from ..matcher.water import water_edge_map
+
+    cam = edge_map.camera_for(setup.camera)
+    pts = setup.points
+    u, v = cam.project(pts.enu_m.astype(np.float64), camera_from_enu(*setup.initial_deg)[None])
+    reach_px = max(30.0, params.search.sigma_max_deg * cam.fx_px * np.pi / 180.0)
+    water, side = water_edge_map(edge_map.colour, edge_map, u[0], v[0], pts.line_id, reach_px,
+                                 params.resolved_edges())
+    if water is not None:
+        return water
+    edge_map = dataclasses.replace(edge_map, colour=None)
+    if params.edges.source == "water":
+        why = ("the photo has no colour" if side is None else
+               f"only {side.agreement:.0%} of the line agrees on which side is land")
+        warnings.append(Warning_("grey_edges", f"water/land edges not used ({why}): matched to the grey edges"))
+    return edge_map
 
 
 # --------------------------------------------------------------------------- the sea horizon

@@ -37,6 +37,7 @@ else:
 
     cv2 = _OnFirstUse()
 
+EDGE_SOURCES = ("grey", "water", "auto")
 OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
 
 
@@ -56,6 +57,16 @@ class EdgeParams:
     # L1 Sobel norm), low = low_ratio * high; None keeps canny_low/canny_high
     high_percentile: float | None = None
     low_ratio: float = 0.5
+    # which edges the search matches (see shoreviz/matcher/water.py): "grey" (the paper's Canny),
+    # "water" (the red-minus-blue water/land boundary, kept where the colour rises landward;
+    # the grey edges when the photo does not show which side is land) or "auto" (water on a
+    # colour photo whose land side is decisive, grey otherwise)
+    source: str = "grey"
+    water_blur_px: float = 3.0
+    water_percentile: float = 95.0  # Canny's high threshold: this percentile of |grad R-B|
+    water_angle_deg: float = 60.0  # an edge's R-B gradient within this of the landward normal
+    water_min_agreement: float = 0.7  # step-weighted share of the line that agrees on the land side
+    water_min_votes: int = 20
 
     def __post_init__(self):
         if self.sobel_aperture not in (3, 5, 7):
@@ -68,6 +79,14 @@ class EdgeParams:
             raise ValueError("the Canny percentile must lie in [50, 100)")
         if not 0.0 < self.low_ratio <= 1.0:
             raise ValueError("the low/high threshold ratio must lie in (0, 1]")
+        if self.source not in EDGE_SOURCES:
+            raise ValueError(f"unknown edge source {self.source!r}: use one of {', '.join(EDGE_SOURCES)}")
+        if not 50.0 <= self.water_percentile < 100.0:
+            raise ValueError("the water-edge percentile must lie in [50, 100)")
+        if not 0.0 < self.water_angle_deg <= 90.0:
+            raise ValueError("the water-edge angle must lie in (0, 90] deg")
+        if not 0.5 <= self.water_min_agreement <= 1.0:
+            raise ValueError("the land-side agreement must lie in [0.5, 1]")
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,6 +100,7 @@ class EdgeMap:
     blurred: np.ndarray | None = None  # the blurred grey image Canny saw (for sub-pixel edges)
     undistorted: bool = True  # whether image/edges are in undistorted (pinhole) pixels
     timings_s: dict = field(default_factory=dict)
+    colour: np.ndarray | None = None  # the BGR photo in the same pixels, when a colour edge source needs it
 
     def camera_for(self, camera: FrameCamera) -> FrameCamera:
         """The camera whose pixels these edges are in (pinhole if the photo was undistorted)."""
@@ -262,8 +282,9 @@ def prepare_photo(path: str | Path, camera: FrameCamera, params: EdgeParams = Ed
                   keep_image: bool = False) -> EdgeMap:
     """Decode, undistort, detect edges and build the distance field of one photo."""
     timer = StageTimer()
+    colour = params.source != "grey"
     with timer("decode"):
-        img = decode_photo(path)
+        img = decode_photo(path, color=colour)
     h, w = img.shape[:2]
     if (w, h) != (camera.width_px, camera.height_px):
         raise PhotoError(f"{path}: image is {w}x{h} but the camera is calibrated for "
@@ -273,7 +294,8 @@ def prepare_photo(path: str | Path, camera: FrameCamera, params: EdgeParams = Ed
             und, valid = undistort_image(img, camera)
         else:
             und, valid = img, np.ones(img.shape[:2], dtype=bool)
-    em = edge_map_from_image(und, params, valid, keep_image=keep_image,
+    grey = cv2.cvtColor(und, cv2.COLOR_BGR2GRAY) if colour else und
+    em = edge_map_from_image(grey, params, valid, keep_image=keep_image,
                              undistorted=params.undistort is not False or camera.image_is_undistorted
                              or not camera.has_distortion)
-    return dataclasses.replace(em, timings_s={**timer.timings_s, **em.timings_s})
+    return dataclasses.replace(em, timings_s={**timer.timings_s, **em.timings_s}, colour=und if colour else None)
