@@ -201,6 +201,10 @@ def summary(rows: list[dict]) -> list[str]:
         med = f"{np.median(errs):.3f}" if errs else "-"
         out.append(f"{site}: {len(rs)} runs; ok {len(ok)} ({len(good)} within {tol} deg, "
                    f"{len(ok) - len(good)} wrong ok); statuses {statuses}; median total error of the answers {med} deg")
+        hz = [r["ats_error_deg"] for r in rs if r["status"] == "horizon_only"]
+        if hz:  # the horizon fixes tilt and swing only (the azimuth is the start's)
+            out.append(f"  horizon_only {len(hz)}: |tilt| at most {max(abs(e[1]) for e in hz):.3f} deg, "
+                       f"|swing| at most {max(abs(e[2]) for e in hz):.3f} deg")
     return out
 
 

@@ -13,7 +13,8 @@ class Status(StrEnum):
     DEGENERATE = "degenerate"
     AMBIGUOUS = "ambiguous"  # a correction, but a second answer fits almost as well (shoreviz/matcher/trust.py)
     NO_SHORELINE = "no_shoreline"
-    HORIZON_ONLY = "horizon_only"  # no shoreline in view: pitch and roll from a sharp sea horizon, azimuth as given
+    # no shoreline in view (or none matched): tilt and swing from a sharp sea horizon, azimuth as given
+    HORIZON_ONLY = "horizon_only"
     FAILED = "failed"
 
     @property

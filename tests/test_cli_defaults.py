@@ -41,7 +41,7 @@ CORRECTION = {
     "nominal_widths": not P.widths.estimate, "frame": P.frame, "blur_sigma": P.edges.blur_sigma_px,
     "canny_low": P.edges.canny_low, "canny_high": P.edges.canny_high, "sobel_aperture": P.edges.sobel_aperture,
     "undistort": P.edges.undistort, "no_refine": not P.refine.enabled, "tolerance": P.trust.tolerance_deg,
-    "refraction": P.horizon.refraction_k,
+    "refraction": P.horizon.refraction_k, "edges": P.edges.source,
 }
 MIRROR = {"mirror_image": _field_default(MirrorCamera, "mirror_image"),
           "camera_below": _field_default(MirrorCamera, "camera_below"),

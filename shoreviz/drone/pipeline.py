@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from ..cameras import FrameCamera
-from ..geo.frames import angles_from_camera_rotation, camera_from_enu, wrap_deg
+from ..geo.frames import angles_from_camera_rotation, ats_from_camera, camera_from_ats, camera_from_enu, wrap_deg
 from ..geo.projection import ShorePoints
 from ..matcher.edges import EdgeMap, prepare_photo
 from ..matcher.horizon import HorizonFit, fit_horizon, horizon_disagreement_deg, predicted_horizon_px
@@ -123,7 +123,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     last = iterations[-1]
     points = fit.points()  # the points of the last level
     grid = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
-    corrected = grid
+    corrected: tuple[float, float, float] = grid
     status, more = assess(setup, edge_map, iterations, params)
     warnings.extend(more)
     refinement = None
@@ -143,11 +143,8 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     # the one verdict (shoreviz/matcher/trust.py, as locate's): the trust status, the honest std, the warnings
     status, obs, warnings = apply_trust(status, obs, trust, corrected, warnings, params.trust,
                                         params.observability.min_eigen_ratio)
-    if hz is not None and hz.sharp and status == Status.OK:
-        disagree = horizon_check(hz, corrected, params)
-        if disagree is not None:
-            status = Status.AMBIGUOUS
-            warnings.append(disagree)
+    if hz is not None and hz.sharp:
+        status, corrected = _with_horizon(hz, setup, status, corrected, params, warnings)
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != Status.FAILED else None,
                               tuple(warnings), timings, edge_map, params, obs, refinement, points,
@@ -180,7 +177,7 @@ def _without_shoreline(photo: str | Path, setup: Setup, params: CorrectParams, w
         edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
         hz = _horizon(setup, edge_map, params, timer, warnings)
         if hz is not None and hz.sharp:
-            status, corrected = Status.HORIZON_ONLY, angles_from_camera_rotation(hz.rotation)
+            status, corrected = Status.HORIZON_ONLY, horizon_answer(hz, setup)
     timer.timings_s["total"] = time.perf_counter() - t_start
     return CorrectionResult(setup, status, (), corrected, tuple(warnings), timer.timings_s, edge_map, params,
                             horizon=hz)
@@ -256,6 +253,31 @@ def sea_horizon(setup: Setup, edge_map: EdgeMap, params: CorrectParams) -> Horiz
         return None
     return fit_horizon(grey, cam, camera_from_enu(*setup.initial_deg), setup.frame.h_m - setup.shore_height_m,
                        cam.fx_px * np.pi / 180.0, params.horizon)
+
+
+def _with_horizon(hz: HorizonFit, setup: Setup, status: Status, corrected, params: CorrectParams,
+                  warnings: list[Warning_]) -> tuple[Status, tuple[float, float, float]]:
+    """The status and answer once a sharp sea horizon has had its say: a shoreline answer that
+    disagrees with it, or no shoreline match at all, gives way to the horizon's tilt and swing
+    (``horizon_only``, the start's azimuth); an answer that agrees stands."""
+    if status == Status.FAILED:
+        warnings.append(Warning_("shoreline_not_matched", (
+            "the shoreline did not match the photo: tilt and swing come from the sharp sea horizon alone, the "
+            "azimuth is the start's")))
+        return Status.HORIZON_ONLY, horizon_answer(hz, setup)
+    disagree = horizon_check(hz, corrected, params)
+    if disagree is None:
+        return status, corrected
+    warnings.append(disagree)
+    return Status.HORIZON_ONLY, horizon_answer(hz, setup)
+
+
+def horizon_answer(hz: HorizonFit, setup: Setup) -> tuple[float, float, float]:
+    """The paper's angles of the start's azimuth with a sharp horizon's tilt and swing (all a
+    level horizon fixes: see :func:`shoreviz.matcher.horizon.tilt_swing_between`)."""
+    az, _t, _s = ats_from_camera(camera_from_enu(*setup.initial_deg))
+    _a, tilt, swing = ats_from_camera(hz.rotation)
+    return angles_from_camera_rotation(camera_from_ats(az, tilt, swing))
 
 
 def horizon_warnings(hz: HorizonFit | None) -> list[Warning_]:

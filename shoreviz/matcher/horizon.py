@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cameras.base import CameraModel
+from ..geo.frames import ats_from_camera
 from ..geo.horizon import DEFAULT_REFRACTION, horizon_dip_deg, horizon_points_enu
 
 __all__ = [
@@ -54,7 +55,7 @@ class HorizonParams:
     max_residual_iqr_deg: float = 0.1
     # a shoreline answer disagreeing with a sharp horizon by more than this (+ 3 std) is not trusted
     agree_tilt_deg: float = 0.15  # and tilt within 0.11 deg (benchmarks/real_horizon.py)
-    agree_swing_deg: float = 1.0  # measured: sharp tower horizons gave swing within 0.87 deg of the GCP truth
+    agree_swing_deg: float = 0.3  # measured: sharp tower horizons gave swing within 0.27 deg of the GCP truth
 
     def __post_init__(self):
         if not 0.0 <= self.refraction_k < 1.0:
@@ -249,11 +250,17 @@ def _fit(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray
 
 
 def tilt_swing_between(rotation: np.ndarray, reference: np.ndarray) -> tuple[float, float]:
-    """(tilt, swing) by which ``rotation`` differs from ``reference`` (both camera_from_local), about
-    the camera's image-right and optical axes (deg): the two angles a horizon fixes."""
-    d = np.asarray(rotation, dtype=float) @ np.asarray(reference, dtype=float).T
-    w = np.array([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]]) / 2.0
-    return float(np.degrees(w[0])), float(np.degrees(w[2]))
+    """(tilt, swing) by which ``rotation`` differs from ``reference`` (both camera_from_local), in
+    deg: the two angles a horizon fixes, as azimuth/tilt/swing's tilt and swing.
+
+    A level horizon is the same for every azimuth, so it fixes the optical axis's tilt from the
+    nadir and the swing about that axis from the vertical plane through it, and nothing else.
+    (A difference about the camera's own axes would mix in the azimuth: a camera looking
+    ``d`` deg below the horizon turned by ``a`` deg in azimuth turns by ``a sin d`` about its
+    optical axis, which a horizon cannot see.)"""
+    _, t, s = ats_from_camera(np.asarray(rotation, dtype=float))
+    _, t0, s0 = ats_from_camera(np.asarray(reference, dtype=float))
+    return float(t - t0), float((s - s0 + 180.0) % 360.0 - 180.0)
 
 
 def horizon_disagreement_deg(fit: HorizonFit, rotation: np.ndarray) -> tuple[float, float]:
