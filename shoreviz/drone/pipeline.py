@@ -110,12 +110,12 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         return result
     edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
     timings.update(edge_map.timings_s)
+    hz = _horizon(setup, edge_map, params, timer, warnings)  # on the grey photo
     if params.edges.source != "grey":
         with timer("water_edges"):
             edge_map = water_or_grey(setup, edge_map, params, warnings)
     for ob in observers:
         ob.on_edges(edge_map, setup)
-    hz = _horizon(setup, edge_map, params, timer, warnings)
     pinhole = edge_map.camera_for(setup.camera)
     gsd = setup.points.spacing_m
     with timer("search"):
@@ -143,6 +143,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     # the one verdict (shoreviz/matcher/trust.py, as locate's): the trust status, the honest std, the warnings
     status, obs, warnings = apply_trust(status, obs, trust, corrected, warnings, params.trust,
                                         params.observability.min_eigen_ratio)
+    warnings = [_in_ats(w, trust, corrected) for w in warnings]
     if hz is not None and hz.sharp:
         status, corrected = _with_horizon(hz, setup, status, corrected, params, warnings)
     timings["total"] = time.perf_counter() - t_start
@@ -225,7 +226,7 @@ def water_or_grey(setup: Setup, edge_map: EdgeMap, params: CorrectParams, warnin
                                  params.resolved_edges())
     if water is not None:
         return water
-    edge_map = dataclasses.replace(edge_map, colour=None)
+    edge_map = dataclasses.replace(edge_map, colour=None, land_side_agreement=side.agreement if side else None)
     if params.edges.source == "water":
         why = ("the photo has no colour" if side is None else
                f"only {side.agreement:.0%} of the line agrees on which side is land")
@@ -253,6 +254,24 @@ def sea_horizon(setup: Setup, edge_map: EdgeMap, params: CorrectParams) -> Horiz
         return None
     return fit_horizon(grey, cam, camera_from_enu(*setup.initial_deg), setup.frame.h_m - setup.shore_height_m,
                        cam.fx_px * np.pi / 180.0, params.horizon)
+
+
+def _in_ats(w: Warning_, trust, corrected) -> Warning_:
+    """A weakly_observable warning with its valley read as azimuth / tilt / swing too: for an
+    oblique camera the paper's yaw and roll turn nearly the same way (a swing about the optical
+    axis shows in both), and the coastal-imaging angles say which rotation is undetermined."""
+    if w.code != "weakly_observable" or trust is None or not trust.valleys:
+        return w
+    wide = max(trust.valleys, key=lambda vl: vl.halfwidth_deg)
+    step = 0.1 * np.asarray(wide.direction, dtype=float)
+    a0 = np.array(ats_from_camera(camera_from_enu(*corrected)))
+    a1 = np.array(ats_from_camera(camera_from_enu(*(np.asarray(corrected, dtype=float) + step))))
+    d = (a1 - a0 + 180.0) % 360.0 - 180.0
+    n = float(np.linalg.norm(d))
+    if not n > 0:
+        return w
+    parts = [f"{v / n:+.2f} {name}" for v, name in zip(d, ("azimuth", "tilt", "swing")) if abs(v / n) >= 0.1]
+    return Warning_(w.code, f"{w.message}; as azimuth / tilt / swing that direction is {' '.join(parts)}")
 
 
 def _with_horizon(hz: HorizonFit, setup: Setup, status: Status, corrected, params: CorrectParams,

@@ -115,7 +115,7 @@ class _Edges:
             nx, ny = gx / mag, gy / mag
         x, y = eu.astype(float), ev.astype(float)
         if self.subpixel:
-            ang = (np.degrees(np.arctan2(ny, nx)) + 180.0) % 180.0
+            ang = np.nan_to_num((np.degrees(np.arctan2(ny, nx)) + 180.0) % 180.0)  # no gradient: any direction
             k = (np.rint(ang / 45.0).astype(int)) % 4
             d = _DIRS[k]
             gxp, gyp = self._sobel(u + d[:, 0], v + d[:, 1])

@@ -806,7 +806,7 @@ def apply_trust(status: Status, obs: Observability | None, trust: Trust | None, 
             trust, answer, obs)]
         if trust.match_share < params.min_match_share:
             warnings.append(Warning_("low_match", (
-                f"only {100 * trust.match_share:.0f}% of the chart points in the image at the answer have a Canny "
+                f"only {100 * trust.match_share:.0f}% of the chart points in the image at the answer have an "
                 f"edge within {trust.match_radius_px:g} px (< {100 * params.min_match_share:.0f}%): check the chart, "
                 "the heights and the image")))
         return trust.status, obs, warnings

@@ -169,5 +169,7 @@ def water_edge_map(bgr: np.ndarray | None, grey_map: EdgeMap, u: np.ndarray, v: 
     valid = grey_map.valid
     edges[~valid] = 0
     dist = distance_field(edges, valid, exact=params.exact_distance is not False)
-    return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=grey_map.image, blurred=grey_map.blurred,
-                   undistorted=grey_map.undistorted, timings_s=dict(grey_map.timings_s)), side
+    # ``blurred`` is the image these edges were found in (R-B): the refinement's sub-pixel edges read it
+    return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=grey_map.image, blurred=rb,
+                   undistorted=grey_map.undistorted, timings_s=dict(grey_map.timings_s), source="water",
+                   land_side_agreement=side.agreement), side
