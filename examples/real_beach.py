@@ -1,13 +1,15 @@
 """Real photos of real coasts: a Narrabeen video frame and a Duck tower camera, as a user runs them.
 
-    python examples/real_beach.py [--frame narrabeenFrames0001.jpg] [--tower c3_1444314601_timex.jpg]
+    python examples/real_beach.py [--frame narrabeenFrames0001.jpg] [--tower c4_1444314601_timex.jpg]
         [--out recordings/real_beach]
 
 1. Writes a pose file for the Narrabeen frame: its GCP truth (``truth.csv``) turned by a
    gimbal-like error (azimuth +2, tilt -1.5, swing +0.8 deg), in azimuth/tilt/swing.
 2. Runs ``shoreviz correct FRAME --chart NARRABEEN_reference_shoreline.geojson --camera
-   camera_video.json --shore-height 0.7 --poses POSES`` (the camera and the shoreline in AHD),
-   with a recording, and compares the answer with the truth as one rotation angle.
+   camera_video.json --shore-height 0.7 --poses POSES --edges auto`` (the camera and the
+   shoreline in AHD; the line matched to the water/land boundary of the colour frame), with a
+   recording, and compares the answer with the truth as one rotation angle and as azimuth /
+   tilt / swing.
 3. Runs the tower camera the same way and prints what its sea horizon says: sharp or not, and
    the tilt and swing it fixes against the truth.
 Open the recordings with ``shoreviz view OUT/<frame>.rrd``: the chart line per level over the
@@ -52,7 +54,7 @@ def pose_file(out: Path, name: str, row: dict, height_column: str, error=(2.0, -
 def correct(photo: Path, chart: Path, camera: Path, shore_h: float, poses: Path, out: Path) -> dict:
     res = out / f"{photo.stem}.json"
     cmd = [sys.executable, "-m", "shoreviz", "correct", str(photo), "--chart", str(chart), "--camera", str(camera),
-           "--shore-height", str(shore_h), "--poses", str(poses), "--json", str(res),
+           "--shore-height", str(shore_h), "--poses", str(poses), "--edges", "auto", "--json", str(res),
            "--recording", str(out / f"{photo.stem}.rrd"), "--quiet"]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode not in (0, 3, 4):
@@ -67,7 +69,7 @@ def angles(d: dict | None):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frame", default="narrabeenFrames0001.jpg")
-    ap.add_argument("--tower", default="c3_1444314601_timex.jpg")
+    ap.add_argument("--tower", default="c4_1444314601_timex.jpg")
     ap.add_argument("--out", type=Path, default=RECORDINGS / "real_beach")
     a = ap.parse_args(argv)
     a.out.mkdir(parents=True, exist_ok=True)
@@ -80,7 +82,10 @@ def main(argv=None) -> int:
     start = rotation_angle_deg(camera_from_enu(*angles(r["initial"])), truth)
     print(f"{a.frame}: status {r['status']}; start {start:.2f} deg from the GCP truth", end="")
     if r["corrected"] is not None:
-        print(f", answer {rotation_angle_deg(camera_from_enu(*angles(r['corrected'])), truth):.2f} deg")
+        c = camera_from_enu(*angles(r["corrected"]))
+        d = [x - y for x, y in zip(ats_from_camera(c), ats_from_camera(truth))]
+        print(f", answer {rotation_angle_deg(c, truth):.2f} deg (azimuth {d[0]:+.2f}, tilt {d[1]:+.2f}, "
+              f"swing {d[2]:+.2f}; edges {r['edges']['source']})")
     else:
         print(", no answer")
     for w in r["warnings"]:

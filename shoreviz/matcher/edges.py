@@ -101,7 +101,7 @@ class EdgeMap:
     undistorted: bool = True  # whether image/edges are in undistorted (pinhole) pixels
     timings_s: dict = field(default_factory=dict)
     colour: np.ndarray | None = None  # the BGR photo in the same pixels, when a colour edge source needs it
-    source: str = "grey"  # which edges these are: "grey" (Canny on the grey photo) or "water" (shoreviz/matcher/water.py)
+    source: str = "grey"  # which edges these are: "grey" (Canny on the grey photo) or "water" (matcher/water.py)
     land_side_agreement: float | None = None  # the water edges' land-side vote (None: not voted)
 
     def camera_for(self, camera: FrameCamera) -> FrameCamera:

@@ -55,7 +55,7 @@ class HorizonParams:
     max_residual_iqr_deg: float = 0.1
     # a shoreline answer disagreeing with a sharp horizon by more than this (+ 3 std) is not trusted
     agree_tilt_deg: float = 0.15  # and tilt within 0.11 deg (benchmarks/real_horizon.py)
-    agree_swing_deg: float = 0.3  # measured: sharp tower horizons gave swing within 0.27 deg of the GCP truth
+    agree_swing_deg: float = 0.35  # measured: sharp tower horizons gave swing within 0.33 deg of the GCP truth
 
     def __post_init__(self):
         if not 0.0 <= self.refraction_k < 1.0:
@@ -150,7 +150,8 @@ def fit_horizon(grey: np.ndarray, camera: CameraModel, rotation: np.ndarray, hei
     import cv2  # OpenCV on first use (the CLI starts without it)
 
     img = cv2.GaussianBlur(np.asarray(grey, dtype=np.float32), (0, 0), max(params.blur_deg * px_per_deg, 0.7))
-    first = _one_pass(img, camera, rotation, height_above_water_m, px_per_deg, params, params.search_deg)
+    first = _one_pass(img, camera, rotation, height_above_water_m, px_per_deg, params, params.search_deg,
+                      consensus=True)
     if first is None:
         return first
     second = _one_pass(img, camera, first.rotation, height_above_water_m, px_per_deg, params, params.refine_deg)
@@ -162,7 +163,8 @@ def fit_horizon(grey: np.ndarray, camera: CameraModel, rotation: np.ndarray, hei
 
 
 def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height_above_water_m: float,
-              px_per_deg: float, params: HorizonParams, search_deg: float) -> HorizonFit | None:
+              px_per_deg: float, params: HorizonParams, search_deg: float, consensus: bool = False
+              ) -> HorizonFit | None:
     dip = horizon_dip_deg(height_above_water_m, params.refraction_k)
     half = int(math.ceil((search_deg + params.flank_deg) * px_per_deg))
     u, v = predicted_horizon_px(camera, rotation, height_above_water_m, params.refraction_k,
@@ -204,6 +206,10 @@ def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height
     t = (k - half).astype(float)
     bu, bv = u + nu * t, v + nv * t
     bu, bv, contrast, peak = bu[keep], bv[keep], contrast[keep], peak[keep]
+    if consensus:  # the wide first window may hold other steps (a caption bar, a cloud bank): one level line
+        inl = _consensus(camera, rotation, bu, bv, -dip, params.max_residual_iqr_deg)
+        if inl.sum() >= max(params.min_profiles, 0.5 * len(bu)):
+            bu, bv, contrast, peak = bu[inl], bv[inl], contrast[inl], peak[inl]
     tilt, swing, std, resid = _fit(camera, rotation, bu, bv, -dip)
     iqr = float(np.subtract(*np.percentile(resid, [75, 25]))) if len(resid) else math.inf
     med_c, med_g = float(np.median(contrast)), float(np.median(peak))
@@ -216,6 +222,31 @@ def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height
         reasons.append(f"the boundary wanders: residual IQR {iqr:.3f} > {params.max_residual_iqr_deg:g} deg")
     return HorizonFit(dip, int(len(bu)), med_c, med_g, iqr, not reasons, "; ".join(reasons), tilt, swing, std,
                       rotate_about_camera_axes(rotation, tilt, swing), bu, bv)
+
+
+def _consensus(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, target_deg: float,
+               tol_deg: float, n_pairs: int = 300) -> np.ndarray:
+    """The largest set of boundary picks on one level line (within ``tol_deg`` of it): the
+    (tilt, swing) of pairs of picks, linearised about ``rotation``, each scored by its inliers."""
+    h = 1e-3
+    r0 = _elevation_deg(camera, rotation, u, v) - target_deg
+    jac = np.column_stack([(_elevation_deg(camera, rotate_about_camera_axes(rotation, *(h * e)), u, v)
+                            - target_deg - r0) / h for e in np.eye(2)])
+    n = len(u)
+    if n < 3:
+        return np.ones(n, dtype=bool)
+    rng = np.random.default_rng(0)  # deterministic: the same photo gives the same answer
+    i, j = rng.integers(0, n, n_pairs), rng.integers(0, n, n_pairs)
+    a = np.stack([jac[i], jac[j]], axis=1)  # (K, 2, 2)
+    b = -np.stack([r0[i], r0[j]], axis=1)  # (K, 2)
+    det = np.linalg.det(a)
+    ok = np.abs(det) > 1e-9
+    if not ok.any():
+        return np.ones(n, dtype=bool)
+    x = np.linalg.solve(a[ok], b[ok][..., None])[..., 0]  # (K', 2)
+    resid = np.abs(r0[None, :] + x @ jac.T)  # (K', n)
+    counts = (resid < tol_deg).sum(axis=1)
+    return resid[int(np.argmax(counts))] < tol_deg
 
 
 def _fit(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, target_deg: float,

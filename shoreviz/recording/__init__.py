@@ -177,6 +177,10 @@ class Recorder(BaseObserver):
         rec = self.rec
         self._log_photo(edge_map, setup)
         self._background.start(lambda: self._log_edges(edge_map.edges), "edges")
+        agree = edge_map.land_side_agreement
+        note = (f"edges: {edge_map.source}" + (f" (land side agreed by {agree:.0%} of the line)" if agree is not None
+                                                else ""))
+        rec.log("edges_source", rr.TextDocument(note), static=True)
         self._camera = edge_map.camera_for(setup.camera)
         u, v = pixels_at(self._camera, ATTITUDE, setup.points.enu_m, setup.initial_deg)
         self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
