@@ -2,7 +2,7 @@
 truth rotated by a gimbal-like error, plus the Narrabeen still from its own XMP.
 
     python benchmarks/real_photos.py [--seeds 1] [--sites narrabeen,duck,tower,still] [--jobs 1]
-        [--frames N] [--json rows.json] [--args "--extra correct options"] [-v]
+        [--frames N] [--json rows.json] [--args "edges=auto tolerance=0.3"] [-v]
 
 Data: ``../shared/data/real/`` (see its README). Each frame is corrected as a user runs it:
 ``shoreviz correct FRAME --chart LINE --camera CAM --shore-height H --lat .. --lon .. --alt ..
@@ -168,7 +168,7 @@ def run_one(job) -> dict:
     truth_r = camera_from_enu(*fr.truth_deg)
     row.update(status=str(r.status), seconds=time.perf_counter() - t0,
                start_error_deg=rotation_angle_deg(camera_from_enu(*start), truth_r),
-               warnings=[w.code for w in r.warnings])
+               warnings=[w.code for w in r.warnings], edges=r.edge_map.source if r.edge_map is not None else None)
     if r.corrected_deg is not None:
         row.update(error_deg=rotation_angle_deg(camera_from_enu(*r.corrected_deg), truth_r),
                    ats_error_deg=ats_error(r.corrected_deg, fr.truth_deg), corrected_deg=list(r.corrected_deg))
@@ -184,7 +184,7 @@ def _line(row: dict) -> str:
             else "no answer")
     return (f"{row['site']:9s} {row['photo']:28s} s{row['seed']} {row['status']:12s} "
             f"start {row['start_error_deg']:5.2f}"
-            f" -> {tail}  {row['seconds']:.1f} s")
+            f" -> {tail}  {row.get('edges') or '-'} edges  {row['seconds']:.1f} s")
 
 
 def summary(rows: list[dict]) -> list[str]:

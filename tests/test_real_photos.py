@@ -28,3 +28,37 @@ def test_no_wrong_ok_on_real_frames(tmp_path, site, index):
     assert row["status"] != "error", row
     if row["status"] == "ok":
         assert row["error_deg"] <= rp.TOL_DEG[site], row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index", [1, 8])
+def test_water_edges_bring_narrabeen_within_reach(tmp_path, index):
+    """Grey Canny (150, 225) puts these frames 7-9 deg off (the building front behind the beach);
+    the water/land edges put them within 1.5 deg of the GCP solution (itself good to a few tenths
+    in azimuth and tilt, about 1 deg in swing), and never a wrong ok."""
+    need(REAL / "narrabeen" / "truth.csv")
+    import real_photos as rp
+
+    frame = rp.frames({"narrabeen"}, None)[index]
+    row = rp.run_one((frame, 0, {"edges": "water"}))
+    assert row["edges"] == "water", row
+    assert row["error_deg"] < 1.5, row
+    az, tilt, _swing = row["ats_error_deg"]
+    assert abs(az) < 1.0 and abs(tilt) < 0.5, row
+    if row["status"] == "ok":
+        assert row["error_deg"] <= rp.TOL_DEG["narrabeen"], row
+
+
+@pytest.mark.slow
+def test_unmatched_shoreline_gives_way_to_a_sharp_horizon(tmp_path):
+    """A tower camera whose survey line lies in smooth timex water (no image evidence): the
+    shoreline does not match, the sharp horizon gives tilt and swing (horizon_only), good to
+    0.1 deg in tilt and 0.35 deg in swing against the GCP truth (good to about 0.1 deg)."""
+    need(REAL / "duck_tower" / "truth.csv")
+    import real_photos as rp
+
+    frame = next(f for f in rp.frames({"tower"}, None) if f.photo.name == "c2_1444314601_timex.jpg")
+    row = rp.run_one((frame, 0, {}))
+    assert row["status"] == "horizon_only", row
+    _az, tilt, swing = row["ats_error_deg"]
+    assert abs(tilt) < 0.1 and abs(swing) < 0.35, row

@@ -139,7 +139,8 @@ class Recorder(BaseObserver):
         params = [
             f"# {Path(setup.photo).name}",
             f"- chart: `{setup.chart}`; features: {', '.join(setup.shoreline.requested)}",
-            f"- camera position: {f.lat_deg:.7f}, {f.lon_deg:.7f}, {f.h_m:.2f} m (ellipsoidal); frame {f.frame}",
+            f"- camera position: {f.lat_deg:.7f}, {f.lon_deg:.7f}, {f.h_m:.2f} m (in the datum of the shoreline "
+            f"height); frame {f.frame}",
             f"- shoreline height: {setup.shore_height_m:.2f} m; {len(setup.points)} chart points "
             f"({setup.points.spacing_m * 100:.1f} cm apart), {setup.n_in_view} in view",
             f"- camera: {setup.camera.width_px} x {setup.camera.height_px}, fx {setup.camera.fx_px:.2f}, "
