@@ -139,7 +139,8 @@ class Recorder(BaseObserver):
         params = [
             f"# {Path(setup.photo).name}",
             f"- chart: `{setup.chart}`; features: {', '.join(setup.shoreline.requested)}",
-            f"- camera position: {f.lat_deg:.7f}, {f.lon_deg:.7f}, {f.h_m:.2f} m (ellipsoidal); frame {f.frame}",
+            f"- camera position: {f.lat_deg:.7f}, {f.lon_deg:.7f}, {f.h_m:.2f} m (in the datum of the shoreline "
+            f"height); frame {f.frame}",
             f"- shoreline height: {setup.shore_height_m:.2f} m; {len(setup.points)} chart points "
             f"({setup.points.spacing_m * 100:.1f} cm apart), {setup.n_in_view} in view",
             f"- camera: {setup.camera.width_px} x {setup.camera.height_px}, fx {setup.camera.fx_px:.2f}, "
@@ -177,6 +178,10 @@ class Recorder(BaseObserver):
         rec = self.rec
         self._log_photo(edge_map, setup)
         self._background.start(lambda: self._log_edges(edge_map.edges), "edges")
+        agree = edge_map.land_side_agreement
+        note = (f"edges: {edge_map.source}" + (f" (land side agreed by {agree:.0%} of the line)" if agree is not None
+                                                else ""))
+        rec.log("edges_source", rr.TextDocument(note), static=True)
         self._camera = edge_map.camera_for(setup.camera)
         u, v = pixels_at(self._camera, ATTITUDE, setup.points.enu_m, setup.initial_deg)
         self._log_line("photo/enc/initial", u, v, COLORS["initial"], static=True)
