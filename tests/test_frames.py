@@ -39,7 +39,7 @@ def test_geodetic_from_ecef_matches_pyproj(lat, lon, h):
     xyz = ecef_from_geodetic(lat, lon, h)
     t = Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
     ref_lon, ref_lat, ref_h = t.transform(*xyz)
-    got_lat, got_lon, got_h = geodetic_from_ecef(xyz)
+    got_lat, got_lon, got_h = geodetic_from_ecef(xyz, closed_form=True)
     assert abs(got_lat - ref_lat) < 1e-12 and abs(got_h - ref_h) < 1e-6
     assert abs((got_lon - ref_lon + 180.0) % 360.0 - 180.0) < 1e-12 or abs(abs(lat) - 90.0) < 1e-9
     assert abs(got_lat - lat) < 1e-9 and abs(got_h - h) < 1e-6

@@ -72,7 +72,7 @@ def chart_view(chart: str | Path, frame: LocalFrame, camera: FrameCamera, initia
     region = footprint_enu(camera, initial_deg, dz, margin_deg=reach_deg)
     lo, hi = region.min(axis=0) - 10.0, region.max(axis=0) + 10.0
     corners = np.array([[lo[0], lo[1], dz], [hi[0], lo[1], dz], [hi[0], hi[1], dz], [lo[0], hi[1], dz]])
-    clat, clon, _ = frame.geodetic_from_enu(corners)
+    clat, clon, _ = frame.geodetic_from_enu(corners, closed_form=True)  # no pyproj import
     bbox = (float(clon.min()), float(clat.min()), float(clon.max()), float(clat.max()))
     cb = chart_bounds(chart)
     if bbox[2] < cb[0] or bbox[0] > cb[2] or bbox[3] < cb[1] or bbox[1] > cb[3]:
@@ -94,7 +94,7 @@ def chart_view(chart: str | Path, frame: LocalFrame, camera: FrameCamera, initia
     u, v = pixels_at(camera.undistorted(), ATTITUDE, points.enu_m, initial_deg)
     n_in_view = int(np.count_nonzero(in_image(u, v, camera.width_px, camera.height_px)))
     fp = footprint_enu(camera, initial_deg, dz)
-    fp_lat, fp_lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]))
+    fp_lat, fp_lon, _ = frame.geodetic_from_enu(np.column_stack([fp, np.full(len(fp), dz)]), closed_form=True)
     shape = check_shape(lines, shapely.Polygon(fp).convex_hull, gsd, params.shape)
     return ChartView(shoreline, points, model, n_in_view, fp, np.column_stack([fp_lon, fp_lat]), shape)
 

@@ -55,13 +55,19 @@ def geocentric_latitude_deg(lat_deg, h_m=0.0):
     return np.degrees(np.arctan2(xyz[..., 2], np.hypot(xyz[..., 0], xyz[..., 1])))
 
 
-def geodetic_from_ecef(xyz) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Inverse of :func:`ecef_from_geodetic`, returning (lat_deg, lon_deg, h_m).
+def geodetic_from_ecef(xyz, closed_form: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Inverse of :func:`ecef_from_geodetic`, returning (lat_deg, lon_deg, h_m): by pyproj, or
+    with ``closed_form`` by Bowring's formula (1976) as PROJ's ``cart`` conversion computes it.
 
-    Bowring's formula (1976), as PROJ's ``cart`` conversion (EPSG:4978 -> 4979) computes it: the
-    same latitude to 1e-13 deg and height to 1e-8 m as pyproj, without loading pyproj (0.1-0.2 s
-    of a command's start-up) for the few points of a photo's footprint."""
+    The two agree to 1e-13 deg and 1e-8 m (a test compares them), but not bit for bit; pyproj
+    stays the default so that the simulated scenes (and every benchmark photo rendered from
+    them) are those of before. The closed form serves the photo's footprint and chart query in
+    :func:`shoreviz.drone.view.chart_view`, sparing ``correct`` pyproj's import (0.1-0.3 s)."""
     xyz = np.asarray(xyz, dtype=float)
+    if not closed_form:
+        t = _ecef_to_geodetic()
+        lon, lat, h = t.transform(xyz[..., 0], xyz[..., 1], xyz[..., 2])
+        return np.asarray(lat), np.asarray(lon), np.asarray(h)
     x, y, z = xyz[..., 0], xyz[..., 1], xyz[..., 2]
     b = WGS84_A_M * (1.0 - WGS84_F)
     p = np.hypot(x, y)
@@ -75,6 +81,17 @@ def geodetic_from_ecef(xyz) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         r_pole = (np.hypot(WGS84_A_M ** 2 * cos_phi, b ** 2 * sin_phi) / np.hypot(WGS84_A_M * cos_phi, b * sin_phi))
         h = np.where(near_pole, np.abs(z) - r_pole, p / np.where(near_pole, 1.0, cos_phi) - n)
     return np.asarray(np.degrees(phi)), np.asarray(np.degrees(np.arctan2(y, x))), np.asarray(h)
+
+
+_TRANSFORMERS: dict[str, object] = {}
+
+
+def _ecef_to_geodetic():
+    from pyproj import Transformer
+
+    if "inv" not in _TRANSFORMERS:
+        _TRANSFORMERS["inv"] = Transformer.from_crs("EPSG:4978", "EPSG:4979", always_xy=True)
+    return _TRANSFORMERS["inv"]
 
 
 def enu_from_ecef_rotation(lat_deg: float, lon_deg: float, h_m: float = 0.0,
@@ -120,10 +137,10 @@ class LocalFrame:
         d = ecef_from_geodetic(lat_deg, lon_deg, h_m) - self.origin_ecef
         return d @ self.rotation.T
 
-    def geodetic_from_enu(self, enu) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(lat_deg, lon_deg, h_m) of local points."""
+    def geodetic_from_enu(self, enu, closed_form: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lat_deg, lon_deg, h_m) of local points (``closed_form``: see :func:`geodetic_from_ecef`)."""
         xyz = np.asarray(enu, dtype=float) @ self.rotation + self.origin_ecef
-        return geodetic_from_ecef(xyz)
+        return geodetic_from_ecef(xyz, closed_form=closed_form)
 
 
 def camera_from_enu(yaw_deg: float, pitch_deg: float, roll_deg: float) -> np.ndarray:
