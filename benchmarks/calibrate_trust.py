@@ -187,7 +187,7 @@ def run_one(args) -> dict:
                     t.ambiguity.runner_up_deg[1] - pose.pitch_deg, t.ambiguity.runner_up_deg[2] - pose.roll_deg],
                    trust_seconds=r.timings_s.get("trust"), reasons=list(t.reasons),
                    valleys=[{"t": v.offsets_deg.tolist(), "s": v.cost.tolist(), "rise": v.rise,
-                             "direction": list(v.direction)} for v in t.valleys],
+                             "direction": list(v.direction), "metric": v.metric} for v in t.valleys],
                    valley_rise_px=TrustParams().valley_rise_px, n_matched=t.n_matched,
                    sigma_max_deg=r.params.search.sigma_max_deg,
                    runner_up_diff_deg=None if t.ambiguity.runner_up_deg is None else
@@ -213,9 +213,11 @@ def redecide(rows: list[dict], params) -> list[dict]:
         if "valleys" in r:
             n_matched = r.get("n_matched", round(r["valleys"][0]["rise"] / r["valley_rise_px"] ** 2))
             rise = valley_rise(n_matched, r["match_share"], params)
-            hws = [halfwidth(v["t"], v["s"], rise, r["sigma_max_deg"])[0] for v in r["valleys"]]
+            ms = [v.get("metric", 1.0) for v in r["valleys"]]  # degrees of rotation per search unit
+            hws = [halfwidth(v["t"], v["s"], rise, r["sigma_max_deg"] / m)[0] for v, m in zip(r["valleys"], ms)]
             status, reasons, std = decide(hws, [v["direction"] for v in r["valleys"]], r["runner_up_ratio"],
-                                          r["runner_up_diff_deg"], r["match_share"], r["linearised_std_deg"], params)
+                                          r["runner_up_diff_deg"], r["match_share"], r["linearised_std_deg"], params,
+                                          metrics=ms)
             r.update(status=str(status), reasons=list(reasons), std_deg=std.tolist(), halfwidth_deg=hws)
         out.append(r)
     return out

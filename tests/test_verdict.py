@@ -115,3 +115,30 @@ def test_trust_decides_on_a_pose_model_of_two_parameters():
     assert set(d["std_deg"]) == {"pan_deg", "tilt_deg"} and set(d["tolerance"]) == {"pan_deg", "tilt_deg"}
     assert d["tolerance"]["pan_deg"] == pytest.approx(0.1)
     assert set(d["timings_s"]) == {"valley", "runner_up_seeds", "runner_up_descents"}
+
+
+def test_valleys_are_measured_in_degrees_of_rotation():
+    """The tolerance is a rotation: at nadir a search degree along any direction turns the camera
+    by about a degree; for an oblique camera the yaw-and-roll direction turns it far less (both
+    turn it about nearly one axis), the opposite direction more."""
+    import numpy as np
+
+    from shoreviz.cameras.pose import ATTITUDE
+
+    for d in ((1, 0, 0), (0, 1, 0), (0, 0, 1), (0.6, 0.0, 0.8)):
+        assert abs(ATTITUDE.rotation_per_unit((30.0, 0.0, 0.0), d) - 1.0) < 0.02
+    s = np.sqrt(0.5)
+    along = ATTITUDE.rotation_per_unit((10.0, 77.0, 2.0), (s, 0.0, s))
+    across = ATTITUDE.rotation_per_unit((10.0, 77.0, 2.0), (s, 0.0, -s))
+    assert along < 0.3 < 1.2 < across, (along, across)
+    assert abs(ATTITUDE.rotation_per_unit((10.0, 77.0, 2.0), (0.0, 1.0, 0.0)) - 1.0) < 0.01  # pitch
+
+
+def test_decide_compares_the_tolerance_with_the_rotation():
+    # 0.2 search deg along a direction worth 0.1 deg of rotation per search deg: 0.02 deg, within 0.05
+    st, reasons, _ = decide([0.2, 0.01], [(0.7, 0.0, 0.7), (1.0, 0.0, 0.0)], 0.0, None, 1.0, [0.001] * 3,
+                            TrustParams(tolerance_deg=0.05), metrics=[0.1, 1.0])
+    assert str(st) == "ok" and "wide_valley" not in reasons
+    st, reasons, _ = decide([0.2, 0.01], [(0.7, 0.0, 0.7), (1.0, 0.0, 0.0)], 0.0, None, 1.0, [0.001] * 3,
+                            TrustParams(tolerance_deg=0.05))
+    assert str(st) == "degenerate" and "wide_valley" in reasons

@@ -32,6 +32,16 @@ class AttitudePose:
         a = np.radians(np.asarray(params, dtype=np.float64).reshape(-1, 3))
         return camera_from_enu_batch(a[:, 0], a[:, 1], a[:, 2]), None
 
+    def rotation_per_unit(self, params, direction, h: float = 0.01) -> float:
+        """Degrees the camera turns per search unit along ``direction`` (search units) at
+        ``params``: 1 for pitch, about 1 for any direction at nadir, far less along the
+        yaw-and-roll direction of an oblique camera (both turn it about nearly one axis)."""
+        a = np.asarray(params, dtype=np.float64).reshape(3)
+        d = np.asarray(direction, dtype=np.float64).reshape(3) * np.asarray(self.scale)
+        r, _ = self.poses(np.stack([a, a + h * d]))
+        c = (np.trace(r[1] @ r[0].T) - 1.0) / 2.0
+        return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))) / h)
+
 
 ATTITUDE = AttitudePose()
 

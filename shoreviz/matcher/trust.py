@@ -145,11 +145,21 @@ class Valley:
     cost: np.ndarray = field(repr=False)  # (M,) S at each offset minus S at the answer
     rise: float = 0.0  # the cost rise that marks the valley's edge
     names: tuple[str, ...] = ATTITUDE.names  # the pose's parameter names
+    # what one search unit along the direction is worth against the tolerance: the degrees the
+    # camera turns (the drone's attitude), 1 for a pose without that measure (the ship's)
+    metric: float = 1.0
+
+    @property
+    def halfwidth_tolerance_deg(self) -> float:
+        """The half-width in the tolerance's measure (degrees of rotation for an attitude)."""
+        return self.halfwidth_deg * self.metric
 
     def as_dict(self) -> dict:
         """The JSON form (docs, ``trust.valleys``)."""
         return {"direction": {f"{n}": float(c) for n, c in zip(self.names, self.direction)}, "words": self.words,
-                "halfwidth_deg": float(self.halfwidth_deg), "saturated": self.saturated, "rise": float(self.rise)}
+                "halfwidth_deg": float(self.halfwidth_deg), "metric": float(self.metric),
+                "halfwidth_tolerance_deg": float(self.halfwidth_tolerance_deg), "saturated": self.saturated,
+                "rise": float(self.rise)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,8 +219,9 @@ class Trust:
 
     @property
     def valley_halfwidth_deg(self) -> float:
-        """The wider of the scanned valleys' half-widths (search deg)."""
-        return max((v.halfwidth_deg for v in self.valleys), default=0.0)
+        """The wider of the scanned valleys' half-widths, in the tolerance's measure (degrees of
+        rotation for an attitude, search deg otherwise: :attr:`Valley.metric`)."""
+        return max((v.halfwidth_tolerance_deg for v in self.valleys), default=0.0)
 
     def as_dict(self) -> dict:
         """The JSON form (docs, ``trust``)."""
@@ -385,7 +396,7 @@ def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def _offsets(sigma_max_deg: float) -> np.ndarray:
     fine = np.arange(0.0025, 0.1, 0.0025)
     mid = np.arange(0.1, 1.0, 0.01)
-    far = np.arange(1.0, sigma_max_deg + 1e-9, 0.05)
+    far = np.arange(1.0, sigma_max_deg + 1e-9, 0.05 * max(1.0, sigma_max_deg / 3.0))
     pos = np.concatenate([fine, mid, far])
     pos = pos[pos <= sigma_max_deg + 1e-9]
     return np.concatenate([-pos[::-1], [0.0], pos])
@@ -399,8 +410,10 @@ def _unit_grid(n: int) -> np.ndarray:
 
 
 def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
-           across: np.ndarray | None = None, across_step_deg=None) -> Valley:
-    """Walk the cost's valley along a unit direction (search units) from the answer over +-sigma_max.
+           across: np.ndarray | None = None, across_step_deg=None, metric: float = 1.0) -> Valley:
+    """Walk the cost's valley along a unit direction (search units) from the answer over
+    +-sigma_max in the tolerance's measure (+-sigma_max / ``metric`` search units; see
+    :attr:`Valley.metric`).
 
     At each offset t along ``direction`` the cost is minimised over small moves along the
     ``across`` directions (columns; steps ``across_step_deg``), starting from the previous
@@ -412,7 +425,9 @@ def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
     if d[np.argmax(np.abs(d))] < 0:
         d = -d
     ans = np.asarray(answer, dtype=float)
-    t_all = _offsets(sigma_max_deg)
+    metric = float(metric) if np.isfinite(metric) and metric > 0 else 1.0
+    reach = sigma_max_deg / metric
+    t_all = _offsets(reach)
     mid = len(t_all) // 2
     pos = t_all[mid + 1:]
     s0 = float(cost(ans[None])[0])
@@ -450,9 +465,9 @@ def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
                 break
     t = np.array(sorted(prof))
     s = np.array([prof[x] for x in t])
-    hw, saturated = halfwidth(t, s, rise, sigma_max_deg)
+    hw, saturated = halfwidth(t, s, rise, reach)
     names = tuple(cost.pose.names)
-    return Valley(tuple(map(float, d)), describe(d, names), hw, saturated, t, s, float(rise), names)
+    return Valley(tuple(map(float, d)), describe(d, names), hw, saturated, t, s, float(rise), names, metric)
 
 
 def valley_rise(n_matched: int, match_share: float, params: TrustParams) -> float:
@@ -649,8 +664,11 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     step = np.minimum(0.5 / sens, 0.05)
     t0 = time.perf_counter()
     n = space.n
+    measure = getattr(pose, "rotation_per_unit", None)  # the attitude's: degrees turned per search unit
+    metrics = [measure(answer, evec[:, k]) if measure is not None else 1.0 for k in range(min(2, n))]
     valleys = tuple(valley(cost, ans, evec[:, k], sigma_max, rise, across=evec[:, [i for i in range(n) if i != k]],
-                           across_step_deg=step[[i for i in range(n) if i != k]]) for k in range(min(2, n)))
+                           across_step_deg=step[[i for i in range(n) if i != k]], metric=metrics[k])
+                    for k in range(min(2, n)))
     timings["valley"] = time.perf_counter() - t0
     barrier = max(n_matched, 1) * params.barrier_rise_px ** 2
     amb = ambiguity(cost, ans, iterations, evec, edge_map, pts, uncertainty_px, search_params, params, barrier,
@@ -660,20 +678,22 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     if amb.runner_up is not None:
         diff = space.to_params(space.diff(space.to_search(amb.runner_up), ans))
     status, reasons, std = decide([vl.halfwidth_deg for vl in valleys], [vl.direction for vl in valleys],
-                                  amb.runner_up_ratio, diff, match_share, lin, params, tuple(space.scale))
+                                  amb.runner_up_ratio, diff, match_share, lin, params, tuple(space.scale),
+                                  [vl.metric for vl in valleys])
     return Trust(status, n_matched, reasons, params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
                  valleys, amb, std, lin, pose, timings)
 
 
 def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, match_share: float,
            linearised_std, params: TrustParams = TrustParams(),
-           scale: tuple[float, ...] | None = None) -> tuple[Status, tuple[str, ...], np.ndarray]:
+           scale: tuple[float, ...] | None = None, metrics=None) -> tuple[Status, tuple[str, ...], np.ndarray]:
     """The status, its reasons and the honest std from the measurements (a pure function, so
     that the calibrations can re-decide stored measurements).
 
     ``halfwidths_deg`` and ``directions`` are in search units; ``runner_up_diff`` (runner-up
     minus answer) and ``linearised_std`` in the parameters' units; ``scale`` the pose model's
-    (units per search degree; None: all 1, the drone's angles).
+    (units per search degree; None: all 1, the drone's angles); ``metrics`` what a search unit
+    along each direction is worth against the tolerance (:attr:`Valley.metric`; None: all 1).
 
     * ``runner_up``: a distinct runner-up with a ratio >= ``ambiguous_ratio`` -> ambiguous
       (unless it lies along a wide valley, within 45 deg of its direction: then degenerate);
@@ -696,13 +716,14 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
         std = np.maximum(std, np.abs(np.asarray(runner_up_diff, dtype=float)) / math.sqrt(2.0))
     if match_share < params.min_match_share:
         reasons.append("low_match")  # most of the chart line finds no edge: a partial fit, maybe of the wrong thing
-    if max(halfwidths_deg, default=0.0) > params.tolerance_deg:
+    ms = [1.0] * len(halfwidths_deg) if metrics is None else [float(m) for m in metrics]
+    if max((hw * m for hw, m in zip(halfwidths_deg, ms)), default=0.0) > params.tolerance_deg:
         reasons.append("wide_valley")
     along = False  # a runner-up that lies along a wide valley is that valley's other end, not another basin
     if "runner_up" in reasons and "wide_valley" in reasons:
         diff = np.asarray(runner_up_diff, dtype=float) / sc
-        for hw, d in zip(halfwidths_deg, directions):
-            if hw > params.tolerance_deg:
+        for hw, d, m in zip(halfwidths_deg, directions, ms):
+            if hw * m > params.tolerance_deg:
                 cos = abs(float(np.dot(diff, d))) / max(float(np.linalg.norm(diff) * np.linalg.norm(d)), 1e-12)
                 along = along or cos >= 0.7
     if "runner_up" in reasons and not along:
@@ -733,14 +754,15 @@ def trust_warnings(trust: Trust, answer, observability) -> list[tuple[str, str]]
             f"away, found by {r.source}) match {100 * r.best_share:.0f}% and {100 * r.runner_up_share:.0f}% of "
             f"the chart points at {trust.radius_px:.1f} px (ratio {r.runner_up_ratio:.2f} >= the margin): "
             "the image does not say which is right (a parallel edge, a row of piers)")))
-    wide = [vl for vl in trust.valleys if vl.halfwidth_deg > trust.tolerance_deg]
+    wide = [vl for vl in trust.valleys if vl.halfwidth_tolerance_deg > trust.tolerance_deg]
     if wide:
         vl = wide[0]
         more = " (or more: the scan's end)" if vl.saturated else ""
         std = ", ".join(f"{n} {s:.3g} {u}" for n, u, s in zip(space.pose.names, space.pose.units, trust.std))
         out.append(("weakly_observable", (
-            f"this image does not determine {vl.words}: the cost stays within its noise for +-{vl.halfwidth_deg:.3f} "
-            f"search deg{more} along it (> the tolerance {trust.tolerance_deg:g}; eigenvalue ratio "
+            f"this image does not determine {vl.words}: the cost stays within its noise for "
+            f"+-{vl.halfwidth_tolerance_deg:.3f} {'deg of rotation' if vl.metric != 1.0 else 'search deg'}{more} "
+            f"along it (> the tolerance {trust.tolerance_deg:g}; eigenvalue ratio "
             f"{observability.eigen_ratio:.1e}); the answer is reported but unreliable in that direction "
             f"(std {std})")))
     return out
