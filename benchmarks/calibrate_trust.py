@@ -111,7 +111,8 @@ def tasks(seed: int, n: int | None):
 
 
 def _scene(kind: str, spec: dict, folder: Path):
-    """(scene, chart path) of one task."""
+    """(scene, chart path, camera pose) of one task. ``spec`` is left as it is: a task run twice
+    in one process (``--scene K --repeat 2``) must see the same scene and pose."""
     import math
 
     from shoreviz.synthetic import (
@@ -126,7 +127,7 @@ def _scene(kind: str, spec: dict, folder: Path):
         p, d = spec["pose"], 0.01
         scene = scene_from_chart(spec["cell"], (p.lon_deg - 2 * d, p.lat_deg - d, p.lon_deg + 2 * d,
                                                 p.lat_deg + d), 0.0, seed=int(abs(p.lat_deg * 1e6)) % 1000)
-        return scene, Path(spec["cell"])
+        return scene, Path(spec["cell"]), p
     if kind == "straight":
         scene, chart = straight_scene(spec["lat"], spec["lon"], spec["az"], spec["kind"], offset_m=spec["offset"],
                                       width_m=spec["width"], seed=spec["seed"], scene_jitter_m=spec["sjit"])
@@ -143,12 +144,15 @@ def _scene(kind: str, spec: dict, folder: Path):
         a = math.radians(spec["az"])
         n = (math.cos(a), -math.sin(a))
         off = 20.0 + (spec["seed"] % 5) * 5.0
+        # (a new pose: the spec's is not moved, or a second run of the task would move it again)
         p = spec["pose"]
-        spec["pose"] = p.__class__(p.lat_deg + off * n[1] / 111_000.0, p.lon_deg + off * n[0] / 75_000.0, p.alt_m,
-                                   p.yaw_deg, p.pitch_deg, p.roll_deg)
+        pose = p.__class__(p.lat_deg + off * n[1] / 111_000.0, p.lon_deg + off * n[0] / 75_000.0, p.alt_m,
+                           p.yaw_deg, p.pitch_deg, p.roll_deg)
+    if kind in ("straight", "curved_shore"):
+        pose = spec["pose"]
     cpath = folder / f"chart_{kind}_{spec['seed']}.geojson"
     write_geojson(cpath, chart)
-    return scene, cpath
+    return scene, cpath, pose
 
 
 def run_one(args) -> dict:
@@ -161,8 +165,7 @@ def run_one(args) -> dict:
 
     folder = Path(folder)
     rng = np.random.default_rng(seed * 1000 + k)
-    scene, chart = _scene(kind, spec, folder)
-    pose = spec["pose"]
+    scene, chart, pose = _scene(kind, spec, folder)
     err = (rng.uniform(-2, 2), rng.uniform(-1, 1), rng.uniform(-1, 1))
     path = folder / f"p{k}.jpg"
     simulate_photo(path, scene, pose, err, seed=k)

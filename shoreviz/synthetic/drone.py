@@ -276,6 +276,9 @@ def render(scene: Scene, camera: FrameCamera, pose: Pose, params: RenderParams =
         out = cv2.GaussianBlur(out, (0, 0), 0.6)
     if params.noise_sigma > 0:
         noise = np.empty(out.shape, np.int16)
+        # OpenCV's generator is the process's (per thread), carried from one render to the next: seeded
+        # from this render's own, the same scene and seed give the same photo whatever was rendered before
+        cv2.setRNGSeed(int(rng.integers(1, 2**31 - 1)))
         cv2.randn(noise, 0, params.noise_sigma)  # type: ignore[call-overload]
         out = np.clip(out.astype(np.int16) + noise, 0, 255).astype(np.uint8)
     return out
