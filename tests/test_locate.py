@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -125,3 +126,32 @@ def test_cli_errors_one_line(bay, tmp_path):
     assert r.returncode == 0, r.stderr
     d = json.loads(out.read_text())
     assert d["status"] == "ok" and abs((d["corrected"]["heading_deg"] - truth.heading_deg + 180) % 360 - 180) < 0.1
+
+
+def test_polish_puts_the_answer_on_the_floor_of_the_verdicts_cost(bay):
+    """An answer on the floor of the verdict's cost stays (the refinement's, on this bay); one 1.5 px off it
+    (where the refinement can leave one) comes back onto the floor, and the valley walked from there is
+    narrower than from the answer off it."""
+    from shoreviz.matcher.trust import Cost, valley
+    from shoreviz.ship.locate import polish
+    from shoreviz.ship.state import ShipPose
+
+    folder, chart, truth, sim = bay
+    p = LocateParams(panorama=PARAMS, mask=sim.mask)
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, p)
+    r0 = locate(sim.image, chart, DEMO_CAMERA, sim.reported, dataclasses.replace(p, polish=False))
+    assert r.status == "ok" and "polish_heading" in r.timings_s and "polish_heading" not in r0.timings_s
+    a = r.corrected.heading_deg
+    assert a == r0.corrected.heading_deg  # on the floor: kept
+    last = r.iterations[-1][1]
+    pose = ShipPose(False, 0.0, 0.0, p.metres_per_deg)
+    cost = Cost(last.points_enu, DEMO_CAMERA, r.edge_map.distance_px, r.trust.radius_px, pose)
+    rise = r.trust.valleys[0].rise
+    t = np.arange(-0.3, 0.3, 0.0025)
+    floor = float(cost(a + t[:, None]).min())
+    off = a + 1.5 * DEMO_CAMERA.r_nom_deg
+    assert cost(np.array([[off]]))[0] > floor + rise  # off the floor
+    back = polish(last.points_enu, DEMO_CAMERA, r.edge_map, (off,), last, p.trust, pose)[0]
+    assert cost(np.array([[back]]))[0] <= floor + rise
+    widths = [valley(cost, np.array([x]), np.array([1.0]), 10.0, rise).halfwidth_deg for x in (back, off)]
+    assert widths[0] < widths[1] and abs(back - a) < widths[0]

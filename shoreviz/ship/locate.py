@@ -40,18 +40,28 @@ import numpy as np
 
 from .. import __version__
 from ..cameras.mirror import MirrorCamera
+from ..cameras.pose import pixels_at
 from ..errors import InputError, PhotoError
 from ..geo.frames import wrap_deg
 from ..matcher.edges import EdgeMap, EdgeParams, decode_photo, edge_map_from_image
 from ..matcher.observability import Observability, ObservabilityParams, from_jacobian, observability
 from ..matcher.refine import Refinement, RefineParams, inliers, refine
 from ..matcher.search import Iteration, SearchParams, search
-from ..matcher.trust import CheckParams, Trust, TrustParams, apply_trust, assess_trust, check_search
+from ..matcher.trust import (
+    CheckParams,
+    Cost,
+    Trust,
+    TrustParams,
+    apply_trust,
+    assess_trust,
+    check_search,
+    valley_rise,
+)
 from ..status import Status, Warning_
 from .scene import ChartScene, PanoramaParams, chart_scene, earth_radius_m, read_mask, structure_in_front
 from .state import SOLVE_CHOICES, ShipPose, ShipState
 
-__all__ = ["LocateParams", "LocateResult", "LocateSetup", "locate"]
+__all__ = ["LocateParams", "LocateResult", "LocateSetup", "locate", "polish"]
 
 MIN_POINTS = 20
 SHIP_TOLERANCE_DEG = 0.15  # TrustParams.tolerance_deg of locate (search deg = heading deg; position: x 10 m)
@@ -90,10 +100,19 @@ class LocateParams:
     # (bench_locate --seed 31, US5MD1MC scene 10: 0.9 px, an answer 0.34 deg off with a narrow valley and
     # 99% matched: the cost is pinned, by the wrong edge)
     min_horizon_separation_px: float = 2.0
+    # "median": the rule above on the median of all visible points; "clear": the points closer than
+    # min_horizon_separation_px to the horizon are left out of the match (their edge is the horizon's),
+    # and the scene is near_horizon when fewer than MIN_POINTS stay clear of it
+    horizon_points: str = "median"
     # chart points with a line-charted structure less than this far (px, radially) in front of them are
     # given this uncertainty: their image edge may be the structure's (panorama.structure_in_front_px)
     merge_px: float = 3.0
     merge_mode: str = "move"  # "move": to the pier's near side; "uncertain": left out of the fine levels
+    # an answer off the floor of the verdict's cost (the truncated distance to the edges at the trust's radius:
+    # the refinement's point-to-edge-line least squares can settle ~1 px off it on a coast seen as arcs, its
+    # heading resting on the few edges across the bearing) is moved to the floor's centre: a valley walked
+    # from off its floor is measured wide (docs/background/ship.md, "The answer on the cost's floor")
+    polish: bool = True
     keep_image: bool = False
 
     def __post_init__(self):
@@ -250,6 +269,10 @@ def _chart_points(setup: LocateSetup, camera: MirrorCamera, params: LocateParams
             enu[merged, 2] += 0.5 * curv * (dist_m[merged] ** 2 - d_front[merged] ** 2)
             pts = dataclasses.replace(pts, enu_m=enu)
             points32 = pts.enu_m.astype(np.float32)
+    if params.horizon_points == "clear":
+        clear = _separations_px(pts.enu_m, setup.scene, camera) >= params.min_horizon_separation_px
+        if clear.sum() >= MIN_POINTS:
+            pts, points32, unc_px = pts.subset(clear), points32[clear], unc_px[clear]
     return pts, points32, unc_px
 
 
@@ -283,7 +306,71 @@ def _run_stage(stage: str, pose: ShipPose, start: tuple[float, ...], pts, unc_px
                                          f"{shift.max():.3f} search units, {n_ref} vs {n_grid} inliers)"))
                 ref = None
         timings[f"refine_{stage}"] = time.perf_counter() - t1
+    if params.polish:
+        t1 = time.perf_counter()
+        answer = polish(pts.enu_m, camera, edge_map, answer, its[-1], params.trust, pose)
+        timings[f"polish_{stage}"] = time.perf_counter() - t1
     return its, tuple(map(float, answer)), ref
+
+
+def polish(points_enu: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, answer, last: Iteration,
+           trust: TrustParams, pose: ShipPose, min_step_deg: float = 0.0025) -> tuple[float, ...]:
+    """The answer, or where it lies off the floor of the verdict's cost, the floor's centre.
+
+    The cost is the verdict's (:class:`~shoreviz.matcher.trust.Cost`: the chart points in the photo at the
+    answer, thinned as the verdict thins them, at its radius, read bilinearly). The heading alone: the cost
+    every ``min_step_deg`` (the valley walk's finest offset) over +- the last level's step; its floor is the
+    run of offsets about the lowest within the verdict's valley rise of it. An answer on the floor is kept
+    (the refinement's sub-pixel answer; the floor's lowest sample is noise where the floor is flat); one off
+    it moves to the floor's centre. With the position: a pattern search over the 3^P neighbours, its step
+    halved from the last level's half-step down to ``min_step_deg``, and the same rule at its minimum."""
+    scale = np.asarray(pose.scale, dtype=float)
+    pts = np.asarray(points_enu, dtype=np.float32)
+    u, v = pixels_at(camera, pose, pts, np.asarray(answer, dtype=float))
+    h, w = edge_map.distance_px.shape
+    inside = np.flatnonzero(np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1))
+    if len(inside) < MIN_POINTS:
+        return tuple(map(float, answer))
+    sel = inside[:: max(1, math.ceil(len(inside) / trust.max_points))]
+    cost = Cost(pts[sel], camera, edge_map.distance_px, max(float(last.radius_px), trust.min_radius_px), pose)
+    x = np.asarray(answer, dtype=float) / scale
+    s_answer = float(cost(x[None])[0])
+    if len(x) == 1:
+        t = np.arange(-last.sigma_deg, last.sigma_deg + 1e-9, min_step_deg)
+        s = cost(x[0] + t[:, None])
+        j = int(np.argmin(s))
+        rise = _rise(cost, x + t[j], trust)
+        if s_answer <= s[j] + rise:  # on the floor already: the refinement's sub-pixel answer
+            return tuple(map(float, answer))
+        floor = s <= s[j] + rise
+        lo, hi = j, j
+        while lo > 0 and floor[lo - 1]:
+            lo -= 1
+        while hi < len(t) - 1 and floor[hi + 1]:
+            hi += 1
+        return (float((x[0] + 0.5 * (t[lo] + t[hi])) * scale[0]),)
+    grid = np.stack(np.meshgrid(*([np.array([-1.0, 0.0, 1.0])] * len(x)), indexing="ij"), -1).reshape(-1, len(x))
+    grid = grid[np.any(grid != 0, axis=1)]
+    best, x0 = s_answer, x.copy()
+    step = last.sigma_deg / 2.0
+    while step >= min_step_deg:
+        for _ in range(64):  # downhill at this step until no neighbour is lower
+            cs = cost(x[None] + step * grid)
+            j = int(np.argmin(cs))
+            if not cs[j] < best:
+                break
+            best, x = float(cs[j]), x + step * grid[j]
+        step /= 2.0
+    if s_answer <= best + _rise(cost, x, trust):
+        x = x0
+    return tuple(map(float, x * scale))
+
+
+def _rise(cost: Cost, x: np.ndarray, trust: TrustParams) -> float:
+    """The verdict's valley rise (:func:`~shoreviz.matcher.trust.valley_rise`) at a pose (search units)."""
+    d = np.nan_to_num(cost.distances(x), nan=np.inf)
+    share = float(np.mean(d <= trust.match_radius_px))
+    return valley_rise(int(np.count_nonzero(d < cost.radius_px)), share, trust)
 
 
 def _observability(its: list[Iteration], line_id, camera: MirrorCamera, answer, ref: Refinement | None,
@@ -354,7 +441,13 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
         status, obs, warnings = apply_trust(status, obs, trust, answer, warnings, params.trust,
                                             params.observability.min_eigen_ratio)
     separation = _horizon_separation_px(setup.scene, camera)
-    if status == Status.OK and separation < params.min_horizon_separation_px:
+    if params.horizon_points == "clear":  # the clear points' count decides
+        n_clear = int(np.sum(_separations_px(setup.scene.points().enu_m, setup.scene, camera)
+                             >= params.min_horizon_separation_px))
+        near = n_clear < MIN_POINTS
+    else:
+        near = separation < params.min_horizon_separation_px
+    if status == Status.OK and near:
         status = Status.DEGENERATE
         warnings.append(Warning_("near_horizon", (
             f"the charted coast in view lies a median {separation:.1f} px outside the sea horizon (< "
@@ -378,14 +471,19 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     return result
 
 
-def _horizon_separation_px(scene: ChartScene, camera: MirrorCamera) -> float:
-    """Median radial distance (px) of the visible chart points outside the sea horizon: their apparent
-    depression minus the horizon's dip sqrt(2 h (1 - k) / R), at the camera's radial scale near the horizon."""
-    pts = scene.points().enu_m
-    if not len(pts):
-        return 0.0
+def _separations_px(enu_m: np.ndarray, scene: ChartScene, camera: MirrorCamera) -> np.ndarray:
+    """Radial distance (px) of chart points outside the sea horizon: their apparent depression minus the
+    horizon's dip sqrt(2 h (1 - k) / R), at the camera's radial scale near the horizon."""
     h_c = scene.state.height_m - scene.shore_height_m
     k = scene.params.refraction_k
     dip = math.degrees(math.sqrt(2.0 * max(h_c, 0.0) * (1.0 - k) / earth_radius_m(scene.state.lat_deg)))
-    dep = np.degrees(np.arctan2(-pts[:, 2], np.hypot(pts[:, 0], pts[:, 1])))
-    return float(np.median(dep - dip) / camera.r_nom_deg)
+    dep = np.degrees(np.arctan2(-enu_m[:, 2], np.hypot(enu_m[:, 0], enu_m[:, 1])))
+    return (dep - dip) / camera.r_nom_deg
+
+
+def _horizon_separation_px(scene: ChartScene, camera: MirrorCamera) -> float:
+    """Median radial distance (px) of the visible chart points outside the sea horizon."""
+    pts = scene.points().enu_m
+    if not len(pts):
+        return 0.0
+    return float(np.median(_separations_px(pts, scene, camera)))
