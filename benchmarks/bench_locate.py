@@ -46,8 +46,7 @@ def wrap(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool = True,
-        horizon_points: str = "median") -> list[dict]:
+def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool = True) -> list[dict]:
     rng = np.random.default_rng(seed)
     rows = []
     per_chart = [n // 2 + n % 2, n // 2]
@@ -65,7 +64,7 @@ def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool
             t0 = time.perf_counter()
             r = locate(img, chart, DEMO_CAMERA, sim.reported,
                        LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve=solve, mask=sim.mask,
-                                    polish=polish, horizon_points=horizon_points))
+                                    polish=polish))
             dt = time.perf_counter() - t0
             row = {"chart": chart.stem, "scene": j, "status": str(r.status), "time_s": dt, "herr_in": herr,
                    "perr_in_m": math.hypot(*perr), "height_m": truth.height_m, "solve": solve,
@@ -176,8 +175,6 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None, help="keep the images here (default: a temporary folder)")
     ap.add_argument("-v", "--verbose", action="store_true")
     ap.add_argument("--json", type=Path, default=None, help="write the rows (with the trust measurements) here")
-    ap.add_argument("--horizon-points", default="median", choices=("median", "clear"),
-                    help="LocateParams.horizon_points: the near-horizon rule on the median, or on the clear points")
     ap.add_argument("--no-polish", action="store_true",
                     help="leave the answer where the refinement put it (LocateParams.polish off: the code before it)")
     ap.add_argument("--redecide", type=Path, nargs="+", default=None,
@@ -214,7 +211,7 @@ def main() -> None:
     modes = ("heading", "heading,position") if a.solve == "both" else (a.solve,)
     results = {}
     for m in modes:
-        results[m] = run(a.n, a.seed, folder, m, a.verbose, polish=not a.no_polish, horizon_points=a.horizon_points)
+        results[m] = run(a.n, a.seed, folder, m, a.verbose, polish=not a.no_polish)
     for m in modes:
         report(results[m], m)
     table([r for m in modes for r in results[m]])

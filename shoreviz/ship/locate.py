@@ -8,7 +8,8 @@ with the project's generic matcher (:func:`shoreviz.matcher.search.search`,
 
 1. heading over +-``sigma_max_deg`` (10 deg), coarse to fine, then refined;
 2. with ``solve="heading,position"``: heading, east and north together, the position
-   within +-``sigma_max_deg * metres_per_deg`` (100 m), then refined.
+   within +-``sigma_max_deg * metres_per_deg`` (100 m), then refined;
+3. an answer off the floor of the verdict's cost moved to the floor's centre (:func:`polish`).
 
 The verdict is the matcher's, the same as ``correct``'s (:mod:`shoreviz.matcher.trust`, docs
 background/trust.md): :func:`~shoreviz.matcher.trust.check_search` (``failed`` without edges or
@@ -100,10 +101,6 @@ class LocateParams:
     # (bench_locate --seed 31, US5MD1MC scene 10: 0.9 px, an answer 0.34 deg off with a narrow valley and
     # 99% matched: the cost is pinned, by the wrong edge)
     min_horizon_separation_px: float = 2.0
-    # "median": the rule above on the median of all visible points; "clear": the points closer than
-    # min_horizon_separation_px to the horizon are left out of the match (their edge is the horizon's),
-    # and the scene is near_horizon when fewer than MIN_POINTS stay clear of it
-    horizon_points: str = "median"
     # chart points with a line-charted structure less than this far (px, radially) in front of them are
     # given this uncertainty: their image edge may be the structure's (panorama.structure_in_front_px)
     merge_px: float = 3.0
@@ -269,10 +266,6 @@ def _chart_points(setup: LocateSetup, camera: MirrorCamera, params: LocateParams
             enu[merged, 2] += 0.5 * curv * (dist_m[merged] ** 2 - d_front[merged] ** 2)
             pts = dataclasses.replace(pts, enu_m=enu)
             points32 = pts.enu_m.astype(np.float32)
-    if params.horizon_points == "clear":
-        clear = _separations_px(pts.enu_m, setup.scene, camera) >= params.min_horizon_separation_px
-        if clear.sum() >= MIN_POINTS:
-            pts, points32, unc_px = pts.subset(clear), points32[clear], unc_px[clear]
     return pts, points32, unc_px
 
 
@@ -441,13 +434,7 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
         status, obs, warnings = apply_trust(status, obs, trust, answer, warnings, params.trust,
                                             params.observability.min_eigen_ratio)
     separation = _horizon_separation_px(setup.scene, camera)
-    if params.horizon_points == "clear":  # the clear points' count decides
-        n_clear = int(np.sum(_separations_px(setup.scene.points().enu_m, setup.scene, camera)
-                             >= params.min_horizon_separation_px))
-        near = n_clear < MIN_POINTS
-    else:
-        near = separation < params.min_horizon_separation_px
-    if status == Status.OK and near:
+    if status == Status.OK and separation < params.min_horizon_separation_px:
         status = Status.DEGENERATE
         warnings.append(Warning_("near_horizon", (
             f"the charted coast in view lies a median {separation:.1f} px outside the sea horizon (< "
