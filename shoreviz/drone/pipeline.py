@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from ..cameras import FrameCamera
-from ..geo.frames import angles_from_camera_rotation, camera_from_enu, wrap_deg
+from ..geo.frames import angles_from_camera_rotation, ats_from_camera, camera_from_ats, camera_from_enu, wrap_deg
 from ..geo.projection import ShorePoints
 from ..matcher.edges import EdgeMap, prepare_photo
 from ..matcher.horizon import HorizonFit, fit_horizon, horizon_disagreement_deg, predicted_horizon_px
@@ -110,9 +110,12 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         return result
     edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
     timings.update(edge_map.timings_s)
+    hz = _horizon(setup, edge_map, params, timer, warnings)  # on the grey photo
+    if params.edges.source != "grey":
+        with timer("water_edges"):
+            edge_map = water_or_grey(setup, edge_map, params, warnings)
     for ob in observers:
         ob.on_edges(edge_map, setup)
-    hz = _horizon(setup, edge_map, params, timer, warnings)
     pinhole = edge_map.camera_for(setup.camera)
     gsd = setup.points.spacing_m
     with timer("search"):
@@ -120,7 +123,7 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     last = iterations[-1]
     points = fit.points()  # the points of the last level
     grid = (float(wrap_deg(last.yaw_deg)), last.pitch_deg, last.roll_deg)
-    corrected = grid
+    corrected: tuple[float, float, float] = grid
     status, more = assess(setup, edge_map, iterations, params)
     warnings.extend(more)
     refinement = None
@@ -140,11 +143,9 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     # the one verdict (shoreviz/matcher/trust.py, as locate's): the trust status, the honest std, the warnings
     status, obs, warnings = apply_trust(status, obs, trust, corrected, warnings, params.trust,
                                         params.observability.min_eigen_ratio)
-    if hz is not None and hz.sharp and status == Status.OK:
-        disagree = horizon_check(hz, corrected, params)
-        if disagree is not None:
-            status = Status.AMBIGUOUS
-            warnings.append(disagree)
+    warnings = [_in_ats(w, trust, corrected) for w in warnings]
+    if hz is not None and hz.sharp:
+        status, corrected = _with_horizon(hz, setup, status, corrected, params, warnings)
     timings["total"] = time.perf_counter() - t_start
     result = CorrectionResult(setup, status, tuple(iterations), corrected if status != Status.FAILED else None,
                               tuple(warnings), timings, edge_map, params, obs, refinement, points,
@@ -177,7 +178,7 @@ def _without_shoreline(photo: str | Path, setup: Setup, params: CorrectParams, w
         edge_map = prepare_photo(photo, setup.camera, params.resolved_edges(), keep_image=params.keep_image)
         hz = _horizon(setup, edge_map, params, timer, warnings)
         if hz is not None and hz.sharp:
-            status, corrected = Status.HORIZON_ONLY, angles_from_camera_rotation(hz.rotation)
+            status, corrected = Status.HORIZON_ONLY, horizon_answer(hz, setup)
     timer.timings_s["total"] = time.perf_counter() - t_start
     return CorrectionResult(setup, status, (), corrected, tuple(warnings), timer.timings_s, edge_map, params,
                             horizon=hz)
@@ -211,6 +212,28 @@ def _observability(last: Iteration, points: ShorePoints, pinhole: FrameCamera, g
     return obs
 
 
+# --------------------------------------------------------------------------- water/land edges
+def water_or_grey(setup: Setup, edge_map: EdgeMap, params: CorrectParams, warnings: list[Warning_]) -> EdgeMap:
+    """The water/land edge map (:mod:`shoreviz.matcher.water`) when the photo shows the land side
+    of the chart line decisively at the start, else the grey one (a warning when "water" was asked)."""
+    from ..matcher.water import water_edge_map
+
+    cam = edge_map.camera_for(setup.camera)
+    pts = setup.points
+    u, v = cam.project(pts.enu_m.astype(np.float64), camera_from_enu(*setup.initial_deg)[None])
+    reach_px = max(30.0, params.search.sigma_max_deg * cam.fx_px * np.pi / 180.0)
+    water, side = water_edge_map(edge_map.colour, edge_map, u[0], v[0], pts.line_id, reach_px,
+                                 params.resolved_edges())
+    if water is not None:
+        return water
+    edge_map = dataclasses.replace(edge_map, colour=None, land_side_agreement=side.agreement if side else None)
+    if params.edges.source == "water":
+        why = ("the photo has no colour" if side is None else
+               f"only {side.agreement:.0%} of the line agrees on which side is land")
+        warnings.append(Warning_("grey_edges", f"water/land edges not used ({why}): matched to the grey edges"))
+    return edge_map
+
+
 # --------------------------------------------------------------------------- the sea horizon
 def horizon_in_view(setup: Setup, params: CorrectParams) -> bool:
     """Whether the predicted horizon lies on the photo, or within the search range of it, at the start."""
@@ -231,6 +254,49 @@ def sea_horizon(setup: Setup, edge_map: EdgeMap, params: CorrectParams) -> Horiz
         return None
     return fit_horizon(grey, cam, camera_from_enu(*setup.initial_deg), setup.frame.h_m - setup.shore_height_m,
                        cam.fx_px * np.pi / 180.0, params.horizon)
+
+
+def _in_ats(w: Warning_, trust, corrected) -> Warning_:
+    """A weakly_observable warning with its valley read as azimuth / tilt / swing too: for an
+    oblique camera the paper's yaw and roll turn nearly the same way (a swing about the optical
+    axis shows in both), and the coastal-imaging angles say which rotation is undetermined."""
+    if w.code != "weakly_observable" or trust is None or not trust.valleys:
+        return w
+    wide = max(trust.valleys, key=lambda vl: vl.halfwidth_deg)
+    step = 0.1 * np.asarray(wide.direction, dtype=float)
+    a0 = np.array(ats_from_camera(camera_from_enu(*corrected)))
+    a1 = np.array(ats_from_camera(camera_from_enu(*(np.asarray(corrected, dtype=float) + step))))
+    d = (a1 - a0 + 180.0) % 360.0 - 180.0
+    n = float(np.linalg.norm(d))
+    if not n > 0:
+        return w
+    parts = [f"{v / n:+.2f} {name}" for v, name in zip(d, ("azimuth", "tilt", "swing")) if abs(v / n) >= 0.1]
+    return Warning_(w.code, f"{w.message}; as azimuth / tilt / swing that direction is {' '.join(parts)}")
+
+
+def _with_horizon(hz: HorizonFit, setup: Setup, status: Status, corrected, params: CorrectParams,
+                  warnings: list[Warning_]) -> tuple[Status, tuple[float, float, float]]:
+    """The status and answer once a sharp sea horizon has had its say: a shoreline answer that
+    disagrees with it, or no shoreline match at all, gives way to the horizon's tilt and swing
+    (``horizon_only``, the start's azimuth); an answer that agrees stands."""
+    if status == Status.FAILED:
+        warnings.append(Warning_("shoreline_not_matched", (
+            "the shoreline did not match the photo: tilt and swing come from the sharp sea horizon alone, the "
+            "azimuth is the start's")))
+        return Status.HORIZON_ONLY, horizon_answer(hz, setup)
+    disagree = horizon_check(hz, corrected, params)
+    if disagree is None:
+        return status, corrected
+    warnings.append(disagree)
+    return Status.HORIZON_ONLY, horizon_answer(hz, setup)
+
+
+def horizon_answer(hz: HorizonFit, setup: Setup) -> tuple[float, float, float]:
+    """The paper's angles of the start's azimuth with a sharp horizon's tilt and swing (all a
+    level horizon fixes: see :func:`shoreviz.matcher.horizon.tilt_swing_between`)."""
+    az, _t, _s = ats_from_camera(camera_from_enu(*setup.initial_deg))
+    _a, tilt, swing = ats_from_camera(hz.rotation)
+    return angles_from_camera_rotation(camera_from_ats(az, tilt, swing))
 
 
 def horizon_warnings(hz: HorizonFit | None) -> list[Warning_]:
