@@ -282,9 +282,9 @@ def main(argv=None) -> int:
                               round(row.get("runner_up_ratio", float("nan")), 3), row.get("reasons"), flush=True)
         return 0
     if a.redecide:
-        from shoreviz.matcher.trust import TrustParams
+        from shoreviz.drone.params import DRONE_TRUST  # the drone's decision parameters, as correct runs them
 
-        rows = redecide(json.loads(a.redecide.read_text()), TrustParams())
+        rows = redecide(json.loads(a.redecide.read_text()), DRONE_TRUST)
         for r in rows:
             e = np.abs(r.get("error_deg", [np.nan] * 3))
             hw = r.get("halfwidth_deg", [np.nan, np.nan])

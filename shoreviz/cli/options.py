@@ -23,7 +23,7 @@ import typer
 from ..errors import InputError
 
 if TYPE_CHECKING:  # imported when a command parses its values, not by `shoreviz --help`
-    from ..drone.params import CorrectParams
+    from ..drone.params import DRONE_TRUST, CorrectParams
     from ..drone.resolve import Overrides
 
 Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
@@ -100,7 +100,6 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
     from ..matcher.horizon import HorizonParams
     from ..matcher.refine import RefineParams
     from ..matcher.search import SearchParams
-    from ..matcher.trust import TrustParams
 
     try:
         params = CorrectParams(
@@ -112,7 +111,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                              sobel_aperture=sobel_aperture, undistort=undistort, high_percentile=canny_percentile,
                              source=edges),
             refine=RefineParams(enabled=not no_refine),
-            trust=TrustParams(tolerance_deg=tolerance),
+            trust=dataclasses.replace(DRONE_TRUST, tolerance_deg=tolerance),
             horizon=HorizonParams(refraction_k=refraction),
             widths=WidthParams(estimate=not nominal_widths),
             keep_image=keep_image,

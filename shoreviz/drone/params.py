@@ -17,6 +17,11 @@ from ..matcher.trust import TrustParams
 from .shape import ShapeParams
 from .structures import STRUCTURE_MODELS, Structures, WidthParams
 
+# The drone's runner-up margin: with the renders deterministic (session 6), the calibration's one
+# wrong answer with a distinct runner-up (#69, a pier row, 0.108 deg off) reads 0.649, between right
+# answers' 0.624 and 0.641; the ratio does not separate them, so the drone takes the safe side and
+# flags all three (docs/background/trust.md). The ship keeps TrustParams' 0.65 (its own calibration).
+DRONE_TRUST = TrustParams(ambiguous_ratio=0.6)
 
 @dataclass(frozen=True)
 class CorrectParams:
@@ -35,7 +40,7 @@ class CorrectParams:
     refine: RefineParams = field(default_factory=RefineParams)
     observability: ObservabilityParams = field(default_factory=ObservabilityParams)
     horizon: HorizonParams = field(default_factory=HorizonParams)  # the sea horizon (matcher/horizon.py)
-    trust: TrustParams = field(default_factory=TrustParams)  # the trust decision (shoreviz/matcher/trust.py)
+    trust: TrustParams = field(default_factory=lambda: DRONE_TRUST)  # the trust decision (matcher/trust.py)
     keep_image: bool = False  # keep the undistorted photo in the result (for display)
 
     def __post_init__(self):

@@ -113,7 +113,8 @@ class TrustParams:
     rise_sigmas: float = 1.0
     # a runner-up whose matched share is at least this fraction of the answer's makes the answer ambiguous;
     # calibrated in benchmarks/calibrate_trust.py (2026-12-15): the right answers' distinct runner-ups reached
-    # 0.745 (one, flagged), 0.640 and 0.623, a wrong answer's 0.658 - a thin margin, see docs/background/trust.md
+    # 0.745 (one, flagged), 0.640 and 0.623, a wrong answer's 0.658 - a thin margin, see docs/background/trust.md;
+    # the ship's; the drone's is shoreviz.drone.params.DRONE_TRUST (0.6, session 6)
     ambiguous_ratio: float = 0.65
     distinct_px: float = 6.0  # a runner-up is another basin when it moves the chart line by more (median px)
     distinct_radii: float = 4.0  # ... and by more than this many final radii
