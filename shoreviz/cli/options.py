@@ -23,7 +23,7 @@ import typer
 from ..errors import InputError
 
 if TYPE_CHECKING:  # imported when a command parses its values, not by `shoreviz --help`
-    from ..drone.params import DRONE_TRUST, CorrectParams
+    from ..drone.params import CorrectParams
     from ..drone.resolve import Overrides
 
 Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
@@ -94,7 +94,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None,
                    refraction: float = 0.13, edges: str = "grey") -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
-    from ..drone.params import CorrectParams
+    from ..drone.params import DRONE_TRUST, CorrectParams
     from ..drone.structures import WidthParams
     from ..matcher.edges import EdgeParams
     from ..matcher.horizon import HorizonParams
