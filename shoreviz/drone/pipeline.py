@@ -16,7 +16,7 @@ from typing import Protocol
 
 import numpy as np
 
-from ..cameras import FrameCamera
+from ..cameras import ATTITUDE, FrameCamera, pixels_at
 from ..geo.frames import angles_from_camera_rotation, ats_from_camera, camera_from_ats, camera_from_enu, wrap_deg
 from ..geo.projection import ShorePoints
 from ..matcher.edges import EdgeMap, prepare_photo
@@ -220,9 +220,9 @@ def water_or_grey(setup: Setup, edge_map: EdgeMap, params: CorrectParams, warnin
 
     cam = edge_map.camera_for(setup.camera)
     pts = setup.points
-    u, v = cam.project(pts.enu_m.astype(np.float64), camera_from_enu(*setup.initial_deg)[None])
+    u, v = pixels_at(cam, ATTITUDE, pts.enu_m, setup.initial_deg)
     reach_px = max(30.0, params.search.sigma_max_deg * cam.fx_px * np.pi / 180.0)
-    water, side = water_edge_map(edge_map.colour, edge_map, u[0], v[0], pts.line_id, reach_px,
+    water, side = water_edge_map(edge_map.colour, edge_map, u, v, pts.line_id, reach_px,
                                  params.resolved_edges())
     if water is not None:
         return water

@@ -224,14 +224,21 @@ def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height
                       rotate_about_camera_axes(rotation, tilt, swing), bu, bv)
 
 
+def _residuals(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, target_deg: float,
+               x: np.ndarray, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+    """The boundary's elevations minus ``target_deg`` at the (tilt, swing) correction ``x``, and their
+    (N, 2) derivatives (forward differences of ``h`` deg)."""
+    r0 = _elevation_deg(camera, rotate_about_camera_axes(rotation, *x), u, v) - target_deg
+    jac = np.column_stack([(_elevation_deg(camera, rotate_about_camera_axes(rotation, *(x + h * e)), u, v)
+                            - target_deg - r0) / h for e in np.eye(2)])
+    return r0, jac
+
+
 def _consensus(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, target_deg: float,
                tol_deg: float, n_pairs: int = 300) -> np.ndarray:
     """The largest set of boundary picks on one level line (within ``tol_deg`` of it): the
     (tilt, swing) of pairs of picks, linearised about ``rotation``, each scored by its inliers."""
-    h = 1e-3
-    r0 = _elevation_deg(camera, rotation, u, v) - target_deg
-    jac = np.column_stack([(_elevation_deg(camera, rotate_about_camera_axes(rotation, *(h * e)), u, v)
-                            - target_deg - r0) / h for e in np.eye(2)])
+    r0, jac = _residuals(camera, rotation, u, v, target_deg, np.zeros(2))
     n = len(u)
     if n < 3:
         return np.ones(n, dtype=bool)
@@ -254,12 +261,8 @@ def _fit(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray
     """Robust Gauss-Newton: the (tilt, swing) that put the boundary at elevation ``target_deg``."""
     x = np.zeros(2)
     w = np.ones(len(u))
-    h = 1e-3
     for _ in range(iterations):
-        r0 = _elevation_deg(camera, rotate_about_camera_axes(rotation, *x), u, v) - target_deg
-        jac = np.column_stack([
-            (_elevation_deg(camera, rotate_about_camera_axes(rotation, *(x + h * e)), u, v) - target_deg - r0) / h
-            for e in np.eye(2)])
+        r0, jac = _residuals(camera, rotation, u, v, target_deg, x)
         scale = 1.4826 * np.median(np.abs(r0 - np.median(r0))) + 1e-6
         w = 1.0 / np.maximum(1.0, np.abs(r0) / (2.5 * scale))  # Huber
         a = jac.T @ (jac * w[:, None])
