@@ -39,6 +39,7 @@ Thresholds are calibrated with ``benchmarks/calibrate_trust.py`` (see docs/backg
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
@@ -52,7 +53,7 @@ from ..cameras.pose import ATTITUDE, pixels, pixels_at
 from ..status import Status, Warning_
 from .edges import EdgeMap
 from .observability import Observability
-from .search import Method, SearchParams, search, sigma_levels_deg
+from .search import Method, SearchParams, _design, _fit_models, search, sigma_levels_deg
 
 
 class Space:
@@ -268,6 +269,7 @@ class Cost:
         self.radius_px = float(radius_px)
         self.n = len(self.points)
         self._pixels_of: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}  # pixels and derivatives at poses
+        self._local: _LocalPixels | None = None  # see near()
 
     def subset(self, points_enu: np.ndarray, radius_px: float) -> Cost:
         """The same cost on other points at another radius."""
@@ -287,13 +289,53 @@ class Cost:
         a = np.atleast_2d(np.asarray(x, dtype=float))
         l2 = (self.radius_px if radius_px is None else float(radius_px)) ** 2
         out = np.empty(len(a))
+        near = np.zeros(len(a), dtype=bool)
+        if self._local is not None:  # poses within the local model's checked reach: its pixels
+            model = self._local
+            near = np.abs(a - model.centre).max(axis=1) <= model.reach
+            if near.any():
+                u, v = model.pixels(a[near] - model.centre)
+                out[near] = self._sums(u, v, l2)
+        far = np.flatnonzero(~near)
         chunk = max(1, 2_000_000 // max(self.n, 1))
-        for s in range(0, len(a), chunk):
-            u, v = pixels(self.camera, self.pose, self.points, a[s:s + chunk] * self.scale)
-            d = _bilinear(self.field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
-            d *= d
-            out[s:s + chunk] = np.sum(np.fmin(d, np.float32(l2), out=d), axis=1)  # fmin: NaN (off the photo) -> l2
+        for s in range(0, len(far), chunk):
+            idx = far[s:s + chunk]
+            u, v = pixels(self.camera, self.pose, self.points, a[idx] * self.scale)
+            out[idx] = self._sums(u, v, l2)
         return out
+
+    def _sums(self, u: np.ndarray, v: np.ndarray, l2: float) -> np.ndarray:
+        """(K,) sum of min(d, l)^2 over the pixels (K, N)."""
+        d = _bilinear(self.field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
+        d *= d
+        return np.sum(np.fmin(d, np.float32(l2), out=d), axis=1)  # fmin: NaN (off the photo) -> l2
+
+    def near(self, centre, reach: float = 0.1, tol_px: float = 1e-3) -> Cost:
+        """This cost with the pixels of poses within ``reach`` (search units, each parameter) of
+        ``centre`` taken from a per-point second-order model about it (:class:`_LocalPixels`)
+        where the model reproduces the exact projection to ``tol_px``; the exact projection
+        beyond it, or everywhere when no model holds (the reach is halved up to three times
+        before giving up). The valley walk's poses lie within a few hundredths of a degree of
+        the answer: their projection (most of its cost) becomes two small matrix products."""
+        out = copy.copy(self)
+        out._local = _LocalPixels.fit(self, np.asarray(centre, dtype=float), reach, tol_px)
+        return out
+
+    def along(self, origin, direction, t, radius_px: float | None = None, tol_px: float = 1e-3) -> np.ndarray:
+        """S at ``origin + t * direction`` for each offset of ``t`` (search units): a 1-D scan.
+
+        The pixels come from a per-point Chebyshev interpolant in t of the exact projection
+        (:func:`_scan_pixels`: 9 nodes over the span of ``t``), used where it reproduces the
+        exact projection to ``tol_px`` at the points between the nodes and at the ends; the
+        exact projection otherwise."""
+        t = np.asarray(t, dtype=float)
+        o = np.asarray(origin, dtype=float)
+        d = np.asarray(direction, dtype=float)
+        uv = _scan_pixels(self, o, d, t, tol_px) if len(t) > 24 else None
+        if uv is None:
+            return self(o[None] + t[:, None] * d[None], radius_px)
+        l2 = (self.radius_px if radius_px is None else float(radius_px)) ** 2
+        return self._sums(uv[0], uv[1], l2)
 
     def share(self, x, radius_px: float | None = None) -> float:
         """Matched share 1 - S / (n l^2) of one pose."""
@@ -325,17 +367,30 @@ class Cost:
                     out[s + i] = float(np.median(mi))
         return out
 
+    # the band of a linear estimate of the median move in which the move is projected: below it
+    # a pose is not distinct, above it distinct. The estimate is off by the pixels' curvature
+    # (about f theta^2 / 2: under 3% for a move of 3 deg) and by its thinned points' median (a
+    # few %), far less than the band's 25-33%.
+    ESTIMATE_BAND = (0.75, 4.0 / 3.0)
+
     def first_distinct(self, xs: np.ndarray, b, threshold_px: float) -> int | None:
         """The index of the first of the poses whose median move from ``b`` exceeds the threshold
-        (as :meth:`distinct`, projecting a few at a time), None when none does."""
+        (as :meth:`distinct`: the estimate decides outside its band, the poses within it are
+        projected, a few at a time), None when none does."""
         xs = np.atleast_2d(np.asarray(xs, dtype=float))
-        check = np.flatnonzero(~(self._estimate_px(xs, b) < 0.5 * threshold_px))
+        if not len(xs):
+            return None
+        est = self._estimate_px(xs, b)
+        lo, hi = self.ESTIMATE_BAND
+        sure = np.flatnonzero(np.isfinite(est) & (est > hi * threshold_px))
+        end = int(sure[0]) if len(sure) else len(xs)  # the first pose surely distinct
+        check = np.flatnonzero(~(est[:end] < lo * threshold_px))  # before it, those the estimate leaves open
         for s in range(0, len(check), 8):  # a few at a time: the first is often distinct
             idx = check[s:s + 8]
             far = np.flatnonzero(self.displacements_px(xs[idx], b) > threshold_px)
             if len(far):
                 return int(idx[far[0]])
-        return None
+        return end if len(sure) else None
 
     def _estimate_px(self, xs: np.ndarray, b) -> np.ndarray:
         """(K,) the median move from ``b`` estimated from the pixels' derivatives at ``b``."""
@@ -347,14 +402,17 @@ class Cost:
 
     def distinct(self, xs: np.ndarray, b, threshold_px: float) -> np.ndarray:
         """(K,) bool: the median move from ``b`` exceeds ``threshold_px``. The move is first
-        estimated from the pixels' derivatives at ``b`` (no projection); a pose whose estimate is
-        below half the threshold is not distinct (a linear estimate is off by far less than 2x
-        for the moves of a few px this decides), the others are projected."""
+        estimated from the pixels' derivatives at ``b`` (no projection); outside
+        :attr:`ESTIMATE_BAND` times the threshold the estimate decides, within it the pose is
+        projected."""
         xs = np.atleast_2d(np.asarray(xs, dtype=float))
         if not len(xs):
             return np.zeros(0, dtype=bool)
-        out = np.zeros(len(xs), dtype=bool)
-        check = ~(self._estimate_px(xs, b) < 0.5 * threshold_px)
+        est = self._estimate_px(xs, b)
+        lo, hi = self.ESTIMATE_BAND
+        out = est > hi * threshold_px  # an estimate of inf (no derivatives) is projected below
+        check = ~(est < lo * threshold_px) & ~(out & np.isfinite(est))
+        out[check] = False
         if check.any():
             out[check] = self.displacements_px(xs[check], b) > threshold_px
         return out
@@ -376,6 +434,79 @@ class Cost:
         return self._pixels_of[key]
 
 
+class _LocalPixels:
+    """Pixels of a cost's points at poses near a centre from a per-point second-order model
+    (the search's :func:`shoreviz.matcher.search._fit_models`, fitted on float64 projections at
+    +-reach on each axis and each pair of axes), checked against the exact projection at the
+    2^P corners of the reach's cube: every point on the photo there within ``tol_px`` (1e-3 px:
+    about the float32 rounding of the exact projection itself)."""
+
+    def __init__(self, centre: np.ndarray, reach: float, mu: np.ndarray, mv: np.ndarray):
+        self.centre = centre
+        self.reach = reach
+        self.mu, self.mv = mu, mv
+
+    @classmethod
+    def fit(cls, cost: Cost, centre: np.ndarray, reach: float, tol_px: float) -> _LocalPixels | None:
+        if not cost.n:
+            return None
+        pts = cost.points.astype(np.float64)
+        for _ in range(4):
+            models, good = _fit_models(pts, centre[None], reach, cost.camera, tol_px, cost.pose)
+            if good[0]:
+                return cls(centre, reach, models[0, 0].astype(np.float32), models[1, 0].astype(np.float32))
+            reach /= 2.0
+        return None
+
+    def pixels(self, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels (K, N) float32 at the offsets dx (K, P) from the centre (search units)."""
+        a = _design(dx)
+        return a @ self.mu, a @ self.mv
+
+
+_SCAN_NODES = 9  # Chebyshev nodes of a 1-D scan's interpolant (degree 8)
+
+
+def _scan_pixels(cost: Cost, origin: np.ndarray, direction: np.ndarray, t: np.ndarray,
+                 tol_px: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Pixels (T, N) of the cost's points at ``origin + t * direction`` from a per-point
+    Chebyshev interpolant of the exact (float64) projection at 9 nodes over [min t, max t],
+    checked at the midpoints between the nodes and at both ends: None (project exactly) unless
+    every point on the photo there is within ``tol_px``. A point that a node cannot image
+    (behind the camera, beyond the lens model) is projected exactly at every offset."""
+    lo, hi = float(t.min()), float(t.max())
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    if not half > 0:
+        return None
+    n = _SCAN_NODES
+    z = np.cos(np.pi * (np.arange(n) + 0.5) / n)[::-1]  # ascending nodes in (-1, 1)
+    zc = np.concatenate([[-1.0], 0.5 * (z[1:] + z[:-1]), [1.0]])  # the checks
+    pts = cost.points.astype(np.float64)
+    zz = np.concatenate([z, zc])
+    ue, ve = pixels(cost.camera, cost.pose, pts, (origin[None] + (mid + half * zz)[:, None] * direction[None])
+                    * cost.scale)
+    ue, ve = np.asarray(ue, dtype=np.float64), np.asarray(ve, dtype=np.float64)
+    vander = np.polynomial.chebyshev.chebvander(z, n - 1)
+    coef_u = np.linalg.solve(vander, ue[:n])
+    coef_v = np.linalg.solve(vander, ve[:n])
+    check = np.polynomial.chebyshev.chebvander(zc, n - 1)
+    with np.errstate(invalid="ignore"):
+        on = cost.camera.in_frame(ue[n:], ve[n:])
+        err = np.where(on, np.hypot(check @ coef_u - ue[n:], check @ coef_v - ve[n:]), 0.0)
+    bad = ~(np.isfinite(ue[:n]).all(axis=0) & np.isfinite(ve[:n]).all(axis=0))  # NaN at a node
+    err[:, bad] = 0.0
+    if np.isnan(err).any() or float(err.max(initial=0.0)) > tol_px:
+        return None
+    # evaluated in float32, as the exact projection is computed (its rounding, ~1e-4 px, is far below tol_px)
+    w = np.polynomial.chebyshev.chebvander((t - mid) / half, n - 1).astype(np.float32)
+    u, v = w @ coef_u.astype(np.float32), w @ coef_v.astype(np.float32)
+    if bad.any():
+        ub, vb = pixels(cost.camera, cost.pose, cost.points[bad], (origin[None] + t[:, None] * direction[None])
+                        * cost.scale)
+        u[:, bad], v[:, bad] = ub, vb
+    return u, v
+
+
 def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Bilinear read of the distance field, NaN off the photo or next to pixels without content."""
     import cv2  # OpenCV on first use (the CLI starts without it)
@@ -389,10 +520,14 @@ def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     inside = (u >= 0) & (v >= 0) & (u <= w - 1) & (v <= h - 1)  # NaN: False
     cols = min(n, 30000)
     rows = -(-n // cols)
-    uu = np.full(rows * cols, -10.0, np.float32)
-    vv = np.full(rows * cols, -10.0, np.float32)
-    np.copyto(uu[:n], u, where=inside)
-    np.copyto(vv[:n], v, where=inside)
+    off = np.float32(-10.0)  # off the photo (NaN included): a coordinate remap reads as the border
+    if rows * cols == n:
+        uu, vv = np.where(inside, u, off), np.where(inside, v, off)
+    else:
+        uu = np.full(rows * cols, off, np.float32)
+        vv = np.full(rows * cols, off, np.float32)
+        np.copyto(uu[:n], u, where=inside)
+        np.copyto(vv[:n], v, where=inside)
     d = cv2.remap(field_px, uu.reshape(rows, cols), vv.reshape(rows, cols), cv2.INTER_LINEAR,
                   borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).reshape(-1)[:n]
     # a bilinear mix with a negative (no content) pixel is not a distance
@@ -445,6 +580,8 @@ def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
     if across is not None and walk:
         grid = _unit_grid(across.shape[1])
         moves_by_h = [(grid * (h * np.asarray(across_step_deg))[None]) @ across.T for h in (1.0, 0.5)]
+        # the half step's grid without its centre: the full step's best, whose cost is known
+        moves_by_h[1] = moves_by_h[1][np.any(grid != 0, axis=1)]
     for side in (1.0, -1.0):
         if not walk:  # a straight walk: the offsets in batches, up to the first 4 rises up
             for b in range(0, len(pos), 32):
@@ -569,7 +706,7 @@ def _seeds(cost: Cost, ans: np.ndarray, iterations, eigenvectors: np.ndarray, sp
     for k in range(space.n):
         d = eigenvectors[:, k] / np.linalg.norm(eigenvectors[:, k])
         poses = ans[None] + t[:, None] * d[None]
-        prof = sub(poses)
+        prof = sub.along(ans, d, t)
         for i in _local_minima(t, prof, window):
             minima.append((prof[i], poses[i], f"scan {names[int(np.argmax(np.abs(d)))]}-like direction {k}"))
     minima.sort(key=lambda x: x[0])  # stable: the deepest three distinct minima, checked in that order
@@ -674,7 +811,8 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     n = space.n
     measure = getattr(pose, "rotation_per_unit", None)  # the attitude's: degrees turned per search unit
     metrics = [measure(answer, evec[:, k]) if measure is not None else 1.0 for k in range(min(2, n))]
-    valleys = tuple(valley(cost, ans, evec[:, k], sigma_max, rise, across=evec[:, [i for i in range(n) if i != k]],
+    walk = cost.near(ans)  # the walk's poses from a local model of the pixels, where it is exact to 1e-3 px
+    valleys = tuple(valley(walk, ans, evec[:, k], sigma_max, rise, across=evec[:, [i for i in range(n) if i != k]],
                            across_step_deg=step[[i for i in range(n) if i != k]], metric=metrics[k])
                     for k in range(min(2, n)))
     timings["valley"] = time.perf_counter() - t0
