@@ -81,7 +81,7 @@ def test_every_nav_entry_has_its_page():
 def test_every_command_has_its_page_and_a_row_in_the_readme():
     import typer.main
 
-    from shoreviz.cli.app import app
+    from shoreviz.cli import app
 
     names = sorted(typer.main.get_command(app).commands)  # type: ignore[attr-defined]
     readme = README.read_text()

@@ -130,7 +130,7 @@ DIST_CAM = FrameCamera(1500, 1000, 1000.0, 1000.0, k1=-0.12, k2=0.05, k3=-0.01, 
 def test_local_pixel_model_is_second_order():
     """The per-point local model reproduces the exact projection to a small fraction of a pixel at
     fine steps, and its error shrinks like sigma^3 (it omits only third-order terms)."""
-    from shoreviz.matcher.search import _design, _geometry, local_pixel_model
+    from shoreviz.matcher.search import _geometry, local_design, local_pixel_model
 
     corners = _geometry(3)[2]
 
@@ -142,7 +142,7 @@ def test_local_pixel_model_is_second_order():
         mu, mv = local_pixel_model(p32, centre, sigma, DIST_CAM)
         offs = np.vstack([sigma * corners, rng.uniform(-sigma, sigma, (40, 3))])
         ue, ve = pixels(DIST_CAM, ATTITUDE, p32, centre + offs)
-        a = _design(offs)
+        a = local_design(offs)
         inside = (ue >= 0) & (ue < DIST_CAM.width_px) & (ve >= 0) & (ve < DIST_CAM.height_px)
         assert inside.sum() > 0.5 * inside.size
         worst.append(float(np.max(np.hypot(a @ mu - ue, a @ mv - ve)[inside])))

@@ -5,9 +5,9 @@ from typing import Annotated, Optional
 import typer
 from rich.console import Console
 
-from .app import app, console_for, write_json
+from .base import ShorevizGroup, app, console_for, write_json
 
-cache_app = typer.Typer(no_args_is_help=True, help="The parsed-chart cache: where it is, its size; clear it.")
+cache_app = typer.Typer(cls=ShorevizGroup, no_args_is_help=True, help="The parsed-chart cache: where it is, its size; clear it.")
 app.add_typer(cache_app, name="cache")
 
 

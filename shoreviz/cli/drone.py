@@ -8,13 +8,10 @@ from typing import TYPE_CHECKING, Annotated, Optional
 import typer
 from rich.console import Console
 from rich.markup import escape
-from rich.panel import Panel
-from rich.table import Table
-from rich.text import Text
 
 from ..status import Status
 from . import options as o
-from .app import app, console_for, err_console, fail, write_json
+from .base import app, console_for, err_console, fail, write_json
 
 if TYPE_CHECKING:  # the library is imported by each command, when it runs (`shoreviz --help` needs typer and rich only)
     from ..drone.params import CorrectParams
@@ -24,6 +21,9 @@ if TYPE_CHECKING:  # the library is imported by each command, when it runs (`sho
 
 def angle_table(result: "CorrectionResult", console: Console, truth: tuple[float, float, float] | None = None) -> None:
     """The result as people read it: angles, iterations, std, structures, warnings."""
+    from rich.panel import Panel
+    from rich.table import Table
+
     from ..geo.frames import wrap_deg
 
     t = Table(title=f"{Path(result.setup.photo).name}: status [bold]{result.status}[/]")
@@ -70,6 +70,8 @@ def angle_table(result: "CorrectionResult", console: Console, truth: tuple[float
 
 def trust_lines(result: "CorrectionResult", console: Console) -> None:
     """The trust measurements (shoreviz/matcher/trust.py) under the table, and the ambiguous panel."""
+    from rich.panel import Panel
+
     t = result.trust
     if t is None:
         return
@@ -164,6 +166,8 @@ def check_shape_cmd(
     json_out: Annotated[Optional[str], typer.Option("--json", help="Write the measures as JSON to PATH or '-'.")] = None,
 ) -> None:
     """Before any photo exists: is the charted shoreline in view too straight to trust?"""
+    from rich.table import Table
+
     from ..drone.params import CorrectParams
     from ..drone.view import plan_shape
 
@@ -195,6 +199,7 @@ def check_shape_cmd(
 def _seconds_per_photo_column():
     """Progress column: seconds per photo (rich.progress is imported by ``batch`` only)."""
     from rich.progress import ProgressColumn
+    from rich.text import Text
 
     class SecondsPerPhoto(ProgressColumn):
         def render(self, task) -> Text:  # type: ignore[no-untyped-def]
@@ -301,6 +306,8 @@ def reference(
     csv_out: Optional[Path] = typer.Option(None, "--csv", help="Add (or replace) the photo's row in this reference CSV, for evaluate."),
 ):
     """Reference pitch and roll from ground control points (the paper's eq. 21-22)."""
+    from rich.table import Table
+
     from ..drone.reference import parse_point, reference_for_photo, update_reference_csv
     from ..geo.frames import FRAMES
 
@@ -335,6 +342,8 @@ def evaluate(
     recording: Optional[Path] = typer.Option(None, "--recording", help="Also write the per-photo differences and the statistics as a Rerun recording."),
 ):
     """The paper's Table 3: differences of the source and corrected angles from reference angles."""
+    from rich.table import Table
+
     from ..drone.evaluate import evaluate as run_evaluation
     from ..io import atomic_write_text
 

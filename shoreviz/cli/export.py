@@ -4,10 +4,9 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
-from rich.table import Table
 
 from ..errors import InputError
-from .app import app, console_for, err_console
+from .base import app, console_for, err_console
 
 STATUSES_HELP = "Comma-separated statuses to export (default ok; e.g. ok,degenerate)."
 
@@ -60,6 +59,8 @@ def export_cmd(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No table.")] = False,
 ) -> None:
     """Write corrected angles (or projection centres) for orthority, ODM or Metashape/Pix4D, in a map CRS."""
+    from rich.table import Table
+
     from ..export.formats import FORMATS, export
     from ..export.grid import grid_crs, utm_crs
 

@@ -5,9 +5,8 @@ from typing import Annotated, Optional
 
 import typer
 from rich.console import Console
-from rich.table import Table
 
-from .app import app, console_for, write_json
+from .base import app, console_for, write_json
 
 
 def _photo_list(photos: list[Path]) -> list[Path]:
@@ -102,6 +101,8 @@ def _positions(files, at, fmt, at_crs, crs, lever, trajectory, out, recording, r
 
 
 def _print_tables(result, con: Console) -> None:
+    from rich.table import Table
+
     t = Table(title=f"GNSS - AT per photo ({result.crs_name}), m")
     for c in ("epoch", "photo", "time (s)", "DX", "DY", "DZ", "yaw gimbal-AT", "pitch", "roll"):
         t.add_column(c, justify="left" if c == "photo" else "right", no_wrap=c == "photo")

@@ -4,10 +4,9 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
-from rich.table import Table
 
 from ..errors import InputError
-from .app import app, err_console, fail, write_json
+from .base import app, err_console, fail, write_json
 from .options import parse_features
 
 SIZE_HELP = "Image size W,H in pixels."
@@ -136,6 +135,8 @@ def panorama(
 
 def result_table(result, console: Console, truth=None) -> None:
     """A ``locate`` result as people read it: heading and position, initial and corrected, and warnings."""
+    from rich.table import Table
+
     s, c = result.setup.initial, result.corrected
     t = Table(title=f"{Path(result.setup.image).name}: status [bold]{result.status}[/]")
     for col in ("quantity", "initial", "corrected", "correction", "std"):

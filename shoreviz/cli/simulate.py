@@ -3,14 +3,13 @@
 The only commands that import :mod:`shoreviz.synthetic` (a test fixture, outside the library).
 """
 
-import tempfile
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
 from rich.console import Console
 
-from .app import app, fail, write_json
+from .base import app, fail, write_json
 from .drone import angle_table, run_recorded
 from .ship import SIZE_HELP, mirror_camera, parse_pair, result_table, run_locate, ship_state
 
@@ -68,6 +67,8 @@ def demo(
     if ship:
         raise typer.Exit(run_ship_demo(out, seed, None if no_recording else recording.with_name("demo_ship.rrd")))
     console = Console()
+    import tempfile
+
     with tempfile.TemporaryDirectory(prefix="shoreviz-demo-") as tmp:
         folder = Path(tmp) if out is None else out
         folder.mkdir(parents=True, exist_ok=True)
@@ -138,6 +139,8 @@ def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
     console = Console()
     tmp = None
     if out is None:
+        import tempfile
+
         tmp = tempfile.TemporaryDirectory(prefix="shoreviz-ship-demo-")
         folder = Path(tmp.name)
     else:

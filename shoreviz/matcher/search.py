@@ -245,7 +245,7 @@ def _geometry(p: int) -> tuple[tuple[tuple[int, int], ...], np.ndarray, np.ndarr
     return pairs, probes, corners, offsets
 
 
-def _design(offsets: np.ndarray) -> np.ndarray:
+def local_design(offsets: np.ndarray) -> np.ndarray:
     """Rows (1, d_k, d_k^2, d_i d_j) of the local pixel model for offsets d (K, P), search units."""
     o = np.asarray(offsets, dtype=np.float64)
     pairs = _geometry(o.shape[1])[0]
@@ -280,16 +280,16 @@ def _local_models(x: np.ndarray, step: float) -> np.ndarray:
 def local_pixel_model(points32: np.ndarray, centre, step: float, camera: CameraModel,
                       pose: PoseModel = ATTITUDE) -> tuple[np.ndarray, np.ndarray]:
     """Per-point second-order model of the pixel position near ``centre`` (search units, which
-    for the drone are degrees): u = A @ mu, v = A @ mv with A = :func:`_design` of the offsets
+    for the drone are degrees): u = A @ mu, v = A @ mv with A = :func:`local_design` of the offsets
     and mu, mv (M, N), from exact projections at the centre, +-``step`` on each axis and on
-    each pair of axes (the search's model, :func:`_fit_models`, without its check). A
+    each pair of axes (the search's model, :func:`fit_local_models`, without its check). A
     coordinate that a probe could not give (behind the camera, beyond the lens model) is NaN."""
-    models, _ = _fit_models(points32, np.asarray(centre, dtype=float)[None], step, camera, np.inf, pose)
+    models, _ = fit_local_models(points32, np.asarray(centre, dtype=float)[None], step, camera, np.inf, pose)
     return models[0, 0], models[1, 0]
 
 
-def _fit_models(points32: np.ndarray, centres: np.ndarray, step: float, camera: CameraModel, tol_px: float,
-                pose: PoseModel = ATTITUDE):
+def fit_local_models(points32: np.ndarray, centres: np.ndarray, step: float, camera: CameraModel, tol_px: float,
+                     pose: PoseModel = ATTITUDE):
     """Local pixel models about each centre (Q, P) in search units with the given step,
     (2, Q, M, N), and whether each is within ``tol_px`` of exact projection at the 2^P corners
     of its +-step cube (none of them a probe) for every point those corners put in the photo."""
@@ -302,7 +302,7 @@ def _fit_models(points32: np.ndarray, centres: np.ndarray, step: float, camera: 
     models = _local_models(x[:, :, :n_probe], step)
     exact_c = x[:, :, n_probe:]  # (2, Q, corners, N) the corners, projected exactly
     with np.errstate(invalid="ignore"):
-        err2 = ((_design(step * corners) @ models - exact_c) ** 2).sum(axis=0)  # (Q, corners, N)
+        err2 = ((local_design(step * corners) @ models - exact_c) ** 2).sum(axis=0)  # (Q, corners, N)
         inside = in_image(exact_c[0], exact_c[1], camera.width_px, camera.height_px)
         err2 = np.where(inside, err2, 0.0)  # NaN (a point the model drops) stays where it is in the photo
         good = err2.max(axis=(1, 2)) <= tol_px ** 2  # NaN fails
@@ -314,7 +314,7 @@ def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, ou
     """S of a level's candidates (each within +-sigma of its parent, ``owner``), all in search units.
 
     Exact projection; or (robust, ``local_model``) from local pixel models
-    (:func:`local_pixel_model`) checked by :func:`_fit_models` at ``local_tol_px``: one
+    (:func:`local_pixel_model`) checked by :func:`fit_local_models` at ``local_tol_px``: one
     model about the best parent spanning every candidate when it holds, else one per
     parent (step sigma), else exact projection for that parent's candidates.
     """
@@ -325,11 +325,11 @@ def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, ou
     l2 = np.float32(radius) ** 2
     reach = float(np.abs(cand - parents[0]).max())
     if len(parents) > 1 and reach > sigma:
-        models, good = _fit_models(points32, parents[:1], reach, camera, params.local_tol_px, pose)
+        models, good = fit_local_models(points32, parents[:1], reach, camera, params.local_tol_px, pose)
         if good[0]:
-            a = _design(cand - parents[0])
+            a = local_design(cand - parents[0])
             return _cost_sums(dist, a @ models[0, 0], a @ models[1, 0], l2, out_cost)
-    models, good = _fit_models(points32, parents, sigma, camera, params.local_tol_px, pose)
+    models, good = fit_local_models(points32, parents, sigma, camera, params.local_tol_px, pose)
     us, vs, rows = [], [], []
     exact = np.zeros(len(cand), dtype=bool)
     for j in range(len(parents)):
@@ -339,7 +339,7 @@ def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, ou
         if not good[j]:
             exact[mine] = True
             continue
-        a = _design(cand[mine] - parents[j])
+        a = local_design(cand[mine] - parents[j])
         us.append(a @ models[0, j])  # a point NaN in either coordinate reads as off the photo
         vs.append(a @ models[1, j])
         rows.append(mine)

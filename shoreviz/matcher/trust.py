@@ -53,7 +53,7 @@ from ..cameras.pose import ATTITUDE, pixels, pixels_at
 from ..status import Status, Warning_
 from .edges import EdgeMap
 from .observability import Observability
-from .search import Method, SearchParams, _design, _fit_models, search, sigma_levels_deg
+from .search import Method, SearchParams, fit_local_models, local_design, search, sigma_levels_deg
 
 
 class Space:
@@ -305,8 +305,17 @@ class Cost:
         return out
 
     def _sums(self, u: np.ndarray, v: np.ndarray, l2: float) -> np.ndarray:
-        """(K,) sum of min(d, l)^2 over the pixels (K, N)."""
-        d = _bilinear(self.field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
+        """(K,) sum of min(d, l)^2 over the pixels (K, N).
+
+        The field is read point by point (each point's K pixels in a row: they lie a few pixels
+        apart, on the same cache lines), not pose by pose (N pixels spread over the photo): the
+        same values, read two to three times faster."""
+        k, n = u.shape
+        if k > 1:
+            d = _bilinear(self.field, u.T.reshape(-1), v.T.reshape(-1))
+            d = np.ascontiguousarray(d.reshape(n, k).T)
+        else:
+            d = _bilinear(self.field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
         d *= d
         return np.sum(np.fmin(d, np.float32(l2), out=d), axis=1)  # fmin: NaN (off the photo) -> l2
 
@@ -436,7 +445,7 @@ class Cost:
 
 class _LocalPixels:
     """Pixels of a cost's points at poses near a centre from a per-point second-order model
-    (the search's :func:`shoreviz.matcher.search._fit_models`, fitted on float64 projections at
+    (the search's :func:`shoreviz.matcher.search.fit_local_models`, fitted on float64 projections at
     +-reach on each axis and each pair of axes), checked against the exact projection at the
     2^P corners of the reach's cube: every point on the photo there within ``tol_px`` (1e-3 px:
     about the float32 rounding of the exact projection itself)."""
@@ -452,7 +461,7 @@ class _LocalPixels:
             return None
         pts = cost.points.astype(np.float64)
         for _ in range(4):
-            models, good = _fit_models(pts, centre[None], reach, cost.camera, tol_px, cost.pose)
+            models, good = fit_local_models(pts, centre[None], reach, cost.camera, tol_px, cost.pose)
             if good[0]:
                 return cls(centre, reach, models[0, 0].astype(np.float32), models[1, 0].astype(np.float32))
             reach /= 2.0
@@ -460,11 +469,24 @@ class _LocalPixels:
 
     def pixels(self, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pixels (K, N) float32 at the offsets dx (K, P) from the centre (search units)."""
-        a = _design(dx)
+        a = local_design(dx)
         return a @ self.mu, a @ self.mv
 
 
 _SCAN_NODES = 9  # Chebyshev nodes of a 1-D scan's interpolant (degree 8)
+
+
+def _chebyshev_basis(z: np.ndarray, n: int) -> np.ndarray:
+    """(len(z), n) Chebyshev polynomials T_0 .. T_{n-1} at z (numpy.polynomial's chebvander, whose
+    import the command line does without)."""
+    z = np.asarray(z, dtype=np.float64)
+    out = np.empty((len(z), n))
+    out[:, 0] = 1.0
+    if n > 1:
+        out[:, 1] = z
+    for k in range(2, n):
+        out[:, k] = 2.0 * z * out[:, k - 1] - out[:, k - 2]
+    return out
 
 
 def _scan_pixels(cost: Cost, origin: np.ndarray, direction: np.ndarray, t: np.ndarray,
@@ -486,10 +508,10 @@ def _scan_pixels(cost: Cost, origin: np.ndarray, direction: np.ndarray, t: np.nd
     ue, ve = pixels(cost.camera, cost.pose, pts, (origin[None] + (mid + half * zz)[:, None] * direction[None])
                     * cost.scale)
     ue, ve = np.asarray(ue, dtype=np.float64), np.asarray(ve, dtype=np.float64)
-    vander = np.polynomial.chebyshev.chebvander(z, n - 1)
+    vander = _chebyshev_basis(z, n)
     coef_u = np.linalg.solve(vander, ue[:n])
     coef_v = np.linalg.solve(vander, ve[:n])
-    check = np.polynomial.chebyshev.chebvander(zc, n - 1)
+    check = _chebyshev_basis(zc, n)
     with np.errstate(invalid="ignore"):
         on = cost.camera.in_frame(ue[n:], ve[n:])
         err = np.where(on, np.hypot(check @ coef_u - ue[n:], check @ coef_v - ve[n:]), 0.0)
@@ -498,7 +520,7 @@ def _scan_pixels(cost: Cost, origin: np.ndarray, direction: np.ndarray, t: np.nd
     if np.isnan(err).any() or float(err.max(initial=0.0)) > tol_px:
         return None
     # evaluated in float32, as the exact projection is computed (its rounding, ~1e-4 px, is far below tol_px)
-    w = np.polynomial.chebyshev.chebvander((t - mid) / half, n - 1).astype(np.float32)
+    w = _chebyshev_basis((t - mid) / half, n).astype(np.float32)
     u, v = w @ coef_u.astype(np.float32), w @ coef_v.astype(np.float32)
     if bad.any():
         ub, vb = pixels(cost.camera, cost.pose, cost.points[bad], (origin[None] + t[:, None] * direction[None])

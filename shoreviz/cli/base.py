@@ -1,0 +1,210 @@
+"""The Typer application and the helpers every command uses (one-line errors, JSON output, the
+plain coercion of option values)."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import re
+import sys
+import types
+from pathlib import Path
+from typing import Annotated, NoReturn
+
+
+class _Deferred(types.ModuleType):
+    """A stand-in for a rich module that typer's help renderer imports but shoreviz never uses.
+
+    ``typer.rich_utils`` (every ``--help`` and every option error) imports ``rich.markdown``
+    (markdown-it, pygments) and ``rich.traceback`` at its top: they serve ``rich_markup_mode=
+    "markdown"`` and pretty tracebacks, both off here, and cost more than typer itself. The
+    stand-in hands out placeholders; the first real use of one (a call, or any other name)
+    imports the real module, which then replaces the stand-in.
+    """
+
+    def __init__(self, name: str, names: tuple[str, ...]):
+        super().__init__(name)
+        self._names = names
+
+    def _real(self) -> types.ModuleType:
+        if sys.modules.get(self.__name__) is self:
+            del sys.modules[self.__name__]
+        return importlib.import_module(self.__name__)
+
+    def __getattr__(self, attr: str):
+        if attr.startswith("__"):  # the import system asking (__path__, ...): a plain module has none
+            raise AttributeError(attr)
+        if attr not in self._names:
+            return getattr(self._real(), attr)
+        module = self
+
+        class Placeholder:
+            def __new__(cls, *args, **kwargs):  # the first use: the real thing
+                return getattr(module._real(), attr)(*args, **kwargs)
+
+        Placeholder.__name__ = Placeholder.__qualname__ = attr
+        return Placeholder
+
+
+for _name, _names in (("rich.markdown", ("Markdown",)), ("rich.traceback", ("Traceback",))):
+    if _name not in sys.modules and "typer.rich_utils" not in sys.modules:
+        sys.modules[_name] = _Deferred(_name, _names)
+
+import typer  # noqa: E402
+from rich.console import Console  # noqa: E402
+from rich.markup import escape  # noqa: E402
+from typer.core import TyperGroup  # noqa: E402
+
+_FLOAT = re.compile(r"-?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][-+]?[0-9]+)?")
+_INT = re.compile(r"-?(0|[1-9][0-9]*)")
+_NOT_MINE = object()
+
+
+class _PlainValue:
+    """The coercion of one option or argument of a plain type (float, int, str, a path without
+    checks), in place of typer's.
+
+    Typer coerces every value through a pydantic ``TypeAdapter`` it builds per parameter when
+    the command runs: importing pydantic and building the adapters of ``correct``'s options
+    costs about 0.2 s, a tenth of the command's start-up. A value in a plain form (``12``,
+    ``-0.5``, ``1e-3``, a file name) is converted here as pydantic converts it; anything else
+    (``.5``, ``inf``, ``abc``) goes to typer's own coercion, built on first need, so that its
+    result or its error message is typer's (tests/test_cli_startup.py compares the two)."""
+
+    def __init__(self, kind: type):
+        self.kind = kind
+        self._typer = None  # typer's own coercion, built on first need
+
+    def coerce(self, value, param, ctx):
+        """The value in the parameter's type (typer's ``RuntimeParam.coerce``)."""
+        if value is None:
+            return () if self.kind is list else None
+        if self.kind is list:  # a list of paths (nargs=-1)
+            out = ([self._path(v, param, ctx) for v in value] if isinstance(value, (list, tuple))
+                   and all(isinstance(v, str) and v for v in value) else _NOT_MINE)
+        else:
+            out = self._plain(value, param, ctx)
+        if out is not _NOT_MINE:
+            return out
+        if self._typer is None:
+            from typer._coercion import build_runtime_param
+
+            self._typer = build_runtime_param(param.type_descriptor)
+        return self._typer.coerce(value, param, ctx)
+
+    def _plain(self, value, param, ctx):
+        kind = self.kind
+        if isinstance(value, bool):
+            return value if kind is bool else _NOT_MINE
+        if kind is bool:
+            return _NOT_MINE
+        if kind is str:
+            return value if isinstance(value, str) else _NOT_MINE
+        if kind is float:
+            if isinstance(value, float):
+                return value
+            if isinstance(value, int) or (isinstance(value, str) and _FLOAT.fullmatch(value)):
+                f = float(value)
+                return f if abs(f) < float("inf") else _NOT_MINE
+            return _NOT_MINE
+        if kind is int:
+            if isinstance(value, int):
+                return value
+            return int(value) if isinstance(value, str) and _INT.fullmatch(value) else _NOT_MINE
+        if isinstance(value, str) and value or isinstance(value, Path):
+            return self._path(value, param, ctx)
+        return _NOT_MINE
+
+    @staticmethod
+    def _path(value, param, ctx):
+        """A path: typer's own checks (exists, readable, ...) on the Path pydantic makes of a str."""
+        from typer._param_types import coerce_cli_path
+
+        return coerce_cli_path(Path(value), param.type_descriptor.parameter_info, path_type=Path, param=param,
+                               ctx=ctx)
+
+
+def plain_coercion(command, ctx=None) -> None:
+    """Give the command's parameters of a plain type (and its help option, which is read as None
+    when not given) :class:`_PlainValue` coercion (a typer without the attributes this relies on
+    keeps its own)."""
+    params = list(getattr(command, "params", ()))
+    if ctx is not None and hasattr(command, "get_help_option"):
+        params.append(command.get_help_option(ctx))
+    for p in params:
+        desc = getattr(p, "type_descriptor", None)
+        if desc is None or getattr(p, "_runtime_param", _NOT_MINE) is not None:
+            continue
+        info = desc.parameter_info
+        if p.multiple or getattr(info, "parser", None) is not None or desc.file_annotation is not None:
+            continue
+        kind = desc.annotation
+        if getattr(info, "path_type", None) is not None:
+            continue
+        if p.nargs == -1 and kind == list[Path]:
+            p._runtime_param = _PlainValue(list)
+        elif p.nargs == 1 and kind in (float, int, str, Path, bool):
+            p._runtime_param = _PlainValue(kind)
+
+
+class ShorevizGroup(TyperGroup):
+    """The command group: its own options and the command that runs get :func:`plain_coercion`."""
+
+    def parse_args(self, ctx, args):
+        """Click's, the group's plain options coerced without pydantic."""
+        plain_coercion(self, ctx)
+        return super().parse_args(ctx, args)
+
+    def resolve_command(self, ctx, args):
+        """The command named by ``args`` (click's), its plain parameters coerced without pydantic."""
+        name, cmd, rest = super().resolve_command(ctx, args)
+        if cmd is not None:
+            plain_coercion(cmd, ctx)
+        return name, cmd, rest
+
+
+HELP = "Correct a drone camera's yaw, pitch and roll by matching an ENC shoreline to the photo's edges."
+
+
+def _global_options(
+    no_cache: Annotated[bool, typer.Option("--no-cache", help="Parse the charts again instead of reading the parsed-chart cache (shoreviz cache info), and write no cache entry.")] = False,
+) -> None:
+    if no_cache:  # in the environment, so that batch's worker processes inherit it
+        os.environ["SHOREVIZ_NO_CACHE"] = "1"
+
+
+def make_app() -> typer.Typer:
+    """The application: its settings and global options, no command yet."""
+    out = typer.Typer(cls=ShorevizGroup, add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                      help=HELP)
+    out.callback()(_global_options)
+    return out
+
+
+app = make_app()  # the commands register on it when their modules are imported (shoreviz.cli.load_commands)
+
+err_console = Console(stderr=True)
+
+
+def fail(message: str, code: int = 2) -> NoReturn:
+    """Print one error line and leave the command with ``code``."""
+    err_console.print(f"[bold red]shoreviz: error:[/] {escape(message)}", highlight=False, soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def write_json(path: str, data: dict) -> None:
+    """Write ``data`` as JSON to ``path`` atomically, or to stdout for ``-``."""
+    import json  # on use: --help and option errors do without it
+
+    text = json.dumps(data, indent=2, allow_nan=False)
+    if path == "-":
+        sys.stdout.write(text + "\n")
+        return
+    from ..io import atomic_write_text  # (with its locks and sockets) when a file is written
+
+    atomic_write_text(path, text + "\n")
+
+
+def console_for(json_out: str | None) -> Console:
+    """The console for tables: stderr when the JSON goes to stdout."""
+    return err_console if json_out == "-" else Console()
