@@ -289,10 +289,12 @@ def local_pixel_model(points32: np.ndarray, centre, step: float, camera: CameraM
 
 
 def fit_local_models(points32: np.ndarray, centres: np.ndarray, step: float, camera: CameraModel, tol_px: float,
-                     pose: PoseModel = ATTITUDE):
+                     pose: PoseModel = ATTITUDE, with_errors: bool = False):
     """Local pixel models about each centre (Q, P) in search units with the given step,
     (2, Q, M, N), and whether each is within ``tol_px`` of exact projection at the 2^P corners
-    of its +-step cube (none of them a probe) for every point those corners put in the photo."""
+    of its +-step cube (none of them a probe) for every point those corners put in the photo;
+    ``with_errors``: also the squared errors there (Q, corners, N), 0 off the photo, NaN for a
+    point the model drops."""
     _, probes, corners, _ = _geometry(centres.shape[1])
     n_probe = len(probes)
     probe = np.concatenate([centres[:, None, :] + step * probes[None],
@@ -306,6 +308,8 @@ def fit_local_models(points32: np.ndarray, centres: np.ndarray, step: float, cam
         inside = in_image(exact_c[0], exact_c[1], camera.width_px, camera.height_px)
         err2 = np.where(inside, err2, 0.0)  # NaN (a point the model drops) stays where it is in the photo
         good = err2.max(axis=(1, 2)) <= tol_px ** 2  # NaN fails
+    if with_errors:
+        return models, good, err2
     return models, good
 
 

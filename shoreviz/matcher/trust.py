@@ -319,7 +319,7 @@ class Cost:
         d *= d
         return np.sum(np.fmin(d, np.float32(l2), out=d), axis=1)  # fmin: NaN (off the photo) -> l2
 
-    def near(self, centre, reach: float = 0.1, tol_px: float = 1e-3) -> Cost:
+    def near(self, centre, reach: float = 0.05, tol_px: float = 1e-3) -> Cost:
         """This cost with the pixels of poses within ``reach`` (search units, each parameter) of
         ``centre`` taken from a per-point second-order model about it (:class:`_LocalPixels`)
         where the model reproduces the exact projection to ``tol_px``; the exact projection
@@ -327,7 +327,7 @@ class Cost:
         before giving up). The valley walk's poses lie within a few hundredths of a degree of
         the answer: their projection (most of its cost) becomes two small matrix products."""
         out = copy.copy(self)
-        out._local = _LocalPixels.fit(self, np.asarray(centre, dtype=float), reach, tol_px)
+        out._local = _LocalPixels.fit(out, np.asarray(centre, dtype=float), reach, tol_px)
         return out
 
     def along(self, origin, direction, t, radius_px: float | None = None, tol_px: float = 1e-3) -> np.ndarray:
@@ -445,32 +445,47 @@ class Cost:
 
 class _LocalPixels:
     """Pixels of a cost's points at poses near a centre from a per-point second-order model
-    (the search's :func:`shoreviz.matcher.search.fit_local_models`, fitted on float64 projections at
-    +-reach on each axis and each pair of axes), checked against the exact projection at the
+    (the search's :func:`shoreviz.matcher.search.fit_local_models`, fitted on float64 projections
+    at +-reach on each axis and each pair of axes), checked against the exact projection at the
     2^P corners of the reach's cube: every point on the photo there within ``tol_px`` (1e-3 px:
-    about the float32 rounding of the exact projection itself)."""
+    about the float32 rounding of the exact projection itself). A point that a probe cannot
+    image (beyond the lens model, in a photo's corner) is projected exactly."""
 
-    def __init__(self, centre: np.ndarray, reach: float, mu: np.ndarray, mv: np.ndarray):
-        self.centre = centre
-        self.reach = reach
+    def __init__(self, cost: Cost, centre: np.ndarray, reach: float, mu: np.ndarray, mv: np.ndarray,
+                 bad: np.ndarray):
+        self.cost, self.centre, self.reach = cost, centre, reach
         self.mu, self.mv = mu, mv
+        self.bad = np.flatnonzero(bad)
 
     @classmethod
     def fit(cls, cost: Cost, centre: np.ndarray, reach: float, tol_px: float) -> _LocalPixels | None:
+        """The model about ``centre`` over the largest of ``reach``, reach / 2, ... reach / 8 that
+        holds, None when none does."""
         if not cost.n:
             return None
         pts = cost.points.astype(np.float64)
         for _ in range(4):
-            models, good = fit_local_models(pts, centre[None], reach, cost.camera, tol_px, cost.pose)
-            if good[0]:
-                return cls(centre, reach, models[0, 0].astype(np.float32), models[1, 0].astype(np.float32))
+            models, _, err2 = fit_local_models(pts, centre[None], reach, cost.camera, tol_px, cost.pose,
+                                               with_errors=True)
+            mu, mv = models[0, 0], models[1, 0]
+            bad = ~(np.isfinite(mu).all(axis=0) & np.isfinite(mv).all(axis=0))
+            err2 = err2[0]
+            err2[:, bad] = 0.0
+            if not bad.all() and not np.isnan(err2).any() and float(err2.max(initial=0.0)) <= tol_px ** 2:
+                return cls(cost, centre, reach, np.nan_to_num(mu).astype(np.float32),
+                           np.nan_to_num(mv).astype(np.float32), bad)
             reach /= 2.0
         return None
 
     def pixels(self, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pixels (K, N) float32 at the offsets dx (K, P) from the centre (search units)."""
         a = local_design(dx)
-        return a @ self.mu, a @ self.mv
+        u, v = a @ self.mu, a @ self.mv
+        if len(self.bad):
+            c = self.cost
+            ub, vb = pixels(c.camera, c.pose, c.points[self.bad], (self.centre[None] + dx) * c.scale)
+            u[:, self.bad], v[:, self.bad] = ub, vb
+        return u, v
 
 
 _SCAN_NODES = 9  # Chebyshev nodes of a 1-D scan's interpolant (degree 8)
