@@ -24,3 +24,33 @@ def test_lookup_and_neutral_cost():
     assert out_of_frame_cost("max", full, 3.0) == 9.0 and out_of_frame_cost("drop", full, 3.0) == 0.0
     with pytest.raises(ValueError):
         out_of_frame_cost("zero", full, 3.0)
+
+
+def test_median_is_numpys_without_numpy_ma():
+    """score.median: np.median's value, dtype and type (NaN propagated, axis None/0/1, even and
+    odd lengths, ties), and a fresh process that calls it does not import numpy.ma."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from shoreviz.matcher.score import median
+
+    rng = np.random.default_rng(0)
+    for trial in range(600):
+        n = int(rng.integers(1, 30))
+        shape = (n,) if trial % 3 else (int(rng.integers(1, 5)), n)
+        a = rng.normal(size=shape).astype((np.float32, np.float64)[trial % 2])
+        if trial % 5 == 0:
+            a.flat[rng.integers(0, a.size)] = np.nan
+        if trial % 7 == 0:
+            a = np.round(a, 1)
+        for axis in ([None] if a.ndim == 1 else [None, 0, 1]):
+            want, got = np.median(a, axis=axis), median(a, axis=axis)
+            assert type(got) is type(want) and np.asarray(got).dtype == np.asarray(want).dtype
+            assert np.array_equal(np.asarray(got), np.asarray(want), equal_nan=True), (a, axis)
+    code = ("import sys, numpy as np\nfrom shoreviz.matcher.score import median\n"
+            "median(np.arange(7.0)); median(np.ones((3, 4), np.float32), axis=1)\nprint('numpy.ma' in sys.modules)")
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
+    assert p.stdout.split() == ["False"], p.stdout + p.stderr

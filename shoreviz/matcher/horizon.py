@@ -31,6 +31,7 @@ import numpy as np
 from ..cameras.base import CameraModel
 from ..geo.frames import ats_from_camera
 from ..geo.horizon import DEFAULT_REFRACTION, horizon_dip_deg, horizon_points_enu
+from .score import median
 
 __all__ = [
     "HorizonFit", "HorizonParams", "fit_horizon", "horizon_disagreement_deg", "predicted_horizon_px",
@@ -212,7 +213,7 @@ def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height
             bu, bv, contrast, peak = bu[inl], bv[inl], contrast[inl], peak[inl]
     tilt, swing, std, resid = _fit(camera, rotation, bu, bv, -dip)
     iqr = float(np.subtract(*np.percentile(resid, [75, 25]))) if len(resid) else math.inf
-    med_c, med_g = float(np.median(contrast)), float(np.median(peak))
+    med_c, med_g = float(median(contrast)), float(median(peak))
     reasons = []
     if med_c < params.min_contrast:
         reasons.append(f"contrast {med_c:.3f} < {params.min_contrast:g}")
@@ -263,7 +264,7 @@ def _fit(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray
     w = np.ones(len(u))
     for _ in range(iterations):
         r0, jac = _residuals(camera, rotation, u, v, target_deg, x)
-        scale = 1.4826 * np.median(np.abs(r0 - np.median(r0))) + 1e-6
+        scale = 1.4826 * median(np.abs(r0 - median(r0))) + 1e-6
         w = 1.0 / np.maximum(1.0, np.abs(r0) / (2.5 * scale))  # Huber
         a = jac.T @ (jac * w[:, None])
         try:

@@ -28,6 +28,7 @@ import numpy as np
 
 from ..cameras.base import CameraModel, PoseModel
 from ..cameras.pose import ATTITUDE, normal_jacobian, pixels_at
+from .score import median
 
 
 @dataclass(frozen=True)
@@ -129,7 +130,7 @@ def observability(points_enu: np.ndarray, line_id: np.ndarray, camera: CameraMod
     u0, v0 = pixels_at(camera, pose, pts, a)
     nrm = line_normals(u0.astype(float), v0.astype(float), lid)
     jac = normal_jacobian(camera, pose, pts, a, nrm[:, 0], nrm[:, 1], params.step_deg)
-    spacing_px = float(np.median(np.hypot(np.diff(u0), np.diff(v0)))) if len(u0) > 2 else 1.0
+    spacing_px = float(median(np.hypot(np.diff(u0), np.diff(v0)))) if len(u0) > 2 else 1.0
     return from_jacobian(jac, d_min_px[m].astype(float), spacing_px, params, grid_step_deg, pose=pose)
 
 

@@ -25,6 +25,7 @@ import numpy as np
 from ..cameras.base import CameraModel, PoseModel, in_image
 from ..cameras.pose import ATTITUDE, normal_jacobian, pixels_at
 from .edges import EdgeMap
+from .score import median
 
 # quantised gradient directions (du, dv) for the parabola: 0, 45, 90, 135 deg
 _DIRS = np.array([[1, 0], [1, 1], [0, 1], [-1, 1]])
@@ -236,7 +237,7 @@ def refine(points_enu: np.ndarray, camera: CameraModel, edge_map: EdgeMap, start
         cost = float(np.sum(wt * r * r))
         jac, res, wts = J, r, wt
         uu, vv = u[idx][ok], v[idx][ok]
-        spacing = float(np.median(np.hypot(np.diff(uu), np.diff(vv)))) if len(uu) > 2 else 1.0
+        spacing = float(median(np.hypot(np.diff(uu), np.diff(vv)))) if len(uu) > 2 else 1.0
         A = J.T @ (J * wt[:, None])
         g = J.T @ (wt * r)
         if cost > prev_cost * (1 + 1e-9):

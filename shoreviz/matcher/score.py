@@ -83,3 +83,31 @@ def match_stats(d: np.ndarray, radius_px: float, out_cost: float) -> MatchStats:
         d_min_mean_px=float(df.mean()) if n_found else float("nan"),
         d_min_std_px=float(df.std()) if n_found else float("nan"),
     )
+
+
+def median(a, axis: int | None = None):
+    """``np.median(a, axis)``, the same value, without the import of numpy.ma that np.median
+    does on its first call (its NaN check asks ``np.ma.isMaskedArray``): about 10 ms of CPU and
+    25-70 ms of a start-up's wall clock on the shared machine, for every ``shoreviz correct``.
+    The same partition, the same mean of the middle one or two values, NaN where a NaN is."""
+    a = np.asanyarray(a)
+    if a.size == 0 or not np.issubdtype(a.dtype, np.inexact) or type(a) is not np.ndarray:  # numpy's own
+        return np.median(a, axis=axis)
+    if axis is None:
+        a = a.ravel()
+        axis = 0
+    sz = a.shape[axis]
+    kth = [sz // 2 - 1, sz // 2] if sz % 2 == 0 else [(sz - 1) // 2]
+    part = np.partition(a, kth + [-1], axis=axis)
+    index = sz // 2
+    indexer = [slice(None)] * part.ndim
+    indexer[axis] = slice(index, index + 1) if sz % 2 == 1 else slice(index - 1, index + 1)
+    out = np.mean(part[tuple(indexer)], axis=axis)
+    last = part.take(-1, axis=axis)
+    nan = np.isnan(last)
+    if not nan.any():
+        return out
+    if isinstance(out, np.generic):
+        return last
+    np.copyto(out, last, where=nan)
+    return out

@@ -53,6 +53,7 @@ from ..cameras.pose import ATTITUDE, pixels, pixels_at
 from ..status import Status, Warning_
 from .edges import EdgeMap
 from .observability import Observability
+from .score import median
 from .search import Method, SearchParams, fit_local_models, local_design, search, sigma_levels_deg
 
 
@@ -373,7 +374,7 @@ class Cost:
             for i in range(len(m)):
                 mi = m[i][np.isfinite(m[i])]
                 if len(mi):
-                    out[s + i] = float(np.median(mi))
+                    out[s + i] = float(median(mi))
         return out
 
     # the band of a linear estimate of the median move in which the move is projected: below it
@@ -407,7 +408,7 @@ class Cost:
         if not ju.shape[1]:
             return np.full(len(xs), np.inf)
         dx = Space(self.pose).diff(xs, np.asarray(b, dtype=float)[None])
-        return np.median(np.hypot(dx @ ju, dx @ jv), axis=1)
+        return median(np.hypot(dx @ ju, dx @ jv), axis=1)
 
     def distinct(self, xs: np.ndarray, b, threshold_px: float) -> np.ndarray:
         """(K,) bool: the median move from ``b`` exceeds ``threshold_px``. The move is first

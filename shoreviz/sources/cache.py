@@ -29,7 +29,6 @@ import hashlib
 import json
 import os
 import sys
-import tempfile
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -238,6 +237,8 @@ def cached(path: str | os.PathLike, kind: str, selection: object, build: Callabl
 
 def _write(entry: Path, data: bytes) -> None:
     entry.parent.mkdir(parents=True, exist_ok=True)
+    import tempfile  # on a write only: a warm cache is read without it
+
     fd, tmp = tempfile.mkstemp(prefix=f".{entry.name}.", suffix=".tmp", dir=entry.parent)
     try:
         with os.fdopen(fd, "wb") as f:
