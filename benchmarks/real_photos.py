@@ -17,7 +17,8 @@ same second; a different camera).
 survey line, which is not this storm day's waterline (``duck`` alone must never be ``ok``).
 
 Printed per run: the status, the start's and the answer's total rotation from the truth
-(one angle, deg), and the answer's azimuth / tilt / swing errors. Then per site: ``ok``
+(one angle, deg), the answer's azimuth / tilt / swing errors and its honest std as azimuth /
+tilt / swing (``std_ats_deg``). Then per site: ``ok``
 count, ``ok`` within the site's tolerance (1.0 deg at Narrabeen, whose truth is loose; 0.3
 deg at Duck), and wrong ``ok`` (beyond it): the worst output.
 """
@@ -168,7 +169,8 @@ def run_one(job) -> dict:
     truth_r = camera_from_enu(*fr.truth_deg)
     row.update(status=str(r.status), seconds=time.perf_counter() - t0,
                start_error_deg=rotation_angle_deg(camera_from_enu(*start), truth_r),
-               warnings=[w.code for w in r.warnings], edges=r.edge_map.source if r.edge_map is not None else None)
+               warnings=[w.code for w in r.warnings], edges=r.edge_map.source if r.edge_map is not None else None,
+               std_ats_deg=r.std_ats_deg)
     if r.corrected_deg is not None:
         row.update(error_deg=rotation_angle_deg(camera_from_enu(*r.corrected_deg), truth_r),
                    ats_error_deg=ats_error(r.corrected_deg, fr.truth_deg), corrected_deg=list(r.corrected_deg))
@@ -182,9 +184,11 @@ def _line(row: dict) -> str:
     ats = row.get("ats_error_deg")
     tail = (f"answer {e:6.3f} deg  (az {ats[0]:+.3f} tilt {ats[1]:+.3f} swing {ats[2]:+.3f})" if e is not None
             else "no answer")
+    sa = row.get("std_ats_deg")
+    std = f"  std {sa[0]:.2f}/{sa[1]:.2f}/{sa[2]:.2f}" if sa else ""
     return (f"{row['site']:9s} {row['photo']:28s} s{row['seed']} {row['status']:12s} "
             f"start {row['start_error_deg']:5.2f}"
-            f" -> {tail}  {row.get('edges') or '-'} edges  {row['seconds']:.1f} s")
+            f" -> {tail}{std}  {row.get('edges') or '-'} edges  {row['seconds']:.1f} s")
 
 
 def summary(rows: list[dict]) -> list[str]:

@@ -7,6 +7,8 @@ from pyproj import Transformer
 from shoreviz.geo.frames import (
     LocalFrame,
     angles_from_camera_rotation,
+    ats_from_camera,
+    ats_jacobian,
     camera_from_enu,
     camera_from_enu_batch,
     dji_from_paper,
@@ -133,3 +135,17 @@ def test_reference_angles_round_trip(yaw, pitch, roll):
     # the paper's literal eq. 22 is exact only at pitch 0
     theta0, phi0 = reference_pitch_roll_deg(nadir_from_enu(yaw) @ (camera_from_enu(yaw, 0, roll)[2]), literal=True)
     assert phi0 == pytest.approx(roll, abs=1e-9)
+
+
+def test_ats_jacobian_predicts_a_small_move_and_reads_the_oblique_yaw_roll_as_swing():
+    a = np.array([9.0374, 76.5938, 1.7064])  # a Narrabeen frame's truth (76.6 deg from the nadir)
+    j = ats_jacobian(*a)
+    d = np.array([0.05, -0.03, 0.04])
+    moved = np.subtract(ats_from_camera(camera_from_enu(*(a + d))), ats_from_camera(camera_from_enu(*a)))
+    assert np.allclose(j @ d, moved, atol=2e-4)
+    # the data README's example: 0.9 deg in both yaw and roll is a 0.2 deg swing about the optical axis
+    az, tilt, swing = j @ np.array([0.9, 0.0, 0.9])
+    assert abs(az) < 0.05 and abs(tilt) < 0.02 and 0.15 < abs(swing) < 0.25
+    # at the nadir the paper's angles are azimuth-free: tilt and swing follow pitch and roll one to one
+    jn = ats_jacobian(30.0, 5.0, 0.0)
+    assert abs(abs(jn[1, 1]) - 1.0) < 1e-3

@@ -55,3 +55,26 @@ def test_too_few_points():
 def test_describe():
     assert describe(np.array([0.0, 0.7, 0.7])).endswith("(pitch and roll together)")
     assert describe(np.array([-1.0, 0.01, 0.0])) == "+1.00 yaw (mostly yaw)"
+
+
+def test_covariance_is_the_std_squared_and_maps_to_other_axes():
+    """The linearised covariance's diagonal is the std squared (grid quantisation and the
+    systematic floor included), and it is symmetric positive definite: the std of other
+    quantities (azimuth/tilt/swing, shoreviz/matcher/trust.py mapped_std) is read from it."""
+    quay = np.array([[-60.0, -20.0, -100.0], [10.0, -20.0, -100.0], [10.0, 40.0, -100.0], [50.0, 45.0, -100.0]])
+    pts = densify([quay], 0.05)
+    u, v = pixels_at(CAM, ATTITUDE, pts.enu_m, ANG)
+    ok = np.isfinite(u)
+    d = np.abs(np.random.default_rng(1).normal(0, 0.5, len(u))).astype(np.float32)
+    obs = observability(pts.enu_m, pts.line_id, CAM, ANG, ok, d, grid_step_deg=0.01)
+    cov = obs.covariance
+    assert cov is not None and cov.shape == (3, 3)
+    assert np.allclose(np.sqrt(np.diag(cov)), obs.std, rtol=1e-9)
+    assert np.allclose(cov, cov.T)
+    assert np.linalg.eigvalsh(cov).min() > 0
+    # a straight line leaves one combination undetermined only in the limit: still finite here,
+    # and its covariance is dominated by that combination (the weakest eigenvector)
+    line = np.array([[-80.0, -5.0, -100.0], [80.0, 5.0, -100.0]])
+    weak = _run([line])
+    w, vec = np.linalg.eigh(weak.covariance)
+    assert abs(float(vec[:, -1] @ weak.eigenvectors[:, 0])) > 0.99

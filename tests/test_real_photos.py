@@ -45,6 +45,9 @@ def test_water_edges_bring_narrabeen_within_reach(tmp_path, index):
     assert row["error_deg"] < 1.5, row
     az, tilt, _swing = row["ats_error_deg"]
     assert abs(az) < 1.0 and abs(tilt) < 0.5, row
+    # the std read as azimuth / tilt / swing says what the beach fixes: not the swing about the axis
+    s_az, s_tilt, s_swing = row["std_ats_deg"]
+    assert s_swing > 1.0 > max(s_az, s_tilt), row
     if row["status"] == "ok":
         assert row["error_deg"] <= rp.TOL_DEG["narrabeen"], row
 

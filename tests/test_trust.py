@@ -15,7 +15,7 @@ import pytest
 
 from shoreviz.drone.pipeline import CorrectParams, correct
 from shoreviz.geo.frames import wrap_deg
-from shoreviz.matcher.trust import TrustParams
+from shoreviz.matcher.trust import TrustParams, mapped_std
 from shoreviz.synthetic import (
     Pose,
     curved_shore_scene,
@@ -101,6 +101,14 @@ def test_straight_quay_is_degenerate_with_a_wide_valley_and_an_honest_std(tmp_pa
     std = np.array([data["std_deg"][k] for k in ("yaw_deg", "pitch_deg", "roll_deg")])
     assert np.all(np.abs(e) <= 2.0 * std), (e, std)
     assert np.all(std >= t.linearised_std_deg - 1e-12)  # the linearised std is a floor
+    # the same rule through the identity is the same std: the azimuth/tilt/swing std is that rule
+    # through the Jacobian of azimuth/tilt/swing (shoreviz/matcher/trust.py mapped_std)
+    ru = t.ambiguity.runner_up
+    diff = None if ru is None else np.array([float(wrap_deg(ru[0] - r.corrected_deg[0])),
+                                             ru[1] - r.corrected_deg[1], ru[2] - r.corrected_deg[2]])
+    assert np.allclose(mapped_std(t, r.observability, np.eye(3), diff, DEFAULTS.trust), t.std_deg, rtol=1e-9)
+    assert set(data["std_ats_deg"]) == {"azimuth_deg", "tilt_deg", "swing_deg"}
+    assert all(v is not None and v > 0 for v in data["std_ats_deg"].values())
     # the recording holds the valley profiles as series, equal to the JSON's scan
     from rerun.chunk import RrdReader
 

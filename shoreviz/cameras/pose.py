@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geo.frames import camera_from_enu_batch
+from ..geo.frames import camera_from_enu, camera_from_enu_batch, wrap_deg
 from .base import CameraModel, PoseModel
 
 
@@ -44,6 +44,67 @@ class AttitudePose:
 
 
 ATTITUDE = AttitudePose()
+
+
+def _rodrigues_batch(w_rad: np.ndarray) -> np.ndarray:
+    """Rotation matrices (K, 3, 3) of rotation vectors (K, 3) in radians."""
+    theta = np.linalg.norm(w_rad, axis=1)
+    k = np.zeros_like(w_rad)
+    nz = theta > 0
+    k[nz] = w_rad[nz] / theta[nz, None]
+    kx = np.zeros((len(w_rad), 3, 3))
+    kx[:, 0, 1], kx[:, 0, 2], kx[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    kx[:, 1, 0], kx[:, 2, 0], kx[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    s, c = np.sin(theta)[:, None, None], np.cos(theta)[:, None, None]
+    return np.eye(3)[None] + s * kx + (1.0 - c) * (kx @ kx)
+
+
+def angles_from_rotations(r: np.ndarray) -> np.ndarray:
+    """Paper angles (K, 3) in degrees of camera_from_enu rotations (K, 3, 3) (the batch inverse of
+    :func:`shoreviz.geo.frames.camera_from_enu`, as :func:`~shoreviz.geo.frames.angles_from_camera_rotation`)."""
+    up = r[:, 1]
+    pitch = np.degrees(np.arcsin(np.clip(up[:, 2], -1.0, 1.0)))
+    yaw = np.degrees(np.arctan2(up[:, 0], up[:, 1]))
+    roll = np.degrees(np.arctan2(-r[:, 0, 2], -r[:, 2, 2]))
+    return np.column_stack([yaw, pitch, roll])
+
+
+@dataclass(frozen=True)
+class CameraAxesPose:
+    """Small rotations (deg) of the camera about its own axes at a start attitude: about image
+    right (the tilt), image up (the pan) and the optical axis (the swing).
+
+    The drone's search runs in these when the camera is oblique (drone/pipeline.py): there the
+    paper's yaw and roll turn the camera about nearly one axis (the vertical), so a search level of
+    sigma deg reaches only about sigma / 4 of swing about the optical axis; about the camera's own
+    axes every level reaches sigma in each. :meth:`attitude` gives the paper's angles of a result.
+    """
+
+    start_deg: tuple[float, float, float]  # paper angles at which the axes are taken
+    names: tuple[str, ...] = ("tilt", "pan", "swing")
+    units: tuple[str, ...] = ("deg", "deg", "deg")
+    scale: tuple[float, ...] = (1.0, 1.0, 1.0)
+
+    def poses(self, params: np.ndarray) -> tuple[np.ndarray, None]:
+        """camera_from_enu rotations (K, 3, 3) of (K, 3) turns about the start camera's axes."""
+        w = np.radians(np.asarray(params, dtype=np.float64).reshape(-1, 3))
+        r0 = camera_from_enu(*self.start_deg)
+        return _rodrigues_batch(w) @ r0[None], None
+
+    def turns_to(self, attitude_deg) -> tuple[float, float, float]:
+        """The turns about the start camera's axes (deg) that give paper angles ``attitude_deg``."""
+        r0 = camera_from_enu(*self.start_deg)
+        d = camera_from_enu(*attitude_deg) @ r0.T
+        angle = float(np.arccos(np.clip((np.trace(d) - 1.0) / 2.0, -1.0, 1.0)))
+        v = np.array([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]])
+        w = v * (angle / (2.0 * np.sin(angle))) if angle > 1e-12 else v / 2.0
+        return tuple(float(x) for x in np.degrees(w))  # type: ignore[return-value]
+
+    def attitude(self, params: np.ndarray) -> np.ndarray:
+        """Paper angles (K, 3) of turns (K, 3), the yaw kept within 180 deg of the start's."""
+        a = angles_from_rotations(self.poses(params)[0])
+        a[:, 0] = self.start_deg[0] + wrap_deg(a[:, 0] - self.start_deg[0])
+        return a
 
 
 def pixels(camera: CameraModel, pose: PoseModel, points_local: np.ndarray,

@@ -52,6 +52,10 @@ def angle_table(result: "CorrectionResult", console: Console, truth: tuple[float
         sd = result.observability.std
         console.print("std (deg): " + ", ".join(f"{n} {s:.4f}" for n, s in zip(("yaw", "pitch", "roll"), sd)),
                       highlight=False)
+        sa = result.std_ats_deg
+        if sa is not None:
+            console.print("std as azimuth / tilt / swing (deg): " + ", ".join(
+                f"{n} {s:.4f}" for n, s in zip(("azimuth", "tilt", "swing"), sa)), highlight=False)
     seen = [w for w in result.structures if w.in_view]
     if seen:
         by = {src: sum(w.source == src for w in seen) for src in ("photo", "chart", "nominal")}

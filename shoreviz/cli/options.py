@@ -58,6 +58,7 @@ NoRefine = Annotated[bool, typer.Option("--no-refine", help="Keep the pure brute
 Refraction = Annotated[float, typer.Option("--refraction", help="Refraction coefficient k of the line of sight to the sea horizon (its dip: sqrt(2 h (1 - k) / R)); 0.13 is the standard atmosphere's, 0 the geometric horizon.")]
 Tolerance = Annotated[float, typer.Option("--tolerance", help="Status degenerate when the cost's valley along a combination of the angles is wider than +-this (deg); see shoreviz/matcher/trust.py.")]
 EdgesOpt = Annotated[str, typer.Option("--edges", help="The edges the chart line is matched to: grey (the paper's Canny on the grey photo), water (the red-minus-blue water/land boundary of a colour photo, kept where the colour rises landward: real beaches, where grey Canny finds buildings and foam; grey edges with a warning when the photo does not show which side is land) or auto (water when the photo shows it decisively, grey otherwise).")]
+SearchAxesOpt = Annotated[str, typer.Option("--search-axes", help="The axes the robust search turns the camera about: paper (yaw, pitch, roll), camera (the start camera's own axes: tilt, pan, swing about the optical axis) or auto (camera axes when the optical axis is more than 45 deg from the nadir, where the paper's yaw and roll are nearly one rotation and a search level reaches only a quarter of its step of swing). Results are reported in the paper's angles either way. The default stays paper: on the shared real beach frames the camera axes reach a swing the survey line prefers and the ground control does not (docs/real-photos.md).")]
 Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
 
 
@@ -92,7 +93,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
                    keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None,
-                   refraction: float = 0.13, edges: str = "grey") -> CorrectParams:
+                   refraction: float = 0.13, edges: str = "grey", search_axes: str = "paper") -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
     from ..drone.params import DRONE_TRUST, CorrectParams
     from ..drone.structures import WidthParams
@@ -115,6 +116,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
             horizon=HorizonParams(refraction_k=refraction),
             widths=WidthParams(estimate=not nominal_widths),
             keep_image=keep_image,
+            search_axes=search_axes,
         )
     except InputError:
         raise
@@ -148,6 +150,7 @@ class CorrectionOptions:
     tolerance: Tolerance = 0.05
     refraction: Refraction = 0.13
     edges: EdgesOpt = "grey"
+    search_axes: SearchAxesOpt = "paper"
 
     def params(self, keep_image: bool) -> CorrectParams:
         """:class:`CorrectParams` of these values (InputError on a bad one)."""

@@ -4,11 +4,12 @@ warning when few chart points are in view."""
 
 from __future__ import annotations
 
-from ..cameras.pose import ATTITUDE
+from ..cameras.pose import CameraAxesPose
 from ..matcher.edges import EdgeMap
 from ..matcher.search import Iteration
 from ..matcher.trust import CheckParams, check_search
 from ..status import Status, Warning_
+from .axes import search_pose
 from .params import CorrectParams
 from .report import Setup
 
@@ -21,7 +22,11 @@ def assess(setup: Setup, edge_map: EdgeMap, its: list[Iteration], params: Correc
            ) -> tuple[Status, list[Warning_]]:
     """Status and warnings from the search's trace (before refinement and observability)."""
     last = its[-1]
-    status, warnings = check_search(edge_map, its, setup.initial_deg, last.best, ATTITUDE, params.search.sigma_max_deg,
+    pose = search_pose(setup.initial_deg, params)  # the reach is checked in the axes the search ran in
+    initial, answer = setup.initial_deg, last.best
+    if isinstance(pose, CameraAxesPose):
+        initial, answer = (0.0, 0.0, 0.0), pose.turns_to(last.best)
+    status, warnings = check_search(edge_map, its, initial, answer, pose, params.search.sigma_max_deg,
                                     setup.camera.r_nom_deg, CHECKS, (params.edges.canny_low, params.edges.canny_high),
                                     what="photo")
     if status == Status.OK and last.n_seeking < FEW_POINTS:

@@ -22,6 +22,7 @@ from .structures import STRUCTURE_MODELS, Structures, WidthParams
 # answers' 0.624 and 0.641; the ratio does not separate them, so the drone takes the safe side and
 # flags all three (docs/background/trust.md). The ship keeps TrustParams' 0.65 (its own calibration).
 DRONE_TRUST = TrustParams(ambiguous_ratio=0.6)
+SEARCH_AXES = ("auto", "paper", "camera")
 
 @dataclass(frozen=True)
 class CorrectParams:
@@ -42,6 +43,11 @@ class CorrectParams:
     horizon: HorizonParams = field(default_factory=HorizonParams)  # the sea horizon (matcher/horizon.py)
     trust: TrustParams = field(default_factory=lambda: DRONE_TRUST)  # the trust decision (matcher/trust.py)
     keep_image: bool = False  # keep the undistorted photo in the result (for display)
+    # the search's axes (drone/axes.py): "paper" (yaw, pitch, roll), "camera" (turns about the start
+    # camera's own axes) or "auto" (camera axes beyond this tilt from the nadir). "paper" by default:
+    # on the Narrabeen frames the camera axes reach the survey line's biased swing (docs/real-photos.md)
+    search_axes: str = "paper"
+    camera_axes_from_tilt_deg: float = 45.0
 
     def __post_init__(self):
         if self.frame not in FRAMES:
@@ -49,6 +55,8 @@ class CorrectParams:
         if self.structures not in STRUCTURE_MODELS:
             raise InputError(f"--structures must be one of {', '.join(STRUCTURE_MODELS)}, not {self.structures!r}")
         object.__setattr__(self, "structures", Structures(self.structures))
+        if self.search_axes not in SEARCH_AXES:
+            raise InputError(f"--search-axes must be one of {', '.join(SEARCH_AXES)}, not {self.search_axes!r}")
 
     def resolved_edges(self) -> EdgeParams:
         """Edge parameters with the method's defaults: the paper undistorts the photo and uses

@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 
 from ..cameras import ATTITUDE, FrameCamera, pixels_at
+from ..cameras.pose import CameraAxesPose
 from ..geo.frames import angles_from_camera_rotation, ats_from_camera, camera_from_ats, camera_from_enu, wrap_deg
 from ..geo.projection import ShorePoints
 from ..matcher.edges import EdgeMap, prepare_photo
@@ -29,6 +30,7 @@ from ..sources.metadata import read_metadata
 from ..status import Status, Warning_
 from ..timing import StageTimer
 from .assess import MIN_POINTS_IN_VIEW, assess
+from .axes import search_pose
 from .params import CorrectParams
 from .report import CorrectionResult, Setup, difference_deg
 from .resolve import Overrides, camera_at_photo
@@ -144,6 +146,8 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     status, obs, warnings = apply_trust(status, obs, trust, corrected, warnings, params.trust,
                                         params.observability.min_eigen_ratio)
     warnings = [_in_ats(w, trust, corrected) for w in warnings]
+    if status == Status.DEGENERATE and trust is not None:
+        corrected = keep_start_along_valleys(corrected, setup.initial_deg, trust, warnings)
     if hz is not None and hz.sharp:
         status, corrected = _with_horizon(hz, setup, status, corrected, params, warnings)
     timings["total"] = time.perf_counter() - t_start
@@ -186,13 +190,28 @@ def _without_shoreline(photo: str | Path, setup: Setup, params: CorrectParams, w
 
 def _search(setup: Setup, pinhole: FrameCamera, edge_map: EdgeMap, params: CorrectParams,
             observers: Sequence[Observer]) -> tuple[list[Iteration], WidthFit]:
-    """The coarse-to-fine search, the structure widths fitted between its levels; each level told to the observers."""
+    """The coarse-to-fine search, the structure widths fitted between its levels; each level told to the observers.
+
+    The search runs in the axes :func:`.axes.search_pose` picks; each level is reported in the paper's angles."""
     gsd = setup.points.spacing_m
     fit = WidthFit(setup.structure_model, pinhole, edge_map.distance_px, gsd, params.widths)
     first = fit.points()
+    pose = search_pose(setup.initial_deg, params)
+    start: tuple[float, ...] = setup.initial_deg
+    refit: Callable = fit
+    if isinstance(pose, CameraAxesPose):
+        start = (0.0, 0.0, 0.0)
+
+        def refit(best, radius_px, next_radius_px):
+            return fit(tuple(pose.attitude(np.asarray(best))[0]), radius_px, next_radius_px)
     iterations = []
-    for it in search(first.enu_m, pinhole, edge_map, setup.initial_deg, params.search,
-                     uncertainty_px=first.uncertainty_m / gsd, refit=fit):
+    for it in search(first.enu_m, pinhole, edge_map, start, params.search,
+                     uncertainty_px=first.uncertainty_m / gsd, refit=refit, pose=pose):
+        if isinstance(pose, CameraAxesPose):
+            cand = it.candidates
+            it = dataclasses.replace(it, best=tuple(map(float, pose.attitude(np.asarray(it.best))[0])),
+                                     candidates=np.column_stack([pose.attitude(cand[:, :3]), cand[:, 3:]]),
+                                     pose=ATTITUDE)
         iterations.append(it)
         for ob in observers:
             ob.on_iteration(it, setup)
@@ -208,11 +227,42 @@ def _observability(last: Iteration, points: ShorePoints, pinhole: FrameCamera, g
         lsq = from_jacobian(refinement.jacobian, refinement.residuals_px, refinement.spacing_px,
                             params.observability, 0.0, refinement.weights)
         if lsq is not None:
-            obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
+            obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px, covariance=lsq.covariance)
     return obs
 
 
 # --------------------------------------------------------------------------- water/land edges
+def keep_start_along_valleys(answer, start, trust, warnings: list[Warning_]) -> tuple[float, float, float]:
+    """Along each valley wider than the tolerance the photo does not tell one answer from
+    another, so the answer keeps what the start (the INS) says there: it moves along the valley
+    toward the start's value, as far as the valley's half-width (a warning says how far).
+
+    Measured in turns about the answer camera's own axes, where a degree is a degree of rotation
+    (the paper's yaw and roll of an oblique camera are nearly one turn)."""
+    out = (float(answer[0]), float(answer[1]), float(answer[2]))
+    for vl in trust.valleys:
+        if vl.halfwidth_tolerance_deg <= trust.tolerance_deg:
+            continue
+        axes = CameraAxesPose(out)  # type: ignore[arg-type]
+        h = 0.01
+        along = np.asarray(axes.turns_to(tuple(np.asarray(out) + h * np.asarray(vl.direction)))) / h
+        if not np.linalg.norm(along) > 0:
+            continue
+        along = along / np.linalg.norm(along)
+        s = float(np.dot(axes.turns_to(start), along))  # the start's place along the valley, deg of rotation
+        hw = vl.halfwidth_tolerance_deg
+        s_kept = float(np.clip(s, -hw, hw))
+        if abs(s_kept) < 1e-6:
+            continue
+        a = axes.attitude((s_kept * along)[None])[0]
+        out = (float(wrap_deg(a[0])), float(a[1]), float(a[2]))
+        warnings.append(Warning_("start_kept", (
+            f"along {vl.words} the photo does not determine the answer (its valley spans +-{hw:.2f} deg of "
+            f"rotation): the answer keeps the start's value there, moved {abs(s_kept):.2f} deg toward the start"
+            + ("" if abs(s_kept) >= abs(s) else f" (the start lies {abs(s):.2f} deg along it, beyond the valley)"))))
+    return out
+
+
 def water_or_grey(setup: Setup, edge_map: EdgeMap, params: CorrectParams, warnings: list[Warning_]) -> EdgeMap:
     """The water/land edge map (:mod:`shoreviz.matcher.water`) when the photo shows the land side
     of the chart line decisively at the start, else the grey one (a warning when "water" was asked)."""

@@ -12,6 +12,7 @@ from ..geo.frames import (
     LocalFrame,
     angles_from_camera_rotation,
     ats_from_camera,
+    ats_jacobian,
     camera_from_enu,
     dji_from_paper,
     rotation_angle_deg,
@@ -23,7 +24,7 @@ from ..matcher.horizon import HorizonFit
 from ..matcher.observability import Observability
 from ..matcher.refine import Refinement
 from ..matcher.search import Iteration
-from ..matcher.trust import Trust
+from ..matcher.trust import Trust, mapped_std
 from ..sources.chart import Shoreline
 from ..sources.metadata import PhotoMetadata
 from ..status import Status, Warning_
@@ -85,6 +86,21 @@ class CorrectionResult:
         """The command's exit code (docs/contracts.md): 0 with a correction, 3 without."""
         return Status(self.status).exit_code
 
+    @property
+    def std_ats_deg(self) -> tuple[float, float, float] | None:
+        """The honest std as azimuth, tilt and swing (deg): the paper's yaw and roll of an oblique
+        camera are nearly one rotation, and their std says little on its own (docs/conventions.md)."""
+        if self.corrected_deg is None or self.observability is None or self.params is None:
+            return None
+        a = self.corrected_deg
+        ru = self.trust.ambiguity.runner_up if self.trust is not None else None
+        diff = None
+        if ru is not None:
+            d = np.subtract(ats_from_camera(camera_from_enu(*ru)), ats_from_camera(camera_from_enu(*a)))
+            diff = np.array([float(wrap_deg(d[0])), d[1], float(wrap_deg(d[2]))])
+        std = mapped_std(self.trust, self.observability, ats_jacobian(*a), diff, self.params.trust)
+        return None if std is None else (float(std[0]), float(std[1]), float(std[2]))
+
     def as_dict(self) -> dict:
         """The JSON contract (docs/contracts.md, "correct")."""
         s = self.setup
@@ -117,6 +133,7 @@ class CorrectionResult:
             "structures": [w.as_dict() for w in self.structures],
             "shape": s.shape.as_dict(),
             "std_deg": self.observability.std_dict() if self.observability else None,
+            "std_ats_deg": _std_ats(self.std_ats_deg),
             "observability": self.observability.as_dict() if self.observability else None,
             "refinement": self.refinement.as_dict() if self.refinement else None,
             "trust": self.trust.as_dict() if self.trust else None,
@@ -140,6 +157,12 @@ def _horizon(h: HorizonFit | None) -> dict | None:
         out["angles"] = _angles(angles)
         out["ats"] = _ats(angles)
     return out
+
+
+def _std_ats(s) -> dict | None:
+    if s is None:
+        return None
+    return {k: (float(x) if np.isfinite(x) else None) for k, x in zip(("azimuth_deg", "tilt_deg", "swing_deg"), s)}
 
 
 def _ats(a) -> dict | None:

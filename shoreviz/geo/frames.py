@@ -263,6 +263,22 @@ def ats_from_camera(r: np.ndarray) -> tuple[float, float, float]:
     return float(wrap_deg(azimuth)), tilt, float(wrap_deg(swing))
 
 
+def ats_jacobian(yaw_deg: float, pitch_deg: float, roll_deg: float, h_deg: float = 1e-3) -> np.ndarray:
+    """(3, 3) derivatives of (azimuth, tilt, swing) by (yaw, pitch, roll) at paper angles, deg per deg
+    (central differences): how a std or a move in the paper's angles reads as azimuth/tilt/swing."""
+    a0 = np.array([yaw_deg, pitch_deg, roll_deg], dtype=float)
+    cols = []
+    for k in range(3):
+        d = np.zeros(3)
+        d[k] = h_deg
+        plus = np.array(ats_from_camera(camera_from_enu(*(a0 + d))))
+        minus = np.array(ats_from_camera(camera_from_enu(*(a0 - d))))
+        diff = plus - minus
+        diff[[0, 2]] = wrap_deg(diff[[0, 2]])
+        cols.append(diff / (2.0 * h_deg))
+    return np.column_stack(cols)
+
+
 def rotation_angle_deg(a: np.ndarray, b: np.ndarray) -> float:
     """The angle (deg) of the one rotation that takes orientation ``a`` to ``b`` (3x3 each)."""
     m = np.asarray(a, dtype=float) @ np.asarray(b, dtype=float).T

@@ -60,6 +60,9 @@ class Observability:
     weak: bool
     weakest_words: str = field(default="")
     pose: PoseModel = ATTITUDE
+    # (P, P) in the parameters' units: the linearised covariance whose diagonal is std**2 (None: not
+    # computed); what the std of other quantities (azimuth, tilt, swing) is mapped from
+    covariance: np.ndarray | None = None
 
     @property
     def std_deg(self) -> np.ndarray:
@@ -153,14 +156,20 @@ def from_jacobian(jac: np.ndarray, res: np.ndarray, spacing_px: float,
     with np.errstate(divide="ignore", invalid="ignore"):
         inv_ev = np.where(ev > ev[-1] * 1e-12, 1.0 / ev, np.inf)
     inflation = max(1.0, params.correlation_px / max(spacing_px, 1e-6))
+    finite = np.isfinite(inv_ev)
+    cov = (evec[:, finite] * inv_ev[finite]) @ evec[:, finite].T * sigma**2 * inflation  # search units
     cov_diag = (evec**2) @ inv_ev * sigma**2 * inflation
     # the systematic floor: a common edge bias of systematic_px moves each angle by about that
     # over the angle's typical sensitivity (rms px/deg of its Jacobian column)
     sens = np.sqrt(np.sum(w[:, None] * jac**2, axis=0) / max(np.sum(w), 1e-12))
     with np.errstate(divide="ignore"):
         floor = np.where(sens > 0, params.systematic_px / sens, np.inf)
-    std = np.sqrt(cov_diag + floor**2 + grid_step_deg**2 / 12.0) * scale
+    extra = floor**2 + grid_step_deg**2 / 12.0
+    std = np.sqrt(cov_diag + extra) * scale
+    covariance = None
+    if finite.all():  # an undetermined direction has no covariance (its std is inf)
+        covariance = (cov + np.diag(extra)) * np.outer(scale, scale)
     weak = ratio < params.min_eigen_ratio
     return Observability(n_points=int(len(jac)), sigma_px=sigma, eigenvalues=ev, eigenvectors=evec,
                          std=std, eigen_ratio=ratio, weak=bool(weak),
-                         weakest_words=describe(evec[:, 0], pose.names), pose=pose)
+                         weakest_words=describe(evec[:, 0], pose.names), pose=pose, covariance=covariance)

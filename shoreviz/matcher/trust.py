@@ -714,14 +714,11 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
     """
     lin = np.asarray(linearised_std, dtype=float)
     sc = np.ones(len(lin)) if scale is None else np.asarray(scale, dtype=float)
-    var = np.zeros(len(lin))
-    for hw, d in zip(halfwidths_deg, directions):
-        var += (float(hw) / params.rise_sigmas) ** 2 * (np.asarray(d, dtype=float) * sc) ** 2
-    std = np.maximum(lin, np.sqrt(var))
     reasons = []
     if runner_up_diff is not None and runner_up_ratio >= params.ambiguous_ratio:
         reasons.append("runner_up")
-        std = np.maximum(std, np.abs(np.asarray(runner_up_diff, dtype=float)) / math.sqrt(2.0))
+    std = honest_std(lin, halfwidths_deg, [np.asarray(d, dtype=float) * sc for d in directions],
+                     runner_up_diff if "runner_up" in reasons else None, params.rise_sigmas)
     if match_share < params.min_match_share:
         reasons.append("low_match")  # most of the chart line finds no edge: a partial fit, maybe of the wrong thing
     ms = [1.0] * len(halfwidths_deg) if metrics is None else [float(m) for m in metrics]
@@ -743,6 +740,39 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
     else:
         status = Status.OK
     return status, tuple(reasons), std
+
+
+def honest_std(floor, halfwidths, moves, runner_up_diff, rise_sigmas: float) -> np.ndarray:
+    """The honest std of some quantities (the pose's parameters, or any linear map of them): at
+    least the linearised ``floor``, at least halfwidth / ``rise_sigmas`` times each scanned
+    valley's unit ``move`` (the valley direction as a change of those quantities per search
+    unit), and, with a runner-up that counts, its difference / sqrt 2."""
+    std = np.asarray(floor, dtype=float).copy()
+    var = np.zeros(len(std))
+    for hw, mv in zip(halfwidths, moves):
+        var += (float(hw) / rise_sigmas) ** 2 * np.asarray(mv, dtype=float) ** 2
+    std = np.maximum(std, np.sqrt(var))
+    if runner_up_diff is not None:
+        std = np.maximum(std, np.abs(np.asarray(runner_up_diff, dtype=float)) / math.sqrt(2.0))
+    return std
+
+
+def mapped_std(trust: Trust | None, observability, jac, runner_up_diff, params: TrustParams) -> np.ndarray | None:
+    """The honest std of quantities y whose derivatives by the pose's parameters are ``jac`` (Q, P),
+    at the answer: the linearised covariance mapped through ``jac`` as the floor, then the trust
+    decision's valleys and runner-up (``runner_up_diff``: its y minus the answer's) by the rule of
+    :func:`honest_std`. None without a linearised covariance."""
+    cov = None if observability is None else observability.covariance
+    if cov is None:
+        return None
+    jac = np.asarray(jac, dtype=float)
+    floor = np.sqrt(np.maximum(np.diag(jac @ cov @ jac.T), 0.0))
+    if trust is None:
+        return floor
+    sc = np.asarray(trust.pose.scale, dtype=float)
+    moves = [jac @ (np.asarray(v.direction, dtype=float) * sc) for v in trust.valleys]
+    ru = runner_up_diff if "runner_up" in trust.reasons else None
+    return honest_std(floor, [v.halfwidth_deg for v in trust.valleys], moves, ru, params.rise_sigmas)
 
 
 def _pose_words(space: Space, x) -> str:

@@ -376,7 +376,7 @@ def _observability(its: list[Iteration], line_id, camera: MirrorCamera, answer, 
         lsq = from_jacobian(ref.jacobian, ref.residuals_px, ref.spacing_px, params.observability, 0.0,
                             ref.weights, pose=pose)
         if lsq is not None:
-            obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px)
+            obs = dataclasses.replace(obs, std=lsq.std, sigma_px=lsq.sigma_px, covariance=lsq.covariance)
     return obs
 
 
