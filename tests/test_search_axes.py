@@ -136,17 +136,24 @@ def test_camera_axes_round_trip():
     assert abs(abs(after[2] - before[2]) - 1.0) < 1e-9
 
 
-def _valley_trust(direction, halfwidth_deg):
+def _valley_trust(direction, halfwidth_deg, saturated=False):
     from types import SimpleNamespace
 
-    valley = SimpleNamespace(halfwidth_tolerance_deg=halfwidth_deg, direction=tuple(direction), words="swing")
+    valley = SimpleNamespace(halfwidth_tolerance_deg=halfwidth_deg, direction=tuple(direction), words="swing",
+                             saturated=saturated)
     return SimpleNamespace(valleys=(valley,), tolerance_deg=0.05)
 
 
-@pytest.mark.parametrize("halfwidth,kept", [(2.0, 1.0), (0.4, 0.4)])
-def test_degenerate_answer_keeps_the_start_along_its_valley(halfwidth, kept):
-    """Along a valley the photo cannot tell answers apart: the answer takes the start's value
-    there (as far as the valley reaches) and keeps its own across it."""
+@pytest.mark.parametrize("halfwidth,saturated,kept", [
+    (2.0, True, 1.0),  # flat to the scan's end: the start's value
+    (0.4, True, 0.4),  # ... as far as the valley reaches
+    (2.0, False, 0.8),  # a valley of +-2 against the start's +-1: 4 / (4 + 1) of the way
+    (0.5, False, 0.2),  # +-0.5 against +-1: a fifth of the way
+])
+def test_degenerate_answer_moves_toward_the_start_along_its_valley(halfwidth, saturated, kept):
+    """Along a valley the photo hardly tells answers apart: the answer moves toward the start's
+    value there by the share the precisions give (all of it where the valley is flat), as far as
+    the valley reaches, and keeps its own across it."""
     from shoreviz.drone.pipeline import keep_start_along_valleys
 
     axes = CameraAxesPose(TRUTH)
@@ -154,9 +161,9 @@ def test_degenerate_answer_keeps_the_start_along_its_valley(halfwidth, kept):
     # the valley: the turn about the optical axis, as a direction of the paper's angles
     d = np.subtract(axes.attitude(np.array([[0.0, 0.0, 0.01]]))[0], TRUTH) / 0.01
     warnings: list = []
-    out = keep_start_along_valleys(TRUTH, start, _valley_trust(d / np.linalg.norm(d), halfwidth), warnings)
-    assert np.allclose(axes.turns_to(out), (0.0, 0.0, kept), atol=2e-3)  # the start's swing, the answer's rest
+    out = keep_start_along_valleys(TRUTH, start, _valley_trust(d / np.linalg.norm(d), halfwidth, saturated),
+                                   warnings, prior_std_deg=1.0)
+    assert np.allclose(axes.turns_to(out), (0.0, 0.0, kept), atol=2e-3)  # toward the start's swing only
     assert [w.code for w in warnings] == ["start_kept"]
-    assert ("beyond the valley" in warnings[0].message) == (kept < 1.0)
     # a valley within the tolerance is not a valley: the answer stays
-    assert keep_start_along_valleys(TRUTH, start, _valley_trust(d / np.linalg.norm(d), 0.04), []) == TRUTH
+    assert keep_start_along_valleys(TRUTH, start, _valley_trust(d / np.linalg.norm(d), 0.04), [], 1.0) == TRUTH

@@ -147,7 +147,8 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
                                         params.observability.min_eigen_ratio)
     warnings = [_in_ats(w, trust, corrected) for w in warnings]
     if status == Status.DEGENERATE and trust is not None:
-        corrected = keep_start_along_valleys(corrected, setup.initial_deg, trust, warnings)
+        corrected = keep_start_along_valleys(corrected, setup.initial_deg, trust, warnings,
+                                             params.search.sigma_max_deg / 3.0)
     if hz is not None and hz.sharp:
         status, corrected = _with_horizon(hz, setup, status, corrected, params, warnings)
     timings["total"] = time.perf_counter() - t_start
@@ -232,16 +233,21 @@ def _observability(last: Iteration, points: ShorePoints, pinhole: FrameCamera, g
 
 
 # --------------------------------------------------------------------------- water/land edges
-def keep_start_along_valleys(answer, start, trust, warnings: list[Warning_]) -> tuple[float, float, float]:
-    """Along each valley wider than the tolerance the photo does not tell one answer from
-    another, so the answer keeps what the start (the INS) says there: it moves along the valley
-    toward the start's value, as far as the valley's half-width (a warning says how far).
+def keep_start_along_valleys(answer, start, trust, warnings: list[Warning_], prior_std_deg: float
+                             ) -> tuple[float, float, float]:
+    """Along a valley wider than the tolerance the photo hardly tells one answer from another,
+    and the start (the INS) says something too: the answer moves along the valley toward the
+    start's value, by the share the two precisions give it (a warning says how far).
 
-    Measured in turns about the answer camera's own axes, where a degree is a degree of rotation
-    (the paper's yaw and roll of an oblique camera are nearly one turn)."""
+    The photo's std along the valley is its half-width (the honest std's rule); the start's is
+    ``prior_std_deg``: the answer moves ``hw^2 / (hw^2 + prior^2)`` of the way, all of it (as far
+    as the half-width) where the valley is flat to the scan's end. Measured in turns about the
+    answer camera's own axes, where a degree is a degree of rotation (the paper's yaw and roll of
+    an oblique camera are nearly one turn)."""
     out = (float(answer[0]), float(answer[1]), float(answer[2]))
     for vl in trust.valleys:
-        if vl.halfwidth_tolerance_deg <= trust.tolerance_deg:
+        hw = vl.halfwidth_tolerance_deg
+        if hw <= trust.tolerance_deg:
             continue
         axes = CameraAxesPose(out)  # type: ignore[arg-type]
         h = 0.01
@@ -250,16 +256,17 @@ def keep_start_along_valleys(answer, start, trust, warnings: list[Warning_]) -> 
             continue
         along = along / np.linalg.norm(along)
         s = float(np.dot(axes.turns_to(start), along))  # the start's place along the valley, deg of rotation
-        hw = vl.halfwidth_tolerance_deg
-        s_kept = float(np.clip(s, -hw, hw))
+        share = 1.0 if vl.saturated else hw**2 / (hw**2 + prior_std_deg**2)
+        s_kept = float(np.clip(share * s, -hw, hw))
         if abs(s_kept) < 1e-6:
             continue
         a = axes.attitude((s_kept * along)[None])[0]
         out = (float(wrap_deg(a[0])), float(a[1]), float(a[2]))
+        how = ("flat to the scan's end" if vl.saturated else
+               f"+-{hw:.2f} deg of rotation against the start's +-{prior_std_deg:g}: {100 * share:.0f}% of the way")
         warnings.append(Warning_("start_kept", (
-            f"along {vl.words} the photo does not determine the answer (its valley spans +-{hw:.2f} deg of "
-            f"rotation): the answer keeps the start's value there, moved {abs(s_kept):.2f} deg toward the start"
-            + ("" if abs(s_kept) >= abs(s) else f" (the start lies {abs(s):.2f} deg along it, beyond the valley)"))))
+            f"along {vl.words} the photo hardly determines the answer (its valley {how}): the answer moved "
+            f"{abs(s_kept):.2f} deg toward the start, which lies {abs(s):.2f} deg along it")))
     return out
 
 
