@@ -141,24 +141,35 @@ def ats_error(answer_deg, truth_deg) -> tuple[float, float, float]:
     return float(wrap_deg(a[0] - t[0])), a[1] - t[1], float(wrap_deg(a[2] - t[2]))
 
 
-def run_one(job) -> dict:
-    fr, seed, extra = job
-    from shoreviz.cli.options import correct_inputs  # the CLI's own option parsing, so --args means what it says
+def params_for(fr: Frame, extra: dict | None = None):
+    """The correction parameters of ``correct`` with its defaults for this frame's shoreline height,
+    plus ``extra`` (the CLI's own option parsing, so ``--args`` means what it says)."""
+    from shoreviz.cli.options import correct_inputs
 
     opts = dict(shore_height=fr.shore_height_m, geoid_height=None, water_level=0.0, features=None, method="robust",
                 sigma_max=3.0, radius_factor=0.75, keep_best=4, structures="two-sided", nominal_widths=False,
                 frame="geodetic", blur_sigma=1.0, canny_low=150.0, canny_high=225.0, sobel_aperture=3,
                 undistort=None, no_refine=False, keep_image=False, tolerance=0.05)
-    opts.update(extra)
-    params = correct_inputs(**opts)
+    opts.update(extra or {})
+    return correct_inputs(**opts)
+
+
+def overrides_for(fr: Frame, start) -> Overrides:
+    """The frame's position and camera, and the start's angles (paper convention)."""
+    return Overrides(lat_deg=fr.lat_deg, lon_deg=fr.lon_deg, alt_m=fr.alt_m, yaw_deg=start[0], pitch_deg=start[1],
+                     roll_deg=start[2], camera_file=str(fr.camera) if fr.camera else None)
+
+
+def run_one(job) -> dict:
+    fr, seed, extra = job
+    params = params_for(fr, extra)
     if fr.from_xmp:
         start = None
         ov = Overrides()
     else:
         rng = np.random.default_rng(1000 * seed + zlib.crc32(fr.photo.name.encode()) % 1000)
         start = gimbal_error_start(fr.truth_deg, rng)
-        ov = Overrides(lat_deg=fr.lat_deg, lon_deg=fr.lon_deg, alt_m=fr.alt_m, yaw_deg=start[0], pitch_deg=start[1],
-                       roll_deg=start[2], camera_file=str(fr.camera) if fr.camera else None)
+        ov = overrides_for(fr, start)
     t0 = time.perf_counter()
     row = {"site": fr.site, "photo": fr.photo.name, "seed": seed}
     try:

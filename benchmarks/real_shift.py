@@ -35,9 +35,7 @@ import real_photos as rp  # noqa: E402  (the frames, their starts and the error 
 
 from shoreviz.cameras.base import in_image  # noqa: E402
 from shoreviz.cameras.pose import ATTITUDE, pixels_at  # noqa: E402
-from shoreviz.cli.options import correct_inputs  # noqa: E402
 from shoreviz.drone.pipeline import prepare, water_or_grey  # noqa: E402
-from shoreviz.drone.resolve import Overrides  # noqa: E402
 from shoreviz.geo.frames import camera_from_enu, rotation_angle_deg  # noqa: E402
 from shoreviz.matcher.edges import prepare_photo  # noqa: E402
 from shoreviz.matcher.search import search  # noqa: E402
@@ -77,13 +75,8 @@ def spread(points_enu: np.ndarray, camera, at) -> tuple[float, np.ndarray]:
 def run(fr, seed: int, metres_per_deg: float) -> str:
     rng = np.random.default_rng(1000 * seed + zlib.crc32(fr.photo.name.encode()) % 1000)
     start = rp.gimbal_error_start(fr.truth_deg, rng)
-    params = correct_inputs(shore_height=fr.shore_height_m, geoid_height=None, water_level=0.0, features=None,
-                            method="robust", sigma_max=3.0, radius_factor=0.75, keep_best=4,
-                            structures="two-sided", nominal_widths=False, frame="geodetic", blur_sigma=1.0,
-                            canny_low=150.0, canny_high=225.0, sobel_aperture=3, undistort=None, no_refine=False,
-                            keep_image=False, edges="auto")
-    ov = Overrides(lat_deg=fr.lat_deg, lon_deg=fr.lon_deg, alt_m=fr.alt_m, yaw_deg=start[0], pitch_deg=start[1],
-                   roll_deg=start[2], camera_file=str(fr.camera))
+    params = rp.params_for(fr, {"edges": "auto"})
+    ov = rp.overrides_for(fr, start)
     setup = prepare(fr.photo, fr.chart, params, ov)
     edge_map = water_or_grey(setup, prepare_photo(fr.photo, setup.camera, params.resolved_edges()), params, [])
     cam = edge_map.camera_for(setup.camera)

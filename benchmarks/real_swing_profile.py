@@ -19,38 +19,34 @@ wrong way); the GCP solution's own swing is uncertain by 1.7 deg per pixel of pi
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from shoreviz.cameras.pose import ATTITUDE, pixels
-from shoreviz.cli.options import correct_inputs
-from shoreviz.drone.pipeline import prepare, water_or_grey
-from shoreviz.drone.resolve import Overrides
-from shoreviz.geo.frames import angles_from_camera_rotation, ats_from_camera, camera_from_ats, camera_from_enu
-from shoreviz.matcher.edges import prepare_photo, read_nearest
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import real_photos as rp  # noqa: E402  (the frames and the correction's parameters)
 
-ROOT = Path(__file__).resolve().parents[1]
-NB = ROOT.parent / "shared" / "data" / "real" / "narrabeen"
+from shoreviz.cameras.pose import ATTITUDE, pixels  # noqa: E402
+from shoreviz.drone.pipeline import prepare, water_or_grey  # noqa: E402
+from shoreviz.geo.frames import (  # noqa: E402
+    angles_from_camera_rotation,
+    ats_from_camera,
+    camera_from_ats,
+    camera_from_enu,
+)
+from shoreviz.matcher.edges import prepare_photo, read_nearest  # noqa: E402
+
 RADIUS_PX = 5.0
 
 
-def profile(row: dict, edges: str, swings: np.ndarray, grid: np.ndarray) -> dict:
+def profile(fr, edges: str, swings: np.ndarray, grid: np.ndarray) -> dict:
     """The swing profile of one frame at its truth (see the module docstring)."""
-    truth = (float(row["yaw_deg"]), float(row["pitch_deg"]), float(row["roll_deg"]))
-    opts = dict(shore_height=0.7, geoid_height=None, water_level=0.0, features=None, method="robust",
-                sigma_max=3.0, radius_factor=0.75, keep_best=4, structures="two-sided", nominal_widths=False,
-                frame="geodetic", blur_sigma=1.0, canny_low=150.0, canny_high=225.0, sobel_aperture=3,
-                undistort=None, no_refine=False, keep_image=False, tolerance=0.05, edges=edges)
-    params = correct_inputs(**opts)
-    ov = Overrides(lat_deg=float(row["lat_deg"]), lon_deg=float(row["lon_deg"]), alt_m=float(row["height_ahd_m"]),
-                   yaw_deg=truth[0], pitch_deg=truth[1], roll_deg=truth[2], camera_file=str(NB / "camera_video.json"))
-    photo = NB / row["frame"]
-    setup = prepare(photo, NB / "NARRABEEN_reference_shoreline.geojson", params, ov)
-    edge_map = water_or_grey(setup, prepare_photo(photo, setup.camera, params.resolved_edges()), params, [])
+    truth = fr.truth_deg
+    params = rp.params_for(fr, {"edges": edges})
+    setup = prepare(fr.photo, fr.chart, params, rp.overrides_for(fr, truth))
+    edge_map = water_or_grey(setup, prepare_photo(fr.photo, setup.camera, params.resolved_edges()), params, [])
     cam = edge_map.camera_for(setup.camera)
     pts = setup.points.enu_m[::3].astype(np.float32)
     az0, tilt0, sw0 = ats_from_camera(camera_from_enu(*truth))
@@ -68,7 +64,7 @@ def profile(row: dict, edges: str, swings: np.ndarray, grid: np.ndarray) -> dict
     rows_a = np.array(rows)
     k = int(np.argmin(rows_a[:, 1]))
     at_truth = int(np.argmin(np.abs(rows_a[:, 0])))
-    return {"frame": row["frame"], "edges": edge_map.source, "best_swing_deg": rows_a[k, 0],
+    return {"frame": fr.photo.name, "edges": edge_map.source, "best_swing_deg": rows_a[k, 0],
             "best_cost": rows_a[k, 1], "best_share": rows_a[k, 2], "truth_cost": rows_a[at_truth, 1],
             "truth_share": rows_a[at_truth, 2], "at_end": k in (0, len(rows_a) - 1), "profile": rows}
 
@@ -81,16 +77,16 @@ def main(argv=None) -> int:
     ap.add_argument("--step", type=float, default=0.25, help="swing step (deg)")
     ap.add_argument("-v", "--verbose", action="store_true", help="print each frame's whole profile")
     a = ap.parse_args(argv)
-    if not NB.is_dir():
-        print(f"{NB}: the shared real frames are not here", file=sys.stderr)
+    if not rp.REAL.is_dir():
+        print(f"{rp.REAL}: the shared real frames are not here", file=sys.stderr)
         return 2
-    frames = list(csv.DictReader((NB / "truth.csv").open()))[: a.frames]
+    frames = rp.frames({"narrabeen"}, a.frames)
     swings = np.arange(-a.range, a.range + 1e-9, a.step)
     grid = np.arange(-1.2, 1.2 + 1e-9, 0.1)
     t0 = time.perf_counter()
     out = []
-    for row in frames:
-        r = profile(row, a.edges, swings, grid)
+    for fr in frames:
+        r = profile(fr, a.edges, swings, grid)
         out.append(r)
         print(f"{r['frame']}: {r['edges']} edges; lowest at swing {r['best_swing_deg']:+.2f} deg from the truth's"
               f"{' (the grid end)' if r['at_end'] else ''}: cost {r['best_cost']:.2f}, {100 * r['best_share']:.0f}% "

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geo.frames import camera_from_enu, camera_from_enu_batch, wrap_deg
+from ..geo.frames import angles_from_camera_rotation_batch, camera_from_enu, camera_from_enu_batch, wrap_deg
 from .base import CameraModel, PoseModel
 
 
@@ -59,16 +59,6 @@ def _rodrigues_batch(w_rad: np.ndarray) -> np.ndarray:
     return np.eye(3)[None] + s * kx + (1.0 - c) * (kx @ kx)
 
 
-def angles_from_rotations(r: np.ndarray) -> np.ndarray:
-    """Paper angles (K, 3) in degrees of camera_from_enu rotations (K, 3, 3) (the batch inverse of
-    :func:`shoreviz.geo.frames.camera_from_enu`, as :func:`~shoreviz.geo.frames.angles_from_camera_rotation`)."""
-    up = r[:, 1]
-    pitch = np.degrees(np.arcsin(np.clip(up[:, 2], -1.0, 1.0)))
-    yaw = np.degrees(np.arctan2(up[:, 0], up[:, 1]))
-    roll = np.degrees(np.arctan2(-r[:, 0, 2], -r[:, 2, 2]))
-    return np.column_stack([yaw, pitch, roll])
-
-
 @dataclass(frozen=True)
 class CameraAxesPose:
     """Small rotations (deg) of the camera about its own axes at a start attitude: about image
@@ -102,7 +92,7 @@ class CameraAxesPose:
 
     def attitude(self, params: np.ndarray) -> np.ndarray:
         """Paper angles (K, 3) of turns (K, 3), the yaw kept within 180 deg of the start's."""
-        a = angles_from_rotations(self.poses(params)[0])
+        a = angles_from_camera_rotation_batch(self.poses(params)[0])
         a[:, 0] = self.start_deg[0] + wrap_deg(a[:, 0] - self.start_deg[0])
         return a
 

@@ -174,12 +174,18 @@ def camera_from_enu_batch(yaw_rad, pitch_rad, roll_rad) -> np.ndarray:
 
 def angles_from_camera_rotation(r: np.ndarray) -> tuple[float, float, float]:
     """Inverse of :func:`camera_from_enu`: (yaw_deg, pitch_deg, roll_deg)."""
+    yaw, pitch, roll = angles_from_camera_rotation_batch(np.asarray(r, dtype=float)[None])[0]
+    return float(yaw), float(pitch), float(roll)
+
+
+def angles_from_camera_rotation_batch(r: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`angles_from_camera_rotation` of rotations (K, 3, 3): (K, 3) degrees."""
     r = np.asarray(r, dtype=float)
-    up = r[1]
-    pitch = np.arcsin(np.clip(up[2], -1.0, 1.0))
-    yaw = np.arctan2(up[0], up[1])
-    roll = np.arctan2(-r[0, 2], -r[2, 2])
-    return float(wrap_deg(np.degrees(yaw))), float(np.degrees(pitch)), float(np.degrees(roll))
+    up = r[:, 1]
+    pitch = np.degrees(np.arcsin(np.clip(up[:, 2], -1.0, 1.0)))
+    yaw = wrap_deg(np.degrees(np.arctan2(up[:, 0], up[:, 1])))
+    roll = np.degrees(np.arctan2(-r[:, 0, 2], -r[:, 2, 2]))
+    return np.column_stack([yaw, pitch, roll])
 
 
 def paper_from_dji(gimbal_yaw_deg: float, gimbal_pitch_deg: float, gimbal_roll_deg: float
