@@ -17,7 +17,8 @@ same second; a different camera).
 survey line, which is not this storm day's waterline (``duck`` alone must never be ``ok``).
 
 Printed per run: the status, the start's and the answer's total rotation from the truth
-(one angle, deg), and the answer's azimuth / tilt / swing errors. Then per site: ``ok``
+(one angle, deg), the answer's azimuth / tilt / swing errors and its honest std as azimuth /
+tilt / swing (``std_ats_deg``). Then per site: ``ok``
 count, ``ok`` within the site's tolerance (1.0 deg at Narrabeen, whose truth is loose; 0.3
 deg at Duck), and wrong ``ok`` (beyond it): the worst output.
 """
@@ -140,24 +141,35 @@ def ats_error(answer_deg, truth_deg) -> tuple[float, float, float]:
     return float(wrap_deg(a[0] - t[0])), a[1] - t[1], float(wrap_deg(a[2] - t[2]))
 
 
-def run_one(job) -> dict:
-    fr, seed, extra = job
-    from shoreviz.cli.options import correct_inputs  # the CLI's own option parsing, so --args means what it says
+def params_for(fr: Frame, extra: dict | None = None):
+    """The correction parameters of ``correct`` with its defaults for this frame's shoreline height,
+    plus ``extra`` (the CLI's own option parsing, so ``--args`` means what it says)."""
+    from shoreviz.cli.options import correct_inputs
 
     opts = dict(shore_height=fr.shore_height_m, geoid_height=None, water_level=0.0, features=None, method="robust",
                 sigma_max=3.0, radius_factor=0.75, keep_best=4, structures="two-sided", nominal_widths=False,
                 frame="geodetic", blur_sigma=1.0, canny_low=150.0, canny_high=225.0, sobel_aperture=3,
                 undistort=None, no_refine=False, keep_image=False, tolerance=0.05)
-    opts.update(extra)
-    params = correct_inputs(**opts)
+    opts.update(extra or {})
+    return correct_inputs(**opts)
+
+
+def overrides_for(fr: Frame, start) -> Overrides:
+    """The frame's position and camera, and the start's angles (paper convention)."""
+    return Overrides(lat_deg=fr.lat_deg, lon_deg=fr.lon_deg, alt_m=fr.alt_m, yaw_deg=start[0], pitch_deg=start[1],
+                     roll_deg=start[2], camera_file=str(fr.camera) if fr.camera else None)
+
+
+def run_one(job) -> dict:
+    fr, seed, extra = job
+    params = params_for(fr, extra)
     if fr.from_xmp:
         start = None
         ov = Overrides()
     else:
         rng = np.random.default_rng(1000 * seed + zlib.crc32(fr.photo.name.encode()) % 1000)
         start = gimbal_error_start(fr.truth_deg, rng)
-        ov = Overrides(lat_deg=fr.lat_deg, lon_deg=fr.lon_deg, alt_m=fr.alt_m, yaw_deg=start[0], pitch_deg=start[1],
-                       roll_deg=start[2], camera_file=str(fr.camera) if fr.camera else None)
+        ov = overrides_for(fr, start)
     t0 = time.perf_counter()
     row = {"site": fr.site, "photo": fr.photo.name, "seed": seed}
     try:
@@ -168,7 +180,8 @@ def run_one(job) -> dict:
     truth_r = camera_from_enu(*fr.truth_deg)
     row.update(status=str(r.status), seconds=time.perf_counter() - t0,
                start_error_deg=rotation_angle_deg(camera_from_enu(*start), truth_r),
-               warnings=[w.code for w in r.warnings], edges=r.edge_map.source if r.edge_map is not None else None)
+               warnings=[w.code for w in r.warnings], edges=r.edge_map.source if r.edge_map is not None else None,
+               std_ats_deg=r.std_ats_deg)
     if r.corrected_deg is not None:
         row.update(error_deg=rotation_angle_deg(camera_from_enu(*r.corrected_deg), truth_r),
                    ats_error_deg=ats_error(r.corrected_deg, fr.truth_deg), corrected_deg=list(r.corrected_deg))
@@ -182,9 +195,11 @@ def _line(row: dict) -> str:
     ats = row.get("ats_error_deg")
     tail = (f"answer {e:6.3f} deg  (az {ats[0]:+.3f} tilt {ats[1]:+.3f} swing {ats[2]:+.3f})" if e is not None
             else "no answer")
+    sa = row.get("std_ats_deg")
+    std = f"  std {sa[0]:.2f}/{sa[1]:.2f}/{sa[2]:.2f}" if sa else ""
     return (f"{row['site']:9s} {row['photo']:28s} s{row['seed']} {row['status']:12s} "
             f"start {row['start_error_deg']:5.2f}"
-            f" -> {tail}  {row.get('edges') or '-'} edges  {row['seconds']:.1f} s")
+            f" -> {tail}{std}  {row.get('edges') or '-'} edges  {row['seconds']:.1f} s")
 
 
 def summary(rows: list[dict]) -> list[str]:

@@ -174,12 +174,18 @@ def camera_from_enu_batch(yaw_rad, pitch_rad, roll_rad) -> np.ndarray:
 
 def angles_from_camera_rotation(r: np.ndarray) -> tuple[float, float, float]:
     """Inverse of :func:`camera_from_enu`: (yaw_deg, pitch_deg, roll_deg)."""
+    yaw, pitch, roll = angles_from_camera_rotation_batch(np.asarray(r, dtype=float)[None])[0]
+    return float(yaw), float(pitch), float(roll)
+
+
+def angles_from_camera_rotation_batch(r: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`angles_from_camera_rotation` of rotations (K, 3, 3): (K, 3) degrees."""
     r = np.asarray(r, dtype=float)
-    up = r[1]
-    pitch = np.arcsin(np.clip(up[2], -1.0, 1.0))
-    yaw = np.arctan2(up[0], up[1])
-    roll = np.arctan2(-r[0, 2], -r[2, 2])
-    return float(wrap_deg(np.degrees(yaw))), float(np.degrees(pitch)), float(np.degrees(roll))
+    up = r[:, 1]
+    pitch = np.degrees(np.arcsin(np.clip(up[:, 2], -1.0, 1.0)))
+    yaw = wrap_deg(np.degrees(np.arctan2(up[:, 0], up[:, 1])))
+    roll = np.degrees(np.arctan2(-r[:, 0, 2], -r[:, 2, 2]))
+    return np.column_stack([yaw, pitch, roll])
 
 
 def paper_from_dji(gimbal_yaw_deg: float, gimbal_pitch_deg: float, gimbal_roll_deg: float
@@ -261,6 +267,22 @@ def ats_from_camera(r: np.ndarray) -> tuple[float, float, float]:
     # the swing turns r0's image axes into r's about the optical axis
     swing = -math.degrees(math.atan2(float(np.dot(np.cross(r0[0], r[0]), d)), float(np.dot(r0[0], r[0]))))
     return float(wrap_deg(azimuth)), tilt, float(wrap_deg(swing))
+
+
+def ats_jacobian(yaw_deg: float, pitch_deg: float, roll_deg: float, h_deg: float = 1e-3) -> np.ndarray:
+    """(3, 3) derivatives of (azimuth, tilt, swing) by (yaw, pitch, roll) at paper angles, deg per deg
+    (central differences): how a std or a move in the paper's angles reads as azimuth/tilt/swing."""
+    a0 = np.array([yaw_deg, pitch_deg, roll_deg], dtype=float)
+    cols = []
+    for k in range(3):
+        d = np.zeros(3)
+        d[k] = h_deg
+        plus = np.array(ats_from_camera(camera_from_enu(*(a0 + d))))
+        minus = np.array(ats_from_camera(camera_from_enu(*(a0 - d))))
+        diff = plus - minus
+        diff[[0, 2]] = wrap_deg(diff[[0, 2]])
+        cols.append(diff / (2.0 * h_deg))
+    return np.column_stack(cols)
 
 
 def rotation_angle_deg(a: np.ndarray, b: np.ndarray) -> float:
