@@ -66,7 +66,8 @@ class _PlainValue:
 
     Typer coerces every value through a pydantic ``TypeAdapter`` it builds per parameter when
     the command runs: importing pydantic and building the adapters of ``correct``'s options
-    costs about 0.2 s, a tenth of the command's start-up. A value in a plain form (``12``,
+    cost 0.17 s of CPU (0.52 s against 0.35 s for a ``correct`` that stops at its missing
+    photo, docs/measurements.md), half of the command's start-up. A value in a plain form (``12``,
     ``-0.5``, ``1e-3``, a file name) is converted here as pydantic converts it; anything else
     (``.5``, ``inf``, ``abc``) goes to typer's own coercion, built on first need, so that its
     result or its error message is typer's (tests/test_cli_startup.py compares the two)."""
