@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import json
 import math
 import shlex
@@ -142,12 +143,10 @@ def ats_error(answer_deg, truth_deg) -> tuple[float, float, float]:
 
 def run_one(job) -> dict:
     fr, seed, extra = job
-    from shoreviz.cli.options import correct_inputs  # the CLI's own option parsing, so --args means what it says
+    # the CLI's own options and their parsing, so --args means what it says and the defaults are correct's
+    from shoreviz.cli.options import CorrectionOptions, correct_inputs
 
-    opts = dict(shore_height=fr.shore_height_m, geoid_height=None, water_level=0.0, features=None, method="robust",
-                sigma_max=3.0, radius_factor=0.75, keep_best=4, structures="two-sided", nominal_widths=False,
-                frame="geodetic", blur_sigma=1.0, canny_low=150.0, canny_high=225.0, sobel_aperture=3,
-                undistort=None, no_refine=False, keep_image=False, tolerance=0.05)
+    opts = dataclasses.asdict(CorrectionOptions(shore_height=fr.shore_height_m)) | {"keep_image": False}
     opts.update(extra)
     params = correct_inputs(**opts)
     if fr.from_xmp:

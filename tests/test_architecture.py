@@ -1,5 +1,7 @@
 """The import graph docs/layout.md describes: no cycles (lazy imports included), the
-simulator outside the library, each heavy UI library in one package."""
+simulator outside the library, each heavy UI library in one package; and the house rules of
+issue 19: no private name crosses modules, functions of at most 80 lines, no unused private
+module-level name."""
 
 import ast
 from pathlib import Path
@@ -113,8 +115,6 @@ def test_the_shared_layers_import_no_use_case_and_no_interface():
     assert not bad, bad
 
 
-# ship/locate.py belongs to the verdict work (issue 19, item 2), which replaces this import of
-# scene's old private name by the public masked_at; remove the entry when it lands.
 def _private_uses(mods: dict[str, Path]) -> set[tuple[str, str]]:
     """(module, "other.module._name") for each private name one module takes from another:
     ``from other import _name`` and ``other._name`` on an imported module."""
@@ -160,3 +160,61 @@ def test_the_private_name_check_finds_both_forms(tmp_path):
     mods = {"shoreviz": pkg / "__init__.py", "shoreviz.sub": pkg / "sub" / "__init__.py",
             "shoreviz.sub.a": pkg / "sub" / "a.py", "shoreviz.sub.b": pkg / "sub" / "b.py"}
     assert _private_uses(mods) == {("shoreviz.sub.b", "shoreviz.sub.a._x")}
+
+
+MAX_FUNCTION_LINES = 80
+
+
+def _long_functions(mods: dict[str, Path], limit: int = MAX_FUNCTION_LINES) -> list[str]:
+    """Functions and methods (nested ones too) longer than ``limit`` lines, from ``def`` to their last line."""
+    out = []
+    for m, p in mods.items():
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = node.end_lineno - node.lineno + 1
+                if n > limit:
+                    out.append(f"{m}.{node.name}: {n} lines")
+    return out
+
+
+def test_functions_are_at_most_80_lines():
+    long = _long_functions(_modules())
+    assert not long, long
+
+
+def test_the_length_check_counts_from_def_to_the_last_line(tmp_path):
+    body = "".join(f"    x{i} = {i}\n" for i in range(MAX_FUNCTION_LINES - 1))
+    (tmp_path / "a.py").write_text(f"def fits():\n{body}\n\ndef over():\n{body}    return 0\n")
+    assert _long_functions({"a": tmp_path / "a.py"}) == [f"a.over: {MAX_FUNCTION_LINES + 1} lines"]
+
+
+def _unused_private_names(mods: dict[str, Path]) -> list[str]:
+    """Module-level private functions, classes and constants that their module never reads (dead code:
+    nothing else may use them, test_no_module_uses_another_modules_private_names); a decorated function
+    is registered by its decorator, and counts as used."""
+    out = []
+    for m, p in mods.items():
+        tree = ast.parse(p.read_text())
+        defined: list[str] = []
+        for node in tree.body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and not node.decorator_list:
+                defined.append(node.name)
+            elif isinstance(node, ast.Assign):
+                defined += [t.id for t in node.targets if isinstance(t, ast.Name)]
+            elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                defined.append(node.target.id)
+        read = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)}
+        out += [f"{m}.{name}" for name in defined if name.startswith("_") and not name.startswith("__")
+                and name not in read]
+    return out
+
+
+def test_no_unused_private_name():
+    unused = _unused_private_names(_modules())
+    assert not unused, unused
+
+
+def test_the_unused_name_check_finds_a_dead_constant(tmp_path):
+    (tmp_path / "a.py").write_text("_DEAD = 1\n_LIVE = 2\n\n\ndef _helper():\n    return _LIVE\n\n\n"
+                                   "def f():\n    return _helper()\n")
+    assert _unused_private_names({"a": tmp_path / "a.py"}) == ["a._DEAD"]

@@ -256,7 +256,8 @@ def test_cli_import_loads_no_heavy_library():
     assert p.stdout.split() == []
 
 
-@pytest.mark.parametrize("argv", [["--help"], ["correct", "--help"], ["correct", "--bogus"], ["batch"]])
+@pytest.mark.parametrize("argv", [["--help"], ["correct", "--help"], ["correct", "--bogus"], ["batch"],
+                                  ["locate", "--help"]])
 def test_help_and_option_errors_load_typer_and_rich_only(argv):
     code = ("import sys\nfrom shoreviz.cli import main\nsys.argv = ['shoreviz'] + {!r}\n"
             "try:\n    main()\nexcept SystemExit:\n    pass\n"

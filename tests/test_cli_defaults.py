@@ -1,14 +1,20 @@
 """The command line's defaults are the parameter dataclasses' defaults.
 
-The CLI declares its options' defaults as literals (``shoreviz --help`` shows them, and the
-command modules import the library lazily, when a command runs); this test binds every
-option that has a dataclass counterpart to that field, so a default changed in one place
-and not the other fails here.
+The CLI reads its options' defaults from the parameter dataclasses (``shoreviz.drone.params``,
+``shoreviz.matcher.params``, ``shoreviz.ship.params``: plain dataclasses that import no numpy,
+so ``shoreviz --help`` still loads typer and rich only). These tests bind every option that has a
+dataclass counterpart to that field (the right field: the ship's ``--sigma-max`` is LocateParams',
+not SearchParams'), check in the source that no such option restates its default as a literal,
+and that the parameter modules stay free of numpy.
 """
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 from typer.main import get_command
@@ -64,6 +70,13 @@ EXPECTED = {
 }
 
 
+# options whose class loads numpy (the mirror camera's geometry, the ship's IMU attitude): their
+# defaults are written in shoreviz/cli/ship.py, and the first test binds them to those classes
+LITERAL = {(c, name) for c in ("locate", "panorama")
+           for name in ("mirror_image", "camera_below", "inner_px", "pitch", "roll")}
+CLI = Path(__file__).resolve().parents[1] / "shoreviz" / "cli"
+
+
 def _defaults(command: str) -> dict[str, object]:
     cmd = get_command(app).commands[command]  # type: ignore[attr-defined]
     return {p.name: p.default for p in cmd.params}
@@ -98,3 +111,76 @@ def test_an_option_group_arrives_as_its_dataclass():
     assert got["metadata"] == o.OverrideOptions(yaw=12.0)
     p = o.CorrectionOptions(shore_height=2.0, sigma_max=1.5, no_refine=True).params(keep_image=False)
     assert p.search.sigma_max_deg == 1.5 and not p.refine.enabled and p.shore_height_m == 2.0
+
+
+def _option_default(node: ast.expr) -> ast.expr | None:
+    """The default expression of a parameter's default: ``typer.Option(D, ...)``'s D, or the default itself."""
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in ("Option", "Argument"):
+        if node.args:
+            return node.args[0]
+        return next((k.value for k in node.keywords if k.arg == "default"), None)
+    return node
+
+
+def _literal(node: ast.expr | None) -> bool:
+    """A literal value other than None (``3.0``, ``-1``, ``"robust"``, ``(1, 2)``)."""
+    try:
+        return node is not None and ast.literal_eval(node) is not None
+    except ValueError:
+        return False
+
+
+def _restated_literals() -> list[str]:
+    """(command, option) pairs of EXPECTED whose default is a literal other than None in the CLI's source
+    (None is "not given", the library resolves it)."""
+    found = []
+    groups = {"CorrectionOptions": ("correct", "batch"), "OverrideOptions": ("correct", "batch")}
+    for path in sorted(CLI.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            pairs: list[tuple[str, str, ast.expr | None]] = []
+            if isinstance(node, ast.ClassDef) and node.name in groups:
+                pairs = [(c, s.target.id, s.value) for s in node.body
+                         if isinstance(s, ast.AnnAssign) and isinstance(s.target, ast.Name) for c in groups[node.name]]
+            elif isinstance(node, ast.FunctionDef):
+                names = [d.args[0].value if d.args and isinstance(d.args[0], ast.Constant)
+                         else node.name.replace("_", "-") for d in node.decorator_list
+                         if isinstance(d, ast.Call) and isinstance(d.func, ast.Attribute) and d.func.attr == "command"]
+                a = node.args
+                args = a.args + a.kwonlyargs
+                defaults = [None] * (len(a.args) - len(a.defaults)) + a.defaults + a.kw_defaults
+                pairs = [(c, a.arg, d) for c in names for a, d in zip(args, defaults)]
+            for command, name, d in pairs:
+                d = _option_default(d) if d is not None else None
+                if name in EXPECTED.get(command, {}) and (command, name) not in LITERAL and _literal(d):
+                    found.append(f"{path.name}: {command} --{name.replace('_', '-')} = {ast.unparse(d)}")
+    return found
+
+
+def test_no_option_restates_its_dataclass_default():
+    restated = _restated_literals()
+    assert not restated, "read these defaults from their dataclass: " + "; ".join(restated)
+
+
+def test_the_restatement_check_finds_a_literal(monkeypatch, tmp_path):
+    """The check above can fail: a copy of the CLI with one default written out is caught."""
+    for p in CLI.glob("*.py"):
+        (tmp_path / p.name).write_text(p.read_text())
+    ship = tmp_path / "ship.py"
+    text = ship.read_text()
+    assert "typer.Option(LOCATE.search.sigma_max_deg," in text
+    ship.write_text(text.replace("typer.Option(LOCATE.search.sigma_max_deg,", "typer.Option(10.0,"))
+    options = tmp_path / "options.py"
+    text = options.read_text()
+    options.write_text(text.replace("keep_best: KeepBest = SearchParams.keep_best", "keep_best: KeepBest = 4"))
+    monkeypatch.setattr(sys.modules[__name__], "CLI", tmp_path)
+    assert sorted(_restated_literals()) == ["options.py: batch --keep-best = 4", "options.py: correct --keep-best = 4",
+                                            "ship.py: locate --sigma-max = 10.0"]
+
+
+def test_the_parameter_modules_import_no_numpy():
+    code = ("import sys\nimport shoreviz.matcher.params, shoreviz.drone.params, shoreviz.ship.params\n"
+            "from shoreviz.ship.params import LocateParams\nLocateParams()\n"
+            "print(' '.join(m for m in ('numpy', 'cv2', 'shapely', 'pyproj', 'pyogrio', 'rerun') if m in sys.modules))")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == []

@@ -12,14 +12,13 @@ from rich.panel import Panel
 from rich.table import Table
 from rich.text import Text
 
+from ..drone.params import BatchOptions, CorrectParams, Overrides
 from ..status import Status
 from . import options as o
 from .app import app, console_for, err_console, fail, write_json
 
 if TYPE_CHECKING:  # the library is imported by each command, when it runs (`shoreviz --help` needs typer and rich only)
-    from ..drone.params import CorrectParams
     from ..drone.report import CorrectionResult
-    from ..drone.resolve import Overrides
 
 
 def angle_table(result: "CorrectionResult", console: Console, truth: tuple[float, float, float] | None = None) -> None:
@@ -151,7 +150,7 @@ def check_shape_cmd(
     chart: o.Chart = ...,  # type: ignore[assignment]
     shore_height: o.ShoreHeight = None,
     geoid_height: o.GeoidHeight = None,
-    water_level: o.WaterLevel = 0.0,
+    water_level: o.WaterLevel = CorrectParams.water_level_m,
     lat: o.Lat = None,
     lon: o.Lon = None,
     alt: o.Alt = None,
@@ -160,11 +159,10 @@ def check_shape_cmd(
     roll: Annotated[Optional[float], typer.Option("--roll", help="Default 0 without a photo.")] = None,
     camera: Annotated[Optional[Path], typer.Option("--camera", help="Camera file (default without a photo: the paper's FC6310R).")] = None,
     features: o.Features = None,
-    structures: o.StructuresOpt = "two-sided",
+    structures: o.StructuresOpt = CorrectParams.structures.value,
     json_out: Annotated[Optional[str], typer.Option("--json", help="Write the measures as JSON to PATH or '-'.")] = None,
 ) -> None:
     """Before any photo exists: is the charted shoreline in view too straight to trust?"""
-    from ..drone.params import CorrectParams
     from ..drone.view import plan_shape
 
     if photo is None:
@@ -211,17 +209,17 @@ def batch(
     out: Annotated[Path, typer.Option("--out", help="Folder for results/, recordings/, summary.csv and summary.json.")],
     correction: o.CorrectionOptions,
     metadata: o.OverrideOptions,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Photos corrected in parallel (processes).")] = 1,
-    executor: Annotated[str, typer.Option("--executor", help=r"process (this machine) or dask (a running dask.distributed scheduler; pip install 'shoreviz\[dask]').")] = "process",
+    jobs: Annotated[int, typer.Option("--jobs", "-j", help="Photos corrected in parallel (processes).")] = BatchOptions.jobs,
+    executor: Annotated[str, typer.Option("--executor", help=r"process (this machine) or dask (a running dask.distributed scheduler; pip install 'shoreviz\[dask]').")] = BatchOptions.executor,
     scheduler: Annotated[Optional[str], typer.Option("--scheduler", help="Address of the dask scheduler, e.g. tcp://10.0.0.5:8786 (with --executor dask).")] = None,
-    wait: Annotated[bool, typer.Option("--wait", help="Another run is working in --out: start when it ends (default: stop with exit code 6, naming it).")] = False,
+    wait: Annotated[bool, typer.Option("--wait", help="Another run is working in --out: start when it ends (default: stop with exit code 6, naming it).")] = BatchOptions.wait,
     no_recording: o.NoRecording = False,
     record_all_candidates: o.RecordAll = False,
 ) -> None:
     """Correct every photo of a flight against the best chart cell, with progress and resume."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-    from ..drone.batch import BatchOptions, run_batch
+    from ..drone.batch import run_batch
 
     opts = BatchOptions(charts=str(charts), out_dir=str(out), params=correction.params(keep_image=not no_recording),
                         overrides=metadata.overrides(), record=not no_recording,

@@ -7,6 +7,10 @@ as one parameter and :func:`grouped` spreads it into the group's options on the 
 line (their names, help and defaults unchanged) and gathers them back into the group when
 the command runs. A new correction option is one alias, one field of the group and one
 keyword of :func:`correct_inputs`.
+
+A field's default is its parameter dataclass's (:mod:`shoreviz.drone.params`,
+:mod:`shoreviz.matcher.params`: plain dataclasses, imported without numpy), read from the
+class, not restated; a default of None means "not given" (the library resolves it).
 """
 
 from __future__ import annotations
@@ -16,15 +20,13 @@ import functools
 import inspect
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, Optional, get_type_hints
+from typing import Annotated, Any, Optional, get_type_hints
 
 import typer
 
+from ..drone.params import DRONE_TRUST, CorrectParams, Overrides, WidthParams
 from ..errors import InputError
-
-if TYPE_CHECKING:  # imported when a command parses its values, not by `shoreviz --help`
-    from ..drone.params import CorrectParams
-    from ..drone.resolve import Overrides
+from ..matcher.params import EdgeParams, HorizonParams, RefineParams, SearchParams
 
 Chart = Annotated[Path, typer.Option("--chart", help="S-57 cell (.000; updates beside it are applied) or any OGR vector file of shoreline lines / land polygons.")]
 ShoreHeight = Annotated[Optional[float], typer.Option("--shore-height", help="Ellipsoidal height (m) of the charted shoreline.")]
@@ -76,8 +78,6 @@ def overrides(lat: float | None, lon: float | None, alt: float | None, yaw: floa
               height_datum: str | None = None) -> Overrides:
     """The metadata overrides given on the command line (the pose file is read here: a bad one is an
     error before anything runs)."""
-    from ..drone.resolve import Overrides
-
     if poses is not None:
         from ..sources.poses import read_poses
 
@@ -91,16 +91,11 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    features: str | None, method: str, sigma_max: float, radius_factor: float, keep_best: int,
                    structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
-                   keep_image: bool, tolerance: float = 0.05, canny_percentile: float | None = None,
-                   refraction: float = 0.13, edges: str = "grey") -> CorrectParams:
-    """:class:`CorrectParams` from the values of the correction options; InputError on a bad one."""
-    from ..drone.params import DRONE_TRUST, CorrectParams
-    from ..drone.structures import WidthParams
-    from ..matcher.edges import EdgeParams
-    from ..matcher.horizon import HorizonParams
-    from ..matcher.refine import RefineParams
-    from ..matcher.search import SearchParams
-
+                   keep_image: bool, tolerance: float, refraction: float, edges: str,
+                   canny_percentile: float | None = None) -> CorrectParams:
+    """:class:`CorrectParams` from the values of the correction options; InputError on a bad one.
+    ``canny_percentile`` (no option; benchmarks/real_photos.py's ``--args``): image-adapted Canny
+    thresholds (``EdgeParams.high_percentile``)."""
     try:
         params = CorrectParams(
             shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
@@ -130,24 +125,24 @@ class CorrectionOptions:
 
     shore_height: ShoreHeight = None
     geoid_height: GeoidHeight = None
-    water_level: WaterLevel = 0.0
+    water_level: WaterLevel = CorrectParams.water_level_m
     features: Features = None
-    method: MethodOpt = "robust"
-    sigma_max: SigmaMax = 3.0
-    radius_factor: RadiusFactor = 0.75
-    keep_best: KeepBest = 4
-    structures: StructuresOpt = "two-sided"
-    nominal_widths: NominalWidths = False
-    frame: Frame = "geodetic"
-    blur_sigma: BlurSigma = 1.0
-    canny_low: CannyLow = 150.0
-    canny_high: CannyHigh = 225.0
-    sobel_aperture: SobelAperture = 3
-    no_refine: NoRefine = False
-    undistort: Undistort = None
-    tolerance: Tolerance = 0.05
-    refraction: Refraction = 0.13
-    edges: EdgesOpt = "grey"
+    method: MethodOpt = SearchParams.method.value
+    sigma_max: SigmaMax = SearchParams.sigma_max_deg
+    radius_factor: RadiusFactor = SearchParams.radius_factor
+    keep_best: KeepBest = SearchParams.keep_best
+    structures: StructuresOpt = CorrectParams.structures.value
+    nominal_widths: NominalWidths = not WidthParams.estimate
+    frame: Frame = CorrectParams.frame
+    blur_sigma: BlurSigma = EdgeParams.blur_sigma_px
+    canny_low: CannyLow = EdgeParams.canny_low
+    canny_high: CannyHigh = EdgeParams.canny_high
+    sobel_aperture: SobelAperture = EdgeParams.sobel_aperture
+    no_refine: NoRefine = not RefineParams.enabled
+    undistort: Undistort = EdgeParams.undistort
+    tolerance: Tolerance = DRONE_TRUST.tolerance_deg
+    refraction: Refraction = HorizonParams.refraction_k
+    edges: EdgesOpt = EdgeParams.source
 
     def params(self, keep_image: bool) -> CorrectParams:
         """:class:`CorrectParams` of these values (InputError on a bad one)."""

@@ -1,5 +1,12 @@
-"""Ship commands: ``panorama`` (the chart as the mirror camera sees it) and ``locate`` (heading and position)."""
+"""Ship commands: ``panorama`` (the chart as the mirror camera sees it) and ``locate`` (heading and position).
 
+The options' defaults are the ship's parameter dataclasses' (:mod:`shoreviz.ship.params`, imported
+without numpy); those of the camera (:class:`~shoreviz.cameras.mirror.MirrorCamera`) and of the
+ship's state (:class:`~shoreviz.ship.state.ShipState`: pitch, roll), whose modules load numpy, are
+written here and bound to those classes by tests/test_cli_defaults.py.
+"""
+
+import dataclasses
 from pathlib import Path
 
 import typer
@@ -7,10 +14,13 @@ from rich.console import Console
 from rich.table import Table
 
 from ..errors import InputError
+from ..ship.params import LocateParams, PanoramaParams
 from .app import app, err_console, fail, write_json
 from .options import parse_features
 
 SIZE_HELP = "Image size W,H in pixels."
+PANORAMA = PanoramaParams()
+LOCATE = LocateParams()  # the defaults of locate's options
 
 
 def parse_pair(value: str | None, flag: str, cast=float):
@@ -55,11 +65,9 @@ def ship_state(lat, lon, height, heading, pitch, roll):
     return ShipState(lat, lon, height, heading % 360.0, pitch, roll)
 
 
-def _pano_params(shore_height, geoid_height, water_level, features, refraction, marks=False):
-    from ..ship.scene import PanoramaParams
-
-    p = PanoramaParams(shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
-                       features=parse_features(features), refraction_k=refraction, marks=marks)
+def _pano_params(base: PanoramaParams, shore_height, geoid_height, water_level, features, refraction, marks):
+    p = dataclasses.replace(base, shore_height_m=shore_height, geoid_height_m=geoid_height, water_level_m=water_level,
+                            features=parse_features(features), refraction_k=refraction, marks=marks)
     p.resolved_shore_height_m()
     return p
 
@@ -82,7 +90,7 @@ def panorama(
     roll: float = typer.Option(0.0, "--roll", help="IMU roll (deg, starboard down > 0)."),
     shore_height: float | None = typer.Option(None, "--shore-height", help="Ellipsoidal height of the water line (m)."),
     geoid_height: float | None = typer.Option(None, "--geoid-height", help="Geoid height (m); water line = geoid + water level."),
-    water_level: float = typer.Option(0.0, "--water-level"),
+    water_level: float = typer.Option(PANORAMA.water_level_m, "--water-level"),
     mirror_a: float | None = _CAMERA_OPTS["mirror_a"],
     mirror_b: float | None = _CAMERA_OPTS["mirror_b"],
     focal_px: float | None = _CAMERA_OPTS["focal_px"],
@@ -93,8 +101,8 @@ def panorama(
     rim_px: float | None = typer.Option(None, "--rim-px", help="Image radius of the mirror rim (default: inscribed circle)."),
     inner_px: float = typer.Option(0.0, "--inner-px", help="Radius of the unusable centre disc (px)."),
     features: str | None = typer.Option(None, "--features", help="Chart features (S-57 COALNE,SLCONS default; LNDARE)."),
-    marks: bool = typer.Option(False, "--marks", help="Also draw navigation marks (LIGHTS, BCNxxx, BOYxxx)."),
-    refraction: float = typer.Option(0.0, "--refraction-k", help="Refraction coefficient k (0 = geometric horizon)."),
+    marks: bool = typer.Option(PANORAMA.marks, "--marks", help="Also draw navigation marks (LIGHTS, BCNxxx, BOYxxx)."),
+    refraction: float = typer.Option(PANORAMA.refraction_k, "--refraction-k", help="Refraction coefficient k (0 = geometric horizon)."),
     mask: Path | None = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
     out: Path | None = typer.Option(None, "--out", help="PNG of the panorama (Fig. 5b); <out>.mercator.png gets Fig. 5a."),
     json_out: str | None = typer.Option(None, "--json", help="Write lines (feature, lonlat, uv), xi, gamma to PATH or '-'."),
@@ -110,7 +118,7 @@ def panorama(
 
     cam = mirror_camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px)
     state = ship_state(lat, lon, height, heading, pitch, roll)
-    params = _pano_params(shore_height, geoid_height, water_level, features, refraction, marks)
+    params = _pano_params(PANORAMA, shore_height, geoid_height, water_level, features, refraction, marks)
     m = read_mask(mask, cam) if mask else None
     scene = chart_scene(chart, state, cam, params)
     if scene.n_visible == 0:
@@ -196,7 +204,7 @@ def locate(
     roll: float = typer.Option(0.0, "--roll"),
     shore_height: float | None = typer.Option(None, "--shore-height"),
     geoid_height: float | None = typer.Option(None, "--geoid-height"),
-    water_level: float = typer.Option(0.0, "--water-level"),
+    water_level: float = typer.Option(LOCATE.panorama.water_level_m, "--water-level"),
     mirror_a: float | None = _CAMERA_OPTS["mirror_a"],
     mirror_b: float | None = _CAMERA_OPTS["mirror_b"],
     focal_px: float | None = _CAMERA_OPTS["focal_px"],
@@ -207,23 +215,19 @@ def locate(
     rim_px: float | None = typer.Option(None, "--rim-px"),
     inner_px: float = typer.Option(0.0, "--inner-px"),
     mask: Path | None = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
-    solve: str = typer.Option("heading", "--solve", help="heading, or heading,position (+-100 m)."),
-    sigma_max: float = typer.Option(10.0, "--sigma-max", help="Heading search range (deg); position +- 10 m per deg."),
+    solve: str = typer.Option(LOCATE.solve, "--solve", help="heading, or heading,position (+-100 m)."),
+    sigma_max: float = typer.Option(LOCATE.search.sigma_max_deg, "--sigma-max", help="Heading search range (deg); position +- 10 m per deg."),
     features: str | None = typer.Option(None, "--features"),
-    refraction: float = typer.Option(0.0, "--refraction-k"),
-    canny_low: float = typer.Option(60.0, "--canny-low"),
-    canny_high: float = typer.Option(120.0, "--canny-high"),
+    refraction: float = typer.Option(LOCATE.panorama.refraction_k, "--refraction-k"),
+    canny_low: float = typer.Option(LOCATE.edges.canny_low, "--canny-low"),
+    canny_high: float = typer.Option(LOCATE.edges.canny_high, "--canny-high"),
     json_out: str | None = typer.Option(None, "--json", help="Write the result as JSON to PATH or '-'."),
     recording: Path | None = typer.Option(None, "--recording", help="Rerun recording (default: recordings/<image stem>.rrd)."),
     no_recording: bool = typer.Option(False, "--no-recording"),
     quiet: bool = typer.Option(False, "--quiet", "-q"),
 ):
     """A ship's heading (and position) from one panoramic image matched to the chart; every iteration recorded."""
-    import dataclasses
-
     import cv2
-
-    from ..ship.locate import LocateParams
 
     probe = cv2.imread(str(image), cv2.IMREAD_UNCHANGED) if image.is_file() else None
     if probe is None:
@@ -233,12 +237,13 @@ def locate(
     del probe
     state = ship_state(lat, lon, height, heading, pitch, roll)
     try:
-        base = LocateParams()  # the options change these fields of its search and edges, the rest stays
-        params = LocateParams(panorama=_pano_params(shore_height, geoid_height, water_level, features, refraction),
-                              solve=solve.replace(" ", ""),
-                              search=dataclasses.replace(base.search, sigma_max_deg=sigma_max),
-                              edges=dataclasses.replace(base.edges, canny_low=canny_low, canny_high=canny_high),
-                              mask=str(mask) if mask else None, keep_image=not no_recording)
+        # the options change these fields of the defaults, the rest stays
+        params = dataclasses.replace(
+            LOCATE, panorama=_pano_params(LOCATE.panorama, shore_height, geoid_height, water_level, features,
+                                          refraction, LOCATE.panorama.marks),
+            solve=solve.replace(" ", ""), search=dataclasses.replace(LOCATE.search, sigma_max_deg=sigma_max),
+            edges=dataclasses.replace(LOCATE.edges, canny_low=canny_low, canny_high=canny_high),
+            mask=str(mask) if mask else None, keep_image=not no_recording)
     except ValueError as e:
         fail(str(e))
     rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 from ..cameras.pose import ATTITUDE
 from ..matcher.edges import EdgeMap
+from ..matcher.params import CheckParams
 from ..matcher.search import Iteration
-from ..matcher.trust import CheckParams, check_search
+from ..matcher.trust import check_search
 from ..status import Status, Warning_
 from .params import CorrectParams
 from .report import Setup

@@ -53,41 +53,15 @@ from ..errors import InputError, OutputError, ShorevizError
 from ..io import LockOwner, atomic_write_bytes, remove_orphans, run_lock
 from ..status import Status
 from .catalog import Cell, open_catalog, photo_footprint, select_cell
-from .params import CorrectParams
-from .resolve import Overrides
+from .params import BatchOptions, CorrectParams, Overrides
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg")
 CORRECTED = (Status.OK, Status.DEGENERATE, Status.HORIZON_ONLY)  # a correction was computed (exit code 0 of correct)
 DONE = CORRECTED + (Status.AMBIGUOUS, Status.NO_SHORELINE, Status.FAILED)  # the statuses of correct: nothing to redo
-EXECUTORS = ("process", "dask")
 ANGLES = ("yaw_deg", "pitch_deg", "roll_deg")
 COLUMNS = (("file", "status", "chart")
            + tuple(f"{kind}_{a}" for kind in ("initial", "corrected", "correction", "std") for a in ANGLES)
            + ("warnings", "error", "seconds"))
-
-
-@dataclass(frozen=True)
-class BatchOptions:
-    """What ``batch`` was asked: charts, output folder, correction options, recording, parallelism."""
-
-    charts: str
-    out_dir: str
-    params: CorrectParams
-    overrides: Overrides = Overrides()
-    record: bool = True
-    record_all_candidates: bool = False
-    jobs: int = 1
-    executor: str = "process"
-    scheduler: str | None = None
-    wait: bool = False  # another run holds DIR: wait for it (or stop with FolderBusyError)
-
-    def __post_init__(self):
-        if self.jobs < 1:
-            raise InputError(f"--jobs must be at least 1, not {self.jobs}")
-        if self.executor not in EXECUTORS:
-            raise InputError(f"--executor must be one of {', '.join(EXECUTORS)}, not {self.executor!r}")
-        if (self.executor == "dask") != (self.scheduler is not None):
-            raise InputError("--executor dask and --scheduler ADDRESS go together")
 
 
 @dataclass(frozen=True)

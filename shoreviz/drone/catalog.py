@@ -24,8 +24,8 @@ import shapely
 from ..errors import ChartError
 from ..sources.chart import chart_bounds, read_coverage, read_dataset_info
 from ..sources.metadata import read_metadata
-from .params import CorrectParams
-from .resolve import Overrides, camera_at_photo
+from .params import CorrectParams, Overrides
+from .resolve import camera_at_photo
 from .view import footprint_enu
 
 CATALOG_NAME = "CATALOG.031"

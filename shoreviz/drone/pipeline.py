@@ -29,9 +29,9 @@ from ..sources.metadata import read_metadata
 from ..status import Status, Warning_
 from ..timing import StageTimer
 from .assess import MIN_POINTS_IN_VIEW, assess
-from .params import CorrectParams
+from .params import CorrectParams, Overrides
 from .report import CorrectionResult, Setup, difference_deg
-from .resolve import Overrides, camera_at_photo
+from .resolve import camera_at_photo
 from .structures import WidthFit
 from .view import chart_view, shape_warning
 

@@ -18,24 +18,7 @@ from ..sources.metadata import PhotoMetadata
 from ..sources.poses import PoseRow, read_poses
 from ..sources.sensors import sensor_for
 from ..status import Warning_
-
-
-@dataclass(frozen=True)
-class Overrides:
-    """Values given on the command line; they win over the photo's metadata.
-
-    Angles use the paper's convention (pitch 0 = nadir); see docs/conventions.md.
-    """
-
-    lat_deg: float | None = None
-    lon_deg: float | None = None
-    alt_m: float | None = None
-    yaw_deg: float | None = None
-    pitch_deg: float | None = None
-    roll_deg: float | None = None
-    camera_file: str | None = None
-    poses_file: str | None = None  # --poses: per-photo position and angles (below the flags, above the XMP)
-    height_datum: str | None = None  # --height-datum: the datum of --alt and --shore-height, e.g. "ahd"
+from .params import Overrides
 
 
 @dataclass(frozen=True)

@@ -35,17 +35,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString
 
-
-@dataclass(frozen=True)
-class ShapeParams:
-    """Settings of the shape check (RDP tolerance, straightness threshold)."""
-
-    tolerance_px: float = 6.0  # RDP tolerance, in pixels at nadir (converted to metres by the GSD)
-    min_tolerance_m: float = 0.2
-    resample_px: float = 4.0
-    bend_deg: float = 15.0
-    curvature_scale_m: float = 5.0  # Gaussian smoothing before the curvature term
-    straight_spread: float = 0.03  # calibrated: see docs/measurements.md, "Shape check and observability calibration"
+from .params import ShapeParams
 
 
 @dataclass(frozen=True, eq=False)

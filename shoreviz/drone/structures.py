@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, replace
-from enum import StrEnum
 
 import numpy as np
 from shapely.geometry import LineString
@@ -33,16 +32,7 @@ from ..cameras.base import CameraModel
 from ..cameras.pose import ATTITUDE, pixels_at
 from ..geo.projection import ShorePoints, densify
 from ..matcher.score import lookup_distance
-
-
-class Structures(StrEnum):
-    """How line-charted structures standing out into the water are modelled."""
-
-    TWO_SIDED = "two-sided"  # their two sides, at HORWID or a width estimated from the photo
-    CENTRE = "centre"  # the charted line, as the paper
-
-
-STRUCTURE_MODELS = tuple(m.value for m in Structures)
+from .params import STRUCTURE_MODELS, WidthParams
 
 # S-57 CATSLC: 1 breakwater, 2 groyne, 3 mole, 4 pier, 5 promenade pier, 6 wharf, 7 training wall,
 # 8 rip rap, 9 revetment, 10 sea wall, 11 landing steps, 12 ramp, 13 slipway, 14 fender,
@@ -239,26 +229,6 @@ def model_structures(features, lines_enu: list[np.ndarray], land_borders_enu: li
 
 
 # --------------------------------------------------------------------------- width estimation
-@dataclass(frozen=True)
-class WidthParams:
-    """Settings of the width estimation from the photo."""
-
-    estimate: bool = True  # estimate widths from the photo (else nominal / chart widths)
-    min_support: float = 0.5  # fraction of side samples in view with an edge within the tolerance
-    min_samples: int = 12  # centre samples in view, on each side, needed for an estimate
-    max_samples: int = 80  # centre samples used per structure
-    min_tolerance_px: float = 3.0  # the finest scoring tolerance (edges of real structures are not lines)
-    steps_per_tolerance: float = 4.0  # width-grid step = tolerance / this (half-width, px)
-    coarse_tolerance_px: float = 16.0  # the scan over all widths runs at least at this tolerance
-    near_best: float = 0.05  # ... and takes the narrowest minimum within this x tol^2 of the best
-
-    def __post_init__(self):
-        if not 0.0 < self.min_support <= 1.0:
-            raise ValueError("min_support must be in (0, 1]")
-        if self.min_tolerance_px <= 0 or self.steps_per_tolerance <= 0 or self.coarse_tolerance_px <= 0:
-            raise ValueError("width tolerances and steps must be positive")
-
-
 @dataclass(frozen=True)
 class WidthEstimate:
     """A width estimated from the photo, its edge support, share in view and samples."""

@@ -19,8 +19,8 @@ from ..geo.projection import ShorePoints, ground_sample_distance_m, lines_to_enu
 from ..sources.chart import Shoreline, chart_bounds, read_land, read_shoreline
 from ..sources.metadata import PhotoMetadata, read_metadata
 from ..status import Warning_
-from .params import CorrectParams
-from .resolve import PLANNING_CAMERA, Overrides, camera_at_photo
+from .params import CorrectParams, Overrides
+from .resolve import PLANNING_CAMERA, camera_at_photo
 from .shape import ShapeReport, check_shape
 from .structures import StructureModel, model_structures
 

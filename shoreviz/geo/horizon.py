@@ -6,13 +6,19 @@ tangent to a sphere), with ``R' = R / (1 - k)`` the effective radius of a ray be
 refraction coefficient ``k`` (0.13 is the standard atmosphere's; 0 is the geometric
 horizon). :func:`horizon_points_enu` gives points of that line around the camera, in its
 local ENU frame, for the camera model to project like any chart point.
+
+numpy is imported by :func:`horizon_points_enu`, on its first call: the matcher's parameters
+(:mod:`shoreviz.matcher.params`) take :data:`DEFAULT_REFRACTION` from here, and the command
+line reads those without loading numpy.
 """
 
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = ["DEFAULT_REFRACTION", "EARTH_RADIUS_M", "horizon_dip_deg", "horizon_points_enu"]
 
@@ -37,6 +43,8 @@ def horizon_points_enu(height_above_water_m: float, refraction_k: float = DEFAUL
                        step_deg: float = 0.05) -> np.ndarray:
     """(N, 3) points of the sea horizon all round the camera, in its local ENU frame (metres,
     the camera at the origin): at the grazing distance, at the dip below the level."""
+    import numpy as np
+
     r = _effective_radius_m(refraction_k)
     d = math.sqrt(2.0 * r * height_above_water_m)
     dip = math.sqrt(2.0 * height_above_water_m / r)

@@ -22,6 +22,7 @@ import numpy as np
 from ..cameras import FrameCamera
 from ..errors import PhotoError
 from ..timing import StageTimer
+from .params import EdgeParams
 
 if TYPE_CHECKING:
     import cv2
@@ -37,56 +38,7 @@ else:
 
     cv2 = _OnFirstUse()
 
-EDGE_SOURCES = ("grey", "water", "auto")
 OUTSIDE = -1.0  # distance-field value of pixels with no image content (undistortion border)
-
-
-@dataclass(frozen=True)
-class EdgeParams:
-    """Edge detection settings (the paper's defaults: blur 1, Canny 150/225, Sobel 3)."""
-
-    blur_sigma_px: float = 1.0
-    canny_low: float = 150.0
-    canny_high: float = 225.0
-    sobel_aperture: int = 3
-    l2_gradient: bool = False
-    # None: the method's default (see CorrectParams.resolved_edges)
-    undistort: bool | None = None  # False: edges on the original photo, the chart projected through the lens
-    exact_distance: bool | None = None  # False: OpenCV's 5x5 distance mask (<= 2% error, ~1.6x faster)
-    # image-adapted thresholds: high = this percentile of the blurred image's gradient magnitude (Canny's
-    # L1 Sobel norm), low = low_ratio * high; None keeps canny_low/canny_high
-    high_percentile: float | None = None
-    low_ratio: float = 0.5
-    # which edges the search matches (see shoreviz/matcher/water.py): "grey" (the paper's Canny),
-    # "water" (the red-minus-blue water/land boundary, kept where the colour rises landward;
-    # the grey edges when the photo does not show which side is land) or "auto" (water on a
-    # colour photo whose land side is decisive, grey otherwise)
-    source: str = "grey"
-    water_blur_px: float = 3.0
-    water_percentile: float = 95.0  # Canny's high threshold: this percentile of |grad R-B|
-    water_angle_deg: float = 60.0  # an edge's R-B gradient within this of the landward normal
-    water_min_agreement: float = 0.7  # step-weighted share of the line that agrees on the land side
-    water_min_votes: int = 20
-
-    def __post_init__(self):
-        if self.sobel_aperture not in (3, 5, 7):
-            raise ValueError("sobel_aperture must be 3, 5 or 7")
-        if not (0 <= self.canny_low <= self.canny_high):
-            raise ValueError("Canny thresholds must satisfy 0 <= low <= high")
-        if self.blur_sigma_px < 0:
-            raise ValueError("blur sigma must be >= 0")
-        if self.high_percentile is not None and not 50.0 <= self.high_percentile < 100.0:
-            raise ValueError("the Canny percentile must lie in [50, 100)")
-        if not 0.0 < self.low_ratio <= 1.0:
-            raise ValueError("the low/high threshold ratio must lie in (0, 1]")
-        if self.source not in EDGE_SOURCES:
-            raise ValueError(f"unknown edge source {self.source!r}: use one of {', '.join(EDGE_SOURCES)}")
-        if not 50.0 <= self.water_percentile < 100.0:
-            raise ValueError("the water-edge percentile must lie in [50, 100)")
-        if not 0.0 < self.water_angle_deg <= 90.0:
-            raise ValueError("the water-edge angle must lie in (0, 90] deg")
-        if not 0.5 <= self.water_min_agreement <= 1.0:
-            raise ValueError("the land-side agreement must lie in [0.5, 1]")
 
 
 @dataclass(frozen=True, eq=False)

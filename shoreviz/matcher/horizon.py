@@ -31,35 +31,12 @@ import numpy as np
 from ..cameras.base import CameraModel
 from ..geo.frames import ats_from_camera
 from ..geo.horizon import DEFAULT_REFRACTION, horizon_dip_deg, horizon_points_enu
+from .params import HorizonParams
 
 __all__ = [
     "HorizonFit", "HorizonParams", "fit_horizon", "horizon_disagreement_deg", "predicted_horizon_px",
     "rotate_about_camera_axes", "tilt_swing_between",
 ]
-
-
-@dataclass(frozen=True)
-class HorizonParams:
-    """How the horizon is looked for, and what makes it sharp enough to decide."""
-
-    enabled: bool = True
-    refraction_k: float = DEFAULT_REFRACTION
-    search_deg: float = 3.0  # +- across the predicted line
-    refine_deg: float = 0.3  # +- across the first fit, in the second pass
-    blur_deg: float = 0.02
-    flank_deg: float = 0.15
-    n_profiles: int = 240
-    min_profiles: int = 40
-    min_contrast: float = 0.08
-    min_gradient_per_deg: float = 120.0
-    max_residual_iqr_deg: float = 0.1
-    # a shoreline answer disagreeing with a sharp horizon by more than this (+ 3 std) is not trusted
-    agree_tilt_deg: float = 0.15  # and tilt within 0.11 deg (benchmarks/real_horizon.py)
-    agree_swing_deg: float = 0.35  # measured: sharp tower horizons gave swing within 0.33 deg of the GCP truth
-
-    def __post_init__(self):
-        if not 0.0 <= self.refraction_k < 1.0:
-            raise ValueError(f"--refraction must lie in [0, 1), not {self.refraction_k}")
 
 
 @dataclass(frozen=True)

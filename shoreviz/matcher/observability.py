@@ -28,19 +28,7 @@ import numpy as np
 
 from ..cameras.base import CameraModel, PoseModel
 from ..cameras.pose import ATTITUDE, normal_jacobian, pixels_at
-
-
-@dataclass(frozen=True)
-class ObservabilityParams:
-    """The weak-direction rule and the std model (steps in search units: degrees for the drone)."""
-
-    min_eigen_ratio: float = 5e-3  # calibrated: see docs/measurements.md (straight <= 1.2e-3, curved >= 1.4e-2)
-    step_deg: float = 1e-3  # finite-difference step of the Jacobian
-    min_points: int = 20
-    correlation_px: float = 10.0  # residuals of chart points closer than this are not independent
-    # a bias common to all edges (blur, JPEG, rendering) does not average out over points:
-    # calibrated on simulated scenes with truth (see docs/measurements.md, "std calibration")
-    systematic_px: float = 0.04
+from .params import ObservabilityParams
 
 
 @dataclass(frozen=True, eq=False)

@@ -25,29 +25,10 @@ import numpy as np
 from ..cameras.base import CameraModel, PoseModel, in_image
 from ..cameras.pose import ATTITUDE, normal_jacobian, pixels_at
 from .edges import EdgeMap
+from .params import RefineParams
 
 # quantised gradient directions (du, dv) for the parabola: 0, 45, 90, 135 deg
 _DIRS = np.array([[1, 0], [1, 1], [0, 1], [-1, 1]])
-
-
-@dataclass(frozen=True)
-class RefineParams:
-    """Settings of the continuous refinement (steps and shifts in search units: degrees for the drone)."""
-
-    enabled: bool = True
-    max_iterations: int = 12
-    search_px: float = 3.0  # association window (the last grid level's radius is ~1 px)
-    huber_px: float = 0.75
-    subpixel_edges: bool = True
-    tolerance_deg: float = 1e-5
-    step_deg: float = 1e-3  # finite-difference step of the Jacobian
-    min_points: int = 20
-    max_uncertainty_px: float = 1.0
-    max_shift_deg: float = 1.0  # sanity bound on how far the refinement may move the grid answer
-    min_certain_fraction: float = 0.3
-    # keep the refined answer if its inliers >= this x the grid answer's (a walk into a wrong basin loses far more)
-    min_inlier_ratio: float = 0.99
-    max_points: int = 20_000  # evenly thinned beyond this (20k sub-pixel matches fix 3 angles well)
 
 
 @dataclass(frozen=True, eq=False)

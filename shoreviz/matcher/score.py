@@ -15,8 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .edges import NeutralCost, read_nearest  # noqa: F401  (NeutralCost: re-exported)
-
-OUT_OF_FRAME = ("neutral", "drop", "max")
+from .params import OUT_OF_FRAME
 
 
 def lookup_distance(distance_px: np.ndarray, u_px: np.ndarray, v_px: np.ndarray) -> np.ndarray:

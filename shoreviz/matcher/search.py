@@ -33,74 +33,14 @@ import itertools
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 
 from ..cameras.base import CameraModel, PoseModel, in_image
 from ..cameras.pose import ATTITUDE, pixels, pixels_at
 from .edges import EdgeMap, read_nearest
-from .score import OUT_OF_FRAME, MatchStats, lookup_distance, match_stats, out_of_frame_cost
-
-
-class Method(StrEnum):
-    """The search method: ``robust`` (the default) or ``paper`` (the literal Algorithm 1)."""
-
-    ROBUST = "robust"
-    PAPER = "paper"
-
-
-METHODS = tuple(m.value for m in Method)
-
-
-@dataclass(frozen=True)
-class SearchParams:
-    """Settings of the coarse-to-fine search (docs/commands/correct.md and docs/background/method.md)."""
-
-    method: Method = Method.ROBUST
-    sigma_max_deg: float = 3.0
-    radius_factor: float = 0.75
-    keep_best: int = 4
-    out_of_frame: str | None = None  # None: "neutral" for robust, "drop" for paper
-    thin_coarse: bool = True  # robust only: thin chart points where the radius is large
-    points_per_radius: float = 8.0  # thinning: keep about this many points per radius length
-    max_points: int = 700  # thinning: at most about this many points per candidate (refinement uses all)
-    local_model: bool = True  # robust only: score a level's candidates from a per-point local pixel model
-    local_tol_px: float = 0.25  # ... used where it is exact to this (checked at each level), else exact projection
-    pool_points: int = 10_000  # thinning: the points are chosen from about this many evenly spaced ones
-    min_certain_fraction: float = 0.3  # see search(): uncertain points at fine levels
-    drop_unseen: bool = True  # robust only: leave out points outside the photo for every candidate
-    unseen_margin: float = 4.0  # ... judged with this margin, in level steps (sigma / r_nom px)
-    common_support: bool = True  # robust only: score the candidates of a level on the points all of them see
-    min_common_points: int = 100  # ... when at least this many
-    min_common_fraction: float = 0.2  # ... and this share of the points near the photo remain
-
-    def __post_init__(self):
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {', '.join(METHODS)}, not {self.method!r}")
-        object.__setattr__(self, "method", Method(self.method))
-        if not self.sigma_max_deg > 0:
-            raise ValueError("sigma_max_deg must be positive")
-        if not self.radius_factor > 0:
-            raise ValueError("radius_factor must be positive")
-        if self.max_points < 1 or self.pool_points < self.max_points:
-            raise ValueError("max_points must be >= 1 and pool_points >= max_points")
-        if self.keep_best < 1:
-            raise ValueError("keep_best must be >= 1")
-        if self.out_of_frame is not None and self.out_of_frame not in OUT_OF_FRAME:
-            raise ValueError(f"out_of_frame must be one of {OUT_OF_FRAME}")
-
-    @property
-    def out_of_frame_mode(self) -> str:
-        """The out-of-frame rule in force: neutral for robust, drop for paper, unless set."""
-        if self.out_of_frame is not None:
-            return self.out_of_frame
-        return "neutral" if self.method == "robust" else "drop"
-
-    @property
-    def n_keep(self) -> int:
-        """Candidates kept per level: 1 for the paper method."""
-        return 1 if self.method == "paper" else self.keep_best
+from .params import SearchParams
+from .score import MatchStats, lookup_distance, match_stats, out_of_frame_cost
 
 
 def sigma_levels_deg(sigma_max_deg: float, r_nom_deg: float) -> list[float]:

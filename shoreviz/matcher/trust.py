@@ -52,7 +52,8 @@ from ..cameras.pose import ATTITUDE, pixels, pixels_at
 from ..status import Status, Warning_
 from .edges import EdgeMap
 from .observability import Observability
-from .search import Method, SearchParams, search, sigma_levels_deg
+from .params import CheckParams, Method, SearchParams, TrustParams
+from .search import search, sigma_levels_deg
 
 
 class Space:
@@ -85,53 +86,6 @@ class Space:
     def keys(self) -> list[str]:
         """JSON keys ``<name>_<unit>`` of the parameters."""
         return [f"{n}_{u}" for n, u in zip(self.pose.names, self.pose.units)]
-
-
-@dataclass(frozen=True)
-class TrustParams:
-    """Parameters of the trust decision (calibrated: ``benchmarks/calibrate_trust.py`` for the
-    drone, ``benchmarks/bench_locate.py`` for the ship; docs/background/trust.md).
-
-    Angles and offsets ``*_deg`` are in *search degrees* (:class:`Space`): parameter k of the
-    pose model moves by ``x * scale[k]`` in its own unit (deg for an angle at scale 1, metres
-    for the ship's position at 10 m per search degree), so one value applies to every pose
-    model; :meth:`tolerances` gives the per-parameter tolerance. Costs are in px^2, shares in 0..1."""
-
-    enabled: bool = True
-    # degenerate when a valley half-width exceeds this (search deg; --tolerance; per parameter: tolerances())
-    tolerance_deg: float = 0.05
-    # the valley's edge: where the cost has risen as much as if every matched point had moved by this
-    # (rms, px), about the common edge bias of observability's systematic floor (0.04 px); calibrated in
-    # benchmarks/calibrate_trust.py (0.06 flags right answers on straight quays charted exactly, 0.03-0.05 none)
-    valley_rise_px: float = 0.05
-    # ... plus this per unmatched chart point (see valley_rise); benchmarks/calibrate_trust.py: 0 leaves two
-    # wrong answers (gently curved shores drawn off their charted line) ok, 0.05-0.2 none
-    unmatched_rise_px2: float = 0.1
-    barrier_rise_px: float = 0.2  # a runner-up is another basin when the straight path to it rises by this much more
-    # the valley's half-width counts as this many std (the honest std's lower bound); calibrated against truth
-    # in benchmarks/calibrate_trust.py: 2 left not-ok errors within 2 std only 60% of the time, 1 gives 84%
-    rise_sigmas: float = 1.0
-    # a runner-up whose matched share is at least this fraction of the answer's makes the answer ambiguous;
-    # calibrated in benchmarks/calibrate_trust.py (2026-12-15): the right answers' distinct runner-ups reached
-    # 0.745 (one, flagged), 0.640 and 0.623, a wrong answer's 0.658 - a thin margin, see docs/background/trust.md;
-    # the ship's; the drone's is shoreviz.drone.params.DRONE_TRUST (0.6, session 6)
-    ambiguous_ratio: float = 0.65
-    distinct_px: float = 6.0  # a runner-up is another basin when it moves the chart line by more (median px)
-    distinct_radii: float = 4.0  # ... and by more than this many final radii
-    min_radius_px: float = 1.5  # the cost's radius: the final level's, at least this
-    scan_radius_px: float = 4.0  # the radius of the 1-D scans that look for other basins
-    max_points: int = 3000  # chart points of the cost (evenly thinned)
-    max_seeds: int = 6  # runner-up seeds descended
-    min_match_share: float = 0.5  # low_match below this share ...
-    match_radius_px: float = 2.0  # ... of chart points with an edge within this radius at the answer
-
-    def __post_init__(self):
-        if not self.tolerance_deg > 0:
-            raise ValueError(f"--tolerance must be positive (deg), not {self.tolerance_deg}")
-
-    def tolerances(self, pose: PoseModel) -> dict[str, float]:
-        """The tolerance of each parameter in its own unit, keyed ``<name>_<unit>``."""
-        return {k: self.tolerance_deg * float(sc) for k, sc in zip(Space(pose).keys(), pose.scale)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -777,18 +731,6 @@ def trust_warnings(trust: Trust, answer, observability) -> list[tuple[str, str]]
 
 
 # --------------------------------------------------------------------------- before the trust decision
-@dataclass(frozen=True)
-class CheckParams:
-    """The checks of a search's trace before refinement and trust (:func:`check_search`)."""
-
-    min_points: int = 20  # fewer chart points in view at the answer: failed (no_shoreline)
-    # the match share is read at the level whose radius is nearest this (px): where edge noise does not matter
-    reference_radius_px: float = 8.0
-    min_found_share: float = 0.15  # failed (low_match) below this share of the points in view with an edge ...
-    warn_found_share: float = 0.5  # ... and a low_match warning below this one
-    limit_share: float = 0.95  # search_limit when a correction exceeds this share of the search's reach
-
-
 def check_search(edge_map: EdgeMap, iterations, initial, answer, pose: PoseModel, sigma_max_deg: float,
                  r_nom_deg: float, params: CheckParams = CheckParams(), canny: tuple[float, float] = (0.0, 0.0),
                  what: str = "image") -> tuple[Status, list[Warning_]]:
@@ -820,7 +762,6 @@ def check_search(edge_map: EdgeMap, iterations, initial, answer, pose: PoseModel
                                      f"search range (+-{reach * sc:.2f} {unit}): the error may be larger; raise "
                                      "--sigma-max"))
     return Status.OK, warnings
-
 
 
 def apply_trust(status: Status, obs: Observability | None, trust: Trust | None, answer, warnings: list[Warning_],

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from .edges import EdgeMap, EdgeParams, distance_field
+from .edges import EdgeMap, distance_field
+from .params import EdgeParams
 
 
 @dataclass(frozen=True)

@@ -33,7 +33,6 @@ import shapely
 from ..cameras.mirror import MirrorCamera
 from ..errors import ChartError, InputError, PhotoError
 from ..geo.frames import WGS84_A_M, WGS84_E2, LocalFrame
-from ..geo.heights import shore_height_m
 from ..geo.projection import ShorePoints
 from ..sources.chart import (
     S57_OPEN_OPTIONS,
@@ -43,6 +42,7 @@ from ..sources.chart import (
     read_shoreline,
     read_structures,
 )
+from .params import PanoramaParams
 from .state import ShipState
 
 __all__ = [
@@ -52,36 +52,6 @@ __all__ = [
 
 MARK_PREFIXES = ("LIGHTS", "BCN", "BOY")
 """S-57 point layers drawn as navigation marks: LIGHTS and every BCNxxx / BOYxxx class."""
-
-
-@dataclass(frozen=True)
-class PanoramaParams:
-    """What to read from the chart and how to decide what is visible."""
-
-    shore_height_m: float | None = None
-    geoid_height_m: float | None = None
-    water_level_m: float = 0.0
-    features: tuple[str, ...] | None = None
-    refraction_k: float = 0.0
-    max_range_m: float | None = None  # None: out to the geometric horizon
-    spacing_px: float = 1.0  # densify chart lines to about this spacing in the image
-    marks: bool = False  # also read navigation marks (LIGHTS, BCNxxx, BOYxxx)
-    frame: str = "geodetic"
-    occlusion_tolerance_m: float = 1.0
-    reach_m: float = 0.0  # read the chart this much further (a position search moves the camera)
-    pier_half_width_m: float = 1.5  # line-charted SLCONS: the image edges lie about this far either side
-
-    def __post_init__(self):
-        if not (0.0 <= self.refraction_k < 1.0):
-            raise InputError(f"refraction k must be in [0, 1), not {self.refraction_k}")
-        if not self.spacing_px > 0:
-            raise InputError("the point spacing must be positive")
-        if self.max_range_m is not None and not self.max_range_m > 0:
-            raise InputError("--max-range must be positive")
-
-    def resolved_shore_height_m(self) -> float:
-        """Ellipsoidal height of the shoreline (the water line), from exactly one of the two options."""
-        return shore_height_m(self.shore_height_m, self.geoid_height_m, self.water_level_m)
 
 
 def earth_radius_m(lat_deg: float) -> float:
@@ -481,8 +451,6 @@ def masked_at(mask: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
         iu = np.clip(np.nan_to_num(np.rint(u), nan=0).astype(int), 0, w - 1)
         iv = np.clip(np.nan_to_num(np.rint(v), nan=0).astype(int), 0, h - 1)
     return mask[iv, iu]
-
-
 
 
 def structure_in_front_px(scene: ChartScene, camera: MirrorCamera) -> np.ndarray:

@@ -30,9 +30,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["SOLVE_CHOICES", "ShipPose", "ShipState", "observer_from_enu"]
-
-SOLVE_CHOICES = ("heading", "heading,position")
+__all__ = ["ShipPose", "ShipState", "observer_from_enu"]
 
 
 def observer_from_enu(heading_deg, pitch_deg: float = 0.0, roll_deg: float = 0.0) -> np.ndarray:

@@ -95,7 +95,6 @@ _WATLEV_ALWAYS_UNDER_WATER = 3  # WATLEV: always under water / submerged
 _CATCOV_COVERAGE = 1  # M_COVR CATCOV: coverage available
 
 _LINE_TYPES = (1, 5)  # LineString, MultiLineString (LinearRing = 2 is not produced by from_wkb)
-_POLYGON_TYPES = (3, 6)  # Polygon, MultiPolygon
 
 
 @dataclass(frozen=True)
