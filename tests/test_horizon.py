@@ -62,6 +62,28 @@ def test_a_soft_boundary_is_not_a_horizon():
     assert fit is not None and not fit.sharp and fit.reason
 
 
+
+def test_the_horizon_under_a_stronger_ragged_cloud_base():
+    """Clouds brighter than the sky, their base 0.8-2 deg above the horizon and ragged, over most of the
+    view: in every profile of the wide first window the strongest darkening step is the cloud base,
+    which is no level line. The horizon is the weaker step every profile also holds, and the one level
+    line among them (the first pass weighs several steps per profile)."""
+    truth = camera_from_enu(40.0, 85.0, 1.0)
+    dip = horizon_dip_deg(30.0)
+    v, u = np.mgrid[0:CAM.height_px, 0:CAM.width_px]
+    enu = CAM.ray(u.ravel().astype(float), v.ravel().astype(float)) @ truth
+    elev = np.degrees(np.arcsin(enu[:, 2] / np.linalg.norm(enu, axis=1))).reshape(v.shape)
+    az = np.degrees(np.arctan2(enu[:, 0], enu[:, 1])).reshape(v.shape)
+    base = -dip + 0.8 + 1.2 * np.abs(np.sin(np.radians(az) * 40.0))
+    img = np.where(elev > base, 250.0, np.where(elev > -dip, 170.0, 110.0))
+    img[(u < 0.15 * CAM.width_px) & (elev > -dip)] = 170.0  # a strip of clear sky
+    img = np.clip(img + np.random.default_rng(3).normal(0, 3.0, img.shape), 0, 255).astype(np.uint8)
+    for tilt, swing in ((1.2, -0.6), (-0.8, 0.9)):
+        fit = fit_horizon(img, CAM, rotate_about_camera_axes(truth, tilt, swing), 30.0, CAM.fx_px * math.pi / 180)
+        assert fit is not None and fit.sharp, fit and fit.reason
+        d_tilt, d_swing = horizon_disagreement_deg(fit, truth)
+        assert abs(d_tilt) < 0.02 and abs(d_swing) < 0.05, (d_tilt, d_swing)
+
 REAL = SHARED / "data" / "real"
 
 

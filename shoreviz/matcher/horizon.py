@@ -124,7 +124,11 @@ def fit_horizon(grey: np.ndarray, camera: CameraModel, rotation: np.ndarray, hei
     in view (or too little of it).
 
     Two passes: ``+-search_deg`` about the prediction, then ``+-refine_deg`` about the first
-    fit (the corrections are the sum of both, from ``rotation``)."""
+    fit (the corrections are the sum of both, from ``rotation``). The first pass keeps up to
+    ``n_candidates`` steps in each profile and takes the level line most of them lie on
+    (:func:`_consensus`): in a wide window the strongest step is often another one (a caption bar,
+    the skyline of the houses behind a beach, a cloud bank). The second, in its narrow window,
+    takes the strongest step of every profile and judges the boundary on all of them."""
     import cv2  # OpenCV on first use (the CLI starts without it)
 
     img = cv2.GaussianBlur(np.asarray(grey, dtype=np.float32), (0, 0), max(params.blur_deg * px_per_deg, 0.7))
@@ -133,8 +137,8 @@ def fit_horizon(grey: np.ndarray, camera: CameraModel, rotation: np.ndarray, hei
     if first is None:
         return first
     second = _one_pass(img, camera, first.rotation, height_above_water_m, px_per_deg, params, params.refine_deg)
-    if second is None:
-        return first
+    if second is None:  # the first pass judged only the steps on its line: not enough to call it sharp
+        return dataclasses.replace(first, sharp=False, reason="no boundary near the first pass's line")
     r = second.rotation
     return dataclasses.replace(second, tilt_deg=first.tilt_deg + second.tilt_deg,
                                swing_deg=first.swing_deg + second.swing_deg, rotation=r)
@@ -157,37 +161,26 @@ def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height
     flip = nv < 0
     nu[flip], nv[flip] = -nu[flip], -nv[flip]
     prof = _profiles(img, u, v, nu, nv, half)
-    valid = prof >= 0  # off the image: -1
     flank = max(1, int(round(params.flank_deg * px_per_deg)))
-    # sky over sea: the grey level falls down the profile at the horizon (daylight: the sky is brighter
-    # than the water under it); a bright line below (surf, a beach) or a dark banner above (a camera's
-    # caption bar) steps the other way
-    grad = -np.gradient(prof, axis=1) * px_per_deg  # grey levels per degree, > 0 where it darkens downwards
-    ok = valid.copy()  # a step needs image content a flank either side of it
-    ok[:, :flank] = False
-    ok[:, -flank - 1:] = False
-    for d in range(1, flank + 1):
-        ok[:, d:] &= valid[:, :-d]
-        ok[:, :-d] &= valid[:, d:]
-    grad[~ok] = -1.0
-    k = np.argmax(grad, axis=1)
-    rows = np.arange(len(k))
-    found = grad[rows, k] > 0
-    above = np.array([prof[i, j - flank:j - flank // 3].mean() if f else np.nan for i, j, f in zip(rows, k, found)])
-    below = np.array([prof[i, j + flank // 3 + 1:j + flank + 1].mean() if f else np.nan
-                      for i, j, f in zip(rows, k, found)])
+    grad = _steps(prof, px_per_deg, flank)
+    cand = _candidates(grad, params.n_candidates if consensus else 1)  # (P, K) sample indices, -1: none
+    t = np.where(cand >= 0, cand - half, 0).astype(float)
+    cu, cv = u[:, None] + nu[:, None] * t, v[:, None] + nv[:, None] * t
+    if consensus:  # the wide first window may hold other steps: the level line most profiles have a step on
+        col = _consensus(camera, rotation, cu, cv, cand >= 0, -dip, params.max_residual_iqr_deg, search_deg)
+    else:
+        col = np.where(cand[:, 0] >= 0, 0, -1)
+    if consensus and np.count_nonzero(col >= 0) < params.min_profiles:  # no level line: the strongest steps
+        col = np.where(cand[:, 0] >= 0, 0, -1)
+    rows = np.flatnonzero(col >= 0)
+    if len(rows) < params.min_profiles:
+        return None
+    k = cand[rows, col[rows]]
+    bu, bv = cu[rows, col[rows]], cv[rows, col[rows]]
+    above = np.array([prof[i, j - flank:j - flank // 3].mean() for i, j in zip(rows, k)])
+    below = np.array([prof[i, j + flank // 3 + 1:j + flank + 1].mean() for i, j in zip(rows, k)])
     contrast = np.abs(above - below) / 255.0
     peak = grad[rows, k]
-    keep = found & np.isfinite(contrast)
-    if keep.sum() < params.min_profiles:
-        return None
-    t = (k - half).astype(float)
-    bu, bv = u + nu * t, v + nv * t
-    bu, bv, contrast, peak = bu[keep], bv[keep], contrast[keep], peak[keep]
-    if consensus:  # the wide first window may hold other steps (a caption bar, a cloud bank): one level line
-        inl = _consensus(camera, rotation, bu, bv, -dip, params.max_residual_iqr_deg)
-        if inl.sum() >= max(params.min_profiles, 0.5 * len(bu)):
-            bu, bv, contrast, peak = bu[inl], bv[inl], contrast[inl], peak[inl]
     tilt, swing, std, resid = _fit(camera, rotation, bu, bv, -dip)
     iqr = float(np.subtract(*np.percentile(resid, [75, 25]))) if len(resid) else math.inf
     med_c, med_g = float(median(contrast)), float(median(peak))
@@ -202,6 +195,38 @@ def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height
                       rotate_about_camera_axes(rotation, tilt, swing), bu, bv)
 
 
+def _steps(prof: np.ndarray, px_per_deg: float, flank: int) -> np.ndarray:
+    """The darkening down each profile (grey levels per deg), -1 where a step lacks image content
+    a flank either side of it (off the image the profiles hold -1)."""
+    valid = prof >= 0
+    # sky over sea: the grey level falls down the profile at the horizon (daylight: the sky is brighter
+    # than the water under it); a bright line below (surf, a beach) or a dark banner above (a camera's
+    # caption bar) steps the other way
+    grad = -np.gradient(prof, axis=1) * px_per_deg
+    ok = valid.copy()
+    ok[:, :flank] = False
+    ok[:, -flank - 1:] = False
+    for d in range(1, flank + 1):
+        ok[:, d:] &= valid[:, :-d]
+        ok[:, :-d] &= valid[:, d:]
+    grad[~ok] = -1.0
+    return grad
+
+
+def _candidates(grad: np.ndarray, n: int) -> np.ndarray:
+    """(P, n) sample indices of the ``n`` strongest darkening steps of each profile (local maxima of
+    ``grad``, strongest first), -1 where a profile has fewer."""
+    if n == 1:
+        k = np.argmax(grad, axis=1)
+        return np.where(grad[np.arange(len(k)), k] > 0, k, -1)[:, None]
+    g = grad.copy()
+    inner = (g[:, 1:-1] > g[:, :-2]) & (g[:, 1:-1] >= g[:, 2:]) & (g[:, 1:-1] > 0)
+    peaks = np.full_like(g, -1.0)
+    peaks[:, 1:-1][inner] = g[:, 1:-1][inner]
+    order = np.argsort(-peaks, axis=1)[:, :n]
+    return np.where(np.take_along_axis(peaks, order, axis=1) > 0, order, -1)
+
+
 def _residuals(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, target_deg: float,
                x: np.ndarray, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """The boundary's elevations minus ``target_deg`` at the (tilt, swing) correction ``x``, and their
@@ -212,26 +237,40 @@ def _residuals(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.n
     return r0, jac
 
 
-def _consensus(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, target_deg: float,
-               tol_deg: float, n_pairs: int = 300) -> np.ndarray:
-    """The largest set of boundary picks on one level line (within ``tol_deg`` of it): the
-    (tilt, swing) of pairs of picks, linearised about ``rotation``, each scored by its inliers."""
-    r0, jac = _residuals(camera, rotation, u, v, target_deg, np.zeros(2))
-    n = len(u)
-    if n < 3:
-        return np.ones(n, dtype=bool)
+def _consensus(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, has: np.ndarray,
+               target_deg: float, tol_deg: float, bound_deg: float, n_pairs: int = 600) -> np.ndarray:
+    """For each profile, which of its candidate steps (columns of ``u``, ``v``: (P, K), ``has`` where
+    there is one) lies on the level line most profiles reach: (P,) column, -1 for a profile off it.
+
+    Hypotheses are the (tilt, swing) of pairs of candidates in two profiles, linearised about
+    ``rotation`` and within ``+-bound_deg`` of it (the search window); each is scored by the profiles
+    with a candidate within ``tol_deg`` of its line; on each of those, the nearest candidate."""
+    p_n, k_n = u.shape
+    flat = np.flatnonzero(has.ravel())
+    if len(flat) < 3:
+        return np.where(has[:, 0], 0, -1)
+    r0f, jacf = _residuals(camera, rotation, u.ravel()[flat], v.ravel()[flat], target_deg, np.zeros(2))
+    r0 = np.full(p_n * k_n, np.nan)
+    jac = np.zeros((p_n * k_n, 2))
+    r0[flat], jac[flat] = r0f, jacf
     rng = np.random.default_rng(0)  # deterministic: the same photo gives the same answer
-    i, j = rng.integers(0, n, n_pairs), rng.integers(0, n, n_pairs)
-    a = np.stack([jac[i], jac[j]], axis=1)  # (K, 2, 2)
-    b = -np.stack([r0[i], r0[j]], axis=1)  # (K, 2)
-    det = np.linalg.det(a)
-    ok = np.abs(det) > 1e-9
+    i, j = flat[rng.integers(0, len(flat), n_pairs)], flat[rng.integers(0, len(flat), n_pairs)]
+    i, j = i[i // k_n != j // k_n], j[i // k_n != j // k_n]
+    a = np.stack([jac[i], jac[j]], axis=1)  # (H, 2, 2)
+    b = -np.stack([r0[i], r0[j]], axis=1)
+    ok = np.abs(np.linalg.det(a)) > 1e-9
     if not ok.any():
-        return np.ones(n, dtype=bool)
-    x = np.linalg.solve(a[ok], b[ok][..., None])[..., 0]  # (K', 2)
-    resid = np.abs(r0[None, :] + x @ jac.T)  # (K', n)
-    counts = (resid < tol_deg).sum(axis=1)
-    return resid[int(np.argmax(counts))] < tol_deg
+        return np.where(has[:, 0], 0, -1)
+    x = np.linalg.solve(a[ok], b[ok][..., None])[..., 0]  # (H', 2)
+    x = x[np.all(np.abs(x) <= bound_deg, axis=1)]
+    if not len(x):
+        return np.where(has[:, 0], 0, -1)
+    resid = np.abs(r0[None, :] + x @ jac.T).reshape(len(x), p_n, k_n)  # NaN where no candidate
+    near = np.nan_to_num(resid, nan=np.inf)
+    score = (near.min(axis=2) < tol_deg).sum(axis=1)
+    best = near[int(np.argmax(score))]
+    col = np.argmin(best, axis=1)
+    return np.where(best[np.arange(p_n), col] < tol_deg, col, -1)
 
 
 def _fit(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.ndarray, target_deg: float,

@@ -184,6 +184,7 @@ class HorizonParams:
     blur_deg: float = 0.02
     flank_deg: float = 0.15
     n_profiles: int = 240
+    n_candidates: int = 4  # darkening steps per profile the first pass's consensus weighs
     min_profiles: int = 40
     min_contrast: float = 0.08
     min_gradient_per_deg: float = 120.0
