@@ -68,3 +68,31 @@ def test_unmatched_shoreline_gives_way_to_a_sharp_horizon(tmp_path):
     assert row["status"] == "horizon_only", row
     _az, tilt, swing = row["ats_error_deg"]
     assert abs(tilt) < 0.1 and abs(swing) < 0.35, row
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("site", ["narrabeen", "duck"])
+def test_gcps_fit_the_truth_through_our_camera_model_and_fix_the_swing(site):
+    """The authors' GCPs, projected through shoreviz's camera model at the truth, land on their
+    picks (the conversion of the truth and the camera file's convention); with the position held,
+    a swing 3 deg off misses them by far more than the picks' noise: the survey line's preferred
+    swing at Narrabeen (3-4 deg off) is a wrong one (benchmarks/real_gcp_swing.py)."""
+    need(REAL / "narrabeen" / "truth.csv")
+    import numpy as np
+    import real_gcp_swing as gs
+    import real_photos as rp
+    from pyproj import Transformer
+
+    from shoreviz.drone.pipeline import prepare
+    from shoreviz.geo.frames import LocalFrame, ats_from_camera, camera_from_enu
+
+    name, xyz, picks, _nums, crs = gs._gcps(site)
+    fr = next(f for f in rp.frames({site}, None) if f.photo.name == name)
+    setup = prepare(fr.photo, fr.chart, rp.params_for(fr, {"edges": "grey"}), rp.overrides_for(fr, fr.truth_deg))
+    lon, lat = Transformer.from_crs(str(crs[0]), "EPSG:4326", always_xy=True).transform(xyz[:, 0], xyz[:, 1])
+    enu = LocalFrame(fr.lat_deg, fr.lon_deg, fr.alt_m).enu_from_geodetic(np.asarray(lat), np.asarray(lon), xyz[:, 2])
+    az0, t0, s0 = ats_from_camera(camera_from_enu(*fr.truth_deg))
+    at_truth = float(gs.rms_px(setup.camera, enu, picks, np.array([az0]), np.array([t0]), s0)[0])
+    assert at_truth < 1.5  # the authors' own reprojection: 1.07 px RMS at Duck, <= 1.2 px at Narrabeen
+    off, _a, _t = gs.best_fit(setup.camera, enu, picks, az0, t0, s0 + 3.0)
+    assert off > 10 * at_truth

@@ -1,0 +1,108 @@
+"""How tightly the GCPs fix the swing when the camera's position is held (issue 23).
+
+    python benchmarks/real_gcp_swing.py
+
+shoreviz is given the camera's position and corrects the three angles only. The data README
+states the GCP solution's swing as 1.7 deg per pixel of pick noise at Narrabeen, but that is the
+six-parameter solution (position free, four GCPs nearly on one line). This script asks the
+question the tool faces: with the position held at the GCP solution's, how far can the swing
+move before the GCPs no longer fit? For each frame with GCP picks (Narrabeen frame 1, Duck TIF
+frame 0) it projects the GCPs through the project's own camera model, at the truth's swing
+turned by -4..+4 deg, the azimuth and tilt refitted (a coarse-to-fine grid), and prints the
+RMS of the reprojection against the picks. A swing the shoreline cost prefers (Narrabeen: 3-4
+deg off, ``benchmarks/real_swing_profile.py``) is a wrong one if the GCPs miss by tens of px
+there.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import real_photos as rp  # noqa: E402  (the frames and the correction's parameters)
+
+from shoreviz.cameras.pose import ATTITUDE, pixels  # noqa: E402
+from shoreviz.drone.pipeline import prepare  # noqa: E402
+from shoreviz.geo.frames import (  # noqa: E402
+    LocalFrame,
+    angles_from_camera_rotation,
+    ats_from_camera,
+    camera_from_ats,
+    camera_from_enu,
+)
+
+SWINGS_DEG = (-4.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 4.0)
+
+
+def _gcps(site: str) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(photo name, x, y, z of the GCPs that were picked, their picks (N, 2) px) and the CRS."""
+    if site == "narrabeen":
+        d = rp.REAL / "narrabeen"
+        picks = {int(r["num"]): (float(r["u_px"]), float(r["v_px"]))
+                 for r in csv.DictReader((d / "gcp_picks_frame0001.csv").open())}
+        pts = {int(r["num"]): (float(r["easting_m"]), float(r["northing_m"]), float(r["height_ahd_m"]))
+               for r in csv.DictReader((d / "gcps_mga56_ahd.csv").open())}
+        name, crs = "narrabeenFrames0001.jpg", "EPSG:28356"
+    else:
+        d = rp.REAL / "duck"
+        picks = {int(r["num"]): (float(r["u_px"]), float(r["v_px"]))
+                 for r in csv.DictReader((d / "gcp_picks_tif_frame0.csv").open())}
+        pts = {}
+        for ln in (d / "gcps_ncsp_navd88.txt").read_text().split():
+            n, x, y, z = (float(v) for v in ln.split(","))
+            pts[int(n)] = (x, y, z)
+        name, crs = "00001000.jpg", "EPSG:32119"
+    nums = sorted(set(picks) & set(pts))
+    xyz = np.array([pts[n] for n in nums])
+    return name, xyz, np.array([picks[n] for n in nums]), np.array(nums), np.array([crs])
+
+
+def rms_px(cam, enu: np.ndarray, picks: np.ndarray, az: np.ndarray, tilt: np.ndarray, swing: float) -> np.ndarray:
+    ang = np.array([angles_from_camera_rotation(camera_from_ats(a, t, swing)) for a, t in zip(az, tilt)])
+    u, v = pixels(cam, ATTITUDE, enu.astype(np.float32), ang)
+    return np.sqrt(np.mean((u - picks[None, :, 0]) ** 2 + (v - picks[None, :, 1]) ** 2, axis=1))
+
+
+def best_fit(cam, enu, picks, az0: float, t0: float, swing: float) -> tuple[float, float, float]:
+    """The lowest RMS over azimuth and tilt at a fixed swing: (rms px, d azimuth, d tilt) deg."""
+    ca = ct = 0.0
+    step = 0.1
+    for _ in range(5):
+        g = np.arange(-15, 16) * step
+        a, t = (x.ravel() for x in np.meshgrid(ca + g, ct + g, indexing="ij"))
+        e = rms_px(cam, enu, picks, az0 + a, t0 + t, swing)
+        k = int(np.nanargmin(e))
+        ca, ct, best = float(a[k]), float(t[k]), float(e[k])
+        step /= 5.0
+    return best, ca, ct
+
+
+def main() -> int:
+    from pyproj import Transformer
+
+    for site in ("narrabeen", "duck"):
+        name, xyz, picks, nums, crs = _gcps(site)
+        fr = next(f for f in rp.frames({site}, None) if f.photo.name == name)
+        setup = prepare(fr.photo, fr.chart, rp.params_for(fr, {"edges": "grey"}), rp.overrides_for(fr, fr.truth_deg))
+        lon, lat = Transformer.from_crs(str(crs[0]), "EPSG:4326", always_xy=True).transform(xyz[:, 0], xyz[:, 1])
+        # the camera's and the GCPs' heights are in one sea-level datum: the geoid's slope over a
+        # few hundred metres is far below the figures here
+        frame = LocalFrame(fr.lat_deg, fr.lon_deg, fr.alt_m)
+        enu = frame.enu_from_geodetic(np.asarray(lat), np.asarray(lon), xyz[:, 2])
+        az0, t0, s0 = ats_from_camera(camera_from_enu(*fr.truth_deg))
+        at_truth = float(rms_px(setup.camera, enu, picks, np.array([az0]), np.array([t0]), s0)[0])
+        print(f"{site} {name}: GCPs {nums.tolist()} ({len(nums)}), position held at the GCP solution's; "
+              f"RMS at the truth {at_truth:.2f} px")
+        print("  swing from truth (deg)   best RMS (px)   azimuth, tilt refitted (deg)")
+        for ds in SWINGS_DEG:
+            r, a, t = best_fit(setup.camera, enu, picks, az0, t0, s0 + ds)
+            print(f"  {ds:+6.1f}                 {r:8.2f}        {a:+.3f}, {t:+.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
