@@ -1,6 +1,6 @@
 """How tightly the GCPs fix the swing when the camera's position is held (issue 23).
 
-    python benchmarks/real_gcp_swing.py
+    python benchmarks/real_gcp_swing.py [--figure docs/img/real_narrabeen_truth_line.jpg]
 
 shoreviz is given the camera's position and corrects the three angles only. The data README
 states the GCP solution's swing as 1.7 deg per pixel of pick noise at Narrabeen, but that is the
@@ -11,11 +11,13 @@ frame 0) it projects the GCPs through the project's own camera model, at the tru
 turned by -4..+4 deg, the azimuth and tilt refitted (a coarse-to-fine grid), and prints the
 RMS of the reprojection against the picks. A swing the shoreline cost prefers (Narrabeen: 3-4
 deg off, ``benchmarks/real_swing_profile.py``) is a wrong one if the GCPs miss by tens of px
-there.
+there. ``--figure`` draws Narrabeen frame 1 with the survey line at the truth (red) and at that
++3 deg swing (cyan), the azimuth and tilt refitted to the GCPs as above.
 """
 
 from __future__ import annotations
 
+import argparse
 import csv
 import sys
 from pathlib import Path
@@ -81,8 +83,36 @@ def best_fit(cam, enu, picks, az0: float, t0: float, swing: float) -> tuple[floa
     return best, ca, ct
 
 
-def main() -> int:
+def figure(path: Path, cam, chart_enu: np.ndarray, photo: Path, az0: float, t0: float, s0: float,
+           fit_plus3: tuple[float, float]) -> None:
+    """Frame 1 (half size) with the survey line at the truth and at the +3 deg swing, written atomically."""
+    import os
+
+    import cv2
+
+    img = cv2.imread(str(photo))
+    for (ds, da, dt), colour in (((0.0, 0.0, 0.0), (0, 0, 255)), ((3.0, *fit_plus3), (255, 255, 0))):
+        ang = np.array([angles_from_camera_rotation(camera_from_ats(az0 + da, t0 + dt, s0 + ds))])
+        u, v = pixels(cam, ATTITUDE, chart_enu.astype(np.float32), ang)
+        ok = np.isfinite(u[0]) & np.isfinite(v[0])
+        pl = np.stack([u[0][ok], v[0][ok]], axis=1).round().astype(np.int32)
+        cv2.polylines(img, [pl], False, colour, 3, cv2.LINE_AA)
+    small = cv2.resize(img, (img.shape[1] // 2, img.shape[0] // 2), interpolation=cv2.INTER_AREA)
+    tmp = path.with_name(path.name + ".tmp.jpg")
+    cv2.imwrite(str(tmp), small, [cv2.IMWRITE_JPEG_QUALITY, 80])
+    os.replace(tmp, path)
+    print(f"wrote {path}")
+
+
+def main(argv=None) -> int:
     from pyproj import Transformer
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--figure", type=Path, help="write Narrabeen frame 1 with the line at the truth and at +3 swing")
+    a = ap.parse_args(argv)
+    if not rp.REAL.is_dir():
+        print(f"{rp.REAL}: the shared real frames are not here", file=sys.stderr)
+        return 2
 
     for site in ("narrabeen", "duck"):
         name, xyz, picks, nums, crs = _gcps(site)
@@ -98,9 +128,13 @@ def main() -> int:
         print(f"{site} {name}: GCPs {nums.tolist()} ({len(nums)}), position held at the GCP solution's; "
               f"RMS at the truth {at_truth:.2f} px")
         print("  swing from truth (deg)   best RMS (px)   azimuth, tilt refitted (deg)")
+        fits = {}
         for ds in SWINGS_DEG:
-            r, a, t = best_fit(setup.camera, enu, picks, az0, t0, s0 + ds)
-            print(f"  {ds:+6.1f}                 {r:8.2f}        {a:+.3f}, {t:+.3f}")
+            r, da, dt = best_fit(setup.camera, enu, picks, az0, t0, s0 + ds)
+            fits[ds] = (da, dt)
+            print(f"  {ds:+6.1f}                 {r:8.2f}        {da:+.3f}, {dt:+.3f}")
+        if a.figure is not None and site == "narrabeen":
+            figure(a.figure, setup.camera, setup.points.enu_m, fr.photo, az0, t0, s0, fits[3.0])
     return 0
 
 
