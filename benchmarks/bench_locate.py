@@ -46,7 +46,8 @@ def wrap(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
-def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool = True) -> list[dict]:
+def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool = True,
+        better_basin: bool = True) -> list[dict]:
     rng = np.random.default_rng(seed)
     rows = []
     per_chart = [n // 2 + n % 2, n // 2]
@@ -64,7 +65,7 @@ def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool
             t0 = time.perf_counter()
             r = locate(img, chart, DEMO_CAMERA, sim.reported,
                        LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve=solve, mask=sim.mask,
-                                    polish=polish))
+                                    polish=polish, check_better_basin=better_basin))
             dt = time.perf_counter() - t0
             row = {"chart": chart.stem, "scene": j, "status": str(r.status), "time_s": dt, "herr_in": herr,
                    "perr_in_m": math.hypot(*perr), "height_m": truth.height_m, "solve": solve,
@@ -177,6 +178,8 @@ def main() -> None:
     ap.add_argument("--json", type=Path, default=None, help="write the rows (with the trust measurements) here")
     ap.add_argument("--no-polish", action="store_true",
                     help="leave the answer where the refinement put it (LocateParams.polish off: the code before it)")
+    ap.add_argument("--no-better-basin", action="store_true",
+                    help="keep the basin the search found (LocateParams.check_better_basin off: the code before it)")
     ap.add_argument("--redecide", type=Path, nargs="+", default=None,
                     help="decide the rows of earlier --json runs again (no rendering)")
     ap.add_argument("--tolerance", type=float, default=None, help="with --redecide: TrustParams.tolerance_deg")
@@ -211,7 +214,8 @@ def main() -> None:
     modes = ("heading", "heading,position") if a.solve == "both" else (a.solve,)
     results = {}
     for m in modes:
-        results[m] = run(a.n, a.seed, folder, m, a.verbose, polish=not a.no_polish)
+        results[m] = run(a.n, a.seed, folder, m, a.verbose, polish=not a.no_polish,
+                         better_basin=not a.no_better_basin)
     for m in modes:
         report(results[m], m)
     table([r for m in modes for r in results[m]])

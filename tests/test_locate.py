@@ -11,6 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+from conftest import WA, need
 
 from shoreviz.errors import InputError, PhotoError
 from shoreviz.geo.frames import LocalFrame
@@ -155,3 +156,48 @@ def test_polish_puts_the_answer_on_the_floor_of_the_verdicts_cost(bay):
     assert cost(np.array([[back]]))[0] <= floor + rise
     widths = [valley(cost, np.array([x]), np.array([1.0]), 10.0, rise).halfwidth_deg for x in (back, off)]
     assert widths[0] < widths[1] and abs(back - a) < widths[0]
+
+
+def test_better_basin_takes_the_deeper_basin_the_search_lost(bay):
+    """An answer left 3 deg off the truth (where the coarse levels can leave one on a coast seen as arcs)
+    moves into the truth's basin, with a warning; the right answer stays, without one."""
+    from shoreviz.ship.locate import better_basin
+    from shoreviz.ship.state import ShipPose
+
+    folder, chart, truth, sim = bay
+    p = LocateParams(panorama=PARAMS, mask=sim.mask)
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, p)
+    assert r.status == "ok" and "better_basin" not in {w.code for w in r.warnings}
+    last = r.iterations[-1][1]
+    pose = ShipPose(False, 0.0, 0.0, p.metres_per_deg)
+    args = (last.points_enu, None, DEMO_CAMERA, r.edge_map, last, p)
+    start = (sim.reported.heading_deg,)
+    a = r.corrected.heading_deg
+    for answer, moved in (((a + 3.0) % 360.0,), True), ((a,), False):
+        warnings: list = []
+        got, _ = better_basin("heading", pose, start, answer, None, *args, warnings)
+        err = (got[0] - truth.heading_deg + 180) % 360 - 180
+        assert abs(err) < 0.1 and [w.code for w in warnings] == (["better_basin"] if moved else [])
+    off = dataclasses.replace(p, check_better_basin=False)
+    r0 = locate(sim.image, chart, DEMO_CAMERA, sim.reported, off)
+    assert "better_basin_heading" in r.timings_s and "better_basin_heading" not in r0.timings_s
+
+
+@pytest.mark.slow
+def test_better_basin_moves_an_answer_off_a_dip_on_a_valleys_flank(tmp_path):
+    """bench_locate --n 6 --seed 101, US5WA22M scene 1 (its truth, heading error and render seed): the
+    search's answer sits in a dip 0.05 deg wide 0.75 deg from the truth, on the flank of the valley whose
+    floor lies 27 px^2 lower; the runner-up scan skips that floor (no barrier between: the same valley),
+    so without the check the verdict says `ok` 0.75 deg off. With it the answer is the floor, right."""
+    chart = need(WA)
+    truth = ShipState(47.313709565045286, -122.44142582163752, 15.238716459933435, 228.3035397297106)
+    sim = simulate_panorama(tmp_path / "p.jpg", chart, truth, 0.0, DEMO_CAMERA, 3.693315446785695, (0.0, 0.0),
+                            seed=144635538)
+    p = LocateParams(panorama=PARAMS, mask=sim.mask)
+    errs = {}
+    for on in (True, False):
+        r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, dataclasses.replace(p, check_better_basin=on))
+        errs[on] = ((r.corrected.heading_deg - truth.heading_deg + 180) % 360 - 180, r.status,
+                    "better_basin" in {w.code for w in r.warnings})
+    assert abs(errs[True][0]) < 0.1 and errs[True][1] == "ok" and errs[True][2], errs
+    assert abs(errs[False][0]) > 0.5 and not errs[False][2], errs  # the case it guards (without: a wrong answer)

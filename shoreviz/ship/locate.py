@@ -10,6 +10,8 @@ with the project's generic matcher (:func:`shoreviz.matcher.search.search`,
 2. with ``solve="heading,position"``: heading, east and north together, the position
    within +-``sigma_max_deg * metres_per_deg`` (100 m), then refined;
 3. an answer off the floor of the verdict's cost moved to the floor's centre (:func:`polish`).
+4. for the heading, the verdict's cost over the search range: a heading clearly lower (by more than
+   the verdict's valley rise) that the search lost is refined and taken (:func:`better_basin`).
 
 The verdict is the matcher's, the same as ``correct``'s (:mod:`shoreviz.matcher.trust`, docs
 background/trust.md): :func:`~shoreviz.matcher.trust.check_search` (``failed`` without edges or
@@ -62,7 +64,7 @@ from .params import MIN_POINTS, LocateParams
 from .scene import ChartScene, chart_scene, earth_radius_m, read_mask, structure_in_front
 from .state import ShipPose, ShipState
 
-__all__ = ["LocateParams", "LocateResult", "LocateSetup", "locate", "polish"]
+__all__ = ["LocateParams", "LocateResult", "LocateSetup", "better_basin", "locate", "polish", "verdict_cost"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,7 +216,8 @@ def _run_stage(stage: str, pose: ShipPose, start: tuple[float, ...], pts, unc_px
                edge_map: EdgeMap, setup: LocateSetup, params: LocateParams, iterations: list, warnings: list,
                timings: dict, observers: Sequence[object]) -> tuple[list[Iteration], tuple[float, ...],
                                                                      Refinement | None]:
-    """One stage's search, then its refinement (kept only if it loses no inliers and stays near)."""
+    """One stage's search, then its refinement (kept only if it loses no inliers and stays near), the
+    polish and, for the heading alone, the better-basin check."""
     t1 = time.perf_counter()
     its = []
     sp = params.search if stage == "heading" else dataclasses.replace(params.search,
@@ -244,29 +247,94 @@ def _run_stage(stage: str, pose: ShipPose, start: tuple[float, ...], pts, unc_px
         t1 = time.perf_counter()
         answer = polish(pts.enu_m, camera, edge_map, answer, its[-1], params.trust, pose)
         timings[f"polish_{stage}"] = time.perf_counter() - t1
+    if params.check_better_basin and len(answer) == 1:
+        t1 = time.perf_counter()
+        answer, ref = better_basin(stage, pose, start, tuple(map(float, answer)), ref, pts.enu_m, unc_px, camera,
+                                   edge_map, its[-1], params, warnings)
+        timings[f"better_basin_{stage}"] = time.perf_counter() - t1
     return its, tuple(map(float, answer)), ref
+
+
+def verdict_cost(points_enu: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, answer, last: Iteration,
+                 trust: TrustParams, pose: ShipPose) -> Cost | None:
+    """The verdict's cost about an answer (:class:`~shoreviz.matcher.trust.Cost`, as
+    :func:`~shoreviz.matcher.trust.assess_trust` builds it): the chart points in the image at the answer,
+    evenly thinned to ``trust.max_points``, at the last level's radius (at least ``trust.min_radius_px``),
+    read bilinearly. None with fewer than ``MIN_POINTS`` in the image."""
+    pts = np.asarray(points_enu, dtype=np.float32)
+    u, v = pixels_at(camera, pose, pts, np.asarray(answer, dtype=float))
+    h, w = edge_map.distance_px.shape
+    inside = np.flatnonzero(np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1))
+    if len(inside) < MIN_POINTS:
+        return None
+    sel = inside[:: max(1, math.ceil(len(inside) / trust.max_points))]
+    return Cost(pts[sel], camera, edge_map.distance_px, max(float(last.radius_px), trust.min_radius_px), pose)
+
+
+def better_basin(stage: str, pose: ShipPose, start: tuple[float, ...], answer: tuple[float, ...],
+                 ref: Refinement | None, points_enu: np.ndarray, unc_px, camera: MirrorCamera, edge_map: EdgeMap,
+                 last: Iteration, params: LocateParams, warnings: list) -> tuple[tuple[float, ...], Refinement | None]:
+    """The heading, or the lowest heading of the verdict's cost over the search's range where that
+    lies clearly lower.
+
+    The coarse levels rank headings at radii of tens of pixels, where a coast seen as arcs round the
+    horizon scores almost alike at every heading; the basin they keep can lie degrees off a deeper one,
+    or be a dip a few hundredths of a degree wide on the flank of a valley whose floor lies lower. The
+    verdict's cost (:func:`verdict_cost`) is read every half pixel at the horizon (``r_nom_deg / 2``) over
+    the search's range (``start`` +- ``sigma_max_deg``). Its lowest reading, where lower than the answer's
+    by more than the verdict's valley rise (:func:`~shoreviz.matcher.trust.valley_rise`, with the matched
+    count and match share of the cost's points at the answer: what the valley walk takes for a cost that
+    differs), is refined and polished as the answer was, and taken when it stays that much lower. Either
+    the answer was not the floor of its own valley (no barrier between the two: the verdict's runner-up
+    scan skips such a minimum as the same valley) or another basin is deeper; the verdict then decides
+    about the new answer."""
+    trust = params.trust
+    cost = verdict_cost(points_enu, camera, edge_map, answer, last, trust, pose)
+    if cost is None:
+        return answer, ref
+    scale = float(pose.scale[0])  # heading degrees per search unit (the cost's)
+    d = np.nan_to_num(cost.distances(np.array([answer[0] / scale])), nan=np.inf)
+    share = float(np.mean(d <= trust.match_radius_px))
+    rise = valley_rise(int(np.count_nonzero(d < cost.radius_px)), share, trust)
+    s_answer = float(cost(np.array([[answer[0] / scale]]))[0])
+    sigma = params.search.sigma_max_deg * scale
+    x = start[0] + np.arange(-sigma, sigma + 1e-9, camera.r_nom_deg / 2.0)
+    s = cost(x[:, None] / scale)
+    j = int(np.argmin(s))
+    if not s[j] < s_answer - rise:
+        return answer, ref
+    found: tuple[float, ...] = (float(x[j]),)
+    ref2 = refine(points_enu, camera, edge_map, found, params.refine, uncertainty_px=unc_px,
+                  pose=pose) if params.refine.enabled else None
+    if ref2 is not None and abs(ref2.solution[0] - found[0]) <= params.refine.max_shift_deg:
+        found = (float(ref2.solution[0]),)
+    else:
+        ref2 = None
+    if params.polish:
+        found = polish(points_enu, camera, edge_map, found, last, trust, pose)
+    s_found = float(cost(np.array([[found[0] / scale]]))[0])
+    if not s_found < s_answer - rise:
+        return answer, ref
+    warnings.append(Warning_("better_basin", (
+        f"{stage}: the verdict's cost is lower {wrap_deg(found[0] - answer[0]):+.2f} deg from the search's answer "
+        f"({s_answer - s_found:.1f} px^2 lower, > the valley rise {rise:.1f}); the answer is that heading")))
+    return found, ref2
 
 
 def polish(points_enu: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, answer, last: Iteration,
            trust: TrustParams, pose: ShipPose, min_step_deg: float = 0.0025) -> tuple[float, ...]:
     """The answer, or where it lies off the floor of the verdict's cost, the floor's centre.
 
-    The cost is the verdict's (:class:`~shoreviz.matcher.trust.Cost`: the chart points in the photo at the
-    answer, thinned as the verdict thins them, at its radius, read bilinearly). The heading alone: the cost
+    The cost is the verdict's (:func:`verdict_cost`). The heading alone: the cost
     every ``min_step_deg`` (the valley walk's finest offset) over +- the last level's step; its floor is the
     run of offsets about the lowest within the verdict's valley rise of it. An answer on the floor is kept
     (the refinement's sub-pixel answer; the floor's lowest sample is noise where the floor is flat); one off
     it moves to the floor's centre. With the position: a pattern search over the 3^P neighbours, its step
     halved from the last level's half-step down to ``min_step_deg``, and the same rule at its minimum."""
     scale = np.asarray(pose.scale, dtype=float)
-    pts = np.asarray(points_enu, dtype=np.float32)
-    u, v = pixels_at(camera, pose, pts, np.asarray(answer, dtype=float))
-    h, w = edge_map.distance_px.shape
-    inside = np.flatnonzero(np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1))
-    if len(inside) < MIN_POINTS:
+    cost = verdict_cost(points_enu, camera, edge_map, answer, last, trust, pose)
+    if cost is None:
         return tuple(map(float, answer))
-    sel = inside[:: max(1, math.ceil(len(inside) / trust.max_points))]
-    cost = Cost(pts[sel], camera, edge_map.distance_px, max(float(last.radius_px), trust.min_radius_px), pose)
     x = np.asarray(answer, dtype=float) / scale
     s_answer = float(cost(x[None])[0])
     if len(x) == 1:

@@ -96,6 +96,12 @@ class LocateParams:
     # heading resting on the few edges across the bearing) is moved to the floor's centre: a valley walked
     # from off its floor is measured wide (docs/background/ship.md, "The answer on the cost's floor")
     polish: bool = True
+    # the search's coarse levels can keep a basin degrees off a deeper one (a coast seen as arcs scores alike at
+    # every heading at their radii), or a dip on the flank of a valley whose floor lies lower: after the heading's
+    # refinement and polish, the verdict's cost over the whole search range; its lowest reading, where lower than
+    # the answer's by more than the verdict's valley rise, is refined and taken (locate.better_basin;
+    # bench_locate --n 6 --seed 101 US5WA22M #1: `ok` -0.752 deg -> `ok` -0.024; docs/measurements.md, Session 8)
+    check_better_basin: bool = True
     keep_image: bool = False
 
     def __post_init__(self):
