@@ -157,7 +157,10 @@ def _scene(kind: str, spec: dict, folder: Path):
 
 def run_one(args) -> dict:
     """Render, correct and compare one scene (a process pool task)."""
-    k, group, kind, spec, folder, seed = args
+    k, group, kind, spec, folder, seed = args[:6]
+    walk_rises = args[6] if len(args) > 6 else 1.0
+    import dataclasses
+
     from shoreviz.drone.pipeline import CorrectParams, correct
     from shoreviz.geo.frames import wrap_deg
     from shoreviz.matcher.trust import TrustParams
@@ -170,7 +173,10 @@ def run_one(args) -> dict:
     path = folder / f"p{k}.jpg"
     simulate_photo(path, scene, pose, err, seed=k)
     t0 = time.perf_counter()
-    r = correct(path, chart, CorrectParams(shore_height_m=scene.shore_height_m))
+    params = CorrectParams(shore_height_m=scene.shore_height_m)
+    if walk_rises != 1.0:  # longer valley profiles, for --redecide at a higher rise (the same decisions)
+        params = dataclasses.replace(params, trust=dataclasses.replace(params.trust, walk_rises=walk_rises))
+    r = correct(path, chart, params)
     wall = time.perf_counter() - t0
     path.unlink(missing_ok=True)
     row = {"k": k, "group": group, "kind": kind, "scene_jitter_m": spec.get("sjit", 0.0), "status": str(r.status),
@@ -206,7 +212,8 @@ def redecide(rows: list[dict], params) -> list[dict]:
     """The rows with status and std decided again from their stored measurements by
     :func:`shoreviz.matcher.trust.decide` with ``params`` (the valley half-widths re-read from the
     stored profiles at the rise of ``params``): the thresholds' calibration. Exact where the
-    new rise is at most 4 times the run's (the walk stops at 4 rises; beyond the stored
+    new rise is at most ``--walk-rises`` times the run's (the walk stops there: 1 in correct's
+    runs, so rows for a calibration come from a run with ``--walk-rises 4``; beyond the stored
     profile a side counts as never crossing, i.e. sigma_max)."""
     from shoreviz.matcher.trust import decide, halfwidth, valley_rise
 
@@ -271,13 +278,16 @@ def main(argv=None) -> int:
                     help="decide the rows of an earlier --json again with the current thresholds (no rendering)")
     ap.add_argument("--scene", type=int, default=None, help="run only scene K (its row printed), --repeat times")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--walk-rises", type=float, default=1.0,
+                    help="walk each valley to this many rises (4: profiles that --redecide can re-read at up to 4 "
+                         "times the rise; the default 1 is correct's, where the half-width is read)")
     a = ap.parse_args(argv)
     if a.scene is not None:
         with tempfile.TemporaryDirectory(prefix="shoreviz-trust-") as tmp:
             for k, g, kind, spec in tasks(a.seed, None):
                 if k == a.scene:
                     for _ in range(a.repeat):
-                        row = run_one((k, g, kind, spec, tmp, a.seed))
+                        row = run_one((k, g, kind, spec, tmp, a.seed, a.walk_rises))
                         print(k, kind, row["status"], np.round(row.get("error_deg", []), 4).tolist(),
                               round(row.get("runner_up_ratio", float("nan")), 3), row.get("reasons"), flush=True)
         return 0
@@ -300,7 +310,7 @@ def main(argv=None) -> int:
     print(f"{'#':>3} {'group':<9}{'kind':<13}{'status':<11}{'max_err':>9}{'err/std':>8}{'halfw0':>8}{'halfw1':>8}"
           f"{'ru_ratio':>9}{'ru_px':>7}{'match':>6}{'eig':>9}{'s':>6}  runner-up", flush=True)
     with tempfile.TemporaryDirectory(prefix="shoreviz-trust-") as tmp:
-        todo = [(k, g, kind, spec, tmp, a.seed) for k, g, kind, spec in tasks(a.seed, a.n)]
+        todo = [(k, g, kind, spec, tmp, a.seed, a.walk_rises) for k, g, kind, spec in tasks(a.seed, a.n)]
         with ProcessPoolExecutor(max_workers=max(1, min(2, a.jobs))) as pool:
             for row in pool.map(run_one, todo):
                 rows.append(row)

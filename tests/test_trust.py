@@ -145,3 +145,75 @@ def test_gently_curved_shore_that_matches_is_ok(tmp_path):
 def test_tolerance_must_be_positive():
     with pytest.raises(ValueError, match="tolerance"):
         TrustParams(tolerance_deg=0.0)
+
+
+def _reference_sums(field, u, v, l2):
+    """The cost's sums as they were computed before issue 20's fifth turn: numpy's masks on
+    :func:`_bilinear`'s distances, NaN as l^2."""
+    from shoreviz.matcher.trust import _bilinear
+
+    d = _bilinear(field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
+    d *= d
+    return np.sum(np.fmin(d, np.float32(l2), out=d), axis=1)
+
+
+@pytest.mark.parametrize("shape", [(1, 500), (9, 3000), (384, 600), (1, 40000), (40, 1200)])
+def test_the_costs_reads_are_the_bilinear_distances_squared(shape):
+    """The faster reads of the cost (OpenCV's masks, the maps in long rows, point by point)
+    give the same sums, to the bit, as the numpy reads: off the photo, on its last pixel,
+    next to pixels without content (-1), at NaN and infinite pixels."""
+    from shoreviz.matcher.trust import ATTITUDE, Cost, _read_sq
+
+    rng = np.random.default_rng(7)
+    h, w = 300, 400
+    field = rng.uniform(0.0, 12.0, (h, w)).astype(np.float32)
+    field[rng.random((h, w)) < 0.05] = -1.0  # no content
+    field[:, :20] = -1.0
+    k, n = shape
+    u = rng.uniform(-3.0, w + 2.0, shape).astype(np.float32)
+    v = rng.uniform(-3.0, h + 2.0, shape).astype(np.float32)
+    edge = [np.nan, np.inf, -np.inf, 0.0, w - 1.0, -1e-6, w - 1.0 + 1e-3, 1e30, -0.0]
+    u.reshape(-1)[: len(edge)] = edge
+    v.reshape(-1)[len(edge): 2 * len(edge)] = [x * (h - 1) / (w - 1) if np.isfinite(x) and abs(x) < 1e3 else x
+                                               for x in edge]
+    cost = Cost(np.zeros((n, 3), np.float32), None, field, 2.5, ATTITUDE)
+    for l2 in (2.5 ** 2, 16.0, 1.7 ** 2):
+        ref = _reference_sums(field, u, v, l2)
+        got = cost._sums(u, v, l2)
+        assert got.dtype == ref.dtype and np.array_equal(got, ref)
+        d = np.ascontiguousarray(u), np.ascontiguousarray(v)
+        sq = _read_sq(field, d[0], d[1], l2)
+        assert sq.shape == shape and np.isfinite(sq).all() and float(sq.max()) <= np.float32(l2)
+
+
+class _Bowl:
+    """A cost with a bent valley along the first axis (as a straight shore's), for the walk."""
+
+    pose = __import__("shoreviz.cameras.pose", fromlist=["ATTITUDE"]).ATTITUDE
+
+    def __call__(self, x):
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        a, b, c = x[:, 0], x[:, 1] - 0.3 * x[:, 0] ** 2, x[:, 2]
+        return 400.0 + 1e5 * a ** 2 + 2e6 * (a ** 4) + 4e6 * b ** 2 + 9e6 * c ** 2
+
+
+@pytest.mark.parametrize("scale", [1.0, 0.1, 20.0])
+def test_the_walk_that_stops_at_the_rise_keeps_the_halfwidth(scale):
+    """The valley walk stops at the first offset past the rise (``walk_rises`` 1): the half-width,
+    read there, and the profile up to there are those of the walk to 4 rises."""
+    from shoreviz.matcher.trust import valley
+
+    bowl = _Bowl()
+    ans = np.zeros(3)
+    across = np.eye(3)[:, 1:]
+    rise = 50.0 * scale
+    kw = dict(across=across, across_step_deg=np.array([0.002, 0.002]))
+    short = valley(bowl, ans, np.array([1.0, 0.0, 0.0]), 3.0, rise, stop_rises=1.0, **kw)
+    long = valley(bowl, ans, np.array([1.0, 0.0, 0.0]), 3.0, rise, stop_rises=4.0, **kw)
+    assert short.halfwidth_deg == long.halfwidth_deg and short.saturated == long.saturated
+    assert len(short.offsets_deg) < len(long.offsets_deg)
+    prof = dict(zip(long.offsets_deg.tolist(), long.cost.tolist()))
+    assert all(prof[t] == s for t, s in zip(short.offsets_deg.tolist(), short.cost.tolist()))
+    assert max(short.cost[short.offsets_deg > 0]) > rise and max(short.cost[short.offsets_deg < 0]) > rise
+    with pytest.raises(ValueError, match="walk_rises"):
+        TrustParams(walk_rises=0.5)

@@ -231,6 +231,10 @@ class TrustParams:
     min_radius_px: float = 1.5  # the cost's radius: the final level's, at least this
     scan_radius_px: float = 4.0  # the radius of the 1-D scans that look for other basins
     max_points: int = 3000  # chart points of the cost (evenly thinned)
+    # the valley walk on a side stops once the cost is this many rises up: 1 (the half-width is read at the
+    # first offset past the rise); benchmarks/calibrate_trust.py --walk-rises 4 keeps the profiles that
+    # --redecide can re-read at up to 4 times the rise
+    walk_rises: float = 1.0
     max_seeds: int = 6  # runner-up seeds descended
     min_match_share: float = 0.5  # low_match below this share ...
     match_radius_px: float = 2.0  # ... of chart points with an edge within this radius at the answer
@@ -238,6 +242,9 @@ class TrustParams:
     def __post_init__(self):
         if not self.tolerance_deg > 0:
             raise ValueError(f"--tolerance must be positive (deg), not {self.tolerance_deg}")
+        if not self.walk_rises >= 1.0:
+            raise ValueError(f"walk_rises must be at least 1 (the half-width is read at the first rise), "
+                             f"not {self.walk_rises}")
 
     def tolerances(self, pose: PoseModel) -> dict[str, float]:
         """The tolerance of each parameter in its own unit, keyed ``<name>_<unit>``."""

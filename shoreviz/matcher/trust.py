@@ -260,19 +260,17 @@ class Cost:
         return out
 
     def _sums(self, u: np.ndarray, v: np.ndarray, l2: float) -> np.ndarray:
-        """(K,) sum of min(d, l)^2 over the pixels (K, N).
+        """(K,) sum of min(d, l)^2 over the pixels (K, N) (l^2 off the photo or without content).
 
         The field is read point by point (each point's K pixels in a row: they lie a few pixels
-        apart, on the same cache lines), not pose by pose (N pixels spread over the photo): the
-        same values, read two to three times faster."""
+        apart, on the same cache lines), not pose by pose (N pixels spread over the photo), and
+        in rows of up to 32000 pixels (:func:`_read_sq`): the same values, read faster."""
         k, n = u.shape
         if k > 1:
-            d = _bilinear(self.field, u.T.reshape(-1), v.T.reshape(-1))
-            d = np.ascontiguousarray(d.reshape(n, k).T)
-        else:
-            d = _bilinear(self.field, u.reshape(-1), v.reshape(-1)).reshape(u.shape)
-        d *= d
-        return np.sum(np.fmin(d, np.float32(l2), out=d), axis=1)  # fmin: NaN (off the photo) -> l2
+            u, v = np.ascontiguousarray(u.T, dtype=np.float32), np.ascontiguousarray(v.T, dtype=np.float32)
+            return np.sum(np.ascontiguousarray(_read_sq(self.field, u, v, l2).T), axis=1)
+        u, v = np.ascontiguousarray(u, dtype=np.float32), np.ascontiguousarray(v, dtype=np.float32)
+        return np.sum(_read_sq(self.field, u, v, l2), axis=1)
 
     def near(self, centre, reach: float = 0.05, tol_px: float = 1e-3) -> Cost:
         """This cost with the pixels of poses within ``reach`` (search units, each parameter) of
@@ -527,6 +525,49 @@ def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return d
 
 
+_REMAP_MAX = 32000  # cv2.remap's limit on either side of its maps (SHRT_MAX), with room
+
+
+def _remap(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Bilinear reads of ``image`` at the pixels u, v (float32, C-contiguous, any shape; -1
+    beyond the image). The maps go to OpenCV as rows of up to 32000 pixels: cv2.remap pays
+    per row of its maps, and a cost's rows (a point's K pixels) are a few pixels long. Each
+    read depends on its own pixel only: the same values in any shape."""
+    import cv2
+
+    n = u.size
+    uf, vf = u.reshape(-1), v.reshape(-1)
+    if n <= _REMAP_MAX:
+        return cv2.remap(image, uf[None], vf[None], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                         borderValue=-1.0).reshape(u.shape)
+    out = np.empty(n, np.float32)
+    for s in range(0, n, _REMAP_MAX):
+        e = min(n, s + _REMAP_MAX)
+        out[s:e] = cv2.remap(image, uf[None, s:e], vf[None, s:e], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                             borderValue=-1.0)[0]
+    return out.reshape(u.shape)
+
+
+def _read_sq(field_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: float) -> np.ndarray:
+    """min(d, l)^2 of the bilinear reads at the pixels u, v (float32, C-contiguous), l^2 off
+    the photo or next to pixels without content: the squares of :func:`_bilinear`'s distances,
+    NaN as l^2, in fewer passes (OpenCV's masks in place of numpy's boolean arrays)."""
+    import cv2
+
+    h, w = field_px.shape
+    shape = u.shape
+    u2, v2 = u.reshape(1, -1), v.reshape(1, -1)  # OpenCV's element-wise operations: one row
+    ok = cv2.inRange(u2, 0.0, float(w - 1))  # NaN: 0
+    cv2.bitwise_and(ok, cv2.inRange(v2, 0.0, float(h - 1)), dst=ok)
+    d = _remap(field_px, u2, v2)  # off the photo: read, then replaced
+    # a bilinear mix with a pixel without content is no distance (a scalar operand: the stubs want arrays)
+    cv2.bitwise_and(ok, cv2.compare(d, 0.0, cv2.CMP_GE), dst=ok)  # type: ignore[call-overload]
+    np.multiply(d, d, out=d)
+    np.minimum(d, np.float32(l2), out=d)
+    np.copyto(d, np.float32(l2), where=ok == 0)
+    return d.reshape(shape)
+
+
 # --------------------------------------------------------------------------- valley
 def _offsets(sigma_max_deg: float) -> np.ndarray:
     fine = np.arange(0.0025, 0.1, 0.0025)
@@ -545,7 +586,8 @@ def _unit_grid(n: int) -> np.ndarray:
 
 
 def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
-           across: np.ndarray | None = None, across_step_deg=None, metric: float = 1.0) -> Valley:
+           across: np.ndarray | None = None, across_step_deg=None, metric: float = 1.0,
+           stop_rises: float = 1.0) -> Valley:
     """Walk the cost's valley along a unit direction (search units) from the answer over
     +-sigma_max in the tolerance's measure (+-sigma_max / ``metric`` search units; see
     :attr:`Valley.metric`).
@@ -553,7 +595,9 @@ def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
     At each offset t along ``direction`` the cost is minimised over small moves along the
     ``across`` directions (columns; steps ``across_step_deg``), starting from the previous
     offset's: a valley that bends in parameter space (a straight shore's does) is followed,
-    not left. The walk on a side stops once the cost is 4 rises up.
+    not left. The walk on a side stops once the cost is ``stop_rises`` rises up (1: at the
+    first offset past the rise, where the half-width is read; the offsets beyond it cannot
+    change it).
     """
     d = np.asarray(direction, dtype=float)
     d = d / np.linalg.norm(d)
@@ -568,6 +612,7 @@ def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
     s0 = float(cost(ans[None])[0])
     prof = {0.0: 0.0}
     walk = across is not None and across.shape[1] > 0
+    limit = max(float(stop_rises), 1.0) * rise
     moves_by_h: list[np.ndarray] = []
     if across is not None and walk:
         grid = _unit_grid(across.shape[1])
@@ -575,11 +620,11 @@ def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
         # the half step's grid without its centre: the full step's best, whose cost is known
         moves_by_h[1] = moves_by_h[1][np.any(grid != 0, axis=1)]
     for side in (1.0, -1.0):
-        if not walk:  # a straight walk: the offsets in batches, up to the first 4 rises up
+        if not walk:  # a straight walk: the offsets in batches, up to the first stop_rises rises up
             for b in range(0, len(pos), 32):
                 ts = pos[b:b + 32]
                 cs = cost(ans[None] + (side * ts)[:, None] * d[None]) - s0
-                up = np.flatnonzero(cs > 4.0 * rise)
+                up = np.flatnonzero(cs > limit)
                 stop = up[0] + 1 if len(up) else len(ts)
                 prof.update(zip((side * ts[:stop]).tolist(), cs[:stop].tolist()))
                 if len(up):
@@ -598,7 +643,7 @@ def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
             c = best_c
             o = p - (ans + side * t * d)
             prof[side * t] = c - s0
-            if c - s0 > 4.0 * rise:
+            if c - s0 > limit:
                 break
     t = np.array(sorted(prof))
     s = np.array([prof[x] for x in t])
@@ -805,7 +850,8 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     metrics = [measure(answer, evec[:, k]) if measure is not None else 1.0 for k in range(min(2, n))]
     walk = cost.near(ans)  # the walk's poses from a local model of the pixels, where it is exact to 1e-3 px
     valleys = tuple(valley(walk, ans, evec[:, k], sigma_max, rise, across=evec[:, [i for i in range(n) if i != k]],
-                           across_step_deg=step[[i for i in range(n) if i != k]], metric=metrics[k])
+                           across_step_deg=step[[i for i in range(n) if i != k]], metric=metrics[k],
+                           stop_rises=params.walk_rises)
                     for k in range(min(2, n)))
     timings["valley"] = time.perf_counter() - t0
     barrier = max(n_matched, 1) * params.barrier_rise_px ** 2

@@ -80,8 +80,9 @@ class LocateParams:
     checks: CheckParams = field(default_factory=lambda: CheckParams(min_points=MIN_POINTS, reference_radius_px=4.0))
     # the one verdict (shoreviz/matcher/trust.py) with the ship's tolerance: the heading valley may be
     # 0.15 deg wide (1.6 px at the mirror's r_nom 0.092 deg; calibrated on bench_locate --seed 11 and 31,
-    # docs/background/trust.md); the other thresholds are the drone's
-    trust: TrustParams = field(default_factory=lambda: TrustParams(tolerance_deg=SHIP_TOLERANCE_DEG))
+    # docs/background/trust.md); the other thresholds are the drone's. Its valleys are walked to 4 rises: the
+    # heading's walk is one batch of offsets either way, and bench_locate.py --redecide --valley-rise re-reads them
+    trust: TrustParams = field(default_factory=lambda: TrustParams(tolerance_deg=SHIP_TOLERANCE_DEG, walk_rises=4.0))
     # a scene the match cannot resolve, whatever the cost says: the median chart point must lie this far
     # outside the sea horizon circle, or the water line merges with the horizon and the skyline edges
     # (bench_locate --seed 31, US5MD1MC scene 10: 0.9 px, an answer 0.34 deg off with a narrow valley and
