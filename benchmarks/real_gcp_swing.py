@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -40,8 +41,24 @@ from shoreviz.geo.frames import (  # noqa: E402
 SWINGS_DEG = (-4.0, -3.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 3.0, 4.0)
 
 
-def _gcps(site: str) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(photo name, x, y, z of the GCPs that were picked, their picks (N, 2) px) and the CRS."""
+@dataclass(frozen=True)
+class GcpCase:
+    """One frame with GCP picks, set up as the tool sees it at the truth."""
+
+    site: str
+    frame: rp.Frame
+    camera: object  # the frame's CameraModel
+    chart_enu_m: np.ndarray  # the survey line's points, local ENU (m)
+    gcps_enu_m: np.ndarray  # (N, 3) the picked GCPs, local ENU (m)
+    picks_px: np.ndarray  # (N, 2) the authors' picks (OpenCV pixel origin)
+    gcp_numbers: tuple[int, ...]
+    truth_ats_deg: tuple[float, float, float]  # the truth as azimuth, tilt, swing
+
+
+def gcp_case(site: str) -> GcpCase:
+    """Narrabeen frame 1 or Duck TIF frame 0, its GCPs in the camera's local frame and their picks."""
+    from pyproj import Transformer
+
     if site == "narrabeen":
         d = rp.REAL / "narrabeen"
         picks = {int(r["num"]): (float(r["u_px"]), float(r["v_px"]))
@@ -60,7 +77,14 @@ def _gcps(site: str) -> tuple[str, np.ndarray, np.ndarray, np.ndarray, np.ndarra
         name, crs = "00001000.jpg", "EPSG:32119"
     nums = sorted(set(picks) & set(pts))
     xyz = np.array([pts[n] for n in nums])
-    return name, xyz, np.array([picks[n] for n in nums]), np.array(nums), np.array([crs])
+    fr = next(f for f in rp.frames({site}, None) if f.photo.name == name)
+    setup = prepare(fr.photo, fr.chart, rp.params_for(fr, {"edges": "grey"}), rp.overrides_for(fr, fr.truth_deg))
+    lon, lat = Transformer.from_crs(crs, "EPSG:4326", always_xy=True).transform(xyz[:, 0], xyz[:, 1])
+    # the camera's and the GCPs' heights are in one sea-level datum: the geoid's slope over a
+    # few hundred metres is far below the figures here
+    enu = LocalFrame(fr.lat_deg, fr.lon_deg, fr.alt_m).enu_from_geodetic(np.asarray(lat), np.asarray(lon), xyz[:, 2])
+    return GcpCase(site, fr, setup.camera, setup.points.enu_m, enu, np.array([picks[n] for n in nums]), tuple(nums),
+                   ats_from_camera(camera_from_enu(*fr.truth_deg)))
 
 
 def rms_px(cam, enu: np.ndarray, picks: np.ndarray, az: np.ndarray, tilt: np.ndarray, swing: float) -> np.ndarray:
@@ -105,8 +129,6 @@ def figure(path: Path, cam, chart_enu: np.ndarray, photo: Path, az0: float, t0: 
 
 
 def main(argv=None) -> int:
-    from pyproj import Transformer
-
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--figure", type=Path, help="write Narrabeen frame 1 with the line at the truth and at +3 swing")
     a = ap.parse_args(argv)
@@ -115,26 +137,19 @@ def main(argv=None) -> int:
         return 2
 
     for site in ("narrabeen", "duck"):
-        name, xyz, picks, nums, crs = _gcps(site)
-        fr = next(f for f in rp.frames({site}, None) if f.photo.name == name)
-        setup = prepare(fr.photo, fr.chart, rp.params_for(fr, {"edges": "grey"}), rp.overrides_for(fr, fr.truth_deg))
-        lon, lat = Transformer.from_crs(str(crs[0]), "EPSG:4326", always_xy=True).transform(xyz[:, 0], xyz[:, 1])
-        # the camera's and the GCPs' heights are in one sea-level datum: the geoid's slope over a
-        # few hundred metres is far below the figures here
-        frame = LocalFrame(fr.lat_deg, fr.lon_deg, fr.alt_m)
-        enu = frame.enu_from_geodetic(np.asarray(lat), np.asarray(lon), xyz[:, 2])
-        az0, t0, s0 = ats_from_camera(camera_from_enu(*fr.truth_deg))
-        at_truth = float(rms_px(setup.camera, enu, picks, np.array([az0]), np.array([t0]), s0)[0])
-        print(f"{site} {name}: GCPs {nums.tolist()} ({len(nums)}), position held at the GCP solution's; "
-              f"RMS at the truth {at_truth:.2f} px")
+        c = gcp_case(site)
+        az0, t0, s0 = c.truth_ats_deg
+        at_truth = float(rms_px(c.camera, c.gcps_enu_m, c.picks_px, np.array([az0]), np.array([t0]), s0)[0])
+        print(f"{site} {c.frame.photo.name}: GCPs {list(c.gcp_numbers)} ({len(c.gcp_numbers)}), position held at the "
+              f"GCP solution's; RMS at the truth {at_truth:.2f} px")
         print("  swing from truth (deg)   best RMS (px)   azimuth, tilt refitted (deg)")
         fits = {}
         for ds in SWINGS_DEG:
-            r, da, dt = best_fit(setup.camera, enu, picks, az0, t0, s0 + ds)
+            r, da, dt = best_fit(c.camera, c.gcps_enu_m, c.picks_px, az0, t0, s0 + ds)
             fits[ds] = (da, dt)
             print(f"  {ds:+6.1f}                 {r:8.2f}        {da:+.3f}, {dt:+.3f}")
         if a.figure is not None and site == "narrabeen":
-            figure(a.figure, setup.camera, setup.points.enu_m, fr.photo, az0, t0, s0, fits[3.0])
+            figure(a.figure, c.camera, c.chart_enu_m, c.frame.photo, az0, t0, s0, fits[3.0])
     return 0
 
 

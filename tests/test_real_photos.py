@@ -80,19 +80,10 @@ def test_gcps_fit_the_truth_through_our_camera_model_and_fix_the_swing(site):
     need(REAL / "narrabeen" / "truth.csv")
     import numpy as np
     import real_gcp_swing as gs
-    import real_photos as rp
-    from pyproj import Transformer
 
-    from shoreviz.drone.pipeline import prepare
-    from shoreviz.geo.frames import LocalFrame, ats_from_camera, camera_from_enu
-
-    name, xyz, picks, _nums, crs = gs._gcps(site)
-    fr = next(f for f in rp.frames({site}, None) if f.photo.name == name)
-    setup = prepare(fr.photo, fr.chart, rp.params_for(fr, {"edges": "grey"}), rp.overrides_for(fr, fr.truth_deg))
-    lon, lat = Transformer.from_crs(str(crs[0]), "EPSG:4326", always_xy=True).transform(xyz[:, 0], xyz[:, 1])
-    enu = LocalFrame(fr.lat_deg, fr.lon_deg, fr.alt_m).enu_from_geodetic(np.asarray(lat), np.asarray(lon), xyz[:, 2])
-    az0, t0, s0 = ats_from_camera(camera_from_enu(*fr.truth_deg))
-    at_truth = float(gs.rms_px(setup.camera, enu, picks, np.array([az0]), np.array([t0]), s0)[0])
+    c = gs.gcp_case(site)
+    az0, t0, s0 = c.truth_ats_deg
+    at_truth = float(gs.rms_px(c.camera, c.gcps_enu_m, c.picks_px, np.array([az0]), np.array([t0]), s0)[0])
     assert at_truth < 1.5  # the authors' own reprojection: 1.07 px RMS at Duck, <= 1.2 px at Narrabeen
-    off, _a, _t = gs.best_fit(setup.camera, enu, picks, az0, t0, s0 + 3.0)
+    off, _a, _t = gs.best_fit(c.camera, c.gcps_enu_m, c.picks_px, az0, t0, s0 + 3.0)
     assert off > 10 * at_truth
