@@ -166,12 +166,11 @@ def _one_pass(img: np.ndarray, camera: CameraModel, rotation: np.ndarray, height
     cand = _candidates(grad, params.n_candidates if consensus else 1)  # (P, K) sample indices, -1: none
     t = np.where(cand >= 0, cand - half, 0).astype(float)
     cu, cv = u[:, None] + nu[:, None] * t, v[:, None] + nv[:, None] * t
+    col = strongest = np.where(cand[:, 0] >= 0, 0, -1)
     if consensus:  # the wide first window may hold other steps: the level line most profiles have a step on
         col = _consensus(camera, rotation, cu, cv, cand >= 0, -dip, params.max_residual_iqr_deg, search_deg)
-    else:
-        col = np.where(cand[:, 0] >= 0, 0, -1)
-    if consensus and np.count_nonzero(col >= 0) < params.min_profiles:  # no level line: the strongest steps
-        col = np.where(cand[:, 0] >= 0, 0, -1)
+        if np.count_nonzero(col >= 0) < params.min_profiles:  # no level line: the strongest steps
+            col = strongest
     rows = np.flatnonzero(col >= 0)
     if len(rows) < params.min_profiles:
         return None
@@ -246,9 +245,10 @@ def _consensus(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.n
     ``rotation`` and within ``+-bound_deg`` of it (the search window); each is scored by the profiles
     with a candidate within ``tol_deg`` of its line; on each of those, the nearest candidate."""
     p_n, k_n = u.shape
+    strongest = np.where(has[:, 0], 0, -1)  # the answer without a line: each profile's strongest step
     flat = np.flatnonzero(has.ravel())
     if len(flat) < 3:
-        return np.where(has[:, 0], 0, -1)
+        return strongest
     r0f, jacf = _residuals(camera, rotation, u.ravel()[flat], v.ravel()[flat], target_deg, np.zeros(2))
     r0 = np.full(p_n * k_n, np.nan)
     jac = np.zeros((p_n * k_n, 2))
@@ -260,11 +260,11 @@ def _consensus(camera: CameraModel, rotation: np.ndarray, u: np.ndarray, v: np.n
     b = -np.stack([r0[i], r0[j]], axis=1)
     ok = np.abs(np.linalg.det(a)) > 1e-9
     if not ok.any():
-        return np.where(has[:, 0], 0, -1)
+        return strongest
     x = np.linalg.solve(a[ok], b[ok][..., None])[..., 0]  # (H', 2)
     x = x[np.all(np.abs(x) <= bound_deg, axis=1)]
     if not len(x):
-        return np.where(has[:, 0], 0, -1)
+        return strongest
     resid = np.abs(r0[None, :] + x @ jac.T).reshape(len(x), p_n, k_n)  # NaN where no candidate
     near = np.nan_to_num(resid, nan=np.inf)
     score = (near.min(axis=2) < tol_deg).sum(axis=1)
