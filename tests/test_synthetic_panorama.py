@@ -8,9 +8,12 @@ import json
 import cv2
 import numpy as np
 import pytest
+import shapely
 
+from shoreviz.geo.frames import LocalFrame
 from shoreviz.ship.scene import PanoramaParams, chart_scene
 from shoreviz.ship.state import ShipState
+from shoreviz.synthetic.drone import write_geojson
 from shoreviz.synthetic.panorama import (
     DEMO_CAMERA,
     PanoRenderParams,
@@ -81,3 +84,27 @@ def test_simulate_files(tmp_path):
     assert d["reported"]["heading_deg"] == pytest.approx(11.5)
     mask = cv2.imread(d["mask"], cv2.IMREAD_GRAYSCALE)
     assert mask.shape == img.shape[:2] and (mask > 0).mean() > 0.01
+
+
+def test_land_beyond_six_km_but_within_the_horizon_is_drawn(tmp_path):
+    """An island 9 km north of a camera 15 m up (horizon 13.8 km) stands over the water line
+    the chart side sees; the renderer once read only 6 km of chart around the ship."""
+    origin = (47.3, -122.5)
+    frame = LocalFrame(origin[0], origin[1], 0.0)
+    def land(x0, y0, x1, y1):
+        ring = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+        lat, lon, _ = frame.geodetic_from_enu(np.column_stack([ring, np.zeros(4)]))
+        return shapely.Polygon(np.column_stack([lon, lat])), {"name": "land"}
+
+    chart = tmp_path / "island.geojson"  # the island, and a shore 2 km south (the chart's extent holds the ship)
+    write_geojson(chart, [land(-400.0, 8800.0, 400.0, 9600.0), land(-400.0, -2400.0, 400.0, -2000.0)])
+    truth = ShipState(origin[0], origin[1], 15.0, 0.0)
+    img, _ = render_panorama_image(chart, truth, DEMO_CAMERA, 0.0, PanoRenderParams(), noise_free=True)
+    scene = chart_scene(chart, truth, DEMO_CAMERA, PanoramaParams(shore_height_m=0.0))
+    assert scene.n_visible > 0  # the chart side sees the island's shore
+    # straight ahead (north), a tenth of a degree over the water line: the island's wall, not the sky
+    el = np.radians(-0.05)  # the shore 9 km off lies 0.14 deg below the level, the 35 m wall's top 0.09 above it
+    d = np.array([[0.0, np.cos(el), np.sin(el)]])
+    u, v = DEMO_CAMERA.project(d, truth.rotation()[None])
+    level = float(img[int(round(float(v[0, 0]))), int(round(float(u[0, 0]))), 0])
+    assert 150 < level < 200, level  # the noise-free land level (175), not the sky (225) or the water (60)

@@ -46,6 +46,8 @@ DEMO_CAMERA = MirrorCamera(0.0281, 0.0234, 2252.0, 1600, 1600, inner_px=70.0)
 """The example mirror of docs/background/design-notes.md section 7 (a = 28.1 mm, b = 23.4 mm, f = 2252 px)
 on a 1600 x 1600 sensor."""
 
+BUILDINGS_MAX_M = 25.0  # the skyline's buildings: up to this much above the land's height
+
 
 @dataclass(frozen=True)
 class PanoRenderParams:
@@ -62,7 +64,10 @@ class PanoRenderParams:
     pier_height_m: float = 1.5
     refraction_k: float = 0.0
     n_ships: int = 5
-    range_m: float = 6000.0  # chart read around the ship
+    # the chart read around the ship (m); None: as far as the skyline can show over the sea horizon,
+    # horizon(camera) + horizon(land_height_m + BUILDINGS_MAX_M) (a 6 km cut-off left the land 6-12 km off
+    # out of the image while the chart side sees it to the camera's horizon)
+    range_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -105,7 +110,12 @@ class _World:
 
     def __init__(self, chart: str, truth: ShipState, shore_h: float, p: PanoRenderParams):
         self.frame = LocalFrame(truth.lat_deg, truth.lon_deg, truth.height_m)
-        bbox = bbox_around(self.frame, p.range_m)
+        h_c = truth.height_m - shore_h
+        far = p.range_m
+        if far is None:
+            far = (horizon_distance_m(max(h_c, 0.0), truth.lat_deg, p.refraction_k)
+                   + horizon_distance_m(p.land_height_m + BUILDINGS_MAX_M, truth.lat_deg, p.refraction_k))
+        bbox = bbox_around(self.frame, far)
         land = [polygon_to_local(q, self.frame, shore_h) for q in read_land(chart, bbox=bbox)]
         structs = read_structures(chart, bbox=bbox)
         poly_structs = [shapely.Polygon(f.geometry) for f in structs if f.from_polygon]
@@ -129,7 +139,7 @@ class _World:
         self.d_pier = self.piers.first_hit_m(b)
         # the skyline: buildings of random heights in 0.3 deg bins
         rng = np.random.default_rng(int(abs(truth.lat_deg * 1e6 + truth.lon_deg * 1e5)) % 2**32)
-        self.sky_bins = p.land_height_m + rng.uniform(0, 25.0, 1200) * (rng.random(1200) < 0.6)
+        self.sky_bins = p.land_height_m + rng.uniform(0, BUILDINGS_MAX_M, 1200) * (rng.random(1200) < 0.6)
 
 
 def _classes(world: _World, d_enu: np.ndarray, p: PanoRenderParams):
