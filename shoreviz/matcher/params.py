@@ -231,6 +231,11 @@ class TrustParams:
     distinct_radii: float = 4.0  # ... and by more than this many final radii
     min_radius_px: float = 1.5  # the cost's radius: the final level's, at least this
     scan_radius_px: float = 4.0  # the radius of the 1-D scans that look for other basins
+    # the scans read the cost every scan_step_px (half their radius: a basin of the radius spans 4 readings)
+    # on about scan_points chart points: they only seed the runner-up descents, which use the whole cost
+    # (issue 20: 1 px and 600 points before; benchmarks/calibrate_trust.py: the same 76 statuses)
+    scan_step_px: float = 2.0
+    scan_points: int = 300
     max_points: int = 3000  # chart points of the cost (evenly thinned)
     # the valley walk on a side stops once the cost is this many rises up: 1 (the half-width is read at the
     # first offset past the rise); benchmarks/calibrate_trust.py --walk-rises 4 keeps the profiles that
@@ -246,6 +251,9 @@ class TrustParams:
         if not self.walk_rises >= 1.0:
             raise ValueError(f"walk_rises must be at least 1 (the half-width is read at the first rise), "
                              f"not {self.walk_rises}")
+        if not (self.scan_step_px > 0 and self.scan_points >= 1):
+            raise ValueError(f"the runner-up scans need scan_step_px > 0 and scan_points >= 1, not "
+                             f"{self.scan_step_px} and {self.scan_points}")
 
     def tolerances(self, pose: PoseModel) -> dict[str, float]:
         """The tolerance of each parameter in its own unit, keyed ``<name>_<unit>``."""

@@ -734,9 +734,9 @@ def _seeds(cost: Cost, ans: np.ndarray, iterations, eigenvectors: np.ndarray, sp
             seeds.append((xs[j].copy(), it.sigma_deg / 2.0, f"level {it.index}"))
     # 2. local minima of 1-D scans along the eigen-directions at a moderate radius
     sigma_max = search_params.sigma_max_deg
-    step = camera.r_nom_deg  # about a pixel
+    step = params.scan_step_px * camera.r_nom_deg
     t = np.arange(-sigma_max, sigma_max + 1e-9, step)
-    sub = cost.subset(cost.points[:: max(1, cost.n // 600)], params.scan_radius_px)
+    sub = cost.subset(cost.points[:: max(1, cost.n // params.scan_points)], params.scan_radius_px)
     window = max(1, round(params.scan_radius_px * camera.r_nom_deg / step))
     minima = []
     names = space.pose.names
