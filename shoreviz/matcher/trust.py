@@ -322,7 +322,10 @@ class Cost:
         chunk = max(1, 2_000_000 // max(self.n, 1))
         for s in range(0, len(xs), chunk):
             u, v = pixels(self.camera, self.pose, self.points, xs[s:s + chunk] * self.scale)
-            m = np.hypot(ub.astype(float)[None] - u, vb.astype(float)[None] - v)
+            m = _lengths(ub.astype(float)[None] - u, vb.astype(float)[None] - v)
+            if np.isfinite(m).all():  # every point imaged at every pose: the rows' medians at once
+                out[s:s + len(m)] = median(m, axis=1)
+                continue
             for i in range(len(m)):
                 mi = m[i][np.isfinite(m[i])]
                 if len(mi):
@@ -360,7 +363,7 @@ class Cost:
         if not ju.shape[1]:
             return np.full(len(xs), np.inf)
         dx = Space(self.pose).diff(xs, np.asarray(b, dtype=float)[None])
-        return median(np.hypot(dx @ ju, dx @ jv), axis=1)
+        return median(_lengths(dx @ ju, dx @ jv), axis=1)
 
     def distinct(self, xs: np.ndarray, b, threshold_px: float) -> np.ndarray:
         """(K,) bool: the median move from ``b`` exceeds ``threshold_px``. The move is first
@@ -380,7 +383,7 @@ class Cost:
         return out
 
     def _jacobian(self, b, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
-        """(P, M) pixel derivatives per search unit at ``b`` (central differences) of up to ~500 of
+        """(P, M) pixel derivatives per search unit at ``b`` (central differences) of up to ~250 of
         the points imaged there."""
         key = ("jac",) + tuple(np.asarray(b, dtype=float).tolist())
         if key not in self._pixels_of:
@@ -391,9 +394,17 @@ class Cost:
             ju = (u[:p].astype(float) - u[p:]) / (2 * h)
             jv = (v[:p].astype(float) - v[p:]) / (2 * h)
             keep = np.flatnonzero(np.isfinite(ju).all(axis=0) & np.isfinite(jv).all(axis=0))
-            keep = keep[:: max(1, len(keep) // 500)]  # an estimate: a few hundred points tell the median
+            keep = keep[:: max(1, len(keep) // 250)]  # an estimate: a couple of hundred points tell the median
             self._pixels_of[key] = (ju[:, keep], jv[:, keep])
         return self._pixels_of[key]
+
+
+def _lengths(du: np.ndarray, dv: np.ndarray) -> np.ndarray:
+    """|(du, dv)|: np.hypot's value to the last bit or so, in a third less time (pixel moves never
+    come near the overflow np.hypot guards against)."""
+    out = du * du
+    out += dv * dv
+    return np.sqrt(out, out=out)
 
 
 class _LocalPixels:
