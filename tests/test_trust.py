@@ -217,3 +217,9 @@ def test_the_walk_that_stops_at_the_rise_keeps_the_halfwidth(scale):
     assert max(short.cost[short.offsets_deg > 0]) > rise and max(short.cost[short.offsets_deg < 0]) > rise
     with pytest.raises(ValueError, match="walk_rises"):
         TrustParams(walk_rises=0.5)
+
+
+@pytest.mark.parametrize("kw", [{"scan_step_px": 0.0}, {"scan_step_px": -1.0}, {"scan_points": 0}])
+def test_the_runner_up_scans_need_a_step_and_points(kw):
+    with pytest.raises(ValueError, match="runner-up scans"):
+        TrustParams(**kw)
