@@ -510,8 +510,6 @@ def _scan_pixels(cost: Cost, origin: np.ndarray, direction: np.ndarray, t: np.nd
 
 def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Bilinear read of the distance field, NaN off the photo or next to pixels without content."""
-    import cv2  # OpenCV on first use (the CLI starts without it)
-
     n = len(u)
     if n == 0:
         return np.zeros(0, np.float32)
@@ -519,18 +517,8 @@ def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     u = np.asarray(u, dtype=np.float32)
     v = np.asarray(v, dtype=np.float32)
     inside = (u >= 0) & (v >= 0) & (u <= w - 1) & (v <= h - 1)  # NaN: False
-    cols = min(n, 30000)
-    rows = -(-n // cols)
     off = np.float32(-10.0)  # off the photo (NaN included): a coordinate remap reads as the border
-    if rows * cols == n:
-        uu, vv = np.where(inside, u, off), np.where(inside, v, off)
-    else:
-        uu = np.full(rows * cols, off, np.float32)
-        vv = np.full(rows * cols, off, np.float32)
-        np.copyto(uu[:n], u, where=inside)
-        np.copyto(vv[:n], v, where=inside)
-    d = cv2.remap(field_px, uu.reshape(rows, cols), vv.reshape(rows, cols), cv2.INTER_LINEAR,
-                  borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).reshape(-1)[:n]
+    d = _remap(field_px, np.where(inside, u, off), np.where(inside, v, off))
     # a bilinear mix with a negative (no content) pixel is not a distance
     d[~inside | (d < 0)] = np.nan
     return d
