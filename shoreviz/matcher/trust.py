@@ -43,6 +43,7 @@ import copy
 import dataclasses
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -259,6 +260,31 @@ class Cost:
             out[idx] = self._sums(u, v, l2)
         return out
 
+    def each(self, groups: Sequence[np.ndarray], radius_px: float | None = None) -> list[np.ndarray]:
+        """S of each group of poses (K_i, P), as ``[self(g) for g in groups]`` gives it to the bit
+        (each group's pixels computed as alone), the field read for all groups in one pass."""
+        l2 = (self.radius_px if radius_px is None else float(radius_px)) ** 2
+        blocks = [self._group_pixels(np.atleast_2d(np.asarray(g, dtype=float))) for g in groups]
+        if not blocks:
+            return []
+        s = self._sums(np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks]), l2)
+        return np.split(s, np.cumsum([len(b[0]) for b in blocks])[:-1])
+
+    def _group_pixels(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels (K, N) of a few poses (K, P), as :meth:`__call__` computes them."""
+        u = np.empty((len(a), self.n), np.float32)
+        v = np.empty((len(a), self.n), np.float32)
+        near = np.zeros(len(a), dtype=bool)
+        if self._local is not None:
+            model = self._local
+            near = np.abs(a - model.centre).max(axis=1) <= model.reach
+            if near.any():
+                u[near], v[near] = model.pixels(a[near] - model.centre)
+        if not near.all():
+            far = ~near
+            u[far], v[far] = pixels(self.camera, self.pose, self.points, a[far] * self.scale)
+        return u, v
+
     def _sums(self, u: np.ndarray, v: np.ndarray, l2: float) -> np.ndarray:
         """(K,) sum of min(d, l)^2 over the pixels (K, N) (l^2 off the photo or without content).
 
@@ -283,21 +309,30 @@ class Cost:
         out._local = _LocalPixels.fit(out, np.asarray(centre, dtype=float), reach, tol_px)
         return out
 
-    def along(self, origin, direction, t, radius_px: float | None = None, tol_px: float = 1e-3) -> np.ndarray:
-        """S at ``origin + t * direction`` for each offset of ``t`` (search units): a 1-D scan.
+    def along_each(self, origin, directions, t, radius_px: float | None = None, tol_px: float = 1e-3) -> np.ndarray:
+        """(D, T) S at ``origin + t * direction`` for each offset of ``t`` (search units) and each
+        of D directions (D, P): 1-D scans.
 
         The pixels come from a per-point Chebyshev interpolant in t of the exact projection
         (:func:`_scan_pixels`: 9 nodes over the span of ``t``), used where it reproduces the
         exact projection to ``tol_px`` at the points between the nodes and at the ends; the
-        exact projection otherwise."""
+        exact projection otherwise. The scans' nodes are projected in one batch, their fields
+        read in one."""
         t = np.asarray(t, dtype=float)
         o = np.asarray(origin, dtype=float)
-        d = np.asarray(direction, dtype=float)
-        uv = _scan_pixels(self, o, d, t, tol_px) if len(t) > 24 else None
-        if uv is None:
-            return self(o[None] + t[:, None] * d[None], radius_px)
-        l2 = (self.radius_px if radius_px is None else float(radius_px)) ** 2
-        return self._sums(uv[0], uv[1], l2)
+        ds = np.atleast_2d(np.asarray(directions, dtype=float))
+        uvs = _scan_pixels(self, o, ds, t, tol_px) if len(t) > 24 else [None] * len(ds)
+        out = np.empty((len(ds), len(t)))
+        fitted = [i for i, uv in enumerate(uvs) if uv is not None]
+        for i in range(len(ds)):
+            if uvs[i] is None:
+                out[i] = self(o[None] + t[:, None] * ds[i][None], radius_px)
+        if fitted:
+            l2 = (self.radius_px if radius_px is None else float(radius_px)) ** 2
+            u = np.concatenate([uvs[i][0] for i in fitted])  # type: ignore[index]
+            v = np.concatenate([uvs[i][1] for i in fitted])  # type: ignore[index]
+            out[fitted] = self._sums(u, v, l2).reshape(len(fitted), len(t))
+        return out
 
     def share(self, x, radius_px: float | None = None) -> float:
         """Matched share 1 - S / (n l^2) of one pose."""
@@ -338,49 +373,61 @@ class Cost:
     # few %), far less than the band's 25-33%.
     ESTIMATE_BAND = (0.75, 4.0 / 3.0)
 
-    def first_distinct(self, xs: np.ndarray, b, threshold_px: float) -> int | None:
-        """The index of the first of the poses whose median move from ``b`` exceeds the threshold
-        (as :meth:`distinct`: the estimate decides outside its band, the poses within it are
-        projected, a few at a time), None when none does."""
-        xs = np.atleast_2d(np.asarray(xs, dtype=float))
-        if not len(xs):
-            return None
-        est = self._estimate_px(xs, b)
-        lo, hi = self.ESTIMATE_BAND
-        sure = np.flatnonzero(np.isfinite(est) & (est > hi * threshold_px))
-        end = int(sure[0]) if len(sure) else len(xs)  # the first pose surely distinct
-        check = np.flatnonzero(~(est[:end] < lo * threshold_px))  # before it, those the estimate leaves open
-        for s in range(0, len(check), 8):  # a few at a time: the first is often distinct
-            idx = check[s:s + 8]
-            far = np.flatnonzero(self.displacements_px(xs[idx], b) > threshold_px)
-            if len(far):
-                return int(idx[far[0]])
-        return end if len(sure) else None
-
-    def _estimate_px(self, xs: np.ndarray, b) -> np.ndarray:
-        """(K,) the median move from ``b`` estimated from the pixels' derivatives at ``b``."""
-        ju, jv = self._jacobian(b)
-        if not ju.shape[1]:
-            return np.full(len(xs), np.inf)
-        dx = Space(self.pose).diff(xs, np.asarray(b, dtype=float)[None])
-        return median(_lengths(dx @ ju, dx @ jv), axis=1)
-
-    def distinct(self, xs: np.ndarray, b, threshold_px: float) -> np.ndarray:
-        """(K,) bool: the median move from ``b`` exceeds ``threshold_px``. The move is first
-        estimated from the pixels' derivatives at ``b`` (no projection); outside
-        :attr:`ESTIMATE_BAND` times the threshold the estimate decides, within it the pose is
-        projected."""
-        xs = np.atleast_2d(np.asarray(xs, dtype=float))
-        if not len(xs):
-            return np.zeros(0, dtype=bool)
-        est = self._estimate_px(xs, b)
-        lo, hi = self.ESTIMATE_BAND
-        out = est > hi * threshold_px  # an estimate of inf (no derivatives) is projected below
-        check = ~(est < lo * threshold_px) & ~(out & np.isfinite(est))
-        out[check] = False
-        if check.any():
-            out[check] = self.displacements_px(xs[check], b) > threshold_px
+    def first_distinct_each(self, groups: Sequence[np.ndarray], b, threshold_px: float) -> list[int | None]:
+        """For each group of poses (in its order), the index of the first whose median move from
+        ``b`` exceeds the threshold, None when none does. The move is first estimated
+        (:meth:`estimate_band`); outside the band the estimate decides, the poses within it are
+        projected, eight of each group at a time (the first is often distinct). The groups'
+        estimates go in one batch, and each round's projections of all groups in one: fewer
+        calls than group by group."""
+        groups = [np.atleast_2d(np.asarray(g, dtype=float)) for g in groups]
+        starts = np.cumsum([0] + [len(g) for g in groups])
+        out: list[int | None] = [None] * len(groups)
+        if not starts[-1]:
+            return out
+        xs = np.concatenate([g for g in groups if len(g)])
+        sure_all, check_all = self.estimate_band(xs, b, threshold_px)
+        open_: dict[int, tuple[np.ndarray, int, bool]] = {}  # group -> (poses to project, fallback, any sure)
+        for g in range(len(groups)):
+            sure = np.flatnonzero(sure_all[starts[g]:starts[g + 1]])
+            end = int(sure[0]) if len(sure) else len(groups[g])  # the first pose surely distinct
+            open_[g] = (np.flatnonzero(check_all[starts[g]:starts[g] + end]), end, bool(len(sure)))
+        step = 0
+        while open_:
+            batch = {g: c[step:step + 8] for g, (c, _, _) in open_.items()}  # the next eight of each
+            idx = np.concatenate([starts[g] + i for g, i in batch.items()])
+            far = self.displacements_px(xs[idx], b) > threshold_px if len(idx) else np.zeros(0, dtype=bool)
+            k = 0
+            for g, i in batch.items():
+                hit = np.flatnonzero(far[k:k + len(i)])
+                k += len(i)
+                check, end, any_sure = open_[g]
+                if len(hit):
+                    out[g] = int(i[hit[0]])
+                elif step + 8 >= len(check):
+                    out[g] = end if any_sure else None
+                else:
+                    continue
+                del open_[g]
+            step += 8
         return out
+
+    def estimate_band(self, xs: np.ndarray, b, threshold_px: float) -> tuple[np.ndarray, np.ndarray]:
+        """(K,) bool twice: the poses whose median move from ``b``, estimated from the pixels'
+        derivatives at ``b``, is above :attr:`ESTIMATE_BAND` times the threshold (surely
+        distinct), and those within the band or without an estimate (to be projected)."""
+        ju, jv = self._jacobian(b)
+        if not ju.shape[1]:  # no derivatives: every pose projected
+            return np.zeros(len(xs), dtype=bool), np.ones(len(xs), dtype=bool)
+        dx = Space(self.pose).diff(xs, np.asarray(b, dtype=float)[None])
+        moves = _lengths(dx @ ju, dx @ jv)
+        lo, hi = self.ESTIMATE_BAND
+        if not np.isfinite(moves).all():  # a NaN row's median is NaN: projected
+            est = median(moves, axis=1)
+            sure = np.isfinite(est) & (est > hi * threshold_px)
+            return sure, ~sure & ~(est < lo * threshold_px)
+        sure = _median_above(moves, hi * threshold_px)
+        return sure, ~sure & ~_median_below(moves, lo * threshold_px)
 
     def _jacobian(self, b, h: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
         """(P, M) pixel derivatives per search unit at ``b`` (central differences) of up to ~250 of
@@ -397,6 +444,32 @@ class Cost:
             keep = keep[:: max(1, len(keep) // 250)]  # an estimate: a couple of hundred points tell the median
             self._pixels_of[key] = (ju[:, keep], jv[:, keep])
         return self._pixels_of[key]
+
+
+def _median_above(a: np.ndarray, x: float) -> np.ndarray:
+    """(K,) ``median(a, axis=1) > x`` for finite rows (K, M), by counting: the median of M values
+    is above x when more than half of them are (M odd), when M / 2 + 1 are (M even: both middle
+    values above, so their mean); for an even M with exactly M / 2 above, the mean of the middle
+    two is computed, as :func:`~shoreviz.matcher.score.median` does. The same answers in a
+    fraction of a partition's time."""
+    m = a.shape[1]
+    c = np.count_nonzero(a > x, axis=1)
+    out = c > m // 2
+    tie = np.flatnonzero(c == m // 2) if m % 2 == 0 else np.zeros(0, dtype=np.intp)
+    if len(tie):
+        out[tie] = median(a[tie], axis=1) > x
+    return out
+
+
+def _median_below(a: np.ndarray, x: float) -> np.ndarray:
+    """(K,) ``median(a, axis=1) < x`` for finite rows (K, M) (see :func:`_median_above`)."""
+    m = a.shape[1]
+    c = np.count_nonzero(a < x, axis=1)
+    out = c > m // 2
+    tie = np.flatnonzero(c == m // 2) if m % 2 == 0 else np.zeros(0, dtype=np.intp)
+    if len(tie):
+        out[tie] = median(a[tie], axis=1) < x
+    return out
 
 
 def _lengths(du: np.ndarray, dv: np.ndarray) -> np.ndarray:
@@ -468,44 +541,51 @@ def _chebyshev_basis(z: np.ndarray, n: int) -> np.ndarray:
     return out
 
 
-def _scan_pixels(cost: Cost, origin: np.ndarray, direction: np.ndarray, t: np.ndarray,
-                 tol_px: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """Pixels (T, N) of the cost's points at ``origin + t * direction`` from a per-point
-    Chebyshev interpolant of the exact (float64) projection at 9 nodes over [min t, max t],
-    checked at the midpoints between the nodes and at both ends: None (project exactly) unless
-    every point on the photo there is within ``tol_px``. A point that a node cannot image
-    (behind the camera, beyond the lens model) is projected exactly at every offset."""
+def _scan_pixels(cost: Cost, origin: np.ndarray, directions: np.ndarray, t: np.ndarray,
+                 tol_px: float) -> list[tuple[np.ndarray, np.ndarray] | None]:
+    """For each direction (D, P), pixels (T, N) of the cost's points at ``origin + t * direction``
+    from a per-point Chebyshev interpolant of the exact (float64) projection at 9 nodes over
+    [min t, max t], checked at the midpoints between the nodes and at both ends: None (project
+    exactly) unless every point on the photo there is within ``tol_px``. A point that a node
+    cannot image (behind the camera, beyond the lens model) is projected exactly at every
+    offset. The nodes and checks of every direction are projected in one batch."""
     lo, hi = float(t.min()), float(t.max())
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     if not half > 0:
-        return None
+        return [None] * len(directions)
     n = _SCAN_NODES
     z = np.cos(np.pi * (np.arange(n) + 0.5) / n)[::-1]  # ascending nodes in (-1, 1)
     zc = np.concatenate([[-1.0], 0.5 * (z[1:] + z[:-1]), [1.0]])  # the checks
     pts = cost.points.astype(np.float64)
-    zz = np.concatenate([z, zc])
-    ue, ve = pixels(cost.camera, cost.pose, pts, (origin[None] + (mid + half * zz)[:, None] * direction[None])
-                    * cost.scale)
-    ue, ve = np.asarray(ue, dtype=np.float64), np.asarray(ve, dtype=np.float64)
+    zz = mid + half * np.concatenate([z, zc])
+    poses = origin[None, None] + zz[None, :, None] * directions[:, None]  # (D, nodes + checks, P)
+    ue_all, ve_all = pixels(cost.camera, cost.pose, pts, poses.reshape(-1, len(origin)) * cost.scale)
+    m = len(zz)
     vander = _chebyshev_basis(z, n)
-    coef_u = np.linalg.solve(vander, ue[:n])
-    coef_v = np.linalg.solve(vander, ve[:n])
     check = _chebyshev_basis(zc, n)
-    with np.errstate(invalid="ignore"):
-        on = cost.camera.in_frame(ue[n:], ve[n:])
-        err = np.where(on, np.hypot(check @ coef_u - ue[n:], check @ coef_v - ve[n:]), 0.0)
-    bad = ~(np.isfinite(ue[:n]).all(axis=0) & np.isfinite(ve[:n]).all(axis=0))  # NaN at a node
-    err[:, bad] = 0.0
-    if np.isnan(err).any() or float(err.max(initial=0.0)) > tol_px:
-        return None
-    # evaluated in float32, as the exact projection is computed (its rounding, ~1e-4 px, is far below tol_px)
     w = _chebyshev_basis((t - mid) / half, n).astype(np.float32)
-    u, v = w @ coef_u.astype(np.float32), w @ coef_v.astype(np.float32)
-    if bad.any():
-        ub, vb = pixels(cost.camera, cost.pose, cost.points[bad], (origin[None] + t[:, None] * direction[None])
-                        * cost.scale)
-        u[:, bad], v[:, bad] = ub, vb
-    return u, v
+    out: list[tuple[np.ndarray, np.ndarray] | None] = []
+    for i, direction in enumerate(directions):
+        ue = np.asarray(ue_all[i * m:(i + 1) * m], dtype=np.float64)
+        ve = np.asarray(ve_all[i * m:(i + 1) * m], dtype=np.float64)
+        coef_u = np.linalg.solve(vander, ue[:n])
+        coef_v = np.linalg.solve(vander, ve[:n])
+        with np.errstate(invalid="ignore"):
+            on = cost.camera.in_frame(ue[n:], ve[n:])
+            err = np.where(on, np.hypot(check @ coef_u - ue[n:], check @ coef_v - ve[n:]), 0.0)
+        bad = ~(np.isfinite(ue[:n]).all(axis=0) & np.isfinite(ve[:n]).all(axis=0))  # NaN at a node
+        err[:, bad] = 0.0
+        if np.isnan(err).any() or float(err.max(initial=0.0)) > tol_px:
+            out.append(None)
+            continue
+        # evaluated in float32, as the exact projection is computed (its rounding, ~1e-4 px, is far below tol_px)
+        u, v = w @ coef_u.astype(np.float32), w @ coef_v.astype(np.float32)
+        if bad.any():
+            ub, vb = pixels(cost.camera, cost.pose, cost.points[bad], (origin[None] + t[:, None] * direction[None])
+                            * cost.scale)
+            u[:, bad], v[:, bad] = ub, vb
+        out.append((u, v))
+    return out
 
 
 def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -525,45 +605,49 @@ def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 _REMAP_MAX = 32000  # cv2.remap's limit on either side of its maps (SHRT_MAX), with room
+_REMAP_ROW = 4096  # the width of the maps' rows when there are reads for two rows or more
 
 
 def _remap(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Bilinear reads of ``image`` at the pixels u, v (float32, C-contiguous, any shape; -1
-    beyond the image). The maps go to OpenCV as rows of up to 32000 pixels: cv2.remap pays
-    per row of its maps, and a cost's rows (a point's K pixels) are a few pixels long. Each
-    read depends on its own pixel only: the same values in any shape."""
+    beyond the image). The maps go to OpenCV as rows of 4096 pixels (the rest in one shorter
+    row): cv2.remap pays per row of its maps, and a cost's rows (a point's K pixels) are a few
+    pixels long; and it shares a map's rows among its threads, which a map of one row keeps on
+    one. Each read depends on its own pixel only: the same values in any shape."""
     import cv2
 
     n = u.size
     uf, vf = u.reshape(-1), v.reshape(-1)
-    if n <= _REMAP_MAX:
+    if n < 2 * _REMAP_ROW:
         return cv2.remap(image, uf[None], vf[None], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
                          borderValue=-1.0).reshape(u.shape)
     out = np.empty(n, np.float32)
-    for s in range(0, n, _REMAP_MAX):
-        e = min(n, s + _REMAP_MAX)
-        out[s:e] = cv2.remap(image, uf[None, s:e], vf[None, s:e], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                             borderValue=-1.0)[0]
+    full = n - n % _REMAP_ROW
+    block = _REMAP_ROW * _REMAP_MAX  # full rows per call, within the maps' limit
+    for s in range(0, full, block):
+        e = min(full, s + block)
+        out[s:e] = cv2.remap(image, uf[s:e].reshape(-1, _REMAP_ROW), vf[s:e].reshape(-1, _REMAP_ROW),
+                             cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).reshape(-1)
+    if full < n:
+        out[full:] = cv2.remap(image, uf[None, full:], vf[None, full:], cv2.INTER_LINEAR,
+                               borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)[0]
     return out.reshape(u.shape)
 
 
 def _read_sq(field_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: float) -> np.ndarray:
     """min(d, l)^2 of the bilinear reads at the pixels u, v (float32, C-contiguous), l^2 off
     the photo or next to pixels without content: the squares of :func:`_bilinear`'s distances,
-    NaN as l^2, in fewer passes (OpenCV's masks in place of numpy's boolean arrays)."""
-    import cv2
-
+    NaN as l^2, in fewer passes (one mask of the bounds and the content, in place of boolean
+    arrays per test)."""
     h, w = field_px.shape
     shape = u.shape
-    u2, v2 = u.reshape(1, -1), v.reshape(1, -1)  # OpenCV's element-wise operations: one row
-    ok = cv2.inRange(u2, 0.0, float(w - 1))  # NaN: 0
-    cv2.bitwise_and(ok, cv2.inRange(v2, 0.0, float(h - 1)), dst=ok)
+    u2, v2 = u.reshape(1, -1), v.reshape(1, -1)
     d = _remap(field_px, u2, v2)  # off the photo: read, then replaced
-    # a bilinear mix with a pixel without content is no distance (a scalar operand: the stubs want arrays)
-    cv2.bitwise_and(ok, cv2.compare(d, 0.0, cv2.CMP_GE), dst=ok)  # type: ignore[call-overload]
+    # a bilinear mix with a pixel without content is no distance; a NaN pixel fails every test
+    good = (d >= 0) & (u2 >= 0) & (u2 <= w - 1) & (v2 >= 0) & (v2 <= h - 1)
     np.multiply(d, d, out=d)
     np.minimum(d, np.float32(l2), out=d)
-    np.copyto(d, np.float32(l2), where=ok == 0)
+    np.copyto(d, np.float32(l2), where=~good)
     return d.reshape(shape)
 
 
@@ -584,6 +668,17 @@ def _unit_grid(n: int) -> np.ndarray:
     return np.stack(np.meshgrid(*([np.array([-1.0, 0.0, 1.0])] * n), indexing="ij"), -1).reshape(-1, n)
 
 
+@dataclass(frozen=True)
+class ValleySpec:
+    """One valley to walk: its direction (search units), the directions across it (columns)
+    with their steps, and its metric (see :attr:`Valley.metric`)."""
+
+    direction: np.ndarray
+    across: np.ndarray | None = None
+    across_step_deg: np.ndarray | None = None
+    metric: float = 1.0
+
+
 def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
            across: np.ndarray | None = None, across_step_deg=None, metric: float = 1.0,
            stop_rises: float = 1.0) -> Valley:
@@ -598,57 +693,108 @@ def valley(cost: Cost, answer, direction, sigma_max_deg: float, rise: float,
     first offset past the rise, where the half-width is read; the offsets beyond it cannot
     change it).
     """
-    d = np.asarray(direction, dtype=float)
-    d = d / np.linalg.norm(d)
-    if d[np.argmax(np.abs(d))] < 0:
-        d = -d
+    spec = ValleySpec(np.asarray(direction, dtype=float), across,
+                      None if across_step_deg is None else np.asarray(across_step_deg, dtype=float), metric)
+    return valleys(cost, answer, [spec], sigma_max_deg, rise, stop_rises)[0]
+
+
+class _Side:
+    """One side of one valley's walk (see :func:`valleys`)."""
+
+    def __init__(self, k: int, side: float, d: np.ndarray, pos: np.ndarray, moves_by_h: list[np.ndarray],
+                 dim: int):
+        self.k, self.side, self.d, self.pos, self.moves_by_h = k, side, d, pos, moves_by_h
+        self.o = np.zeros(dim)  # the across moves carried from the previous offset
+        self.i = 0  # the next offset
+        self.done = not len(pos)
+
+
+def valleys(cost: Cost, answer, specs, sigma_max_deg: float, rise: float,
+            stop_rises: float = 1.0) -> tuple[Valley, ...]:
+    """:func:`valley` of each :class:`ValleySpec`. The walks with moves across (both sides of
+    every valley) go in step: each offset's grids of all of them in one cost evaluation, each
+    walk's moves chosen from its own poses, as a walk alone chooses them (fewer, larger
+    evaluations; the same profiles)."""
     ans = np.asarray(answer, dtype=float)
-    metric = float(metric) if np.isfinite(metric) and metric > 0 else 1.0
-    reach = sigma_max_deg / metric
-    t_all = _offsets(reach)
-    mid = len(t_all) // 2
-    pos = t_all[mid + 1:]
     s0 = float(cost(ans[None])[0])
-    prof = {0.0: 0.0}
-    walk = across is not None and across.shape[1] > 0
     limit = max(float(stop_rises), 1.0) * rise
-    moves_by_h: list[np.ndarray] = []
-    if across is not None and walk:
+    profs: list[dict[float, float]] = []
+    ds, reaches, metrics, sides = [], [], [], []
+    for k, spec in enumerate(specs):
+        d = np.asarray(spec.direction, dtype=float)
+        d = d / np.linalg.norm(d)
+        if d[np.argmax(np.abs(d))] < 0:
+            d = -d
+        metric = float(spec.metric) if np.isfinite(spec.metric) and spec.metric > 0 else 1.0
+        reach = sigma_max_deg / metric
+        t_all = _offsets(reach)
+        pos = t_all[len(t_all) // 2 + 1:]
+        prof = {0.0: 0.0}
+        profs.append(prof)
+        ds.append(d)
+        reaches.append(reach)
+        metrics.append(metric)
+        across = spec.across
+        if across is None or across.shape[1] == 0:  # a straight walk: the offsets in batches
+            _straight_walk(cost, ans, d, pos, s0, limit, prof)
+            continue
         grid = _unit_grid(across.shape[1])
-        moves_by_h = [(grid * (h * np.asarray(across_step_deg))[None]) @ across.T for h in (1.0, 0.5)]
+        moves_by_h = [(grid * (h * np.asarray(spec.across_step_deg))[None]) @ across.T for h in (1.0, 0.5)]
         # the half step's grid without its centre: the full step's best, whose cost is known
         moves_by_h[1] = moves_by_h[1][np.any(grid != 0, axis=1)]
+        sides += [_Side(k, side, d, pos, moves_by_h, len(ans)) for side in (1.0, -1.0)]
+    _walk_in_step(cost, ans, sides, s0, limit, profs)
+    out = []
+    for k, prof in enumerate(profs):
+        t = np.array(sorted(prof))
+        s = np.array([prof[x] for x in t])
+        hw, saturated = halfwidth(t, s, rise, reaches[k])
+        names = tuple(cost.pose.names)
+        out.append(Valley(tuple(map(float, ds[k])), describe(ds[k], names), hw, saturated, t, s, float(rise), names,
+                          metrics[k]))
+    return tuple(out)
+
+
+def _straight_walk(cost: Cost, ans: np.ndarray, d: np.ndarray, pos: np.ndarray, s0: float, limit: float,
+                   prof: dict[float, float]) -> None:
+    """Both sides of a walk without moves across: the offsets in batches of 32, up to the first
+    offset past ``limit``."""
     for side in (1.0, -1.0):
-        if not walk:  # a straight walk: the offsets in batches, up to the first stop_rises rises up
-            for b in range(0, len(pos), 32):
-                ts = pos[b:b + 32]
-                cs = cost(ans[None] + (side * ts)[:, None] * d[None]) - s0
-                up = np.flatnonzero(cs > limit)
-                stop = up[0] + 1 if len(up) else len(ts)
-                prof.update(zip((side * ts[:stop]).tolist(), cs[:stop].tolist()))
-                if len(up):
-                    break
-            continue
-        o = np.zeros(len(ans))
-        for t in pos:
-            p = ans + side * t * d + o
-            best_c = np.inf
-            for moves in moves_by_h:
-                cs = cost(p[None] + moves)
-                j = int(np.argmin(cs))
-                if cs[j] < best_c:
-                    best_c = float(cs[j])
-                    p = p + moves[j]
-            c = best_c
-            o = p - (ans + side * t * d)
-            prof[side * t] = c - s0
-            if c - s0 > limit:
+        for b in range(0, len(pos), 32):
+            ts = pos[b:b + 32]
+            cs = cost(ans[None] + (side * ts)[:, None] * d[None]) - s0
+            up = np.flatnonzero(cs > limit)
+            stop = up[0] + 1 if len(up) else len(ts)
+            prof.update(zip((side * ts[:stop]).tolist(), cs[:stop].tolist()))
+            if len(up):
                 break
-    t = np.array(sorted(prof))
-    s = np.array([prof[x] for x in t])
-    hw, saturated = halfwidth(t, s, rise, reach)
-    names = tuple(cost.pose.names)
-    return Valley(tuple(map(float, d)), describe(d, names), hw, saturated, t, s, float(rise), names, metric)
+
+
+def _walk_in_step(cost: Cost, ans: np.ndarray, sides: list[_Side], s0: float, limit: float,
+                  profs: list[dict[float, float]]) -> None:
+    """Walk every side one offset at a time, all of them in each cost evaluation: at each offset
+    a side takes the best of its full step's grid, then of its half step's around that. ``cost``:
+    a :class:`Cost` (its groups read in one pass, :meth:`Cost.each`) or any callable of poses."""
+    each = getattr(cost, "each", None) or (lambda groups: [cost(g) for g in groups])
+    while True:
+        active = [w for w in sides if not w.done]
+        if not active:
+            return
+        ps = [ans + w.side * w.pos[w.i] * w.d + w.o for w in active]
+        best = [np.inf] * len(active)
+        for h in range(2):
+            moves = [w.moves_by_h[h] for w in active]
+            for j, (m, c) in enumerate(zip(moves, each([p[None] + m for p, m in zip(ps, moves)]))):
+                i = int(np.argmin(c))
+                if c[i] < best[j]:
+                    best[j] = float(c[i])
+                    ps[j] = ps[j] + m[i]
+        for w, p, s_best in zip(active, ps, best):
+            t = float(w.pos[w.i])
+            w.o = p - (ans + w.side * t * w.d)
+            profs[w.k][w.side * t] = s_best - s0
+            w.i += 1
+            w.done = bool(s_best - s0 > limit) or w.i == len(w.pos)
 
 
 def valley_rise(n_matched: int, match_share: float, params: TrustParams) -> float:
@@ -724,12 +870,10 @@ def _seeds(cost: Cost, ans: np.ndarray, iterations, eigenvectors: np.ndarray, sp
     camera = cost.camera
     seeds: list[tuple[np.ndarray, float, str]] = []
     # 1. every level's best distinct candidates (the search prunes to keep_best; others survive here)
-    for it in iterations[1:]:
-        c = it.candidates
-        order = np.argsort(c[:, -1], kind="stable")[:40]
-        xs = space.to_search(c[order, :-1])
-        j = cost.first_distinct(xs, ans, distinct)  # in the order of their scores
-        if j is not None:
+    levels = [space.to_search(it.candidates[np.argsort(it.candidates[:, -1], kind="stable")[:40], :-1])
+              for it in iterations[1:]]
+    for it, xs, j in zip(iterations[1:], levels, cost.first_distinct_each(levels, ans, distinct)):
+        if j is not None:  # in the order of their scores
             seeds.append((xs[j].copy(), it.sigma_deg / 2.0, f"level {it.index}"))
     # 2. local minima of 1-D scans along the eigen-directions at a moderate radius
     sigma_max = search_params.sigma_max_deg
@@ -739,20 +883,21 @@ def _seeds(cost: Cost, ans: np.ndarray, iterations, eigenvectors: np.ndarray, sp
     window = max(1, round(params.scan_radius_px * camera.r_nom_deg / step))
     minima = []
     names = space.pose.names
-    for k in range(space.n):
-        d = eigenvectors[:, k] / np.linalg.norm(eigenvectors[:, k])
+    ds = (eigenvectors / np.linalg.norm(eigenvectors, axis=0)).T  # (P, P): the unit eigen-directions
+    for k, (d, prof) in enumerate(zip(ds, sub.along_each(ans, ds, t))):
         poses = ans[None] + t[:, None] * d[None]
-        prof = sub.along(ans, d, t)
         for i in _local_minima(t, prof, window):
             minima.append((prof[i], poses[i], f"scan {names[int(np.argmax(np.abs(d)))]}-like direction {k}"))
     minima.sort(key=lambda x: x[0])  # stable: the deepest three distinct minima, checked in that order
-    n_scan = 0
-    for _, p, src in minima:
-        if n_scan == 3:
-            break
-        if cost.distinct(p[None], ans, distinct)[0]:
-            seeds.append((p, 4.0 * camera.r_nom_deg, src))
-            n_scan += 1
+    if minima:
+        sure, check = cost.estimate_band(np.array([p for _, p, _ in minima]), ans, distinct)
+        n_scan = 0
+        for (_, p, src), is_sure, projected in zip(minima, sure, check):
+            if n_scan == 3:
+                break
+            if is_sure or (projected and cost.displacements_px(p[None], ans)[0] > distinct):
+                seeds.append((p, 4.0 * camera.r_nom_deg, src))
+                n_scan += 1
     # dedupe seeds closer than a few steps to each other
     kept: list[tuple[np.ndarray, float, str]] = []
     for s_ang, sig, src in seeds:
@@ -848,10 +993,9 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     measure = getattr(pose, "rotation_per_unit", None)  # the attitude's: degrees turned per search unit
     metrics = [measure(answer, evec[:, k]) if measure is not None else 1.0 for k in range(min(2, n))]
     walk = cost.near(ans)  # the walk's poses from a local model of the pixels, where it is exact to 1e-3 px
-    valleys = tuple(valley(walk, ans, evec[:, k], sigma_max, rise, across=evec[:, [i for i in range(n) if i != k]],
-                           across_step_deg=step[[i for i in range(n) if i != k]], metric=metrics[k],
-                           stop_rises=params.walk_rises)
-                    for k in range(min(2, n)))
+    specs = [ValleySpec(evec[:, k], evec[:, [i for i in range(n) if i != k]], step[[i for i in range(n) if i != k]],
+                        metrics[k]) for k in range(min(2, n))]
+    walked = valleys(walk, ans, specs, sigma_max, rise, params.walk_rises)
     timings["valley"] = time.perf_counter() - t0
     barrier = max(n_matched, 1) * params.barrier_rise_px ** 2
     amb = ambiguity(cost, ans, iterations, evec, edge_map, pts, uncertainty_px, search_params, params, barrier,
@@ -860,11 +1004,11 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     diff = None
     if amb.runner_up is not None:
         diff = space.to_params(space.diff(space.to_search(amb.runner_up), ans))
-    status, reasons, std = decide([vl.halfwidth_deg for vl in valleys], [vl.direction for vl in valleys],
+    status, reasons, std = decide([vl.halfwidth_deg for vl in walked], [vl.direction for vl in walked],
                                   amb.runner_up_ratio, diff, match_share, lin, params, tuple(space.scale),
-                                  [vl.metric for vl in valleys])
+                                  [vl.metric for vl in walked])
     return Trust(status, n_matched, reasons, params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
-                 valleys, amb, std, lin, pose, timings)
+                 walked, amb, std, lin, pose, timings)
 
 
 def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, match_share: float,
