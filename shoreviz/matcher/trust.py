@@ -560,26 +560,30 @@ def _scan_pixels(cost: Cost, origin: np.ndarray, directions: np.ndarray, t: np.n
     zz = mid + half * np.concatenate([z, zc])
     poses = origin[None, None] + zz[None, :, None] * directions[:, None]  # (D, nodes + checks, P)
     ue_all, ve_all = pixels(cost.camera, cost.pose, pts, poses.reshape(-1, len(origin)) * cost.scale)
-    m = len(zz)
+    m, k, npt = len(zz), len(directions), len(pts)
+    # (nodes + checks, D * N): every direction's points side by side, one solve and one check for all
+    ue = np.asarray(ue_all, dtype=np.float64).reshape(k, m, npt).transpose(1, 0, 2).reshape(m, k * npt)
+    ve = np.asarray(ve_all, dtype=np.float64).reshape(k, m, npt).transpose(1, 0, 2).reshape(m, k * npt)
     vander = _chebyshev_basis(z, n)
+    coef_u = np.linalg.solve(vander, ue[:n])
+    coef_v = np.linalg.solve(vander, ve[:n])
     check = _chebyshev_basis(zc, n)
+    with np.errstate(invalid="ignore"):
+        on = cost.camera.in_frame(ue[n:], ve[n:])
+        err = np.where(on, np.hypot(check @ coef_u - ue[n:], check @ coef_v - ve[n:]), 0.0)
+    bad_all = np.asarray(~(np.isfinite(ue[:n]).all(axis=0) & np.isfinite(ve[:n]).all(axis=0)))  # NaN at a node
+    err[:, bad_all] = 0.0
     w = _chebyshev_basis((t - mid) / half, n).astype(np.float32)
     out: list[tuple[np.ndarray, np.ndarray] | None] = []
     for i, direction in enumerate(directions):
-        ue = np.asarray(ue_all[i * m:(i + 1) * m], dtype=np.float64)
-        ve = np.asarray(ve_all[i * m:(i + 1) * m], dtype=np.float64)
-        coef_u = np.linalg.solve(vander, ue[:n])
-        coef_v = np.linalg.solve(vander, ve[:n])
-        with np.errstate(invalid="ignore"):
-            on = cost.camera.in_frame(ue[n:], ve[n:])
-            err = np.where(on, np.hypot(check @ coef_u - ue[n:], check @ coef_v - ve[n:]), 0.0)
-        bad = ~(np.isfinite(ue[:n]).all(axis=0) & np.isfinite(ve[:n]).all(axis=0))  # NaN at a node
-        err[:, bad] = 0.0
-        if np.isnan(err).any() or float(err.max(initial=0.0)) > tol_px:
+        cols = slice(i * npt, (i + 1) * npt)
+        e = err[:, cols]
+        if np.isnan(e).any() or float(e.max(initial=0.0)) > tol_px:
             out.append(None)
             continue
         # evaluated in float32, as the exact projection is computed (its rounding, ~1e-4 px, is far below tol_px)
-        u, v = w @ coef_u.astype(np.float32), w @ coef_v.astype(np.float32)
+        u, v = w @ coef_u[:, cols].astype(np.float32), w @ coef_v[:, cols].astype(np.float32)
+        bad = bad_all[cols]
         if bad.any():
             ub, vb = pixels(cost.camera, cost.pose, cost.points[bad], (origin[None] + t[:, None] * direction[None])
                             * cost.scale)
