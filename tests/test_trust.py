@@ -223,3 +223,89 @@ def test_the_walk_that_stops_at_the_rise_keeps_the_halfwidth(scale):
 def test_the_runner_up_scans_need_a_step_and_points(kw):
     with pytest.raises(ValueError, match="runner-up scans"):
         TrustParams(**kw)
+
+
+@pytest.mark.parametrize("m", [1, 2, 7, 8, 250, 259])
+def test_the_medians_comparisons_by_counting_are_the_medians(m):
+    """The estimate's band compares medians by counting (no partition): the same answers as
+    comparing :func:`median`'s values, ties in the middle of an even row included."""
+    from shoreviz.matcher.score import median
+    from shoreviz.matcher.trust import _median_above, _median_below
+
+    rng = np.random.default_rng(m)
+    a = np.round(rng.uniform(0.0, 4.0, (400, m)) * 2.0) / 2.0  # many equal values: ties at every bound
+    for x in (0.0, 0.5, 1.0, 1.25, 2.0, 3.75, 4.0):
+        med = median(a, axis=1)
+        assert np.array_equal(_median_above(a, x), med > x)
+        assert np.array_equal(_median_below(a, x), med < x)
+
+
+def _scene_cost():
+    """A cost on chart points a pinhole camera images at an answer, its field a smooth bowl."""
+    from shoreviz.cameras.frame import FrameCamera
+    from shoreviz.cameras.pose import pixels_at
+    from shoreviz.matcher.trust import ATTITUDE, Cost
+
+    cam = FrameCamera(1200, 800, 1000.0, 1010.0)
+    ans = np.array([30.0, -60.0, 2.0])
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(20000, 3))
+    pts = (100.0 * d / np.linalg.norm(d, axis=1)[:, None]).astype(np.float32)
+    u, v = pixels_at(cam, ATTITUDE, pts, ans)
+    keep = np.isfinite(u) & (u > 5) & (u < 1195) & (v > 5) & (v < 795)
+    pts = pts[keep][:1500]
+    yy, xx = np.mgrid[0:800, 0:1200]
+    field = (np.hypot(xx - 600.3, yy - 400.7) % 9.0).astype(np.float32)  # a distance-like field
+    return Cost(pts, cam, field, 4.0, ATTITUDE), ans
+
+
+def test_the_costs_groups_read_at_once_are_each_groups_cost():
+    """``Cost.each`` reads the field once for several groups of poses: each group's values are
+    those of the cost called on it alone, to the bit, with the walk's local model and without."""
+    cost, ans = _scene_cost()
+    assert cost.n > 500
+    rng = np.random.default_rng(4)
+    groups = [ans[None] + rng.normal(scale=s, size=(k, 3)) for k, s in ((9, 0.01), (8, 0.02), (1, 0.0), (5, 0.3))]
+    for c in (cost, cost.near(ans)):
+        got = c.each(groups)
+        assert [len(g) for g in got] == [9, 8, 1, 5]
+        for g, s in zip(groups, got):
+            assert np.array_equal(s, c(g))
+
+
+def test_the_walks_in_step_are_the_walks_alone():
+    """The valley walks go in step (all their sides' grids in one read): each valley is the one
+    its walk alone gives, profile and half-width to the bit."""
+    from shoreviz.matcher.trust import ValleySpec, valley, valleys
+
+    cost, ans = _scene_cost()
+    walk = cost.near(ans)
+    evec = np.linalg.qr(np.array([[1.0, 0.2, 0.1], [0.3, 1.0, -0.2], [0.0, 0.4, 1.0]]))[0]
+    step = np.array([0.01, 0.02, 0.015])
+    rise = 0.5 * cost.n
+    specs = [ValleySpec(evec[:, k], evec[:, [i for i in range(3) if i != k]], step[[i for i in range(3) if i != k]],
+                        1.0) for k in range(2)]
+    together = valleys(walk, ans, specs, 3.0, rise, 1.0)
+    for spec, got in zip(specs, together):
+        alone = valley(walk, ans, spec.direction, 3.0, rise, across=spec.across, across_step_deg=spec.across_step_deg,
+                       metric=spec.metric, stop_rises=1.0)
+        assert np.array_equal(got.offsets_deg, alone.offsets_deg) and np.array_equal(got.cost, alone.cost)
+        assert got.halfwidth_deg == alone.halfwidth_deg and got.saturated == alone.saturated
+        assert len(got.offsets_deg) >= 3
+
+
+def test_the_first_distinct_poses_of_each_group_are_the_projected_ones():
+    """The level candidates' first distinct poses, routed by the estimate's band and projected a
+    few at a time in one batch for all groups, are those that projecting every pose gives."""
+    cost, ans = _scene_cost()
+    rng = np.random.default_rng(5)
+    groups = [ans[None] + rng.normal(scale=s, size=(40, 3)) * rng.uniform(0, 1, (40, 1))
+              for s in (0.05, 0.2, 0.5, 1.0, 0.02)]
+    groups.append(np.zeros((0, 3)))
+    thr = 6.0
+    want = []
+    for g in groups:
+        far = np.flatnonzero(cost.displacements_px(g, ans) > thr) if len(g) else []
+        want.append(int(far[0]) if len(far) else None)
+    assert cost.first_distinct_each(groups, ans, thr) == want
+    assert any(w is None for w in want) and sum(w is not None for w in want) >= 3
