@@ -641,8 +641,7 @@ def _remap(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def _read_sq(field_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: float) -> np.ndarray:
     """min(d, l)^2 of the bilinear reads at the pixels u, v (float32, C-contiguous), l^2 off
     the photo or next to pixels without content: the squares of :func:`_bilinear`'s distances,
-    NaN as l^2, in fewer passes (one mask of the bounds and the content, in place of boolean
-    arrays per test)."""
+    NaN as l^2: one boolean mask of the photo's bounds and the content, applied once."""
     h, w = field_px.shape
     shape = u.shape
     u2, v2 = u.reshape(1, -1), v.reshape(1, -1)
@@ -672,7 +671,7 @@ def _unit_grid(n: int) -> np.ndarray:
     return np.stack(np.meshgrid(*([np.array([-1.0, 0.0, 1.0])] * n), indexing="ij"), -1).reshape(-1, n)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ValleySpec:
     """One valley to walk: its direction (search units), the directions across it (columns)
     with their steps, and its metric (see :attr:`Valley.metric`)."""
