@@ -241,23 +241,14 @@ class Cost:
         return _bilinear(self.field, u, v)
 
     def __call__(self, x: np.ndarray, radius_px: float | None = None) -> np.ndarray:
-        """S of each pose (K, P) (or one pose (P,))."""
+        """S of each pose (K, P) (or one pose (P,)), in chunks of about 2 million pixels."""
         a = np.atleast_2d(np.asarray(x, dtype=float))
         l2 = (self.radius_px if radius_px is None else float(radius_px)) ** 2
         out = np.empty(len(a))
-        near = np.zeros(len(a), dtype=bool)
-        if self._local is not None:  # poses within the local model's checked reach: its pixels
-            model = self._local
-            near = np.abs(a - model.centre).max(axis=1) <= model.reach
-            if near.any():
-                u, v = model.pixels(a[near] - model.centre)
-                out[near] = self._sums(u, v, l2)
-        far = np.flatnonzero(~near)
         chunk = max(1, 2_000_000 // max(self.n, 1))
-        for s in range(0, len(far), chunk):
-            idx = far[s:s + chunk]
-            u, v = pixels(self.camera, self.pose, self.points, a[idx] * self.scale)
-            out[idx] = self._sums(u, v, l2)
+        for s in range(0, len(a), chunk):
+            u, v = self._group_pixels(a[s:s + chunk])
+            out[s:s + chunk] = self._sums(u, v, l2)
         return out
 
     def each(self, groups: Sequence[np.ndarray], radius_px: float | None = None) -> list[np.ndarray]:
@@ -271,7 +262,8 @@ class Cost:
         return np.split(s, np.cumsum([len(b[0]) for b in blocks])[:-1])
 
     def _group_pixels(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pixels (K, N) of a few poses (K, P), as :meth:`__call__` computes them."""
+        """Pixels (K, N) float32 of poses (K, P): from the local model (:meth:`near`) for the poses
+        within its checked reach, the exact projection for the others."""
         u = np.empty((len(a), self.n), np.float32)
         v = np.empty((len(a), self.n), np.float32)
         near = np.zeros(len(a), dtype=bool)
