@@ -165,31 +165,47 @@ def canny_thresholds(blurred: np.ndarray, params: EdgeParams) -> tuple[float, fl
     return params.low_ratio * high, high
 
 
-_REMAP_COLS = 16_384  # cv2.remap maps must stay below SHRT_MAX in each dimension
+_REMAP_MAX = 32000  # cv2.remap's limit on either side of its maps (SHRT_MAX), with room
+_REMAP_ROW = 4096  # the width of the maps' rows when there are reads for two rows or more
+
+
+def remap_flat(image: np.ndarray, u: np.ndarray, v: np.ndarray, interpolation: int,
+               border_value: float) -> np.ndarray:
+    """``cv2.remap`` reads of ``image`` at the pixels u, v (float32, C-contiguous, any shape),
+    ``border_value`` beyond it. The maps go to OpenCV as rows of 4096 pixels (the rest in one
+    shorter row): cv2.remap pays per row of its maps, and it shares a map's rows among its
+    threads, which a map of one row keeps on one. Each read depends on its own pixel only: the
+    same values in any shape."""
+    n = u.size
+    uf, vf = u.reshape(-1), v.reshape(-1)
+    if n < 2 * _REMAP_ROW:
+        return cv2.remap(image, uf[None], vf[None], interpolation, borderMode=cv2.BORDER_CONSTANT,
+                         borderValue=border_value).reshape(u.shape)
+    out = np.empty(n, np.float32)
+    full = n - n % _REMAP_ROW
+    block = _REMAP_ROW * _REMAP_MAX  # full rows per call, within the maps' limit
+    for s in range(0, full, block):
+        e = min(full, s + block)
+        out[s:e] = cv2.remap(image, uf[s:e].reshape(-1, _REMAP_ROW), vf[s:e].reshape(-1, _REMAP_ROW),
+                             interpolation, borderMode=cv2.BORDER_CONSTANT, borderValue=border_value).reshape(-1)
+    if full < n:
+        out[full:] = cv2.remap(image, uf[None, full:], vf[None, full:], interpolation,
+                               borderMode=cv2.BORDER_CONSTANT, borderValue=border_value)[0]
+    return out.reshape(u.shape)
 
 
 def read_nearest(field: np.ndarray, u_px: np.ndarray, v_px: np.ndarray, off_image: float = -1.0) -> np.ndarray:
     """``field`` (float32 image) at the nearest pixel of each (u, v), any array shape;
     ``off_image`` off the image and at NaN coordinates (``cv2.remap``: one C pass,
     multi-threaded)."""
-    shape = np.shape(u_px)
     u = np.asarray(u_px, dtype=np.float32)
     v = np.asarray(v_px, dtype=np.float32)
-    if u.ndim == 2 and 0 < shape[0] < _REMAP_COLS and 0 < shape[1] < _REMAP_COLS:  # a map as it is
+    if u.ndim == 2 and 0 < u.shape[0] < _REMAP_MAX and 0 < u.shape[1] < _REMAP_MAX:  # a map as it is
         return cv2.remap(field, np.ascontiguousarray(u), np.ascontiguousarray(v), cv2.INTER_NEAREST,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=float(off_image))
-    u, v = u.reshape(-1), v.reshape(-1)
-    n = len(u)
-    if n == 0:
-        return np.zeros(shape, np.float32)
-    rows = -(-n // _REMAP_COLS)
-    cols = min(n, _REMAP_COLS)
-    if rows * cols != n:  # pad the last row with off-image points
-        u = np.concatenate([u, np.full(rows * cols - n, np.nan, np.float32)])
-        v = np.concatenate([v, np.full(rows * cols - n, np.nan, np.float32)])
-    d = cv2.remap(field, u.reshape(rows, cols), v.reshape(rows, cols), cv2.INTER_NEAREST,
-                  borderMode=cv2.BORDER_CONSTANT, borderValue=float(off_image))
-    return d.reshape(-1)[:n].reshape(shape)
+    if u.size == 0:
+        return np.zeros(u.shape, np.float32)
+    return remap_flat(field, u, v, cv2.INTER_NEAREST, float(off_image))
 
 
 def distance_field(edges: np.ndarray, valid: np.ndarray | None = None, exact: bool = True) -> np.ndarray:

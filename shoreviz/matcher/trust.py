@@ -52,7 +52,7 @@ from ..cameras.base import CameraModel as Camera
 from ..cameras.base import PoseModel
 from ..cameras.pose import ATTITUDE, pixels, pixels_at
 from ..status import Status, Warning_
-from .edges import EdgeMap
+from .edges import EdgeMap, remap_flat
 from .observability import Observability
 from .params import CheckParams, Method, SearchParams, TrustParams
 from .score import median
@@ -600,34 +600,12 @@ def _bilinear(field_px: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return d
 
 
-_REMAP_MAX = 32000  # cv2.remap's limit on either side of its maps (SHRT_MAX), with room
-_REMAP_ROW = 4096  # the width of the maps' rows when there are reads for two rows or more
-
-
 def _remap(image: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Bilinear reads of ``image`` at the pixels u, v (float32, C-contiguous, any shape; -1
-    beyond the image). The maps go to OpenCV as rows of 4096 pixels (the rest in one shorter
-    row): cv2.remap pays per row of its maps, and a cost's rows (a point's K pixels) are a few
-    pixels long; and it shares a map's rows among its threads, which a map of one row keeps on
-    one. Each read depends on its own pixel only: the same values in any shape."""
+    beyond the image), in rows OpenCV shares among its threads (:func:`remap_flat`)."""
     import cv2
 
-    n = u.size
-    uf, vf = u.reshape(-1), v.reshape(-1)
-    if n < 2 * _REMAP_ROW:
-        return cv2.remap(image, uf[None], vf[None], cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                         borderValue=-1.0).reshape(u.shape)
-    out = np.empty(n, np.float32)
-    full = n - n % _REMAP_ROW
-    block = _REMAP_ROW * _REMAP_MAX  # full rows per call, within the maps' limit
-    for s in range(0, full, block):
-        e = min(full, s + block)
-        out[s:e] = cv2.remap(image, uf[s:e].reshape(-1, _REMAP_ROW), vf[s:e].reshape(-1, _REMAP_ROW),
-                             cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0).reshape(-1)
-    if full < n:
-        out[full:] = cv2.remap(image, uf[None, full:], vf[None, full:], cv2.INTER_LINEAR,
-                               borderMode=cv2.BORDER_CONSTANT, borderValue=-1.0)[0]
-    return out.reshape(u.shape)
+    return remap_flat(image, u, v, cv2.INTER_LINEAR, -1.0)
 
 
 def _read_sq(field_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: float) -> np.ndarray:
