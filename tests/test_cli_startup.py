@@ -1,6 +1,7 @@
 """The command line's start-up: what it imports, and its own coercion of plain option values
 (shoreviz/cli/base.py) against typer's."""
 
+import math
 import os
 import subprocess
 import sys
@@ -70,7 +71,8 @@ def _outcome(coercer, value, param):
 ])
 def test_plain_coercion_gives_what_typer_gives(command, name, values, monkeypatch):
     """Each value, coerced by shoreviz's plain coercion and by typer's own (pydantic) one: the
-    same value of the same type, or the same error message."""
+    same value of the same type, or the same error message; but a float that is not finite (nan,
+    inf, 1e400), which typer takes, is refused."""
     monkeypatch.chdir(ROOT)
     param = _param(command, name)
     desc = param.type_descriptor
@@ -78,8 +80,8 @@ def test_plain_coercion_gives_what_typer_gives(command, name, values, monkeypatc
     mine, theirs = _PlainValue(kind), build_runtime_param(desc)
     for v in values:
         a, b = _outcome(mine, v, param), _outcome(theirs, v, param)
-        if a[0] == "float" and b[0] == "float" and a[1] != a[1]:  # NaN
-            assert b[1] != b[1], v
+        if b[0] == "float" and not math.isfinite(b[1]):
+            assert a == ("error", f"{v!r} is not a finite number."), (v, a)
         else:
             assert a == b, (v, a, b)
 

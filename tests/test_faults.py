@@ -21,7 +21,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from conftest import ENC, MD, need
+from conftest import ENC, MD, WA, need
 from test_batch import _small_photo
 
 from shoreviz.drone.batch import BatchOptions, run_batch
@@ -429,3 +429,136 @@ def test_real_full_disk_is_one_line_and_resumes(tmp_path, flight):
             {k: v["corrected"] for k, v in done.items()}
     finally:
         subprocess.run(["umount", str(disk)], capture_output=True)
+
+
+# --------------------------------------------------------------------------- bad input (the sweep of every command)
+def _refused(p, *words):
+    """Exit code 2, one line, no traceback, naming ``words``."""
+    assert p.returncode == 2, p.stderr
+    line = _one_line(p.stderr)
+    for w in words:
+        assert w in line, (w, line)
+    return line
+
+
+def test_an_output_that_names_an_input_is_refused(tmp_path):
+    """--json / --recording / --csv naming the photo, the chart or the reference CSV: before, the
+    photo (or the chart, or the reference CSV) was replaced by the JSON, the recording or the
+    statistics; now one line naming it, exit 2, and the input is unchanged."""
+    from shoreviz.synthetic import demo_scene, write_geojson
+
+    photo = _small_photo(tmp_path / "a.jpg", 54.534, 18.545)
+    chart = tmp_path / "demo.geojson"
+    write_geojson(chart, demo_scene()[1])
+    ref = tmp_path / "ref.csv"
+    ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,1,2,3\n")
+    (tmp_path / "res").mkdir()
+    before = {f: f.read_bytes() for f in (photo, chart, ref)}
+    cases = [
+        (("correct", photo, "--chart", chart, "--shore-height", "0", "--no-recording", "--json", photo), "--json",
+         "photo"),
+        (("correct", photo, "--chart", chart, "--shore-height", "0", "--recording", chart), "--recording", "chart"),
+        (("reference", photo, "--center-point", "54.5341,18.545,0", "--yaw-ref", "10", "--json", photo), "--json",
+         "photo"),
+        (("evaluate", tmp_path / "res", "--reference", ref, "--csv", ref), "--csv", "reference CSV"),
+    ]
+    for args, option, what in cases:
+        _refused(_cli(*args), option, f"names the {what} given as input")
+    assert {f: f.read_bytes() for f in before} == before
+
+
+@pytest.mark.parametrize("option,value", [("--alt", "nan"), ("--shore-height", "inf"), ("--yaw", "1e400"),
+                                          ("--blur-sigma", "nan")])
+def test_non_finite_option_values_are_refused(tmp_path, option, value):
+    """nan / inf as a number: before, --alt nan ended as 'bbox must be ... got (nan, nan, nan, nan)', --blur-sigma
+    nan ran; now typer's usage error naming the option, exit 2."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    args = ["correct", photo, "--chart", tmp_path / "none.geojson", "--no-recording"]
+    args += [option, value] if option == "--shore-height" else ["--shore-height", "0", option, value]
+    p = _cli(*args)
+    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+    assert f"Invalid value for '{option}'" in p.stderr and "is not a finite number" in p.stderr, p.stderr
+
+
+def _wa_copy(tmp_path) -> Path:
+    folder = tmp_path / "wa"
+    folder.mkdir()
+    for f in need(WA).parent.iterdir():
+        (folder / f.name).write_bytes(f.read_bytes())  # (not copy: the shared files are read-only)
+    return folder / WA.name
+
+
+def test_s57_update_files_that_cannot_be_applied(tmp_path):
+    """A garbled, empty or missing update file: before, GDAL dropped it and every later update without a word
+    (the cell read as its base); a truncated one: 'not a vector chart' naming the base. Now one line naming
+    the update file, exit 2."""
+    from shoreviz.errors import ChartError
+    from shoreviz.sources.chart import read_shoreline
+
+    base = _wa_copy(tmp_path)
+    stem = base.parent / base.stem
+    good = {n: Path(f"{stem}.{n:03d}").read_bytes() for n in range(1, 5)}
+
+    def reset():
+        for n, data in good.items():
+            Path(f"{stem}.{n:03d}").write_bytes(data)
+
+    Path(f"{stem}.002").write_bytes(b"garbage" * 10)
+    with pytest.raises(ChartError, match=r"US5WA22M\.002: not an S-57 update file"):
+        read_shoreline(base)
+    reset()
+    Path(f"{stem}.001").write_bytes(b"")
+    with pytest.raises(ChartError, match=r"US5WA22M\.001: not an S-57 update file"):
+        read_shoreline(base)
+    reset()
+    Path(f"{stem}.002").unlink()
+    with pytest.raises(ChartError, match=r"update file US5WA22M\.002 is missing .*up to US5WA22M\.004"):
+        read_shoreline(base)
+    reset()
+    Path(f"{stem}.003").write_bytes(good[3][: len(good[3]) // 2])
+    p = _cli("check-shape", "--chart", base, "--shore-height", "0", "--lat", "47.27", "--lon", "-122.42", "--alt",
+             "100", "--yaw", "0", "--pitch", "0", "--roll", "0")
+    _refused(p, str(base), "its update files (US5WA22M.001 .. US5WA22M.004) cannot be applied")
+    reset()
+    assert read_shoreline(base).lines  # the control: the intact copy reads
+
+
+def test_reference_and_trajectory_files_that_are_not_text_or_not_finite(tmp_path):
+    """A reference CSV that is not UTF-8: before a UnicodeDecodeError traceback (evaluate, reference --csv);
+    a NaN angle: before counted as a reference. The AT CSV and the trajectory: the same decode error."""
+    from shoreviz.errors import InputError
+    from shoreviz.positions.compare import read_trajectory
+    from shoreviz.positions.exterior import read_exterior_csv
+    from shoreviz.sources.references import read_references
+
+    binary = tmp_path / "bin.csv"
+    binary.write_bytes(b"photo,yaw_deg,pitch_deg,roll_deg\n\xff\xfe,1,2,3\n")
+    nan = tmp_path / "nan.csv"
+    nan.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,nan,2,3\n")
+    with pytest.raises(InputError, match="bin.csv: not a reference CSV .not UTF-8 text"):
+        read_references(binary)
+    with pytest.raises(InputError, match="nan.csv, line 2: angles must be finite numbers"):
+        read_references(nan)
+    with pytest.raises(InputError, match="bin.csv: not an AT CSV .not UTF-8 text"):
+        read_exterior_csv(binary, "EPSG:4979")
+    with pytest.raises(InputError, match="bin.csv: not a trajectory .not UTF-8 text"):
+        read_trajectory(binary, ["a.jpg"])
+    (tmp_path / "res").mkdir()
+    (tmp_path / "res" / "a.json").write_text(json.dumps({"photo": "a.jpg", "status": "ok"}))
+    _refused(_cli("evaluate", tmp_path / "res", "--reference", binary, "--csv", "-"), "bin.csv", "not UTF-8")
+    _refused(_cli("evaluate", tmp_path / "res", "--reference", tmp_path / "ref.csv", "--tolerance", "-1"),
+             "--tolerance must be at least 0")
+
+
+def test_view_simulate_and_positions_bad_values(tmp_path):
+    """view of a photo: before rerun's own failure, exit 1; a port out of range: the same. simulate --height -10:
+    before a ValueError traceback. positions of an empty folder: now names it."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    _refused(_cli("view", photo), "a.jpg: not a Rerun recording")
+    _refused(_cli("view", photo, "--web-port", "99999999"), "--web-port must be a TCP port")
+    _refused(_cli("simulate", tmp_path / "s.jpg", "--height", "-10", "--no-clutter"), "--height must be above 0")
+    assert not (tmp_path / "s.jpg").exists()
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "at.csv").write_text("photo,x,y,z\na.jpg,-76.48,38.97,100\n")
+    _refused(_cli("positions", tmp_path / "empty", "--at", tmp_path / "at.csv", "--at-crs", "EPSG:4979"),
+             "empty: no photos")

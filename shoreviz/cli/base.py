@@ -4,6 +4,7 @@ plain coercion of option values)."""
 from __future__ import annotations
 
 import importlib
+import math
 import os
 import re
 import sys
@@ -70,7 +71,8 @@ class _PlainValue:
     photo, docs/measurements.md), half of the command's start-up. A value in a plain form (``12``,
     ``-0.5``, ``1e-3``, a file name) is converted here as pydantic converts it; anything else
     (``.5``, ``inf``, ``abc``) goes to typer's own coercion, built on first need, so that its
-    result or its error message is typer's (tests/test_cli_startup.py compares the two)."""
+    result or its error message is typer's (tests/test_cli_startup.py compares the two). A float
+that is not finite (``nan``, ``inf``, ``1e400``) is refused, as a bad value, whoever parsed it."""
 
     def __init__(self, kind: type):
         self.kind = kind
@@ -85,13 +87,17 @@ class _PlainValue:
                    and all(isinstance(v, str) and v for v in value) else _NOT_MINE)
         else:
             out = self._plain(value, param, ctx)
-        if out is not _NOT_MINE:
-            return out
-        if self._typer is None:
-            from typer._coercion import build_runtime_param
+        if out is _NOT_MINE:
+            if self._typer is None:
+                from typer._coercion import build_runtime_param
 
-            self._typer = build_runtime_param(param.type_descriptor)
-        return self._typer.coerce(value, param, ctx)
+                self._typer = build_runtime_param(param.type_descriptor)
+            out = self._typer.coerce(value, param, ctx)
+        if self.kind is float and isinstance(out, float) and not math.isfinite(out):
+            # nan, inf, 1e400: no option means them; as a value they pass every range check (nan
+            # compares false) and reach the library as a bbox of nans or an altitude of inf
+            raise typer.BadParameter(f"{value!r} is not a finite number.", ctx=ctx, param=param)
+        return out
 
     def _plain(self, value, param, ctx):
         kind = self.kind
@@ -191,6 +197,26 @@ def fail(message: str, code: int = 2) -> NoReturn:
     """Print one error line and leave the command with ``code``."""
     err_console.print(f"[bold red]shoreviz: error:[/] {escape(message)}", highlight=False, soft_wrap=True)
     raise typer.Exit(code)
+
+
+def _same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist (yet)
+        return os.path.abspath(a) == os.path.abspath(b)
+
+
+def refuse_inputs_as_outputs(outputs: dict[str, object], inputs: dict[str, object]) -> None:
+    """Fail (exit code 2) before anything runs when an output (option name -> path, None or '-'
+    for none) names a file given as an input (what it is -> path or None): writing the output would
+    replace the user's file."""
+    for option, out in outputs.items():
+        if out is None or str(out) == "-":
+            continue
+        for what, given in inputs.items():
+            if given is not None and _same_file(str(out), str(given)):
+                fail(f"{out}: {option} names the {what} given as input; writing there would replace it "
+                     f"(give another path)")
 
 
 def write_json(path: str, data: dict) -> None:

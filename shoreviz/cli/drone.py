@@ -12,7 +12,7 @@ from rich.markup import escape
 from ..drone.params import BatchOptions, CorrectParams, Overrides
 from ..status import Status
 from . import options as o
-from .base import app, console_for, err_console, fail, write_json
+from .base import app, console_for, err_console, fail, refuse_inputs_as_outputs, write_json
 
 if TYPE_CHECKING:  # the library is imported by each command, when it runs (`shoreviz --help` needs typer and rich only)
     from ..drone.report import CorrectionResult
@@ -108,6 +108,9 @@ def correct(
     params = correction.params(keep_image=not no_recording)
     ov = metadata.overrides()
     rec_path = None if no_recording else (recording or Path("recordings") / f"{photo.stem}.rrd")
+    refuse_inputs_as_outputs({"--json": json_out, "--recording": rec_path},
+                             {"photo": photo, "chart": chart, "camera file": metadata.camera,
+                              "pose file": metadata.poses})
     from ..io import remove_orphans_beside
 
     remove_orphans_beside(rec_path, json_out)
@@ -145,6 +148,16 @@ def view(
     """Open a recording in the Rerun viewer."""
     if not path.is_file():
         fail(f"{path}: no such recording")
+    for name, port in (("--web-port", web_port), ("--grpc-port", grpc_port)):
+        if not 0 < port < 65536:
+            fail(f"{name} must be a TCP port (1-65535), not {port}")
+    try:
+        with open(path, "rb") as f:
+            magic = f.read(4)
+    except OSError as e:
+        fail(f"{path}: cannot read the recording ({e.strerror or e})")
+    if not magic.startswith(b"RRF"):  # every .rrd begins with Rerun's file magic, RRF0..RRF2
+        fail(f"{path}: not a Rerun recording (.rrd)")
     from ..recording import open_viewer
 
     raise typer.Exit(open_viewer(path, web=web, web_port=web_port, grpc_port=grpc_port))
@@ -315,6 +328,7 @@ def reference(
 
     if frame not in FRAMES:
         fail(f"--frame must be one of {', '.join(FRAMES)}, not {frame!r}")
+    refuse_inputs_as_outputs({"--json": json_out, "--csv": csv_out}, {"photo": photo})
     center = parse_point(center_point, "--center-point")
     axis = parse_point(axis_point, "--axis-point") if axis_point is not None else None
     ref = reference_for_photo(photo, center, yaw_ref, axis, frame=frame, literal=literal)
@@ -349,8 +363,12 @@ def evaluate(
     from ..drone.evaluate import evaluate as run_evaluation
     from ..io import atomic_write_text
 
-    ev = run_evaluation(results, references, tuple(s.strip() for s in statuses.split(",") if s.strip()), tolerance)
+    if tolerance < 0:
+        fail(f"--tolerance must be at least 0 (deg), not {tolerance}")
     csv_path = csv_out or str(results / "evaluation.csv")
+    refuse_inputs_as_outputs({"--csv": csv_path, "--json": json_out, "--recording": recording},
+                             {"reference CSV": references})
+    ev = run_evaluation(results, references, tuple(s.strip() for s in statuses.split(",") if s.strip()), tolerance)
     if csv_path == "-":
         sys.stdout.write(ev.stats_csv())
     else:

@@ -6,7 +6,7 @@ from typing import Annotated, Optional
 import typer
 from rich.console import Console
 
-from .base import app, console_for, write_json
+from .base import app, console_for, refuse_inputs_as_outputs, write_json
 
 
 def _photo_list(photos: list[Path]) -> list[Path]:
@@ -21,7 +21,8 @@ def _photo_list(photos: list[Path]) -> list[Path]:
         else:
             raise InputError(f"{p}: no such photo")
     if not out:
-        raise InputError("no photos given (files, or folders of *.jpg)")
+        raise InputError(f"{', '.join(map(str, photos))}: no photos (*.jpg, *.jpeg) in the folder"
+                         if photos else "no photos given (files, or folders of *.jpg)")
     return out
 
 
@@ -60,6 +61,8 @@ def positions(
 
     lever = parse_lever_arm(lever_arm)
     files = _photo_list(photos)
+    refuse_inputs_as_outputs({"--recording": recording, "--reference-out": reference_out, "--json": json_out},
+                             {"AT model": at, "trajectory": trajectory, **{f"photo {f.name}": f for f in files}})
     with contextlib.ExitStack() as held:
         if out is not None:  # one run at a time in --out (docs/long-runs.md)
             held.enter_context(run_lock(out, "shoreviz positions"))

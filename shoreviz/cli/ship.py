@@ -14,7 +14,7 @@ from rich.console import Console
 
 from ..errors import InputError
 from ..ship.params import LocateParams, PanoramaParams
-from .base import app, err_console, fail, write_json
+from .base import app, err_console, fail, refuse_inputs_as_outputs, write_json
 from .options import parse_features
 
 SIZE_HELP = "Image size W,H in pixels."
@@ -115,6 +115,8 @@ def panorama(
     from ..ship.scene import chart_scene, read_mask
     from ..ship.scene import panorama as make
 
+    refuse_inputs_as_outputs({"--out": out, "--out (its .mercator.png)": out and out.with_name(out.stem + ".mercator.png"),
+                              "--json": json_out, "--recording": recording}, {"chart": chart, "mask": mask})
     cam = mirror_camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px)
     state = ship_state(lat, lon, height, heading, pitch, roll)
     params = _pano_params(PANORAMA, shore_height, geoid_height, water_level, features, refraction, marks)
@@ -248,6 +250,8 @@ def locate(
     except ValueError as e:
         fail(str(e))
     rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")
+    refuse_inputs_as_outputs({"--json": json_out, "--recording": rec_path},
+                             {"image": image, "chart": chart, "mask": mask})
     from ..io import remove_orphans_beside
 
     remove_orphans_beside(rec_path, json_out)

@@ -9,7 +9,7 @@ from typing import Annotated, Optional
 import typer
 from rich.console import Console
 
-from .base import app, fail, write_json
+from .base import app, fail, refuse_inputs_as_outputs, write_json
 from .drone import angle_table, run_recorded
 from .ship import SIZE_HELP, mirror_camera, parse_pair, result_table, run_locate, ship_state
 
@@ -31,6 +31,9 @@ def simulate(
     seed: Annotated[int, typer.Option("--seed", help="Random seed of the clutter.")] = 0,
 ) -> None:
     """Render a synthetic DJI photo of a chart with known true angles."""
+    if not height > 0:
+        fail(f"--height must be above 0 (m above the shoreline), not {height}")
+    refuse_inputs_as_outputs({"OUT": out, "OUT's .truth.json": out.with_suffix(".truth.json")}, {"chart": chart})
     from ..synthetic import Pose, RenderParams, scene_for, simulate_photo
 
     try:

@@ -144,6 +144,8 @@ def read_trajectory(path: str | os.PathLike, names: list[str]) -> dict[str, floa
         text = p.read_text(encoding="utf-8-sig")
     except OSError as e:
         raise InputError(f"{p}: cannot read the trajectory ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{p}: not a trajectory (not UTF-8 text: byte {e.start})") from None
     out: dict[str, float] = {}
     if p.suffix.lower() == ".mrk":
         by_number: dict[int, str] = {}

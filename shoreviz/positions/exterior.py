@@ -419,6 +419,8 @@ def read_exterior_csv(path: str | os.PathLike, crs: str | CRS | None) -> Exterio
         text = p.read_text(encoding="utf-8-sig")
     except OSError as e:
         raise InputError(f"{p}: cannot read it ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{p}: not an AT CSV (not UTF-8 text: byte {e.start})") from None
     sample = text[:4096]
     try:
         dialect: type[csv.Dialect] | csv.Dialect = csv.Sniffer().sniff(sample, delimiters=",;\t ")

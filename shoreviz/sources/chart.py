@@ -172,7 +172,38 @@ def _stamp(path: str | os.PathLike) -> tuple[int, int]:
     if p.is_dir():
         raise ChartError(f"{name}: not a vector chart (it is a directory)")
     st = p.stat()
+    if p.suffix.lower() == ".000":
+        _check_updates(p)
     return (st.st_mtime_ns, st.st_size)
+
+
+def _update_files(base: Path) -> list[Path]:
+    """The S-57 update files beside a base cell (``<stem>.001``, ``.002``, ...), by number."""
+    from .cache import companions
+
+    ups = [q for q in companions(base) if q != base and len(q.suffix) == 4 and q.suffix[1:].isdigit()
+           and q.suffix != ".000"]
+    return sorted(ups, key=lambda q: int(q.suffix[1:]))
+
+
+def _check_updates(base: Path) -> None:
+    """ChartError when the update files beside a base cell cannot all be applied. GDAL applies
+    ``.001``, ``.002``, ... in turn and stops, without a word, at the first that is missing or is
+    not an ISO 8211 file: the cell would be read with none of the updates after it (a zero-byte or
+    garbled ``.001``: none at all)."""
+    ups = _update_files(base)
+    for n, q in enumerate(ups, start=1):
+        if int(q.suffix[1:]) != n:
+            raise ChartError(f"{base}: update file {base.stem}.{n:03d} is missing (the updates up to "
+                             f"{ups[-1].name} lie beside it; GDAL would apply only those before it)")
+        try:
+            with open(q, "rb") as f:
+                leader = f.read(24)
+        except OSError as e:
+            raise ChartError(f"{q}: cannot read the S-57 update file ({e.strerror or e})") from None
+        if len(leader) < 24 or not leader[:5].isdigit() or leader[6:7] != b"L":
+            raise ChartError(f"{q}: not an S-57 update file (no ISO 8211 leader); GDAL would skip it and every "
+                             f"later update of {base.name}")
 
 
 def _open(path: str | os.PathLike) -> _Chart:
@@ -186,6 +217,10 @@ def _open_cached(name: str, stamp: tuple[int, int]) -> _Chart:
     try:
         layers = pyogrio.list_layers(name)
     except Exception as exc:  # pyogrio.errors.DataSourceError and friends
+        ups = _update_files(Path(name)) if Path(name).suffix.lower() == ".000" else []
+        if ups and _opens_without_updates(name):
+            raise ChartError(f"{name}: its update files ({ups[0].name} .. {ups[-1].name}) cannot be applied "
+                             f"(GDAL: {_one_line(exc)})") from exc
         raise ChartError(f"{name}: not a vector chart (GDAL could not open it)") from exc
     if len(layers) == 0:
         raise ChartError(f"{name}: no shoreline features (the file has no layers)")
@@ -194,6 +229,15 @@ def _open_cached(name: str, stamp: tuple[int, int]) -> _Chart:
     except Exception as exc:
         raise ChartError(f"{name}: not a vector chart (GDAL could not read it: {_one_line(exc)})") from exc
     return _Chart(name, str(driver), tuple((str(n), t) for n, t in layers), stamp)
+
+
+def _opens_without_updates(name: str) -> bool:
+    """Whether GDAL opens an S-57 base cell when told to ignore its update files."""
+    try:
+        _pyogrio().read_info(name, layer=0, **{**S57_OPEN_OPTIONS, "UPDATES": "IGNORE"})
+    except Exception:  # pyogrio.errors.DataSourceError and friends: the base cell itself is bad
+        return False
+    return True
 
 
 def _one_line(exc: BaseException) -> str:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import os
 from pathlib import Path
 
@@ -23,6 +24,8 @@ def read_references(path: str | os.PathLike) -> dict[str, tuple[float, float, fl
         text = p.read_text(encoding="utf-8-sig")
     except OSError as e:
         raise InputError(f"{p}: cannot read the reference CSV ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{p}: not a reference CSV (not UTF-8 text: byte {e.start})") from None
     reader = csv.DictReader(io.StringIO(text))
     absent = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or ())]
     if absent:
@@ -35,6 +38,8 @@ def read_references(path: str | os.PathLike) -> dict[str, tuple[float, float, fl
             yaw, pitch, roll = (float(row[c]) for c in CSV_COLUMNS[1:])
         except (TypeError, ValueError):
             raise InputError(f"{p}, line {reader.line_num}: angles must be numbers ({row})") from None
+        if not all(math.isfinite(a) for a in (yaw, pitch, roll)):
+            raise InputError(f"{p}, line {reader.line_num}: angles must be finite numbers ({row})")
         if name in refs:
             raise InputError(f"{p}, line {reader.line_num}: a second reference for {name}")
         refs[name] = (yaw, pitch, roll)
