@@ -515,6 +515,10 @@ def test_s57_update_files_that_cannot_be_applied(tmp_path):
     with pytest.raises(ChartError, match=r"update file US5WA22M\.002 is missing .*up to US5WA22M\.004"):
         read_shoreline(base)
     reset()
+    Path(f"{stem}.001").unlink()  # as a re-issued cell's folder: its updates start later
+    with pytest.raises(ChartError, match=r"its updates start at US5WA22M\.002, not US5WA22M\.001"):
+        read_shoreline(base)
+    reset()
     Path(f"{stem}.003").write_bytes(good[3][: len(good[3]) // 2])
     p = _cli("check-shape", "--chart", base, "--shore-height", "0", "--lat", "47.27", "--lon", "-122.42", "--alt",
              "100", "--yaw", "0", "--pitch", "0", "--roll", "0")

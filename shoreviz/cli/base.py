@@ -72,7 +72,7 @@ class _PlainValue:
     ``-0.5``, ``1e-3``, a file name) is converted here as pydantic converts it; anything else
     (``.5``, ``inf``, ``abc``) goes to typer's own coercion, built on first need, so that its
     result or its error message is typer's (tests/test_cli_startup.py compares the two). A float
-that is not finite (``nan``, ``inf``, ``1e400``) is refused, as a bad value, whoever parsed it."""
+    that is not finite (``nan``, ``inf``, ``1e400``) is refused, as a bad value, whoever parsed it."""
 
     def __init__(self, kind: type):
         self.kind = kind

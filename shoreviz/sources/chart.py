@@ -192,6 +192,10 @@ def _check_updates(base: Path) -> None:
     not an ISO 8211 file: the cell would be read with none of the updates after it (a zero-byte or
     garbled ``.001``: none at all)."""
     ups = _update_files(base)
+    if ups and ups[0].suffix != ".001":  # a re-issued base cell already holds the updates before its first
+        raise ChartError(f"{base}: its updates start at {ups[0].name}, not {base.stem}.001 (a re-issued cell, or "
+                         f"missing files); GDAL applies updates from .001 on and would apply none of them "
+                         f"(GDAL issue #13456)")
     for n, q in enumerate(ups, start=1):
         if int(q.suffix[1:]) != n:
             raise ChartError(f"{base}: update file {base.stem}.{n:03d} is missing (the updates up to "
