@@ -186,6 +186,32 @@ def test_the_costs_reads_are_the_bilinear_distances_squared(shape):
         assert sq.shape == shape and np.isfinite(sq).all() and float(sq.max()) <= np.float32(l2)
 
 
+
+@pytest.mark.parametrize("shape", [(1, 500), (40, 1200)])
+def test_the_reads_of_pixels_all_on_the_photo_skip_the_bounds_test_to_the_same_sums(shape):
+    """Every pixel on the photo (its first and last rows and columns included): the bounds are
+    checked once by the extremes, not pixel by pixel; the sums are the numpy reads', to the bit,
+    next to pixels without content and at NaN pixels of the field."""
+    from shoreviz.matcher.trust import ATTITUDE, Cost
+
+    rng = np.random.default_rng(11)
+    h, w = 300, 400
+    field = rng.uniform(0.0, 12.0, (h, w)).astype(np.float32)
+    field[rng.random((h, w)) < 0.05] = -1.0
+    field[5, 5:50] = np.nan
+    k, n = shape
+    u = rng.uniform(0.0, w - 1.0, shape).astype(np.float32)
+    v = rng.uniform(0.0, h - 1.0, shape).astype(np.float32)
+    u.reshape(-1)[:4] = [0.0, w - 1.0, 0.0, w - 1.0]
+    v.reshape(-1)[:4] = [0.0, h - 1.0, h - 1.0, 0.0]
+    v.reshape(-1)[4:40] = 5.25
+    cost = Cost(np.zeros((n, 3), np.float32), None, field, 2.5, ATTITUDE)
+    for l2 in (2.5 ** 2, 16.0):
+        ref = _reference_sums(field, u, v, l2)
+        assert np.array_equal(cost._sums(u, v, l2), ref)
+    u.reshape(-1)[7] = np.nan  # one pixel not a pixel: the pixel-by-pixel test again
+    assert np.array_equal(cost._sums(u, v, 16.0), _reference_sums(field, u, v, 16.0))
+
 class _Bowl:
     """A cost with a bent valley along the first axis (as a straight shore's), for the walk."""
 
@@ -309,3 +335,25 @@ def test_the_first_distinct_poses_of_each_group_are_the_projected_ones():
         want.append(int(far[0]) if len(far) else None)
     assert cost.first_distinct_each(groups, ans, thr) == want
     assert any(w is None for w in want) and sum(w is not None for w in want) >= 3
+
+
+def test_moves_beyond_a_threshold_are_the_projected_medians_compared():
+    """moves_beyond (the medians decided by counting) answers as displacements_px > threshold:
+    at thresholds on the medians themselves (an even number of points: the mean of the middle
+    two), and for poses that put points behind the camera (NaN moves, the rows one by one)."""
+    cost, ans = _scene_cost()
+    rng = np.random.default_rng(9)
+    xs = ans[None] + rng.normal(scale=0.4, size=(60, 3))
+    xs[:3] = ans[None] + np.array([[179.0, 0.0, 0.0], [120.0, 10.0, 0.0], [0.0, 89.0, 0.0]])  # points behind
+    assert not np.isfinite(pixels_of(cost, xs[:3])).all()
+    for c in (cost, cost.subset(cost.points[: cost.n - 1], cost.radius_px)):  # an odd and an even number of points
+        for batch in (xs[3:], xs):  # every point imaged (the rows at once), and with the points behind (row by row)
+            med = c.displacements_px(batch, ans)
+            for thr in [0.5, 3.0, 10.0, 50.0, *med[-8:].tolist()]:
+                assert np.array_equal(c.moves_beyond(batch, ans, thr), med > thr)
+
+
+def pixels_of(cost, xs):
+    from shoreviz.cameras.pose import pixels
+
+    return np.stack(pixels(cost.camera, cost.pose, cost.points, xs * cost.scale))

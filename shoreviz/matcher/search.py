@@ -173,24 +173,35 @@ def score_params(points32: np.ndarray, params: np.ndarray, camera: CameraModel, 
 
 
 @functools.lru_cache(maxsize=8)
+@functools.cache
 def _geometry(p: int) -> tuple[tuple[tuple[int, int], ...], np.ndarray, np.ndarray, np.ndarray]:
     """For P parameters: the pairs (i < j), the probe offsets of the local pixel model (in
-    steps: the centre, +-e_k, +-(e_i + e_j)), the 2^P cube corners and the 5^P level offsets."""
+    steps: the centre, +-e_k, +-(e_i + e_j)), the 2^P cube corners and the 5^P level offsets.
+    Built once per P (every local model asked for them: a third of :func:`local_design`'s time),
+    read-only."""
     pairs = tuple(itertools.combinations(range(p), 2))
     eye = np.eye(p)
     probes = np.vstack([np.zeros(p), np.repeat(eye, 2, axis=0) * np.tile([1.0, -1.0], p)[:, None]]
                        + [sgn * (eye[i] + eye[j]) for i, j in pairs for sgn in (1.0, -1.0)])
     corners = np.array(list(itertools.product((-1.0, 1.0), repeat=p)))
     offsets = np.stack(np.meshgrid(*([_STEPS] * p), indexing="ij"), axis=-1).reshape(-1, p)
+    for a in (probes, corners, offsets):
+        a.flags.writeable = False
     return pairs, probes, corners, offsets
 
 
 def local_design(offsets: np.ndarray) -> np.ndarray:
     """Rows (1, d_k, d_k^2, d_i d_j) of the local pixel model for offsets d (K, P), search units."""
     o = np.asarray(offsets, dtype=np.float64)
-    pairs = _geometry(o.shape[1])[0]
-    cross = [o[:, i] * o[:, j] for i, j in pairs]
-    return np.column_stack([np.ones(len(o)), o, o * o] + cross).astype(np.float32)
+    k, p = o.shape
+    pairs = _geometry(p)[0]
+    a = np.empty((k, 1 + 2 * p + len(pairs)))  # filled column by column: np.column_stack's values, less overhead
+    a[:, 0] = 1.0
+    a[:, 1:1 + p] = o
+    np.multiply(o, o, out=a[:, 1 + p:1 + 2 * p])
+    for c, (i, j) in enumerate(pairs, start=1 + 2 * p):
+        np.multiply(o[:, i], o[:, j], out=a[:, c])
+    return a.astype(np.float32)
 
 
 def _local_models(x: np.ndarray, step: float) -> np.ndarray:

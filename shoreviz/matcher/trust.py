@@ -343,21 +343,36 @@ class Cost:
 
     def displacements_px(self, xs: np.ndarray, b) -> np.ndarray:
         """(K,) median move (px) of the points from pose ``b`` to each of K poses."""
+        return self._moves(xs, b, None)
+
+    def moves_beyond(self, xs: np.ndarray, b, threshold_px: float) -> np.ndarray:
+        """(K,) bool: ``displacements_px(xs, b) > threshold_px``, the same answers; the medians of
+        the rows without a NaN are decided by counting (:func:`_median_above`), not computed."""
+        return self._moves(xs, b, float(threshold_px))
+
+    def _moves(self, xs: np.ndarray, b, threshold_px: float | None) -> np.ndarray:
+        """The median moves (no threshold), or whether each exceeds the threshold."""
         ub, vb = self._pixels_at(b)
         xs = np.atleast_2d(np.asarray(xs, dtype=float))
         out = np.full(len(xs), np.inf)
+        beyond = np.ones(len(xs), dtype=bool)
         chunk = max(1, 2_000_000 // max(self.n, 1))
         for s in range(0, len(xs), chunk):
             u, v = pixels(self.camera, self.pose, self.points, xs[s:s + chunk] * self.scale)
             m = _lengths(ub.astype(float)[None] - u, vb.astype(float)[None] - v)
-            if np.isfinite(m).all():  # every point imaged at every pose: the rows' medians at once
-                out[s:s + len(m)] = median(m, axis=1)
+            if np.isfinite(m).all():  # every point imaged at every pose: the rows at once
+                if threshold_px is None:
+                    out[s:s + len(m)] = median(m, axis=1)
+                else:
+                    beyond[s:s + len(m)] = _median_above(m, threshold_px)
                 continue
             for i in range(len(m)):
                 mi = m[i][np.isfinite(m[i])]
                 if len(mi):
                     out[s + i] = float(median(mi))
-        return out
+                if threshold_px is not None:
+                    beyond[s + i] = out[s + i] > threshold_px  # no point imaged: inf, beyond
+        return out if threshold_px is None else beyond
 
     # the band of a linear estimate of the median move in which the move is projected: below it
     # a pose is not distinct, above it distinct. The estimate is off by the pixels' curvature
@@ -388,7 +403,7 @@ class Cost:
         while open_:
             batch = {g: c[step:step + 8] for g, (c, _, _) in open_.items()}  # the next eight of each
             idx = np.concatenate([starts[g] + i for g, i in batch.items()])
-            far = self.displacements_px(xs[idx], b) > threshold_px if len(idx) else np.zeros(0, dtype=bool)
+            far = self.moves_beyond(xs[idx], b, threshold_px) if len(idx) else np.zeros(0, dtype=bool)
             k = 0
             for g, i in batch.items():
                 hit = np.flatnonzero(far[k:k + len(i)])
@@ -617,10 +632,14 @@ def _read_sq(field_px: np.ndarray, u: np.ndarray, v: np.ndarray, l2: float) -> n
     u2, v2 = u.reshape(1, -1), v.reshape(1, -1)
     d = _remap(field_px, u2, v2)  # off the photo: read, then replaced
     # a bilinear mix with a pixel without content is no distance; a NaN pixel fails every test
-    good = (d >= 0) & (u2 >= 0) & (u2 <= w - 1) & (v2 >= 0) & (v2 <= h - 1)
+    bad = d >= 0
+    if not (u2.size and u2.min() >= 0 and u2.max() <= w - 1 and v2.min() >= 0 and v2.max() <= h - 1):
+        bad &= (u2 >= 0) & (u2 <= w - 1) & (v2 >= 0) & (v2 <= h - 1)  # some off the photo (NaN: min and max are)
+    np.logical_not(bad, out=bad)
     np.multiply(d, d, out=d)
-    np.minimum(d, np.float32(l2), out=d)
-    np.copyto(d, np.float32(l2), where=~good)
+    lim = np.float32(l2)
+    bad |= d > lim  # min(d^2, l^2): np.minimum against a scalar is several times slower than a comparison
+    np.copyto(d, lim, where=bad)
     return d.reshape(shape)
 
 
@@ -868,7 +887,7 @@ def _seeds(cost: Cost, ans: np.ndarray, iterations, eigenvectors: np.ndarray, sp
         for (_, p, src), is_sure, projected in zip(minima, sure, check):
             if n_scan == 3:
                 break
-            if is_sure or (projected and cost.displacements_px(p[None], ans)[0] > distinct):
+            if is_sure or (projected and cost.moves_beyond(p[None], ans, distinct)[0]):
                 seeds.append((p, 4.0 * camera.r_nom_deg, src))
                 n_scan += 1
     # dedupe seeds closer than a few steps to each other
