@@ -25,6 +25,7 @@ from ..matcher.horizon import HorizonFit, fit_horizon, horizon_disagreement_deg,
 from ..matcher.observability import from_jacobian, observability
 from ..matcher.refine import inliers, refine
 from ..matcher.search import Iteration, search
+from ..matcher.threads import blas_on_one_thread
 from ..matcher.trust import apply_trust, assess_trust
 from ..sources.metadata import read_metadata
 from ..status import Status, Warning_
@@ -91,6 +92,7 @@ def prepare(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
 
 
 # --------------------------------------------------------------------------- run
+@blas_on_one_thread()  # the matcher's small products: BLAS's thread pool costs more than it gives
 def correct(photo: str | Path, chart: str | Path, params: CorrectParams = CorrectParams(),
             overrides: Overrides = Overrides(), observers: Sequence[Observer] = ()) -> CorrectionResult:
     """Correct one photo's angles against one chart.

@@ -51,6 +51,7 @@ from ..matcher.observability import Observability, from_jacobian, observability
 from ..matcher.params import TrustParams
 from ..matcher.refine import Refinement, inliers, refine
 from ..matcher.search import Iteration, search
+from ..matcher.threads import blas_on_one_thread
 from ..matcher.trust import (
     Cost,
     Trust,
@@ -389,6 +390,7 @@ def _observability(its: list[Iteration], line_id, camera: MirrorCamera, answer, 
     return obs
 
 
+@blas_on_one_thread()  # the matcher's small products: BLAS's thread pool costs more than it gives
 def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: ShipState,
            params: LocateParams = LocateParams(), observers: Sequence[object] = ()) -> LocateResult:
     """Heading (and with ``params.solve = "heading,position"`` the position) of the ship from one panorama.
