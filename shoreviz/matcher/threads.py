@@ -7,8 +7,8 @@ one other process running, the search of a photo took 0.22-0.30 s in place of 0.
 (docs/measurements.md, session 11). The command line sets ``OPENBLAS_NUM_THREADS=1`` before numpy
 loads (:func:`shoreviz.cli.one_blas_thread`); a program that imports the library has loaded numpy
 already, so :func:`blas_on_one_thread` limits the pool at run time, with threadpoolctl (the
-standard tool for it, BSD-3-Clause), and restores it after. The results are the same: the
-products are split by rows and columns, never along their sums.
+standard tool for it, BSD-3-Clause), and restores it after. The results are the same
+(``correct()`` on 12 bench photos, every field to the bit, with and without the limit).
 """
 
 from __future__ import annotations
