@@ -23,6 +23,8 @@ def two_blas_threads(monkeypatch):
     if not _blas_threads():
         pytest.fail("no BLAS library found by threadpoolctl in this process")
     with threadpool_limits(limits=2, user_api="blas"):
+        if set(_blas_threads()) != {2}:  # a BLAS built for, or started on, one core
+            pytest.skip(f"BLAS will not run on two threads here ({_blas_threads()}): nothing to limit")
         yield
 
 
