@@ -10,8 +10,9 @@ Prints per photo and the median over the photos of trust / search and (valley + 
 
 ``--clock cpu`` (the default) times every stage in CPU seconds of this process (time.process_time
 in place of time.perf_counter, all threads counted): on a machine shared with other jobs the wall
-clock measures the others too. ``--clock wall`` for the wall clock. BLAS runs on one thread, as in
-``shoreviz`` itself (:func:`shoreviz.cli.one_blas_thread`; OPENBLAS_NUM_THREADS set by the user wins).
+clock measures the others too. ``--clock wall`` for the wall clock. BLAS runs on one thread within
+``correct()``, as in ``shoreviz`` itself (:func:`shoreviz.matcher.threads.blas_on_one_thread`;
+OPENBLAS_NUM_THREADS set by the user wins).
 """
 
 from __future__ import annotations
@@ -26,10 +27,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
-
-from shoreviz.cli import one_blas_thread  # noqa: E402
-
-one_blas_thread()  # as the command line runs (before numpy loads): BLAS on one thread, unless the user chose otherwise
 
 from bench_correct import photos  # noqa: E402
 

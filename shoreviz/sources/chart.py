@@ -181,8 +181,7 @@ def _update_files(base: Path) -> list[Path]:
     """The S-57 update files beside a base cell (``<stem>.001``, ``.002``, ...), by number."""
     from .cache import companions
 
-    ups = [q for q in companions(base) if q != base and len(q.suffix) == 4 and q.suffix[1:].isdigit()
-           and q.suffix != ".000"]
+    ups = [q for q in companions(base) if len(q.suffix) == 4 and q.suffix[1:].isdigit() and q.suffix != ".000"]
     return sorted(ups, key=lambda q: int(q.suffix[1:]))
 
 
