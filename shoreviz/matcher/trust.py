@@ -264,14 +264,16 @@ class Cost:
     def _group_pixels(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pixels (K, N) float32 of poses (K, P): from the local model (:meth:`near`) for the poses
         within its checked reach, the exact projection for the others."""
-        u = np.empty((len(a), self.n), np.float32)
-        v = np.empty((len(a), self.n), np.float32)
         near = np.zeros(len(a), dtype=bool)
         if self._local is not None:
             model = self._local
             near = np.abs(a - model.centre).max(axis=1) <= model.reach
-            if near.any():
-                u[near], v[near] = model.pixels(a[near] - model.centre)
+            if near.all():  # the walk's poses: the model's own arrays
+                return model.pixels(a - model.centre)
+        u = np.empty((len(a), self.n), np.float32)
+        v = np.empty((len(a), self.n), np.float32)
+        if near.any():
+            u[near], v[near] = model.pixels(a[near] - model.centre)
         if not near.all():
             far = ~near
             u[far], v[far] = pixels(self.camera, self.pose, self.points, a[far] * self.scale)
@@ -571,13 +573,13 @@ def _scan_pixels(cost: Cost, origin: np.ndarray, directions: np.ndarray, t: np.n
     # (nodes + checks, D * N): every direction's points side by side, one solve and one check for all
     ue = np.asarray(ue_all, dtype=np.float64).reshape(k, m, npt).transpose(1, 0, 2).reshape(m, k * npt)
     ve = np.asarray(ve_all, dtype=np.float64).reshape(k, m, npt).transpose(1, 0, 2).reshape(m, k * npt)
-    vander = _chebyshev_basis(z, n)
-    coef_u = np.linalg.solve(vander, ue[:n])
-    coef_v = np.linalg.solve(vander, ve[:n])
-    check = _chebyshev_basis(zc, n)
+    # u and v side by side: one solve and one check product (each column's values as alone)
+    coef = np.linalg.solve(_chebyshev_basis(z, n), np.hstack([ue[:n], ve[:n]]))
+    coef_u, coef_v = coef[:, :k * npt], coef[:, k * npt:]
+    fit = _chebyshev_basis(zc, n) @ coef
     with np.errstate(invalid="ignore"):
         on = cost.camera.in_frame(ue[n:], ve[n:])
-        err = np.where(on, np.hypot(check @ coef_u - ue[n:], check @ coef_v - ve[n:]), 0.0)
+        err = np.where(on, np.hypot(fit[:, :k * npt] - ue[n:], fit[:, k * npt:] - ve[n:]), 0.0)
     bad_all = np.asarray(~(np.isfinite(ue[:n]).all(axis=0) & np.isfinite(ve[:n]).all(axis=0)))  # NaN at a node
     err[:, bad_all] = 0.0
     w = _chebyshev_basis((t - mid) / half, n).astype(np.float32)
@@ -873,27 +875,32 @@ def _seeds(cost: Cost, ans: np.ndarray, iterations, eigenvectors: np.ndarray, sp
     t = np.arange(-sigma_max, sigma_max + 1e-9, step)
     sub = cost.subset(cost.points[:: max(1, cost.n // params.scan_points)], params.scan_radius_px)
     window = max(1, round(params.scan_radius_px * camera.r_nom_deg / step))
-    minima = []
     names = space.pose.names
     ds = (eigenvectors / np.linalg.norm(eigenvectors, axis=0)).T  # (P, P): the unit eigen-directions
+    # the local minima of every scan, the deepest first (a stable sort: ties in scan order)
+    depth, where, along = [], [], []
     for k, (d, prof) in enumerate(zip(ds, sub.along_each(ans, ds, t))):
-        poses = ans[None] + t[:, None] * d[None]
-        for i in _local_minima(t, prof, window):
-            minima.append((prof[i], poses[i], f"scan {names[int(np.argmax(np.abs(d)))]}-like direction {k}"))
-    minima.sort(key=lambda x: x[0])  # stable: the deepest three distinct minima, checked in that order
-    if minima:
-        sure, check = cost.estimate_band(np.array([p for _, p, _ in minima]), ans, distinct)
+        i = _local_minima(t, prof, window)
+        depth.append(prof[i])
+        where.append(ans[None] + t[i, None] * d[None])
+        along.append(np.full(len(i), k))
+    order = np.argsort(np.concatenate(depth), kind="stable")
+    if len(order):  # the deepest three distinct minima, checked in that order
+        poses, scan = np.concatenate(where)[order], np.concatenate(along)[order]
+        sure, check = cost.estimate_band(poses, ans, distinct)
         n_scan = 0
-        for (_, p, src), is_sure, projected in zip(minima, sure, check):
+        for p, k, is_sure, projected in zip(poses, scan, sure, check):
             if n_scan == 3:
                 break
             if is_sure or (projected and cost.moves_beyond(p[None], ans, distinct)[0]):
+                src = f"scan {names[int(np.argmax(np.abs(ds[k])))]}-like direction {k}"
                 seeds.append((p, 4.0 * camera.r_nom_deg, src))
                 n_scan += 1
     # dedupe seeds closer than a few steps to each other
     kept: list[tuple[np.ndarray, float, str]] = []
     for s_ang, sig, src in seeds:
-        if all(float(np.abs(space.diff(s_ang, k[0])).max()) > 2 * camera.r_nom_deg for k in kept):
+        if not kept or bool((np.abs(space.diff(s_ang[None], np.array([k[0] for k in kept]))).max(axis=1)
+                             > 2 * camera.r_nom_deg).all()):
             kept.append((s_ang, sig, src))
     return kept[: params.max_seeds]
 
