@@ -205,6 +205,8 @@ def run_one(args) -> dict:
                     t.ambiguity.runner_up_deg[2] - r.corrected_deg[2]])
     if r.observability is not None:
         row["eigen_ratio"] = r.observability.eigen_ratio
+    row["structures"] = [{"support": w.support, "in_view": w.in_view, "source": w.source, "width_m": w.width_m,
+                          "nominal_width_m": w.nominal_width_m} for w in r.structures]
     return row
 
 
