@@ -7,6 +7,7 @@ a gently curved shore.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -125,10 +126,12 @@ def test_straight_quay_is_degenerate_with_a_wide_valley_and_an_honest_std(tmp_pa
             col = c.to_record_batch().column("Scalars:scalars").to_pylist()
             values += [v[0] if isinstance(v, list) else v for v in col]
         assert np.allclose(sorted(values), sorted(vl.cost))
-    # a tolerance wider than the valley makes the same answer ok
-    wide = CorrectParams(shore_height_m=0.0, trust=TrustParams(tolerance_deg=2.0 * t.valley_halfwidth_deg + 3.0))
+    # a tolerance wider than the valley (and than 4/3 of the std) makes the same answer ok
+    tol = 2.0 * t.valley_halfwidth_deg + 3.0
+    assert float(np.max(t.std_deg)) < 0.75 * tol
+    wide = CorrectParams(shore_height_m=0.0, trust=dataclasses.replace(DEFAULTS.trust, tolerance_deg=tol))
     r2 = correct(r.setup.photo, r.setup.chart, wide)
-    assert r2.trust.reasons == tuple(x for x in t.reasons if x != "wide_valley")
+    assert r2.trust.reasons == tuple(x for x in t.reasons if x not in ("wide_valley", "wide_std"))
 
 
 @pytest.mark.slow

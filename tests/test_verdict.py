@@ -56,6 +56,28 @@ def test_space_works_in_search_units_and_wraps_angles():
         {"heading_deg": 0.01, "east_m": 0.5, "north_m": 0.5})
 
 
+def test_an_answer_whose_own_std_nears_the_tolerance_is_degenerate_for_the_drone():
+    from shoreviz.drone.params import DRONE_TRUST
+
+    # narrow valleys (0.039 deg against 0.05), a linearised yaw std of 0.044 deg: calibrate_trust's seed 7 #69,
+    # a pier row 0.114 deg off, was ok
+    args = ([0.039, 0.012], [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0)], 0.4, None, 0.88, [0.044, 0.009, 0.014])
+    status, reasons, std = decide(*args, DRONE_TRUST)
+    assert status == Status.DEGENERATE and reasons == ("wide_std",)
+    assert std == pytest.approx([0.044, 0.012, 0.014])
+    # below 0.75 tolerances (0.0375 deg) it stays ok; the rule is off where not calibrated (the ship's default)
+    ok = decide([0.030, 0.012], [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0)], 0.4, None, 0.88, [0.034, 0.009, 0.014],
+                DRONE_TRUST)
+    assert ok[0] == Status.OK and ok[1] == ()
+    assert decide(*args, TrustParams())[0] == Status.OK
+    # in search units: the ship's east std of 4 m is 0.4 search deg at 10 m per search deg
+    ship = decide([0.01], [(1.0, 0.0, 0.0)], 0.0, None, 1.0, [0.001, 4.0, 0.1],
+                  TrustParams(tolerance_deg=0.5, max_std_tolerances=0.75), (1.0, 10.0, 10.0))
+    assert ship[0] == Status.DEGENERATE and ship[1] == ("wide_std",)
+    with pytest.raises(ValueError, match="max_std_tolerances"):
+        TrustParams(max_std_tolerances=0.0)
+
+
 def test_decide_is_one_rule_in_search_units_with_the_std_in_each_parameters_unit():
     p = TrustParams(tolerance_deg=0.05)
     scale = (0.2, 10.0, 10.0)

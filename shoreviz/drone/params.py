@@ -70,7 +70,10 @@ class ShapeParams:
 # wrong answer with a distinct runner-up (#69, a pier row, 0.108 deg off) reads 0.649, between right
 # answers' 0.624 and 0.641; the ratio does not separate them, so the drone takes the safe side and
 # flags all three (docs/background/trust.md). The ship keeps TrustParams' 0.65 (its own calibration).
-DRONE_TRUST = TrustParams(ambiguous_ratio=0.6)
+# And an honest std above 0.75 tolerances is degenerate (session 12): seeds 5 and 7 of calibrate_trust left
+# two pier rows ok 0.114 deg off with stds of 0.039 and 0.044 deg; the largest right ok std of seeds 0, 5
+# and 7 is 0.034 (docs/background/trust.md, "New seeds"). The ship's stays off (not calibrated).
+DRONE_TRUST = TrustParams(ambiguous_ratio=0.6, max_std_tolerances=0.75)
 SEARCH_AXES = ("auto", "paper", "camera")
 
 

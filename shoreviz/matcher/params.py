@@ -11,6 +11,7 @@ options' defaults from these classes, and ``shoreviz --help`` loads typer and ri
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import TYPE_CHECKING
@@ -244,10 +245,16 @@ class TrustParams:
     max_seeds: int = 6  # runner-up seeds descended
     min_match_share: float = 0.5  # low_match below this share ...
     match_radius_px: float = 2.0  # ... of chart points with an edge within this radius at the answer
+    # wide_std (-> degenerate) when a parameter's honest std exceeds this many tolerances (search units): an
+    # answer whose own std is near the tolerance cannot be promised within it. inf: off (the ship's, not
+    # calibrated); the drone's 0.75 (shoreviz.drone.params.DRONE_TRUST; docs/background/trust.md, "New seeds")
+    max_std_tolerances: float = math.inf
 
     def __post_init__(self):
         if not self.tolerance_deg > 0:
             raise ValueError(f"--tolerance must be positive (deg), not {self.tolerance_deg}")
+        if not self.max_std_tolerances > 0:
+            raise ValueError(f"max_std_tolerances must be positive, not {self.max_std_tolerances}")
         if not self.walk_rises >= 1.0:
             raise ValueError(f"walk_rises must be at least 1 (the half-width is read at the first rise), "
                              f"not {self.walk_rises}")

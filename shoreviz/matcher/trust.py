@@ -152,7 +152,7 @@ class Trust:
 
     status: Status  # ok, degenerate or ambiguous
     n_matched: int  # cost points within the radius at the answer
-    reasons: tuple[str, ...]  # "runner_up", "low_match" (-> ambiguous), "wide_valley" (-> degenerate)
+    reasons: tuple[str, ...]  # "runner_up", "low_match" (-> ambiguous), "wide_valley", "wide_std" (-> degenerate)
     tolerance_deg: float
     radius_px: float
     n_points: int
@@ -1025,7 +1025,9 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
       (unless it lies along a wide valley, within 45 deg of its direction: then degenerate);
     * ``wide_valley``: a valley half-width > ``tolerance_deg`` -> degenerate;
     * ``low_match``: a match share < ``min_match_share`` -> ambiguous (a partial fit may be
-      of the wrong thing), or degenerate with a wide valley.
+      of the wrong thing), or degenerate with a wide valley;
+    * ``wide_std``: a parameter's honest std > ``max_std_tolerances`` tolerances (search units)
+      -> degenerate: the answer's own std leaves too little of the tolerance.
 
     The std is at least halfwidth / ``rise_sigmas`` along each scanned direction (the
     linearised std is a floor) and, with a runner-up, |difference| / sqrt 2 per parameter.
@@ -1042,6 +1044,8 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
     ms = [1.0] * len(halfwidths_deg) if metrics is None else [float(m) for m in metrics]
     if max((hw * m for hw, m in zip(halfwidths_deg, ms)), default=0.0) > params.tolerance_deg:
         reasons.append("wide_valley")
+    if bool(np.any(std / sc > params.max_std_tolerances * params.tolerance_deg)):  # NaN: no
+        reasons.append("wide_std")
     along = False  # a runner-up that lies along a wide valley is that valley's other end, not another basin
     if "runner_up" in reasons and "wide_valley" in reasons:
         diff = np.asarray(runner_up_diff, dtype=float) / sc
@@ -1051,7 +1055,7 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
                 along = along or cos >= 0.7
     if "runner_up" in reasons and not along:
         status = Status.AMBIGUOUS
-    elif "wide_valley" in reasons:
+    elif "wide_valley" in reasons or "wide_std" in reasons:
         status = Status.DEGENERATE  # also with a poor match: the valley says which combination is undetermined
     elif "low_match" in reasons:
         status = Status.AMBIGUOUS
@@ -1121,6 +1125,12 @@ def trust_warnings(trust: Trust, answer, observability) -> list[tuple[str, str]]
             f"along it (> the tolerance {trust.tolerance_deg:g}; eigenvalue ratio "
             f"{observability.eigen_ratio:.1e}); the answer is reported but unreliable in that direction "
             f"(std {std})")))
+    elif "wide_std" in trust.reasons:
+        std = ", ".join(f"{n} {s:.3g} {u}" for n, u, s in zip(space.pose.names, space.pose.units, trust.std))
+        out.append(("weakly_observable", (
+            f"the answer's own std ({std}) comes too near the tolerance {trust.tolerance_deg:g} for the answer "
+            "to be promised within it: the valleys are narrow, but few chart points hold the answer (a small "
+            "scene, a short structure), so a small error of the chart moves it")))
     return out
 
 
