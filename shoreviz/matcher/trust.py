@@ -1027,7 +1027,8 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
     * ``low_match``: a match share < ``min_match_share`` -> ambiguous (a partial fit may be
       of the wrong thing), or degenerate with a wide valley;
     * ``wide_std``: a parameter's honest std > ``max_std_tolerances`` tolerances (search units)
-      -> degenerate: the answer's own std leaves too little of the tolerance.
+      -> degenerate, where the answer would be ok otherwise: its own std leaves too little of
+      the tolerance.
 
     The std is at least halfwidth / ``rise_sigmas`` along each scanned direction (the
     linearised std is a floor) and, with a runner-up, |difference| / sqrt 2 per parameter.
@@ -1055,10 +1056,12 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
                 along = along or cos >= 0.7
     if "runner_up" in reasons and not along:
         status = Status.AMBIGUOUS
-    elif "wide_valley" in reasons or "wide_std" in reasons:
+    elif "wide_valley" in reasons:
         status = Status.DEGENERATE  # also with a poor match: the valley says which combination is undetermined
     elif "low_match" in reasons:
         status = Status.AMBIGUOUS
+    elif "wide_std" in reasons:
+        status = Status.DEGENERATE  # only an answer that would be ok otherwise: low_match stays ambiguous
     else:
         status = Status.OK
     return status, tuple(reasons), std
