@@ -35,6 +35,7 @@ from .axes import search_pose
 from .params import CorrectParams, Overrides
 from .report import CorrectionResult, Setup, difference_deg
 from .resolve import camera_at_photo
+from .rows import check_row_alias
 from .structures import WidthFit
 from .view import chart_view, shape_warning
 
@@ -144,6 +145,9 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
         with timer("trust"):
             trust = assess_trust(points.enu_m, points.uncertainty_m / gsd, pinhole, edge_map, corrected, iterations,
                                  obs, params.search, params.trust)
+            if trust is not None:  # a row of piers half a spacing over, the widths fitted to the gaps
+                trust = check_row_alias(setup.structure_model, fit.widths, points.enu_m, pinhole, edge_map,
+                                        corrected, trust, gsd, params)
     # the one verdict (shoreviz/matcher/trust.py, as locate's): the trust status, the honest std, the warnings
     status, obs, warnings = apply_trust(status, obs, trust, corrected, warnings, params.trust,
                                         params.observability.min_eigen_ratio)

@@ -1045,8 +1045,8 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
     ms = [1.0] * len(halfwidths_deg) if metrics is None else [float(m) for m in metrics]
     if max((hw * m for hw, m in zip(halfwidths_deg, ms)), default=0.0) > params.tolerance_deg:
         reasons.append("wide_valley")
-    if bool(np.any(std / sc > params.max_std_tolerances * params.tolerance_deg)):  # NaN: no
-        reasons.append("wide_std")
+    if "runner_up" not in reasons and bool(np.any(std / sc > params.max_std_tolerances * params.tolerance_deg)):
+        reasons.append("wide_std")  # (NaN: no; with a runner-up the std covers it, and the answer is not ok)
     along = False  # a runner-up that lies along a wide valley is that valley's other end, not another basin
     if "runner_up" in reasons and "wide_valley" in reasons:
         diff = np.asarray(runner_up_diff, dtype=float) / sc
