@@ -129,7 +129,7 @@ def _against_alias(model: StructureModel, widths: tuple[StructureWidth, ...], po
     centres = np.asarray(centres, dtype=float)
     tp = params.trust
     ans = np.asarray(answer, dtype=float)
-    share_ans = _share(points_enu, camera, edge_map, ans, trust.radius_px, tp.max_points)
+    share_ans = trust.ambiguity.best_share  # the answer's share on these points at this radius, as _share scores it
     sp = dataclasses.replace(params.search, sigma_max_deg=max(0.25, 4.0 * camera.r_nom_deg), keep_best=2)
     best = None
     for sign in (1.0, -1.0):
