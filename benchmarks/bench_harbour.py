@@ -74,7 +74,8 @@ def main(argv=None) -> int:
                         sources[w.source] += 1
                 if a.verbose:
                     print(f"{Path(sp.path).name}: {r.status} err {np.array2string(e, precision=4)} "
-                          f"{n_whole} structures wholly in view", flush=True)
+                          f"{n_whole} structures wholly in view"
+                          + (f"; warnings {', '.join(w.code for w in r.warnings)}" if r.warnings else ""), flush=True)
     errors = np.abs(np.array(errors))
     good = np.all(errors < TOL_DEG, axis=1)
     print(f"harbour scenes: {len(errors)} ({a.per_chart} asked per chart, {len(cells)} charts); boats alongside "

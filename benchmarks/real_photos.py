@@ -237,6 +237,9 @@ def main(argv=None) -> int:
     extra = {}
     for kv in shlex.split(a.args):
         k, v = kv.split("=", 1)
+        if v.lower() in ("true", "false"):  # e.g. adapt_edges=false
+            extra[k] = v.lower() == "true"
+            continue
         try:
             extra[k] = float(v)
         except ValueError:

@@ -61,6 +61,7 @@ Refraction = Annotated[float, typer.Option("--refraction", help="Refraction coef
 Tolerance = Annotated[float, typer.Option("--tolerance", help="Status degenerate when the cost's valley along a combination of the angles is wider than +-this (deg); see shoreviz/matcher/trust.py.")]
 EdgesOpt = Annotated[str, typer.Option("--edges", help="The edges the chart line is matched to: grey (the paper's Canny on the grey photo), water (the red-minus-blue water/land boundary of a colour photo, kept where the colour rises landward: real beaches, where grey Canny finds buildings and foam; grey edges with a warning when the photo does not show which side is land) or auto (water when the photo shows it decisively, grey otherwise).")]
 SearchAxesOpt = Annotated[str, typer.Option("--search-axes", help="The axes the robust search turns the camera about: paper (yaw, pitch, roll), camera (the start camera's own axes: tilt, pan, swing about the optical axis) or auto (camera axes when the optical axis is more than 45 deg from the nadir, where the paper's yaw and roll are nearly one rotation and a search level reaches only a quarter of its step of swing). Results are reported in the paper's angles either way. The default stays paper: on the shared real beach frames the camera axes reach a swing the survey line prefers and the ground control does not (docs/real-photos.md).")]
+AdaptEdges = Annotated[bool, typer.Option("--adapt-edges/--no-adapt-edges", help="Robust method: where the fixed Canny thresholds leave the chart line without edges (a photo of low contrast), find them again at thresholds adapted to the photo and match again (warning edges_adapted).")]
 Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
 
 
@@ -93,7 +94,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                    structures: str, nominal_widths: bool, frame: str, blur_sigma: float, canny_low: float,
                    canny_high: float, sobel_aperture: int, undistort: bool | None, no_refine: bool,
                    keep_image: bool, tolerance: float, refraction: float, edges: str, search_axes: str,
-                   canny_percentile: float | None = None) -> CorrectParams:
+                   adapt_edges: bool = True, canny_percentile: float | None = None) -> CorrectParams:
     """:class:`CorrectParams` from the values of the correction options; InputError on a bad one.
     ``canny_percentile`` (no option; benchmarks/real_photos.py's ``--args``): image-adapted Canny
     thresholds (``EdgeParams.high_percentile``)."""
@@ -105,7 +106,8 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
                                 keep_best=keep_best),
             edges=EdgeParams(blur_sigma_px=blur_sigma, canny_low=canny_low, canny_high=canny_high,
                              sobel_aperture=sobel_aperture, undistort=undistort, high_percentile=canny_percentile,
-                             source=edges),
+                             source=edges,
+                             fallback_percentile=EdgeParams.fallback_percentile if adapt_edges else None),
             refine=RefineParams(enabled=not no_refine),
             trust=dataclasses.replace(DRONE_TRUST, tolerance_deg=tolerance),
             horizon=HorizonParams(refraction_k=refraction),
@@ -142,6 +144,7 @@ class CorrectionOptions:
     sobel_aperture: SobelAperture = EdgeParams.sobel_aperture
     no_refine: NoRefine = not RefineParams.enabled
     undistort: Undistort = EdgeParams.undistort
+    adapt_edges: AdaptEdges = EdgeParams.fallback_percentile is not None
     tolerance: Tolerance = DRONE_TRUST.tolerance_deg
     refraction: Refraction = HorizonParams.refraction_k
     edges: EdgesOpt = EdgeParams.source

@@ -28,7 +28,8 @@ def assess(setup: Setup, edge_map: EdgeMap, its: list[Iteration], params: Correc
     if isinstance(pose, CameraAxesPose):
         initial, answer = (0.0, 0.0, 0.0), pose.turns_to(last.best)
     status, warnings = check_search(edge_map, its, initial, answer, pose, params.search.sigma_max_deg,
-                                    setup.camera.r_nom_deg, CHECKS, (params.edges.canny_low, params.edges.canny_high),
+                                    setup.camera.r_nom_deg, CHECKS,
+                                    edge_map.canny_thresholds or (params.edges.canny_low, params.edges.canny_high),
                                     what="photo")
     if status == Status.OK and last.n_seeking < FEW_POINTS:
         warnings.insert(len(warnings) - sum(w.code == "search_limit" for w in warnings),

@@ -26,7 +26,7 @@ from ..matcher.observability import from_jacobian, observability
 from ..matcher.refine import inliers, refine
 from ..matcher.search import Iteration, search
 from ..matcher.threads import blas_on_one_thread
-from ..matcher.trust import apply_trust, assess_trust
+from ..matcher.trust import apply_trust, assess_trust, match_share
 from ..sources.metadata import read_metadata
 from ..status import Status, Warning_
 from ..timing import StageTimer
@@ -103,8 +103,106 @@ def correct(photo: str | Path, chart: str | Path, params: CorrectParams = Correc
     """
     t_start = time.perf_counter()
     setup = prepare(photo, chart, params, overrides)
-    for ob in observers:
+    for ob in observers:  # once: both tries share the set-up
         ob.on_setup(setup)
+    pct = params.edges.fallback_percentile
+    if pct is None or params.edges.high_percentile is not None or params.search.method != "robust":
+        return _match(photo, setup, params, observers, t_start)
+    held = _Held()
+    first = _match(photo, setup, params, [held], t_start)
+    if not edges_missed(first, params):
+        return held.release(observers, first)
+    t_second = time.perf_counter()
+    adapted = dataclasses.replace(params, edges=dataclasses.replace(params.edges, high_percentile=pct))
+    held_again = _Held()
+    second = _match(photo, setup, adapted, [held_again], t_start)
+    # the second answer is kept only when the verdict passes it (`ok`; the first, retried, is not). Not by the
+    # match share: each answer is the best on its own edges, and lower thresholds find more edges (on a real
+    # beach the texture and the foam), so the second always matches more. A flagged second answer is no
+    # better than a flagged (or no) first one: on the real Duck frames they lie 3-10 deg off
+    keep, hold = (second, held_again) if second.status == Status.OK else (first, held)
+    # both answers read on the second edges, for the message
+    before, after = _share_on(first, second, params), _share_on(second, second, params)
+    timings = dict(keep.timings_s)
+    timings["second_edges"] = time.perf_counter() - t_second  # (within "total")
+    keep = dataclasses.replace(keep, warnings=tuple(keep.warnings) + (
+        Warning_("edges_adapted", _adapted_message(first, second, keep, before, after, params)),), timings_s=timings)
+    return hold.release(observers, keep)
+
+
+def _adapted_message(first: CorrectionResult, second: CorrectionResult, keep: CorrectionResult, before: float,
+                     after: float, params: CorrectParams) -> str:
+    """The ``edges_adapted`` warning: why the edges were found again, at what thresholds, which answer is kept."""
+    e = params.edges
+    if first.status == Status.FAILED:
+        why = "the search failed"
+    else:
+        share = first.trust.match_share if first.trust is not None else 0.0
+        why = (f"{100 * share:.0f}% of the chart points at the answer on an edge, fewer than "
+               f"{100 * params.trust.min_match_share:.0f}%")
+    low, high = (second.edge_map.canny_thresholds if second.edge_map is not None else None) or (0.0, 0.0)
+    if second.status == Status.FAILED:
+        found = "that search failed too"
+    else:
+        found = (f"{second.status}; on those edges the first answer matches {100 * before:.0f}% of the chart points, "
+                 f"the second {100 * after:.0f}%")
+    return (f"the fixed Canny thresholds {e.canny_low:g}/{e.canny_high:g} left the chart line without edges ({why}); "
+            f"the edges were found again at thresholds adapted to the photo ({low:.0f}/{high:.0f}: the "
+            f"{e.fallback_percentile:g}th percentile of its gradient): {found}; the "
+            + ("second answer is kept" if keep is second else
+               "first answer is kept (lower --canny-low and --canny-high to use such edges)"))
+
+
+class _Held:
+    """An observer that holds what it is told of a try (its edges and iterations), to tell it to others
+    later (:meth:`release`): the observers see only the try that is kept (and the set-up once)."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, tuple]] = []
+
+    def on_setup(self, setup: Setup) -> None:
+        """Not held: :func:`correct` tells the set-up before either try."""
+
+    def on_edges(self, edge_map: EdgeMap, setup: Setup) -> None:
+        self.calls.append(("on_edges", (edge_map, setup)))
+
+    def on_iteration(self, iteration: Iteration, setup: Setup) -> None:
+        self.calls.append(("on_iteration", (iteration, setup)))
+
+    def on_result(self, result: CorrectionResult) -> None:
+        """Not held: :meth:`release` tells the final result."""
+
+    def release(self, observers: Sequence[Observer], result: CorrectionResult) -> CorrectionResult:
+        for name, args in self.calls:
+            for ob in observers:
+                getattr(ob, name)(*args)
+        for ob in observers:
+            ob.on_result(result)
+        return result
+
+
+def edges_missed(result: CorrectionResult, params: CorrectParams) -> bool:
+    """Whether the chart line found too few edges: the search failed for want of them (no edges, or
+    too few points on one), or fewer than the trust's ``min_match_share`` of the chart points at the
+    answer lie on one."""
+    if result.status == Status.FAILED:
+        return any(w.code in ("no_edges", "low_match") for w in result.warnings)
+    return result.trust is not None and result.trust.match_share < params.trust.min_match_share
+
+
+def _share_on(result: CorrectionResult, other: CorrectionResult, params: CorrectParams) -> float:
+    """The share of ``result``'s chart points at its answer with an edge of ``other``'s edge map within
+    the trust's match radius (its ``match_share``); 0 without an answer."""
+    em = other.edge_map
+    if result.status == Status.FAILED or result.corrected_deg is None or result.points is None or em is None:
+        return 0.0
+    return match_share(result.points.enu_m, em.camera_for(result.setup.camera), result.corrected_deg,
+                       em.distance_px, params.trust.match_radius_px)
+
+
+def _match(photo: str | Path, setup: Setup, params: CorrectParams, observers: Sequence[Observer],
+           t_start: float) -> CorrectionResult:
+    """:func:`correct` once the set-up is made (and told): the edges, the search, the refinement and the verdict."""
     timer = StageTimer(dict(setup.timings_s))
     timings = timer.timings_s
     warnings = list(setup.warnings)

@@ -138,7 +138,9 @@ class CorrectionResult:
             "refinement": self.refinement.as_dict() if self.refinement else None,
             "trust": self.trust.as_dict() if self.trust else None,
             "horizon": _horizon(self.horizon),
-            "edges": ({"source": self.edge_map.source, "land_side_agreement": self.edge_map.land_side_agreement}
+            "edges": ({"source": self.edge_map.source, "land_side_agreement": self.edge_map.land_side_agreement,
+                       "canny_thresholds": (list(self.edge_map.canny_thresholds)
+                                            if self.edge_map.canny_thresholds is not None else None)}
                       if self.edge_map is not None else None),
             "method": str(self.params.search.method) if self.params else None,
             "version": __version__,

@@ -55,6 +55,7 @@ class EdgeMap:
     colour: np.ndarray | None = None  # the BGR photo in the same pixels, when a colour edge source needs it
     source: str = "grey"  # which edges these are: "grey" (Canny on the grey photo) or "water" (matcher/water.py)
     land_side_agreement: float | None = None  # the water edges' land-side vote (None: not voted)
+    canny_thresholds: tuple[float, float] | None = None  # (low, high) the grey edges were found at
 
     def camera_for(self, camera: FrameCamera) -> FrameCamera:
         """The camera whose pixels these edges are in (pinhole if the photo was undistorted)."""
@@ -143,11 +144,12 @@ def blur(grey: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
     return grey
 
 
-def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams(), blurred: np.ndarray | None = None
-                 ) -> np.ndarray:
-    """Gaussian blur then Canny (uint8, 255 on edges), at fixed or image-adapted thresholds."""
+def detect_edges(grey: np.ndarray, params: EdgeParams = EdgeParams(), blurred: np.ndarray | None = None,
+                 thresholds: tuple[float, float] | None = None) -> np.ndarray:
+    """Gaussian blur then Canny (uint8, 255 on edges), at fixed or image-adapted thresholds
+    (``thresholds``: :func:`canny_thresholds` of ``blurred``, already computed)."""
     b = blur(grey, params) if blurred is None else blurred
-    low, high = canny_thresholds(b, params)
+    low, high = canny_thresholds(b, params) if thresholds is None else thresholds
     return cv2.Canny(b, low, high, apertureSize=params.sobel_aperture, L2gradient=params.l2_gradient)
 
 
@@ -234,7 +236,8 @@ def edge_map_from_image(image: np.ndarray, params: EdgeParams = EdgeParams(), va
     timer = StageTimer()
     with timer("edges"):
         blurred = blur(image, params)
-        edges = detect_edges(image, params, blurred=blurred)
+        thresholds = canny_thresholds(blurred, params)
+        edges = detect_edges(image, params, blurred=blurred, thresholds=thresholds)
         if valid is not None and not valid.all():
             # the border of the no-data region is not an edge of the scene
             inner = cv2.erode(valid.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
@@ -245,7 +248,8 @@ def edge_map_from_image(image: np.ndarray, params: EdgeParams = EdgeParams(), va
     with timer("distance_field"):
         dist = distance_field(edges, valid, exact=params.exact_distance is not False)
     return EdgeMap(edges=edges, distance_px=dist, valid=valid, image=image if keep_image else None,
-                   blurred=blurred, undistorted=undistorted, timings_s=timer.timings_s)
+                   blurred=blurred, undistorted=undistorted, timings_s=timer.timings_s,
+                   canny_thresholds=(float(thresholds[0]), float(thresholds[1])))
 
 
 def prepare_photo(path: str | Path, camera: FrameCamera, params: EdgeParams = EdgeParams(),

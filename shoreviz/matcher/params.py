@@ -46,6 +46,11 @@ class EdgeParams:
     # L1 Sobel norm), low = low_ratio * high; None keeps canny_low/canny_high
     high_percentile: float | None = None
     low_ratio: float = 0.5
+    # the robust method's second try: where the fixed thresholds leave the chart line without edges (the
+    # search failed for want of edges, or fewer than the trust's min_match_share of the points at the answer
+    # lie on one), the edges are found again at this high_percentile (a photo of low contrast: land and water
+    # 25 grey levels apart give Sobel gradients below 150). None: no second try
+    fallback_percentile: float | None = 95.0
     # which edges the search matches (see shoreviz/matcher/water.py): "grey" (the paper's Canny),
     # "water" (the red-minus-blue water/land boundary, kept where the colour rises landward;
     # the grey edges when the photo does not show which side is land) or "auto" (water on a
@@ -64,8 +69,9 @@ class EdgeParams:
             raise ValueError("Canny thresholds must satisfy 0 <= low <= high")
         if self.blur_sigma_px < 0:
             raise ValueError("blur sigma must be >= 0")
-        if self.high_percentile is not None and not 50.0 <= self.high_percentile < 100.0:
-            raise ValueError("the Canny percentile must lie in [50, 100)")
+        for pct in (self.high_percentile, self.fallback_percentile):
+            if pct is not None and not 50.0 <= pct < 100.0:
+                raise ValueError("the Canny percentile must lie in [50, 100)")
         if not 0.0 < self.low_ratio <= 1.0:
             raise ValueError("the low/high threshold ratio must lie in (0, 1]")
         if self.source not in EDGE_SOURCES:

@@ -962,15 +962,10 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     space = Space(pose)
     ans = space.to_search(answer)
     pts = np.asarray(points_enu, dtype=np.float32)
-    h, w = edge_map.distance_px.shape
-    u, v = pixels_at(camera, pose, pts, np.asarray(answer, dtype=float))
-    inside = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
+    match_share, inside = _match_share(pts, camera, pose, answer, edge_map.distance_px, params.match_radius_px)
     if inside.sum() < 20:
         return None
     timings: dict = {}
-    # match share at the answer: the answer's points in the photo with an edge within match_radius_px
-    d_all = _bilinear(edge_map.distance_px, u[inside], v[inside])
-    match_share = float(np.mean(np.nan_to_num(d_all, nan=np.inf) <= params.match_radius_px))
     sel = np.flatnonzero(inside)
     sel = sel[:: max(1, math.ceil(len(sel) / params.max_points))]
     last = iterations[-1]
@@ -1008,6 +1003,27 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
                                   [vl.metric for vl in walked])
     return Trust(status, n_matched, reasons, params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
                  walked, amb, std, lin, pose, timings)
+
+
+def match_share(points_enu: np.ndarray, camera: Camera, answer, distance_px: np.ndarray, radius_px: float,
+                pose: PoseModel = ATTITUDE) -> float:
+    """The share of the chart points in the photo at ``answer`` (the pose's parameters) with an edge
+    within ``radius_px`` in the distance field (the trust's ``match_share``); 0 with none in it."""
+    share, inside = _match_share(np.asarray(points_enu, dtype=np.float32), camera, pose, answer, distance_px,
+                                 radius_px)
+    return share if inside.any() else 0.0
+
+
+def _match_share(pts: np.ndarray, camera: Camera, pose: PoseModel, answer, distance_px: np.ndarray,
+                 radius_px: float) -> tuple[float, np.ndarray]:
+    """(the match share, the mask of the points in the photo) at the answer."""
+    h, w = distance_px.shape
+    u, v = pixels_at(camera, pose, pts, np.asarray(answer, dtype=float))
+    inside = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
+    if not inside.any():
+        return 0.0, inside
+    d_all = _bilinear(distance_px, u[inside], v[inside])
+    return float(np.mean(np.nan_to_num(d_all, nan=np.inf) <= radius_px)), inside
 
 
 def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, match_share: float,

@@ -83,6 +83,7 @@ class RenderParams:
     water_grey: tuple = (45, 75)
     max_ground_range_m: float = 600.0
     boats_alongside: bool = True  # (with clutter) boats moored 0.3-1.5 m off piers and quays
+    blur_sigma_px: float = 0.6  # (with clutter) Gaussian blur of the photo: the lens and the motion
 
 
 @dataclass(frozen=True)
@@ -272,8 +273,8 @@ def render(scene: Scene, camera: FrameCamera, pose: Pose, params: RenderParams =
         view = box(centre[0] - half, centre[1] - half, centre[0] + half, centre[1] + half)
         _clutter(painter, land, structs, rng, region, view, params.boats_alongside)
     out = _warp_to_photo(painter.img, camera, offset)
-    if params.clutter:
-        out = cv2.GaussianBlur(out, (0, 0), 0.6)
+    if params.clutter and params.blur_sigma_px > 0:
+        out = cv2.GaussianBlur(out, (0, 0), params.blur_sigma_px)
     if params.noise_sigma > 0:
         noise = np.empty(out.shape, np.int16)
         # OpenCV's generator is the process's (per thread), carried from one render to the next: seeded
