@@ -37,7 +37,12 @@ sys.path.insert(0, str(ROOT))
 from shoreviz.geo.frames import LocalFrame  # noqa: E402
 from shoreviz.ship.locate import LocateParams, locate  # noqa: E402
 from shoreviz.ship.scene import PanoramaParams  # noqa: E402
-from shoreviz.synthetic.panorama import DEMO_CAMERA, pick_ship_views, simulate_panorama  # noqa: E402
+from shoreviz.synthetic.panorama import (  # noqa: E402
+    DEMO_CAMERA,
+    PanoRenderParams,
+    pick_ship_views,
+    simulate_panorama,
+)
 
 CHARTS = (ROOT.parent / "shared/data/enc/US5MD1MC/US5MD1MC.000", ROOT.parent / "shared/data/enc/US5WA22M/US5WA22M.000")
 
@@ -47,7 +52,8 @@ def wrap(a: float) -> float:
 
 
 def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool = True,
-        better_basin: bool = True) -> list[dict]:
+        better_basin: bool = True, render: PanoRenderParams | None = None) -> list[dict]:
+    render = render or PanoRenderParams()
     rng = np.random.default_rng(seed)
     rows = []
     per_chart = [n // 2 + n % 2, n // 2]
@@ -61,7 +67,8 @@ def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool
                 a, m = rng.uniform(0, 2 * np.pi), rng.uniform(0, 30.0)
                 perr = (float(m * math.sin(a)), float(m * math.cos(a)))
             img = folder / f"{chart.stem}_{j:02d}_{solve.replace(',', '_')}.jpg"
-            sim = simulate_panorama(img, chart, truth, 0.0, DEMO_CAMERA, herr, perr, seed=int(rng.integers(1 << 30)))
+            sim = simulate_panorama(img, chart, truth, 0.0, DEMO_CAMERA, herr, perr, params=render,
+                                    seed=int(rng.integers(1 << 30)))
             t0 = time.perf_counter()
             r = locate(img, chart, DEMO_CAMERA, sim.reported,
                        LocateParams(panorama=PanoramaParams(shore_height_m=0.0), solve=solve, mask=sim.mask,
@@ -175,6 +182,9 @@ def main() -> None:
     ap.add_argument("--solve", default="both", choices=("both", "heading", "heading,position"))
     ap.add_argument("--out", type=Path, default=None, help="keep the images here (default: a temporary folder)")
     ap.add_argument("-v", "--verbose", action="store_true")
+    ap.add_argument("--water-grey", type=float, default=PanoRenderParams.water_grey,
+                    help="the water's mean brightness in the rendered panoramas")
+    ap.add_argument("--land-grey", type=float, default=PanoRenderParams.land_grey, help="... the land's")
     ap.add_argument("--json", type=Path, default=None, help="write the rows (with the trust measurements) here")
     ap.add_argument("--no-polish", action="store_true",
                     help="leave the answer where the refinement put it (LocateParams.polish off: the code before it)")
@@ -215,7 +225,8 @@ def main() -> None:
     results = {}
     for m in modes:
         results[m] = run(a.n, a.seed, folder, m, a.verbose, polish=not a.no_polish,
-                         better_basin=not a.no_better_basin)
+                         better_basin=not a.no_better_basin,
+                         render=PanoRenderParams(water_grey=a.water_grey, land_grey=a.land_grey))
     for m in modes:
         report(results[m], m)
     table([r for m in modes for r in results[m]])

@@ -57,6 +57,8 @@ class PanoRenderParams:
     mount: bool = True  # the camera's reflection, three struts, the deck near the rim (also the mask)
     noise_sigma: float = 4.0
     jpeg_quality: int = 92
+    water_grey: float = 55.0  # the mean brightness of the water (the texture varies it by about +-10)
+    land_grey: float = 170.0  # ... of the land (+-18)
     supersample: int = 3
     bearing_step_deg: float = 0.004
     land_height_m: float = 35.0  # skyline above the water line (plus buildings up to +25 m)
@@ -219,8 +221,8 @@ def render_panorama_image(chart: str | Path, truth: ShipState, camera: MirrorCam
         u0, v0 = camera.centre_px
         r = np.hypot(uu - u0, vv - v0) / camera.usable_rim_px
         sky = 215.0 + 20.0 * (1.0 - r) + 3.0 * tex
-        water = 55.0 + 10.0 * tex + 6.0 * fine
-        land = 170.0 + 18.0 * tex + 10.0 * fine
+        water = p.water_grey + 10.0 * tex + 6.0 * fine
+        land = p.land_grey + 18.0 * tex + 10.0 * fine
         pier = 200.0 + 5.0 * fine
         val = acc[:, 0] * sky + acc[:, 1] * water + acc[:, 2] * land + acc[:, 3] * pier
     img = np.zeros((h, w), np.float32)
