@@ -27,7 +27,7 @@ from ..cameras import ATTITUDE, FrameCamera, pixels_at
 from ..geo.frames import wrap_deg
 from ..matcher.edges import EdgeMap
 from ..matcher.search import search
-from ..matcher.trust import Cost, Trust, decide
+from ..matcher.trust import Cost, Trust, decide, in_photo, thinned
 from ..status import Status
 from .params import CorrectParams
 from .structures import StructureModel, StructureWidth, WidthFit
@@ -97,12 +97,10 @@ def _share(points_enu: np.ndarray, camera: FrameCamera, edge_map: EdgeMap, answe
     """The matched share 1 - S / (n l^2) of the points in the photo at ``answer``, as the trust's cost
     scores it (evenly thinned to ``max_points``)."""
     pts = np.asarray(points_enu, dtype=np.float32)
-    h, w = edge_map.distance_px.shape
-    u, v = pixels_at(camera, ATTITUDE, pts, np.asarray(answer, dtype=float))
-    sel = np.flatnonzero(np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1))
+    sel = np.flatnonzero(in_photo(pts, camera, ATTITUDE, answer, edge_map.distance_px.shape)[2])
     if len(sel) < 20:
         return 0.0
-    sel = sel[:: max(1, math.ceil(len(sel) / max_points))]
+    sel = thinned(sel, max_points)
     return Cost(pts[sel], camera, edge_map.distance_px, radius_px).share(np.asarray(answer, dtype=float))
 
 

@@ -966,8 +966,7 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     if inside.sum() < 20:
         return None
     timings: dict = {}
-    sel = np.flatnonzero(inside)
-    sel = sel[:: max(1, math.ceil(len(sel) / params.max_points))]
+    sel = thinned(np.flatnonzero(inside), params.max_points)
     last = iterations[-1]
     radius = max(float(last.radius_px), params.min_radius_px)
     cost = Cost(pts[sel], camera, edge_map.distance_px, radius, pose)
@@ -1014,12 +1013,24 @@ def match_share(points_enu: np.ndarray, camera: Camera, answer, distance_px: np.
     return share if inside.any() else 0.0
 
 
+def in_photo(pts: np.ndarray, camera: Camera, pose: PoseModel, answer, shape: tuple[int, ...]
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pixels (u, v) of the points at the answer, and the mask of those in a photo of ``shape``
+    (H, W): the points the trust's cost is made of."""
+    h, w = shape[:2]
+    u, v = pixels_at(camera, pose, pts, np.asarray(answer, dtype=float))
+    return u, v, np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
+
+
+def thinned(index: np.ndarray, max_points: int) -> np.ndarray:
+    """Every k-th of ``index``, evenly, so that at most about ``max_points`` remain."""
+    return index[:: max(1, math.ceil(len(index) / max_points))]
+
+
 def _match_share(pts: np.ndarray, camera: Camera, pose: PoseModel, answer, distance_px: np.ndarray,
                  radius_px: float) -> tuple[float, np.ndarray]:
     """(the match share, the mask of the points in the photo) at the answer."""
-    h, w = distance_px.shape
-    u, v = pixels_at(camera, pose, pts, np.asarray(answer, dtype=float))
-    inside = np.isfinite(u) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
+    u, v, inside = in_photo(pts, camera, pose, answer, distance_px.shape)
     if not inside.any():
         return 0.0, inside
     d_all = _bilinear(distance_px, u[inside], v[inside])
