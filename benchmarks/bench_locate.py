@@ -12,8 +12,10 @@ camera 10-25 m above the water, random heading; the reported heading is off by u
 Each row is decided by the one verdict (shoreviz/matcher/trust.py, as `correct`'s). `--json rows.json`
 keeps the rows with the trust measurements (valley profiles, runner-up, match share);
 `--redecide rows.json` decides them again with `shoreviz.matcher.trust.decide` and the ship's
-TrustParams (or those given with --tolerance / --ambiguous-ratio / --min-match-share): the
-calibration, without rendering. A wrong answer: |heading error| > 0.1 deg.
+TrustParams (or those given with --tolerance / --ambiguous-ratio / --min-match-share), and
+locate's scene rules (--min-edge-contrast: the weak-edge rule's threshold, 0 to leave it out): the
+calibration, without rendering. A wrong answer: |heading error| > 0.1 deg. ``--water-grey``,
+``--land-grey`` and ``--noise-sigma`` render harder panoramas (the defaults: the same panoramas).
 
 Run:  python benchmarks/bench_locate.py --n 32        (about 15 minutes on 2 cores)
 """
@@ -77,6 +79,7 @@ def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool
             row = {"chart": chart.stem, "scene": j, "status": str(r.status), "time_s": dt, "herr_in": herr,
                    "perr_in_m": math.hypot(*perr), "height_m": truth.height_m, "solve": solve,
                    "warnings": [w.code for w in r.warnings], "horizon_separation_px": r.horizon_separation_px,
+                   "edge_contrast": r.edge_contrast,
                    "timings_s": r.timings_s}
             if r.corrected is not None:
                 row["heading_err"] = wrap(r.corrected.heading_deg - truth.heading_deg)
@@ -94,7 +97,7 @@ def run(n: int, seed: int, folder: Path, solve: str, verbose: bool, polish: bool
                          if solve != "heading" and "pos_err_m" in row else "")
                       + f", h {truth.height_m:.1f} m, {dt:.2f} s; valley {t.get('halfwidth_deg')}, runner-up "
                       f"{t.get('runner_up_ratio', float('nan')):.3f}, match {t.get('match_share', float('nan')):.2f}, "
-                      f"horizon {r.horizon_separation_px:.1f} px", flush=True)
+                      f"horizon {r.horizon_separation_px:.1f} px, edge contrast {r.edge_contrast:.1f}", flush=True)
     return rows
 
 
@@ -111,9 +114,10 @@ def trust_row(t, sigma_max_deg: float, answer: list[float]) -> dict:
                          "direction": list(v.direction)} for v in t.valleys], "timings_s": t.timings_s}
 
 
-def redecide(rows: list[dict], params) -> list[dict]:
-    """The rows decided again from their trust measurements with ``params`` and locate's near-horizon
-    rule (exact where the new valley rise is at most 4 times the run's: the walk stops at 4 rises)."""
+def redecide(rows: list[dict], params, min_edge_contrast: float = LocateParams().min_edge_contrast) -> list[dict]:
+    """The rows decided again from their trust measurements with ``params`` and locate's scene rules
+    (near the horizon; edges under ``min_edge_contrast``) (exact where the new valley rise is at most 4
+    times the run's: the walk stops at 4 rises)."""
     from shoreviz.matcher.trust import decide, halfwidth, valley_rise
 
     out = []
@@ -129,6 +133,9 @@ def redecide(rows: list[dict], params) -> list[dict]:
             sep = r.get("horizon_separation_px")
             if status == "ok" and sep is not None and sep < LocateParams().min_horizon_separation_px:
                 status = "degenerate"  # locate's near-horizon scene rule
+            contrast = r.get("edge_contrast")
+            if status == "ok" and contrast is not None and contrast < min_edge_contrast:
+                status = "degenerate"  # locate's weak-edge scene rule
             r["status"] = str(status)
         out.append(r)
     return out
@@ -185,6 +192,8 @@ def main() -> None:
     ap.add_argument("--water-grey", type=float, default=PanoRenderParams.water_grey,
                     help="the water's mean brightness in the rendered panoramas")
     ap.add_argument("--land-grey", type=float, default=PanoRenderParams.land_grey, help="... the land's")
+    ap.add_argument("--noise-sigma", type=float, default=PanoRenderParams.noise_sigma,
+                    help="... the sensor noise's std (grey levels)")
     ap.add_argument("--json", type=Path, default=None, help="write the rows (with the trust measurements) here")
     ap.add_argument("--no-polish", action="store_true",
                     help="leave the answer where the refinement put it (LocateParams.polish off: the code before it)")
@@ -196,6 +205,8 @@ def main() -> None:
     ap.add_argument("--ambiguous-ratio", type=float, default=None, help="with --redecide: ambiguous_ratio")
     ap.add_argument("--min-match-share", type=float, default=None, help="with --redecide: min_match_share")
     ap.add_argument("--valley-rise", type=float, default=None, help="with --redecide: valley_rise_px")
+    ap.add_argument("--min-edge-contrast", type=float, default=None,
+                    help="with --redecide: LocateParams.min_edge_contrast (0: the weak-edge rule off)")
     a = ap.parse_args()
     if a.redecide:
         tp = LocateParams().trust
@@ -205,7 +216,8 @@ def main() -> None:
                 tp = dataclasses.replace(tp, **{k: v})
         print(f"re-decided with {tp}")
         for path in a.redecide:
-            rows = redecide(json.loads(path.read_text()), tp)
+            rows = redecide(json.loads(path.read_text()), tp,
+                            LocateParams().min_edge_contrast if a.min_edge_contrast is None else a.min_edge_contrast)
             print(f"{path}:")
             for m in sorted({r.get("solve", "heading") for r in rows}):
                 report([r for r in rows if r.get("solve", "heading") == m], m)
@@ -226,7 +238,8 @@ def main() -> None:
     for m in modes:
         results[m] = run(a.n, a.seed, folder, m, a.verbose, polish=not a.no_polish,
                          better_basin=not a.no_better_basin,
-                         render=PanoRenderParams(water_grey=a.water_grey, land_grey=a.land_grey))
+                         render=PanoRenderParams(water_grey=a.water_grey, land_grey=a.land_grey,
+                                                 noise_sigma=a.noise_sigma))
     for m in modes:
         report(results[m], m)
     table([r for m in modes for r in results[m]])

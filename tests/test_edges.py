@@ -167,3 +167,26 @@ def test_read_nearest_any_float_coordinates(h, w, points):
     if len(points):  # and as a 2-D map (the search's (K, N) layout)
         assert np.array_equal(read_nearest(field, u[None, :], v[None, :]),
                               _nearest_by_indexing(field, u[None, :], v[None, :], -1.0))
+
+
+def test_line_contrast_is_the_lines_gradient_over_the_images():
+    """A vertical step of C grey levels in noise of sigma 4: the ratio of the strongest gradient
+    next to the step's pixels to the image's median gradient grows with C, and is NaN without
+    points on the valid pixels."""
+    import math
+
+    from shoreviz.matcher.edges import edge_map_from_image, line_contrast
+
+    rng = np.random.default_rng(1)
+    ratios = []
+    for c in (10.0, 30.0, 120.0):
+        img = np.full((200, 200), 80.0) + rng.normal(0.0, 4.0, (200, 200))
+        img[:, 100:] += c
+        em = edge_map_from_image(np.clip(img, 0, 255).astype(np.uint8))
+        v = np.arange(20.0, 180.0)
+        ratios.append(line_contrast(em, np.full(len(v), 99.5), v))
+        # the step's gradient: 4 c (the L1 Sobel of a step, blurred a little) over the noise's
+        assert line_contrast(em, np.full(len(v), 40.0), v) < 0.5 * ratios[-1] or c == 10.0
+    assert ratios[0] < ratios[1] < ratios[2]
+    assert ratios[2] > 10 * ratios[0] / 3
+    assert math.isnan(line_contrast(em, np.array([-5.0]), np.array([-5.0])))

@@ -201,3 +201,28 @@ def test_better_basin_moves_an_answer_off_a_dip_on_a_valleys_flank(tmp_path):
                     "better_basin" in {w.code for w in r.warnings})
     assert abs(errs[True][0]) < 0.1 and errs[True][1] == "ok" and errs[True][2], errs
     assert abs(errs[False][0]) > 0.5 and not errs[False][2], errs  # the case it guards (without: a wrong answer)
+
+
+def test_the_same_bay_at_low_contrast_is_flagged_for_weak_edges(bay, tmp_path):
+    """The bay's panorama rendered with the water at 90 grey and the land at 120 (the default 55 / 170):
+    the chart line's edges stand a few times less above the image's texture and noise, and locate
+    does not give `ok` (weak_edges; bench_locate at that contrast: 11 of 37 `ok` answers were
+    0.107-0.269 deg off). At the default contrast the same scene is `ok` well above the threshold."""
+    from shoreviz.synthetic.panorama import PanoRenderParams
+
+    folder, chart, truth, sim = bay
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, LocateParams(panorama=PARAMS, mask=sim.mask))
+    assert r.status == "ok" and r.edge_contrast > 1.5 * LocateParams().min_edge_contrast
+    low = simulate_panorama(tmp_path / "low.jpg", chart, truth, 0.0, DEMO_CAMERA, heading_error_deg=4.2,
+                            position_error_m=(0.0, 0.0), seed=3,
+                            params=PanoRenderParams(water_grey=90.0, land_grey=120.0))
+    r2 = locate(low.image, chart, DEMO_CAMERA, low.reported, LocateParams(panorama=PARAMS, mask=low.mask))
+    assert r2.edge_contrast < 0.5 * r.edge_contrast
+    assert r2.edge_contrast < LocateParams().min_edge_contrast
+    assert r2.status != "ok"
+    if r2.corrected is not None and r2.trust is not None and r2.trust.status == "ok":
+        assert "weak_edges" in {w.code for w in r2.warnings}
+    d = json.loads(json.dumps(r2.as_dict()))
+    assert d["edge_contrast"] == pytest.approx(r2.edge_contrast)
+    with pytest.raises(InputError, match="edge contrast"):
+        LocateParams(min_edge_contrast=-1.0)

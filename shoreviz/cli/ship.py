@@ -174,6 +174,10 @@ def result_table(result, console: Console, truth=None) -> None:
         console.print(f"trust: valley half-width {tr.valley_halfwidth_deg:.4f} deg (tolerance {tr.tolerance_deg:g}); "
                       f"runner-up ratio {tr.ambiguity.runner_up_ratio:.2f}; match {100 * tr.match_share:.0f}% within "
                       f"{tr.match_radius_px:g} px", highlight=False)
+    contrast = getattr(result, "edge_contrast", float("nan"))
+    if contrast == contrast:  # not NaN: an answer
+        console.print(f"edges: the chart line's {contrast:.1f} times the image's median gradient (at least "
+                      f"{result.params.min_edge_contrast:g})", highlight=False)
     for w in result.warnings:
         console.print(f"[bold yellow]warning[/] [{w.code}] {w.message}", highlight=False)
     console.print(f"{len(result.iterations)} iterations, {result.timings_s.get('total', float('nan')):.2f} s",

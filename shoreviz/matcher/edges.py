@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -159,12 +160,51 @@ def canny_thresholds(blurred: np.ndarray, params: EdgeParams) -> tuple[float, fl
     if params.high_percentile is None:
         return params.canny_low, params.canny_high
     step = max(1, int(np.sqrt(blurred.size / 2_000_000)))  # a regular sample of about 2 Mpx is plenty
-    sample = np.ascontiguousarray(blurred[::step, ::step])
-    gx = cv2.Sobel(sample, cv2.CV_32F, 1, 0, ksize=params.sobel_aperture)
-    gy = cv2.Sobel(sample, cv2.CV_32F, 0, 1, ksize=params.sobel_aperture)
-    mag = np.hypot(gx, gy) if params.l2_gradient else np.abs(gx) + np.abs(gy)
+    mag = gradient_magnitude(np.ascontiguousarray(blurred[::step, ::step]), params)
     high = max(float(np.percentile(mag, params.high_percentile)), 1.0)
     return params.low_ratio * high, high
+
+
+def gradient_magnitude(blurred: np.ndarray, params: EdgeParams = EdgeParams()) -> np.ndarray:
+    """(H, W) float32: the gradient magnitude Canny computes on the blurred image (the Sobel
+    derivatives at ``sobel_aperture``, their L1 norm, or L2 with ``l2_gradient``)."""
+    gx = cv2.Sobel(blurred, cv2.CV_32F, 1, 0, ksize=params.sobel_aperture)
+    gy = cv2.Sobel(blurred, cv2.CV_32F, 0, 1, ksize=params.sobel_aperture)
+    if params.l2_gradient:
+        return np.hypot(gx, gy)
+    np.abs(gx, out=gx)
+    gx += np.abs(gy)
+    return gx
+
+
+def line_contrast(edge_map: EdgeMap, u: np.ndarray, v: np.ndarray, params: EdgeParams = EdgeParams()) -> float:
+    """How far the chart line's edges stand above the image's texture and noise: the median, over
+    the line's points on the valid pixels (``u``, ``v``: their pixels at the answer), of the
+    strongest gradient within one pixel (3 x 3), over the median gradient of the valid pixels.
+    NaN without the blurred image, points or valid pixels.
+
+    Where the ratio is low, texture and noise decide which parts of the line Canny finds and
+    where: the edges found are displaced together over the texture's extent, and the cost's
+    floor with them (the ship at lower contrast: docs/background/ship.md, "Weak edges")."""
+    b = edge_map.blurred
+    if b is None:
+        return math.nan
+    h, w = b.shape[:2]
+    u = np.asarray(u, dtype=float)
+    v = np.asarray(v, dtype=float)
+    ok = np.isfinite(u) & np.isfinite(v) & (u >= 0) & (u <= w - 1) & (v >= 0) & (v <= h - 1)
+    ui, vi = np.rint(u[ok]).astype(int), np.rint(v[ok]).astype(int)
+    valid = edge_map.valid
+    on = valid[vi, ui]
+    if not on.any() or not valid.any():
+        return math.nan
+    mag = gradient_magnitude(b, params)
+    background = float(np.median(mag[valid]))
+    vi, ui = vi[on], ui[on]
+    near = np.max([mag[np.clip(vi + dv, 0, h - 1), np.clip(ui + du, 0, w - 1)]
+                   for dv in (-1, 0, 1) for du in (-1, 0, 1)], axis=0)
+    line = float(np.median(near))
+    return line / max(background, 1e-6)
 
 
 _REMAP_MAX = 32000  # cv2.remap's limit on either side of its maps (SHRT_MAX), with room

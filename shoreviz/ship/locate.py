@@ -20,8 +20,10 @@ trust decision on the ship's pose model: the valley walk (``degenerate`` when th
 quantities are not pinned down: a single straight shore, a far coast, a flat position basin),
 the runner-up basin (``ambiguous``: another heading or position matches almost as well), the
 match share and the honest std; the ship's tolerance is its own (``SHIP_TOLERANCE_DEG``).
-One scene rule stays the ship's: ``degenerate`` (``near_horizon``) when the coast in view lies
-a median < 2 px outside the sea horizon, where the cost is pinned by the wrong edge. Statuses
+Two scene rules are the ship's: ``degenerate`` (``near_horizon``) when the coast in view lies
+a median < 2 px outside the sea horizon, where the cost is pinned by the wrong edge, and
+(``weak_edges``) when the chart line's edges stand less than ``min_edge_contrast`` times above
+the image's median gradient, where texture and noise place the water line. Statuses
 are :class:`shoreviz.status.Status`; the exit codes are every command's
 (:data:`shoreviz.status.EXIT_CODES`: 0 ok and degenerate, 4 ambiguous, 3 no answer); bad
 input raises :class:`shoreviz.errors.InputError` (exit 2).
@@ -46,7 +48,7 @@ from ..cameras.mirror import MirrorCamera
 from ..cameras.pose import pixels_at
 from ..errors import InputError, PhotoError
 from ..geo.frames import wrap_deg
-from ..matcher.edges import EdgeMap, decode_photo, edge_map_from_image
+from ..matcher.edges import EdgeMap, decode_photo, edge_map_from_image, line_contrast
 from ..matcher.observability import Observability, from_jacobian, observability
 from ..matcher.params import TrustParams
 from ..matcher.refine import Refinement, inliers, refine
@@ -103,6 +105,9 @@ class LocateResult:
     # median distance (px) of the visible chart points outside the sea horizon circle (under
     # min_horizon_separation_px the water line merges with the horizon and the skyline: degenerate)
     horizon_separation_px: float | None = None
+    # the chart line's edges over the image's median gradient at the answer (matcher.edges.line_contrast;
+    # under min_edge_contrast texture and noise place the water line: degenerate); NaN without an answer
+    edge_contrast: float = math.nan
 
     @property
     def exit_code(self) -> int:
@@ -134,6 +139,7 @@ class LocateResult:
             "refinement": self.refinement.as_dict() if self.refinement is not None else None,
             "trust": self.trust.as_dict() if self.trust is not None else None,
             "horizon_separation_px": self.horizon_separation_px,
+            "edge_contrast": None if math.isnan(self.edge_contrast) else self.edge_contrast,
             "warnings": [w.as_dict() for w in self.warnings],
             "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
             "height_m": s.initial.height_m, "pitch_deg": s.initial.pitch_deg, "roll_deg": s.initial.roll_deg,
@@ -444,14 +450,7 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
             timings["trust"] = time.perf_counter() - t0
         status, obs, warnings = apply_trust(status, obs, trust, answer, warnings, params.trust,
                                             params.observability.min_eigen_ratio)
-    separation = _horizon_separation_px(setup.scene, camera)
-    if status == Status.OK and separation < params.min_horizon_separation_px:
-        status = Status.DEGENERATE
-        warnings.append(Warning_("near_horizon", (
-            f"the charted coast in view lies a median {separation:.1f} px outside the sea horizon (< "
-            f"{params.min_horizon_separation_px:g} px; median distance "
-            f"{float(np.median(np.hypot(pts.enu_m[:, 0], pts.enu_m[:, 1]))) / 1000:.1f} km): its water line "
-            "merges with the horizon and the skyline, and the match cannot place it reliably")))
+    status, separation, contrast = _scene_rules(status, warnings, setup, pts.enu_m, edge_map, answer, pose, params)
     corrected = None
     offset = (0.0, 0.0)
     if status.answered:
@@ -464,9 +463,37 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                                         heading_deg=float(np.mod(answer[0], 360.0)))
     timings["total"] = time.perf_counter() - t_start
     result = LocateResult(setup, status, corrected, tuple(iterations), tuple(warnings), timings, params, edge_map,
-                          obs, ref, offset, trust, separation)
+                          obs, ref, offset, trust, separation, contrast)
     _notify(observers, "on_result", result)
     return result
+
+
+def _scene_rules(status: Status, warnings: list, setup: LocateSetup, points_enu: np.ndarray, edge_map: EdgeMap,
+                 answer, pose: ShipPose, params: LocateParams) -> tuple[Status, float, float]:
+    """The ship's scene rules after the verdict: an ``ok`` answer becomes ``degenerate`` when the
+    coast in view lies near the sea horizon (``near_horizon``) or when its edges stand too little
+    above the image's texture and noise (``weak_edges``). Returns the status, the horizon
+    separation (px) and the line's edge contrast (:func:`~shoreviz.matcher.edges.line_contrast`)."""
+    camera = setup.camera
+    separation = _horizon_separation_px(setup.scene, camera)
+    contrast = math.nan
+    if status.answered:
+        u, v = pixels_at(camera, pose, np.asarray(points_enu, dtype=np.float32), np.asarray(answer, dtype=float))
+        contrast = line_contrast(edge_map, u, v, params.edges)
+    if status == Status.OK and separation < params.min_horizon_separation_px:
+        status = Status.DEGENERATE
+        warnings.append(Warning_("near_horizon", (
+            f"the charted coast in view lies a median {separation:.1f} px outside the sea horizon (< "
+            f"{params.min_horizon_separation_px:g} px; median distance "
+            f"{float(np.median(np.hypot(points_enu[:, 0], points_enu[:, 1]))) / 1000:.1f} km): its water line "
+            "merges with the horizon and the skyline, and the match cannot place it reliably")))
+    if status == Status.OK and contrast < params.min_edge_contrast:
+        status = Status.DEGENERATE
+        warnings.append(Warning_("weak_edges", (
+            f"the chart line's edges stand a median {contrast:.1f} times above the image's median gradient "
+            f"(< {params.min_edge_contrast:g}): texture and noise decide which parts of the water line are found, "
+            "and where, so the match cannot place it reliably")))
+    return status, separation, contrast
 
 
 def _separations_px(enu_m: np.ndarray, scene: ChartScene, camera: MirrorCamera) -> np.ndarray:

@@ -88,6 +88,13 @@ class LocateParams:
     # (bench_locate --seed 31, US5MD1MC scene 10: 0.9 px, an answer 0.34 deg off with a narrow valley and
     # 99% matched: the cost is pinned, by the wrong edge)
     min_horizon_separation_px: float = 2.0
+    # ... or whose edges stand too little above the image's texture and noise: the median, over the chart line's
+    # points at the answer, of the strongest gradient within a pixel over the image's median gradient
+    # (matcher.edges.line_contrast). Below it texture and noise decide which parts of the water line Canny finds
+    # and where, and the cost's floor moves with them. bench_locate at water / land grey 90 / 120 (20 seeds): 11 of
+    # 44 `ok` answers 0.107-0.269 deg off, at 12.8-16.0 times; the scenes at 10-23 times. At 75 / 140: 21-27 times,
+    # at the default 55 / 170: 29-42 (docs/background/ship.md, "Weak edges")
+    min_edge_contrast: float = 18.0
     # chart points with a line-charted structure less than this far (px, radially) in front of them are
     # given this uncertainty: their image edge may be the structure's (panorama.structure_in_front_px)
     merge_px: float = 3.0
@@ -110,6 +117,8 @@ class LocateParams:
             raise InputError(f"--solve must be one of {', '.join(SOLVE_CHOICES)}, not {self.solve!r}")
         if not self.metres_per_deg > 0:
             raise InputError("metres per degree must be positive")
+        if not self.min_edge_contrast >= 0:
+            raise InputError(f"the least edge contrast must be 0 or more, not {self.min_edge_contrast}")
 
     @property
     def solve_position(self) -> bool:
