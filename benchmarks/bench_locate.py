@@ -119,6 +119,9 @@ def redecide(rows: list[dict], params, min_edge_contrast: float = LocateParams()
     (near the horizon; edges under ``min_edge_contrast``) (exact where the new valley rise is at most 4
     times the run's: the walk stops at 4 rises)."""
     from shoreviz.matcher.trust import decide, halfwidth, valley_rise
+    from shoreviz.ship.locate import scene_flags
+
+    scene = LocateParams(min_edge_contrast=min_edge_contrast)
 
     out = []
     for r in rows:
@@ -130,12 +133,10 @@ def redecide(rows: list[dict], params, min_edge_contrast: float = LocateParams()
             diff = t.get("runner_up_diff")
             status, _, _ = decide(hws, [v["direction"] for v in t["valleys"]], t["runner_up_ratio"], diff,
                                   t["match_share"], t["linearised_std"], params, tuple(t["scale"]))
-            sep = r.get("horizon_separation_px")
-            if status == "ok" and sep is not None and sep < LocateParams().min_horizon_separation_px:
-                status = "degenerate"  # locate's near-horizon scene rule
-            contrast = r.get("edge_contrast")
-            if status == "ok" and contrast is not None and contrast < min_edge_contrast:
-                status = "degenerate"  # locate's weak-edge scene rule
+            sep, contrast = r.get("horizon_separation_px"), r.get("edge_contrast")
+            if status == "ok" and scene_flags(math.nan if sep is None else sep,
+                                              math.nan if contrast is None else contrast, scene):
+                status = "degenerate"  # locate's scene rules
             r["status"] = str(status)
         out.append(r)
     return out

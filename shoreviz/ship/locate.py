@@ -67,7 +67,8 @@ from .params import MIN_POINTS, LocateParams
 from .scene import ChartScene, chart_scene, earth_radius_m, read_mask, structure_in_front
 from .state import ShipPose, ShipState
 
-__all__ = ["LocateParams", "LocateResult", "LocateSetup", "better_basin", "locate", "polish", "verdict_cost"]
+__all__ = ["LocateParams", "LocateResult", "LocateSetup", "better_basin", "locate", "polish", "scene_flags",
+           "verdict_cost"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -468,6 +469,18 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     return result
 
 
+def scene_flags(separation_px: float, edge_contrast: float, params: LocateParams) -> tuple[str, ...]:
+    """The ship's scene rules an answer fails (each makes an ``ok`` one ``degenerate``): ``near_horizon``
+    (the coast a median under ``min_horizon_separation_px`` outside the sea horizon) and ``weak_edges``
+    (the line's edges under ``min_edge_contrast``). NaN (not measured) fails neither."""
+    out = []
+    if separation_px < params.min_horizon_separation_px:
+        out.append("near_horizon")
+    if edge_contrast < params.min_edge_contrast:
+        out.append("weak_edges")
+    return tuple(out)
+
+
 def _scene_rules(status: Status, warnings: list, setup: LocateSetup, points_enu: np.ndarray, edge_map: EdgeMap,
                  answer, pose: ShipPose, params: LocateParams) -> tuple[Status, float, float]:
     """The ship's scene rules after the verdict: an ``ok`` answer becomes ``degenerate`` when the
@@ -480,14 +493,15 @@ def _scene_rules(status: Status, warnings: list, setup: LocateSetup, points_enu:
     if status.answered:
         u, v = pixels_at(camera, pose, np.asarray(points_enu, dtype=np.float32), np.asarray(answer, dtype=float))
         contrast = line_contrast(edge_map, u, v, params.edges)
-    if status == Status.OK and separation < params.min_horizon_separation_px:
+    failed = scene_flags(separation, contrast, params) if status == Status.OK else ()
+    if "near_horizon" in failed:
         status = Status.DEGENERATE
         warnings.append(Warning_("near_horizon", (
             f"the charted coast in view lies a median {separation:.1f} px outside the sea horizon (< "
             f"{params.min_horizon_separation_px:g} px; median distance "
             f"{float(np.median(np.hypot(points_enu[:, 0], points_enu[:, 1]))) / 1000:.1f} km): its water line "
             "merges with the horizon and the skyline, and the match cannot place it reliably")))
-    if status == Status.OK and contrast < params.min_edge_contrast:
+    if "weak_edges" in failed:
         status = Status.DEGENERATE
         warnings.append(Warning_("weak_edges", (
             f"the chart line's edges stand a median {contrast:.1f} times above the image's median gradient "
