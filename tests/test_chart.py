@@ -130,6 +130,32 @@ def test_updates_applied_on_us5wa22m():
     assert (count(), count(UPDATES="IGNORE")) == (364, 365)
 
 
+def test_updates_removed_beside_an_unchanged_cell_are_not_served_from_memory(tmp_path, monkeypatch):
+    """What a process keeps of a chart follows its update files, not the base cell's stamp alone:
+    the same US5WA22M.000 read with its four updates, then (in the same process, the base cell
+    untouched) with none of them, gives the base cell's coastline the second time."""
+    _need(WA)
+    monkeypatch.setenv("SHOREVIZ_NO_CACHE", "1")
+    cell = tmp_path / WA.name
+    for q in sorted(WA.parent.glob("US5WA22M.*")):
+        (tmp_path / q.name).write_bytes(q.read_bytes())
+    lnam = "022601280ED10032"
+    applied_g, applied = _raw(WA, "COALNE", ["LNAM"])
+    ignored_g, ignored = _raw(WA, "COALNE", ["LNAM"], UPDATES="IGNORE")
+    updated = applied_g[int(np.flatnonzero(applied["LNAM"] == lnam)[0])]
+    base = ignored_g[int(np.flatnonzero(ignored["LNAM"] == lnam)[0])]
+
+    def coastline():
+        mine = [f.geometry for f in read_shoreline(cell, ["COALNE"]).features if f.attributes.get("LNAM") == lnam]
+        assert len(mine) == 1
+        return mine[0]
+
+    assert coastline().equals(updated)
+    for q in tmp_path.glob("US5WA22M.00[1-9]"):
+        q.unlink()
+    assert coastline().equals(base) and not base.equals(updated)
+
+
 @pytest.mark.parametrize(("path", "expected"), [(MD, 0.16), (WA, 0.31)], ids=["US5MD1MC", "US5WA22M"])
 def test_lndare_border_excludes_coverage_edge(path, expected):
     _need(path)

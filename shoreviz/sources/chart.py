@@ -163,8 +163,13 @@ def _pyogrio():
     return pyogrio
 
 
-def _stamp(path: str | os.PathLike) -> tuple[int, int]:
-    """(mtime, size) of a chart file; ChartError when it is missing or a directory."""
+def _stamp(path: str | os.PathLike) -> tuple:
+    """(mtime, size) of a chart file and (name, mtime, size) of each file beside it that GDAL reads
+    with it (an S-57 cell's updates, a shapefile's .dbf ...: :func:`cache.companions`), the key of
+    what this process keeps of a chart: an update file added, removed or edited beside an
+    unchanged base cell is a new stamp. ChartError when the file is missing or a directory."""
+    from .cache import companions
+
     p = Path(path)
     name = str(path)
     if not p.exists():
@@ -174,7 +179,15 @@ def _stamp(path: str | os.PathLike) -> tuple[int, int]:
     st = p.stat()
     if p.suffix.lower() == ".000":
         _check_updates(p)
-    return (st.st_mtime_ns, st.st_size)
+    others = []
+    for q in companions(p):
+        if q != p:
+            try:
+                sq = q.stat()
+            except OSError:  # gone since the listing: not read with it either
+                continue
+            others.append((q.name, sq.st_mtime_ns, sq.st_size))
+    return (st.st_mtime_ns, st.st_size, *others)
 
 
 def _update_files(base: Path) -> list[Path]:
@@ -215,7 +228,7 @@ def _open(path: str | os.PathLike) -> _Chart:
 
 
 @lru_cache(maxsize=32)
-def _open_cached(name: str, stamp: tuple[int, int]) -> _Chart:
+def _open_cached(name: str, stamp: tuple) -> _Chart:
     pyogrio = _pyogrio()
     try:
         layers = pyogrio.list_layers(name)
