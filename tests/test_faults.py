@@ -480,6 +480,22 @@ def test_non_finite_option_values_are_refused(tmp_path, option, value):
     assert f"Invalid value for '{option}'" in p.stderr and "is not a finite number" in p.stderr, p.stderr
 
 
+
+@pytest.mark.parametrize("option,value", [("--roll", "1e9"), ("--pitch", "-200"), ("--yaw", "400")])
+def test_angles_beyond_a_turn_are_refused(tmp_path, option, value):
+    """An angle beyond a half turn (pitch, roll) or a full one (yaw) is a slip: before, --roll 1e9 ran a search
+    from it and ended with a failure; now one line naming the option and the range, exit 2, before anything is
+    read. The same option just within the range is taken (the chart is then the error)."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    base = ["correct", photo, "--chart", tmp_path / "none.geojson", "--no-recording", "--shore-height", "0"]
+    p = _cli(*base, option, value)
+    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+    line = p.stderr.strip().splitlines()[-1]
+    assert f"{option} " in line and "out of range" in line, p.stderr
+    inside = {"--roll": "179", "--pitch": "-179", "--yaw": "359"}[option]
+    q = _cli(*base, option, inside)
+    assert q.returncode == 2 and "out of range" not in q.stderr and "none.geojson" in q.stderr, q.stderr
+
 def _wa_copy(tmp_path) -> Path:
     folder = tmp_path / "wa"
     folder.mkdir()

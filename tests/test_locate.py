@@ -226,3 +226,12 @@ def test_the_same_bay_at_low_contrast_is_flagged_for_weak_edges(bay, tmp_path):
     assert d["edge_contrast"] == pytest.approx(r2.edge_contrast)
     with pytest.raises(InputError, match="edge contrast"):
         LocateParams(min_edge_contrast=-1.0)
+
+
+@pytest.mark.parametrize("field", ["pitch_deg", "roll_deg"])
+def test_a_ship_heeled_beyond_a_quarter_turn_is_refused(field):
+    """The IMU's pitch and roll of a ship are within +-90 deg; beyond, the value is a slip (InputError, exit 2),
+    not a state to render or search from. 90 itself is taken."""
+    with pytest.raises(InputError, match=field.removesuffix("_deg") + ".*out of range"):
+        ShipState(47.3, -122.4, 15.0, 10.0, **{field: 120.0})
+    assert getattr(ShipState(47.3, -122.4, 15.0, 10.0, **{field: -90.0}), field) == -90.0

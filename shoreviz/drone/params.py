@@ -146,6 +146,19 @@ class Overrides:
     poses_file: str | None = None  # --poses: per-photo position and angles (below the flags, above the XMP)
     height_datum: str | None = None  # --height-datum: the datum of --alt and --shore-height, e.g. "ahd"
 
+    #: the range of each angle (deg): a pitch or roll beyond a half turn, or a yaw beyond a full one,
+    #: is a typing slip, not a camera's attitude
+    ANGLE_LIMITS_DEG = {"yaw": 360.0, "pitch": 180.0, "roll": 180.0}
+
+    def __post_init__(self) -> None:
+        import math
+
+        for name, limit in self.ANGLE_LIMITS_DEG.items():
+            v = getattr(self, f"{name}_deg")
+            if v is not None and not (math.isfinite(v) and -limit <= v <= limit):
+                raise InputError(f"--{name} {v:g}: out of range (the {name} is in -{limit:g}..{limit:g} deg, "
+                                 f"the paper's convention: pitch 0 = nadir)")
+
 
 EXECUTORS = ("process", "dask")
 

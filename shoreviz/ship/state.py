@@ -104,6 +104,9 @@ class ShipState:
             raise InputError(f"position out of range (lat {self.lat_deg}, lon {self.lon_deg})")
         if not all(math.isfinite(x) for x in (self.height_m, self.heading_deg, self.pitch_deg, self.roll_deg)):
             raise InputError("height, heading, pitch and roll must be finite numbers")
+        for name, v in (("pitch", self.pitch_deg), ("roll", self.roll_deg)):
+            if abs(v) > 90.0:
+                raise InputError(f"--{name} {v:g}: out of range (a ship's {name} is within -90..90 deg)")
 
     def rotation(self) -> np.ndarray:
         """camera_from_local (3, 3): rows starboard, bow, up (see :mod:`shoreviz.ship.state`)."""
