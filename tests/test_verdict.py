@@ -97,6 +97,22 @@ def test_decide_is_one_rule_in_search_units_with_the_std_in_each_parameters_unit
     assert st == Status.DEGENERATE
 
 
+
+def test_a_poor_match_is_ambiguous_even_with_a_wide_valley():
+    """low_match outranks wide_valley: a partial fit may be of the wrong thing as a whole (exit 4), not one
+    undetermined combination of an answer otherwise right (exit 0). Until session 15 the valley won: a Duck
+    frame 7 deg off, 17% of its chart line matched, with a runner-up along its valley, exited 0 `degenerate`."""
+    p = TrustParams(tolerance_deg=0.05)
+    dirs = [(0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]
+    st, reasons, _ = decide([0.6, 0.01], dirs, 0.0, None, 0.17, [0.001] * 3, p)
+    assert st == Status.AMBIGUOUS and reasons == ("low_match", "wide_valley")
+    # the Duck frame's reasons: a runner-up along the wide valley, a poor match
+    st, reasons, _ = decide([0.6, 0.01], dirs, 0.9, [0.0, 0.5, 0.0], 0.17, [0.001] * 3, p)
+    assert st == Status.AMBIGUOUS and reasons == ("runner_up", "low_match", "wide_valley")
+    # with a good match the same valley is degenerate, and its runner-up the valley's other end
+    assert decide([0.6, 0.01], dirs, 0.0, None, 0.9, [0.001] * 3, p)[0] == Status.DEGENERATE
+    assert decide([0.6, 0.01], dirs, 0.9, [0.0, 0.5, 0.0], 0.9, [0.001] * 3, p)[0] == Status.DEGENERATE
+
 @dataclass(frozen=True)
 class PanTilt:
     """A two-parameter pose that is not the drone's three angles: pitch ("pan", 2 deg per search

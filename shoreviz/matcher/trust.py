@@ -1052,7 +1052,7 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
       (unless it lies along a wide valley, within 45 deg of its direction: then degenerate);
     * ``wide_valley``: a valley half-width > ``tolerance_deg`` -> degenerate;
     * ``low_match``: a match share < ``min_match_share`` -> ambiguous (a partial fit may be
-      of the wrong thing), or degenerate with a wide valley;
+      of the wrong thing as a whole), with a wide valley too;
     * ``wide_std``: a parameter's honest std > ``max_std_tolerances`` tolerances (search units)
       -> degenerate, where the answer would be ok otherwise: its own std leaves too little of
       the tolerance.
@@ -1083,10 +1083,12 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
                 along = along or cos >= 0.7
     if "runner_up" in reasons and not along:
         status = Status.AMBIGUOUS
-    elif "wide_valley" in reasons:
-        status = Status.DEGENERATE  # also with a poor match: the valley says which combination is undetermined
     elif "low_match" in reasons:
+        # also with a wide valley: "one combination undetermined" presumes the rest is, and a partial fit
+        # (most of the chart line without an edge) may be of the wrong thing as a whole
         status = Status.AMBIGUOUS
+    elif "wide_valley" in reasons:
+        status = Status.DEGENERATE
     elif "wide_std" in reasons:
         status = Status.DEGENERATE  # only an answer that would be ok otherwise: low_match stays ambiguous
     else:
