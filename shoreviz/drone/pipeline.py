@@ -250,7 +250,9 @@ def _match(photo: str | Path, setup: Setup, params: CorrectParams, observers: Se
     status, obs, warnings = apply_trust(status, obs, trust, corrected, warnings, params.trust,
                                         params.observability.min_eigen_ratio)
     warnings = [_in_ats(w, trust, corrected) for w in warnings]
-    if status == Status.DEGENERATE and trust is not None:
+    if trust is not None and (status == Status.DEGENERATE or (status == Status.AMBIGUOUS
+                                                              and "wide_valley" in trust.reasons)):
+        # (ambiguous with a wide valley: a poor match; along the valley the start says as much as before)
         corrected = keep_start_along_valleys(corrected, setup.initial_deg, trust, warnings,
                                              params.search.sigma_max_deg / 3.0)
     if hz is not None and hz.sharp:
