@@ -112,6 +112,40 @@ def test_ortho_command_writes_both_geotiffs_the_png_and_the_recording(tmp_path):
     assert p.returncode == 2 and "other files" in p.stderr and len(p.stderr.strip().splitlines()) == 1
 
 
+def _ortho(photo, result, out, *more):
+    return subprocess.run([sys.executable, "-m", "shoreviz", "ortho", str(photo), "--result", str(result), "--out",
+                           str(out), "--no-recording", *map(str, more)], capture_output=True, text=True)
+
+
+def test_a_truncated_photo_is_refused_as_correct_refuses_it(tmp_path):
+    photo, result, _ = _simulated(tmp_path)
+    data = photo.read_bytes()
+    photo.write_bytes(data[: len(data) // 2])  # OpenCV decodes its first half and fills the rest with grey
+    p = _ortho(photo, result, tmp_path / "o")
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "truncated JPEG" in p.stderr and str(photo) in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_photo_that_is_not_the_results_is_refused_unless_renamed_is_said(tmp_path):
+    photo, result, _ = _simulated(tmp_path)
+    other = tmp_path / "other.jpg"
+    other.write_bytes(photo.read_bytes())
+    p = _ortho(other, result, tmp_path / "o")
+    assert p.returncode == 2 and "not the photo of" in p.stderr and "'photo.jpg'" in p.stderr, p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()
+    # the same name, other bytes: the result records the photo's size
+    res = json.loads(result.read_text())
+    res["photo_bytes"] = photo.stat().st_size + 1
+    result.write_text(json.dumps(res))
+    p = _ortho(photo, result, tmp_path / "o")
+    assert p.returncode == 2 and "bytes" in p.stderr and "--photo-renamed" in p.stderr, p.stderr
+    # the user says it is the photo (renamed, re-saved): it runs
+    p = _ortho(other, result, tmp_path / "o", "--photo-renamed")
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "o" / "corrected.tif").is_file()
+
+
 @pytest.mark.slow
 def test_orthority_orthorectifies_the_exported_photo_like_shoreviz(tmp_path):
     """``oty frame`` on the exported files (a flat DEM at the water plane) against shoreviz's own orthophoto."""

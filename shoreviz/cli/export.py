@@ -106,6 +106,7 @@ def ortho_cmd(
     camera: Annotated[Optional[Path], typer.Option("--camera", help="Camera file, for results without the lens distortion.")] = None,
     no_recording: Annotated[bool, typer.Option("--no-recording", help="Do not write ortho.rrd.")] = False,
     overwrite: Annotated[bool, typer.Option("--overwrite", help="Write into a folder that holds other files.")] = False,
+    photo_renamed: Annotated[bool, typer.Option("--photo-renamed", help="The photo is the result's under another name (or re-saved): do not check its name and size against the result's.")] = False,
 ) -> None:
     """Orthorectify a photo onto the water plane with the INS and the corrected angles, the chart line over both."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -122,7 +123,7 @@ def ortho_cmd(
         progress.update(task, completed=done, total=total)
 
     try:
-        report = make_ortho(photo, result, out, crs, gsd, chart, camera, overwrite, on_rows)
+        report = make_ortho(photo, result, out, crs, gsd, chart, camera, overwrite, on_rows, photo_renamed)
     finally:
         progress.stop()
     if not no_recording:

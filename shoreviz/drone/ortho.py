@@ -69,9 +69,28 @@ class OrthoReport:
                 "timings_s": {k: round(v, 3) for k, v in self.timings_s.items()}, "version": __version__}
 
 
-def _read_photo(path: Path) -> np.ndarray:
+def _read_photo(path: Path, data: dict, rpath: Path, renamed: bool = False) -> np.ndarray:
+    """The photo's pixels, once it is known to be a whole JPEG and the result's photo.
+
+    The JPEG's structure is read as ``correct`` reads it (:func:`~shoreviz.sources.metadata.read_metadata`:
+    a truncated file is refused, where OpenCV would decode its first part and fill the rest with grey).
+    The photo must carry the name the result gives it and, when the result records it
+    (``photo_bytes``), its size; ``renamed`` skips both checks (the photo renamed or re-saved).
+    """
+    from ..sources.metadata import read_metadata
+
     if not path.is_file():
         raise PhotoError(f"{path}: no such photo")
+    meta = read_metadata(path)
+    named = Path(str(data.get("photo", ""))).name
+    if not renamed:
+        if named != path.name:
+            raise InputError(f"{path}: not the photo of {rpath}, which is of {named!r}; give that photo, "
+                             "or --photo-renamed if this is it under another name")
+        size = data.get("photo_bytes")
+        if isinstance(size, int) and meta.file_size_bytes is not None and size != meta.file_size_bytes:
+            raise InputError(f"{path}: not the photo of {rpath}: {meta.file_size_bytes} bytes, the result's "
+                             f"{named!r} had {size}; give that photo, or --photo-renamed if this is it re-saved")
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         raise PhotoError(f"{path}: cannot decode the photo")
@@ -103,11 +122,13 @@ def _chart_lines(chart: Path, features, frame: LocalFrame, og: OrthoGrid) -> lis
 
 def make_ortho(photo: str | Path, result: str | Path, out_dir: str | Path, crs: str | None = None,
                gsd_m: float | None = None, chart: str | Path | None = None, camera_file: str | Path | None = None,
-               overwrite: bool = False, progress: Progress | None = None) -> OrthoReport:
+               overwrite: bool = False, progress: Progress | None = None, photo_renamed: bool = False
+               ) -> OrthoReport:
     """Both orthophotos of ``photo`` from its ``result`` JSON, written into ``out_dir`` (see the module docstring)."""
     t0 = time.perf_counter()
     rpath = Path(result)
     data = load_result(rpath)
+    image = _read_photo(Path(photo), data, rpath, photo_renamed)
     out = check_out_dir(out_dir, overwrite)
     from ..sources.camera_files import read_camera_file
 
@@ -123,7 +144,6 @@ def make_ortho(photo: str | Path, result: str | Path, out_dir: str | Path, crs: 
     except (KeyError, TypeError, ValueError):
         raise InputError(f"{rpath}: the result has no position or shore_height_m") from None
     grid: GridCRS = grid_crs(crs if crs is not None else utm_crs(frame.lat_deg, frame.lon_deg))
-    image = _read_photo(Path(photo))
     og = choose_grid(camera, frame, (before, after), plane, grid, gsd_m)
     timings = {"setup": time.perf_counter() - t0}
     n_rows = 2 * og.height_px

@@ -106,6 +106,7 @@ class CorrectionResult:
         s = self.setup
         out = {
             "photo": s.photo,
+            "photo_bytes": s.metadata.file_size_bytes,
             "chart": s.chart,
             "status": str(self.status),
             "initial": _angles(s.initial_deg),

@@ -126,6 +126,8 @@ class PhotoMetadata:
     datetime_original: str | None = None
     #: EXIF GPSAltitude (negative below sea level by GPSAltitudeRef), m; not used for ``alt_m``.
     exif_gps_alt_m: float | None = None
+    #: The file's size in bytes (recorded in a result as ``photo_bytes``: ``ortho`` checks it is this photo).
+    file_size_bytes: int | None = None
     #: Every drone-dji tag as its raw string (local name -> value), read-only.
     tags: Mapping[str, str] = field(
         default_factory=lambda: MappingProxyType({}), hash=False, compare=False
@@ -492,5 +494,6 @@ def read_metadata(path: str | os.PathLike) -> PhotoMetadata:
         make=tags.get("tiff:Make") or exif.get("make"),
         model=tags.get("tiff:Model") or exif.get("model"),
         tags=MappingProxyType(dji_tags),
+        file_size_bytes=len(data),
         **values,
     )
