@@ -313,6 +313,41 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path):
     assert r.exit_code == 0 and (busy / "notes.txt").read_text() == "mine" and (busy / "geo.txt").exists()
 
 
+ANNAPOLIS, TACOMA = (38.98, -76.48), (47.27, -122.42)  # UTM zones 18 and 10
+
+
+def test_photos_in_two_utm_zones_are_refused_without_a_crs(tmp_path):
+    d = tmp_path / "flight"
+    _result_json(d / "results" / "a.json", lat=ANNAPOLIS[0], lon=ANNAPOLIS[1], photo="a.jpg")
+    _result_json(d / "results" / "t.json", lat=TACOMA[0], lon=TACOMA[1], photo="t.jpg")
+    err = _one_line_exit_2(["export", str(d), "--format", "odm", "--out", str(tmp_path / "o")])
+    assert "2 UTM zones" in err and "EPSG:32618: a.jpg" in err and "EPSG:32610: t.jpg" in err and "--crs" in err
+    assert not (tmp_path / "o").exists()
+    # one zone's photos (the other's status not exported) take that zone
+    _result_json(d / "results" / "t.json", status="failed", lat=TACOMA[0], lon=TACOMA[1], photo="t.jpg")
+    r = CliRunner().invoke(app, ["export", str(d), "--format", "odm", "--out", str(tmp_path / "o")])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "o" / "geo.txt").read_text().startswith("EPSG:32618\n")
+    assert json.loads((tmp_path / "o" / "export.json").read_text())["warnings"] == []
+
+
+def test_a_crs_given_for_photos_outside_its_area_warns_and_lists_them(tmp_path):
+    d = tmp_path / "flight"
+    _result_json(d / "results" / "a.json", lat=ANNAPOLIS[0], lon=ANNAPOLIS[1], photo="a.jpg")
+    _result_json(d / "results" / "t.json", lat=TACOMA[0], lon=TACOMA[1], photo="t.jpg")
+    p = subprocess.run([sys.executable, "-m", "shoreviz", "export", str(d), "--format", "odm", "--crs", "EPSG:32618",
+                        "--out", str(tmp_path / "o"), "-q"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "warning" in p.stderr and "outside the area of use of EPSG:32618" in p.stderr and "t.jpg" in p.stderr
+    assert "a.jpg" not in p.stderr
+    (w,) = json.loads((tmp_path / "o" / "export.json").read_text())["warnings"]
+    assert "t.jpg" in w and "a.jpg" not in w
+    # a CRS covering both (WGS 84 geographic): no warning
+    r = CliRunner().invoke(app, ["export", str(d), "--format", "odm", "--crs", "EPSG:4326", "--out",
+                                 str(tmp_path / "o2")])
+    assert r.exit_code == 0 and json.loads((tmp_path / "o2" / "export.json").read_text())["warnings"] == []
+
+
 def test_old_results_without_distortion_need_a_camera_for_orthority(tmp_path):
     f = _result_json(tmp_path / "r.json", with_distortion=False)
     r = CliRunner().invoke(app, ["export", str(f), "--format", "orthority", "--out", str(tmp_path / "o")])

@@ -61,8 +61,8 @@ def export_cmd(
     """Write corrected angles (or projection centres) for orthority, ODM or Metashape/Pix4D, in a map CRS."""
     from rich.table import Table
 
-    from ..export.formats import FORMATS, export
-    from ..export.grid import grid_crs, utm_crs
+    from ..export.formats import FORMATS, area_warnings, default_grid, export
+    from ..export.grid import grid_crs
 
     if fmt not in FORMATS:
         raise InputError(f"--format must be one of {', '.join(FORMATS)}, not {fmt!r}")
@@ -72,11 +72,12 @@ def export_cmd(
     grid = grid_crs(crs, geoid_height) if crs is not None else None
     records = _records(results, centres, camera, ground_height)
     if grid is None:
-        placed = [r for r in records if r.lat_deg is not None and r.lon_deg is not None]
-        if not placed:
-            raise InputError(f"{results}: no result has a position")
-        grid = grid_crs(utm_crs(placed[0].lat_deg, placed[0].lon_deg), geoid_height)  # type: ignore[arg-type]
-    report = export(records, fmt, grid, out, wanted, overwrite=overwrite, scale_heights=not no_scale_heights)
+        grid = default_grid(records, wanted, str(results), geoid_height)
+    warned = area_warnings(records, wanted, grid)
+    for w in warned:
+        err_console.print(f"[bold yellow]warning:[/] {w}", highlight=False, soft_wrap=True)
+    report = export(records, fmt, grid, out, wanted, overwrite=overwrite, scale_heights=not no_scale_heights,
+                    warnings=warned)
     if quiet:
         return
     con = console_for(None)

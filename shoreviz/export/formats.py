@@ -289,6 +289,59 @@ def exterior_csv(poses: Sequence[GridPose], grid: GridCRS) -> str:
     return buf.getvalue()
 
 
+# --------------------------------------------------------------------------- the grid of a flight
+def _placed(records: Sequence[PhotoRecord], statuses: Sequence[str]) -> list[PhotoRecord]:
+    """The records an export may write (status asked, with a position); all placed ones if none is."""
+    placed = [r for r in records if r.lat_deg is not None and r.lon_deg is not None]
+    asked = [r for r in placed if r.status in statuses]
+    return asked or placed
+
+
+def _names(records: Sequence[PhotoRecord], n: int = 3) -> str:
+    names = [r.photo for r in records]
+    return ", ".join(names[:n]) + (f" and {len(names) - n} more" if len(names) > n else "")
+
+
+def default_grid(records: Sequence[PhotoRecord], statuses: Sequence[str], source: str,
+                 geoid_height_m: float | None = None) -> GridCRS:
+    """The UTM zone of the photos to export (ellipsoidal heights): InputError when they lie in more than one,
+    since one zone's grid puts the others' photos where no mapping tool expects them (millions of metres off)."""
+    from .grid import grid_crs, utm_crs
+
+    placed = _placed(records, statuses)
+    if not placed:
+        raise InputError(f"{source}: no result has a position")
+    zones: dict[int, list[PhotoRecord]] = {}
+    for r in placed:
+        epsg = utm_crs(float(r.lat_deg), float(r.lon_deg)).to_epsg()  # type: ignore[arg-type]
+        zones.setdefault(int(epsg or 0), []).append(r)
+    if len(zones) > 1:
+        parts = "; ".join(f"EPSG:{z}: {_names(rs)}" for z, rs in sorted(zones.items(), key=lambda kv: -len(kv[1])))
+        raise InputError(f"{source}: the photos lie in {len(zones)} UTM zones ({parts}); one grid cannot hold them "
+                         "all: give --crs (one whose area covers every photo), or export each zone's photos apart")
+    return grid_crs(next(iter(zones)), geoid_height_m)
+
+
+def area_warnings(records: Sequence[PhotoRecord], statuses: Sequence[str], grid: GridCRS) -> list[str]:
+    """A warning naming the photos outside the CRS's area of use (pyproj's ``area_of_use``; none when the
+    CRS states no area, as a bare PROJ string)."""
+    area = grid.crs.area_of_use or grid.horizontal.area_of_use
+    if area is None:
+        return []
+    w, s, e, n = area.bounds
+    outside = []
+    for r in _placed(records, statuses):
+        lat, lon = float(r.lat_deg), float(r.lon_deg)  # type: ignore[arg-type]
+        in_lon = w <= lon <= e if w <= e else (lon >= w or lon <= e)  # an area across the antimeridian
+        if not (s <= lat <= n and in_lon):
+            outside.append(r)
+    if not outside:
+        return []
+    return [f"{len(outside)} photo(s) outside the area of use of {grid.label()} (lon {w:g}..{e:g}, lat {s:g}..{n:g}): "
+            f"{_names(outside)}; their coordinates are the CRS's, but its scale and convergence there (export.json) "
+            "may be far from what a mapping tool assumes"]
+
+
 # --------------------------------------------------------------------------- the export
 def check_out_dir(out_dir: str | Path, overwrite: bool) -> Path:
     """The output folder: new or empty, or (with ``overwrite``) anything; InputError otherwise.
