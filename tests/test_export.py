@@ -348,6 +348,45 @@ def test_a_crs_given_for_photos_outside_its_area_warns_and_lists_them(tmp_path):
     assert r.exit_code == 0 and json.loads((tmp_path / "o2" / "export.json").read_text())["warnings"] == []
 
 
+def _shoreviz(*args):
+    p = subprocess.run([sys.executable, "-m", "shoreviz", *map(str, args)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    return p
+
+
+def test_a_geocentric_result_exports_the_same_camera_as_a_geodetic_one(tmp_path):
+    from shoreviz.synthetic import demo_scene
+    from shoreviz.synthetic.drone import write_geojson
+
+    photo, chart = tmp_path / "sim.jpg", tmp_path / "demo.geojson"
+    _shoreviz("simulate", photo, "--yaw", "30", "--pitch", "4", "--roll", "-2", "--seed", "3")
+    write_geojson(chart, demo_scene()[1])
+    h = json.loads(photo.with_suffix(".truth.json").read_text())["shore_height_m"]
+    opk = {}
+    for frame in ("geodetic", "geocentric"):
+        _shoreviz("correct", photo, "--chart", chart, "--shore-height", h, "--frame", frame, "--json",
+                  tmp_path / f"{frame}.json", "--no-recording", "-q")
+        data = json.loads((tmp_path / f"{frame}.json").read_text())
+        assert data["frame"] == frame and data["photo_bytes"] == photo.stat().st_size
+        _shoreviz("export", tmp_path / f"{frame}.json", "--format", "csv", "--out", tmp_path / frame, "-q")
+        with open(tmp_path / frame / "exterior.csv", newline="") as f:
+            (row,) = csv.DictReader(f)
+        opk[frame] = np.array([float(row[k]) for k in ("omega", "phi", "kappa", "yaw_deg", "pitch_deg", "roll_deg")])
+    # the two frames' angles differ by the geocentric frame's lean (0.18 deg at 54.5 N); the camera is one
+    gd, gc = (json.loads((tmp_path / f"{f}.json").read_text())["corrected"] for f in ("geodetic", "geocentric"))
+    assert abs(gd["pitch_deg"] - gc["pitch_deg"]) + abs(gd["roll_deg"] - gc["roll_deg"]) > 0.1
+    assert np.max(np.abs(opk["geodetic"] - opk["geocentric"])) < 0.01, opk
+
+
+def test_a_result_in_an_unknown_frame_is_refused(tmp_path):
+    f = _result_json(tmp_path / "r.json")
+    data = json.loads(f.read_text())
+    data["frame"] = "ecef"
+    f.write_text(json.dumps(data))
+    err = _one_line_exit_2(["export", str(f), "--format", "csv", "--out", str(tmp_path / "o")])
+    assert str(f) in err and "'ecef'" in err
+
+
 def test_old_results_without_distortion_need_a_camera_for_orthority(tmp_path):
     f = _result_json(tmp_path / "r.json", with_distortion=False)
     r = CliRunner().invoke(app, ["export", str(f), "--format", "orthority", "--out", str(tmp_path / "o")])

@@ -146,6 +146,46 @@ def test_a_photo_that_is_not_the_results_is_refused_unless_renamed_is_said(tmp_p
     assert (tmp_path / "o" / "corrected.tif").is_file()
 
 
+def _in_frame(angles, frame, lat, lon, h):
+    """Geodetic-frame paper angles -> the same camera's angles in ``frame``."""
+    from shoreviz.geo.frames import angles_from_camera_rotation, enu_from_ecef_rotation
+
+    cam_from_ecef = camera_from_enu(*angles) @ enu_from_ecef_rotation(lat, lon, h)
+    return angles_from_camera_rotation(cam_from_ecef @ enu_from_ecef_rotation(lat, lon, h, frame).T)
+
+
+def test_a_geocentric_result_is_orthorectified_in_its_frame(tmp_path):
+    from shoreviz.drone.ortho import make_ortho
+
+    photo, result, truth = _simulated(tmp_path)
+    res = json.loads(result.read_text())
+    geo = make_ortho(photo, result, tmp_path / "geodetic", gsd_m=0.2)
+    p = res["position"]
+    for key in ("initial", "corrected"):  # the same cameras, their angles in the geocentric frame
+        a = _in_frame(tuple(res[key][k] for k in ("yaw_deg", "pitch_deg", "roll_deg")), "geocentric",
+                      p["lat_deg"], p["lon_deg"], p["alt_m"])
+        res[key] = dict(zip(("yaw_deg", "pitch_deg", "roll_deg"), a))
+    assert abs(res["corrected"]["pitch_deg"] - truth.pitch_deg) > 0.1  # 0.18 deg of lean at 54.5 N
+    res["frame"] = "geocentric"
+    gc_result = tmp_path / "geocentric.json"
+    gc_result.write_text(json.dumps(res))
+    gc = make_ortho(photo, gc_result, tmp_path / "geocentric", gsd_m=0.2, photo_renamed=True)
+    g1, g2 = geo.grid, gc.grid  # both snapped to the resolution; the footprints' far edges differ a little
+    assert g1.gsd_m == g2.gsd_m
+    dc, dr = round((g2.west - g1.west) / g1.gsd_m), round((g1.north - g2.north) / g1.gsd_m)
+    r0, c0 = max(0, dr), max(0, dc)
+    r1, c1 = min(g1.height_px, dr + g2.height_px), min(g1.width_px, dc + g2.width_px)
+    a, b = geo.after[r0:r1, c0:c1].astype(float), gc.after[r0 - dr:r1 - dr, c0 - dc:c1 - dc].astype(float)
+    both = (a.sum(axis=2) > 0) & (b.sum(axis=2) > 0)
+    assert both.mean() > 0.2
+    diff = np.abs(a - b)[both]
+    assert np.mean(diff) < 0.5, np.mean(diff)  # the same orthophoto (the geodetic frame's would be ~3 px off)
+    res["frame"] = "ellipsoidal"
+    gc_result.write_text(json.dumps(res))
+    p = _ortho(photo, gc_result, tmp_path / "o", "--photo-renamed")
+    assert p.returncode == 2 and "'ellipsoidal'" in p.stderr and str(gc_result) in p.stderr, p.stderr
+
+
 @pytest.mark.slow
 def test_orthority_orthorectifies_the_exported_photo_like_shoreviz(tmp_path):
     """``oty frame`` on the exported files (a flat DEM at the water plane) against shoreviz's own orthophoto."""

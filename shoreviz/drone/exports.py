@@ -61,6 +61,31 @@ def _std(d) -> tuple[float | None, float | None, float | None] | None:
     return tuple(None if v is None or not math.isfinite(float(v)) else float(v) for v in vals)  # type: ignore[return-value]
 
 
+def result_frame(data: dict, path: Path) -> str:
+    """The local level frame of a result's angles (``frame``; results written before it was recorded: geodetic,
+    ``correct``'s default); InputError naming the file for a frame shoreviz does not know."""
+    from ..geo.frames import FRAMES
+
+    frame = data.get("frame", "geodetic")
+    if frame not in FRAMES:
+        raise InputError(f"{path}: the result's angles are in the frame {frame!r}, not one of {', '.join(FRAMES)}")
+    return str(frame)
+
+
+def geodetic_angles(angles_deg: tuple[float, float, float], frame: str, lat_deg: float, lon_deg: float,
+                    h_m: float) -> tuple[float, float, float]:
+    """Paper angles in the ``frame`` local level frame at a camera -> the same orientation's angles in the
+    geodetic one (ENU on the ellipsoid normal, the frame of the exports and of the map grids): the camera's
+    rotation taken through ECEF. The geocentric frame's "up" leans by the difference of the two latitudes
+    (0.19 deg at 39 N, none at the equator and the poles)."""
+    if frame == "geodetic":
+        return angles_deg
+    from ..geo.frames import angles_from_camera_rotation, camera_from_enu, enu_from_ecef_rotation
+
+    cam_from_ecef = camera_from_enu(*angles_deg) @ enu_from_ecef_rotation(lat_deg, lon_deg, h_m, frame)
+    return angles_from_camera_rotation(cam_from_ecef @ enu_from_ecef_rotation(lat_deg, lon_deg, h_m).T)
+
+
 def camera_of_result(data: dict, path: Path, override: dict | None) -> tuple[FrameCamera | None, str]:
     """The result's camera (``override``: a camera file's values), or None and why."""
     cam = data.get("camera")
@@ -89,6 +114,13 @@ def read_result_records(path: str | Path, camera_file: str | Path | None = None)
         data = load_result(f)
         pos = data["position"] if isinstance(data.get("position"), dict) else {}
         angles = _angles(data.get("corrected"))
+        frame = result_frame(data, f)
+        if angles is not None and frame != "geodetic":
+            try:
+                angles = geodetic_angles(angles, frame, float(pos["lat_deg"]), float(pos["lon_deg"]),
+                                         float(pos["alt_m"]))
+            except (KeyError, TypeError, ValueError):
+                angles = None  # no position: not exported ("no position")
         camera, why = camera_of_result(data, f, override)
         out.append(PhotoRecord(
             photo=Path(str(data["photo"])).name, status=str(data["status"]),

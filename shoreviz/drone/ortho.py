@@ -33,7 +33,7 @@ from ..export.ortho import Progress as Progress
 from ..geo.frames import LocalFrame
 from ..geo.projection import densify, lines_to_enu
 from ..io import atomic_write_bytes, atomic_write_text
-from .exports import camera_of_result, load_result
+from .exports import camera_of_result, load_result, result_frame
 
 FILES = ("ins.tif", "corrected.tif", "ortho.png", "ortho.json")
 
@@ -138,8 +138,9 @@ def make_ortho(photo: str | Path, result: str | Path, out_dir: str | Path, crs: 
     before = _angles(data, "initial", rpath)
     after = _angles(data, "corrected", rpath)
     pos = data.get("position") or {}
+    kind = result_frame(data, rpath)  # the angles' local level frame: the pixel maps go through it
     try:
-        frame = LocalFrame(float(pos["lat_deg"]), float(pos["lon_deg"]), float(pos["alt_m"]))
+        frame = LocalFrame(float(pos["lat_deg"]), float(pos["lon_deg"]), float(pos["alt_m"]), kind)
         plane = float(data["shore_height_m"])
     except (KeyError, TypeError, ValueError):
         raise InputError(f"{rpath}: the result has no position or shore_height_m") from None

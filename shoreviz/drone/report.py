@@ -121,6 +121,7 @@ class CorrectionResult:
             "warnings": [w.as_dict() for w in self.warnings],
             "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
             "position": {"lat_deg": s.frame.lat_deg, "lon_deg": s.frame.lon_deg, "alt_m": s.frame.h_m},
+            "frame": s.frame.frame,
             "shore_height_m": s.shore_height_m,
             "camera": {"width_px": s.camera.width_px, "height_px": s.camera.height_px,
                        "fx_px": s.camera.fx_px, "fy_px": s.camera.fy_px, "cx_px": s.camera.cx_px,
