@@ -284,3 +284,28 @@ def test_bad_photos_alone_get_statuses_and_a_summary(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["counts"] == {"no_chart": 1, "error": 2} and s["n_photos"] == s["n_results"] == 3
     assert s["success_rate"] == 0.0 and s["n_pending"] == 0
+
+
+def test_a_rerun_on_some_photos_summarises_every_result_in_the_folder(tmp_path):
+    """Adding (or redoing) photos into a flight's folder: the summary is of the folder's results, not of this run."""
+    from shoreviz.drone.batch import BatchOptions, run_batch
+    from shoreviz.drone.params import CorrectParams
+
+    need(MD)
+    photos = tmp_path / "photos"
+    photos.mkdir()
+    for i in range(4):
+        _small_photo(photos / f"g{i}.jpg", 38.97 + 0.001 * i, -76.48)
+    opts = BatchOptions(charts=str(_charts()), out_dir=str(tmp_path / "out"), record=False,
+                        params=CorrectParams(shore_height_m=0.0))
+    first = run_batch([photos], opts)
+    assert first.summary["n_photos"] == first.summary["n_results"] == 4
+    again = run_batch([photos / "g2.jpg"], opts)
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s == again.summary
+    assert s["n_photos"] == s["n_results"] == 4 and s["n_pending"] == 0 and sum(s["counts"].values()) == 4
+    assert s["n_photos_this_run"] == 1 and s["n_earlier_results"] == 3
+    assert s["timing"]["this_run"]["photos_skipped"] == 1
+    rows = _summary_rows(tmp_path / "out")
+    assert [Path(r["file"]).name for r in rows] == ["g2.jpg", "g0.jpg", "g1.jpg", "g3.jpg"]
+    assert {Path(r["file"]).name: r for r in rows} == {Path(r["file"]).name: _as_csv_row(r) for r in first.rows}

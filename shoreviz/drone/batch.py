@@ -7,7 +7,8 @@ Layout of the output folder ``DIR``:
   "warnings": [{"code", "message"}], "timings_s": {"total"}, "version"}``;
 * ``recordings/<photo stem>.rrd``: its Rerun recording (unless recording is off);
 * ``summary.csv`` and ``summary.json``, rebuilt from the results at the end of every run
-  (also an interrupted one);
+  (also an interrupted one): of every result in ``results/``, this run's photos first (in their
+  order), then those of earlier runs' other photos (by file name);
 * ``batch.json``: the correction options, so that a re-run with other options cannot mix
   its results with these;
 * ``.shoreviz.lock``: held while a run works in ``DIR`` (shoreviz.io.run_lock): a second run
@@ -364,8 +365,10 @@ def _run_locked(paths, cells, opts: BatchOptions, on_start, on_row) -> BatchRepo
     remove_orphans(out, out / "results", out / "recordings")
     wall_s = time.perf_counter() - t0
     results = [_load_result(out / "results" / f"{p.stem}.json") for p in paths]
-    rows = tuple(summary_row(d) for d in results if d is not None)
-    summary = _summary(rows, len(paths), len(done), n_ran, wall_s, opts, cells, interrupted)
+    earlier = _earlier_results(out, {p.stem for p in paths})
+    rows = tuple(summary_row(d) for d in results + earlier if d is not None)
+    summary = _summary(rows, len(paths) + len(earlier), len(done), n_ran, wall_s, opts, cells, interrupted)
+    summary["n_photos_this_run"], summary["n_earlier_results"] = len(paths), len(earlier)
     try:
         _write_summary(out, rows, summary)
     except OutputError:
@@ -375,6 +378,13 @@ def _run_locked(paths, cells, opts: BatchOptions, on_start, on_row) -> BatchRepo
         raise OutputError(f"{failure}; stopped with {len(rows)} of {len(paths)} photos done (their results are "
                           "kept): make room and run the same command again to resume") from failure
     return BatchReport(rows, summary, interrupted)
+
+
+def _earlier_results(out: Path, stems: set[str]) -> list[dict | None]:
+    """The results in DIR of photos not among this run's (an earlier run's, with the same options: batch.json),
+    by file name: the summary describes every result in the folder, not only this run's photos."""
+    files = sorted(f for f in (out / "results").glob("*.json") if f.is_file() and f.stem not in stems)
+    return [d for d in (_load_result(f) for f in files) if d is not None]
 
 
 def _summary(rows, n_photos, n_skipped, n_ran, wall_s, opts, cells, interrupted) -> dict:
