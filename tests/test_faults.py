@@ -452,9 +452,18 @@ def test_an_output_that_names_an_input_is_refused(tmp_path):
     write_geojson(chart, demo_scene()[1])
     ref = tmp_path / "ref.csv"
     ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,1,2,3\n")
-    (tmp_path / "res").mkdir()
-    before = {f: f.read_bytes() for f in (photo, chart, ref)}
+    (tmp_path / "res" / "results").mkdir(parents=True)
+    result = tmp_path / "res" / "results" / "a.json"  # a result evaluate reads
+    result.write_text(json.dumps({"photo": "a.jpg", "status": "ok", "initial": None, "corrected": None}))
+    before = {f: f.read_bytes() for f in (photo, chart, ref, result)}
+    shape = ("check-shape", photo, "--chart", chart, "--shore-height", "0")
     cases = [
+        ((*shape, "--json", photo), "--json", "photo"),  # check-shape had no guard: the photo was replaced
+        ((*shape, "--json", chart), "--json", "chart"),
+        (("evaluate", tmp_path / "res", "--reference", ref, "--csv", result), "--csv",
+         "result file results/a.json"),  # evaluate's result files were not inputs of the guard
+        (("evaluate", tmp_path / "res", "--reference", ref, "--json", result), "--json",
+         "result file results/a.json"),
         (("correct", photo, "--chart", chart, "--shore-height", "0", "--no-recording", "--json", photo), "--json",
          "photo"),
         (("correct", photo, "--chart", chart, "--shore-height", "0", "--recording", chart), "--recording", "chart"),
@@ -495,6 +504,60 @@ def test_angles_beyond_a_turn_are_refused(tmp_path, option, value):
     inside = {"--roll": "179", "--pitch": "-179", "--yaw": "359"}[option]
     q = _cli(*base, option, inside)
     assert q.returncode == 2 and "out of range" not in q.stderr and "none.geojson" in q.stderr, q.stderr
+
+
+def test_two_outputs_naming_one_file_are_refused(tmp_path):
+    """One path for two outputs of one command: before, the one written last replaced the other (correct's
+    recording was lost under its JSON); now one line naming both options, exit 2, before anything runs."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    ref = tmp_path / "ref.csv"
+    ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,1,2,3\n")
+    (tmp_path / "res").mkdir()
+    (tmp_path / "res" / "a.json").write_text(json.dumps({"photo": "a.jpg", "status": "ok"}))
+    same = tmp_path / "same.out"
+    cases = [
+        (("correct", photo, "--chart", tmp_path / "none.geojson", "--shore-height", "0", "--json", same,
+          "--recording", same), "--json and --recording"),
+        (("evaluate", tmp_path / "res", "--reference", ref, "--csv", same, "--json", same), "--csv and --json"),
+        (("reference", photo, "--center-point", "38.9701,-76.48,0", "--yaw-ref", "10", "--json", same, "--csv",
+          same), "--json and --csv"),
+        (("demo", "--out", tmp_path / "d", "--recording", tmp_path / "d" / "demo_photo.json"),
+         "--recording and --out's demo_photo.json"),
+    ]
+    for args, options in cases:
+        _refused(_cli(*args), str(same) if "demo" not in args else "demo_photo.json", f"{options} name the same file")
+    assert not same.exists() and not (tmp_path / "d").exists()
+
+
+@pytest.mark.parametrize("command", ["correct --json", "correct --recording", "check-shape --json", "simulate",
+                                     "simulate-panorama", "reference --json", "evaluate --csv", "cache info --json"])
+def test_a_folder_given_as_an_output_file_is_refused(tmp_path, command):
+    """A folder where an output file goes: before, the command ran and then exited 5 ('cannot write ...: Is a
+    directory'); it is bad input: one line naming the folder and the option, exit 2, before anything runs."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    folder = tmp_path / "somedir"
+    folder.mkdir()
+    ref = tmp_path / "ref.csv"
+    ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,1,2,3\n")
+    (tmp_path / "res").mkdir()
+    (tmp_path / "res" / "a.json").write_text(json.dumps({"photo": "a.jpg", "status": "ok"}))
+    chart = need(MD)
+    args = {
+        "correct --json": ("correct", photo, "--chart", chart, "--shore-height", "0", "--no-recording", "--json",
+                           folder),
+        "correct --recording": ("correct", photo, "--chart", chart, "--shore-height", "0", "--recording", folder),
+        "check-shape --json": ("check-shape", photo, "--chart", chart, "--shore-height", "0", "--json", folder),
+        "simulate": ("simulate", folder, "--no-clutter"),
+        "simulate-panorama": ("simulate-panorama", folder, "--no-clutter"),
+        "reference --json": ("reference", photo, "--center-point", "38.9701,-76.48,0", "--yaw-ref", "10", "--json",
+                             folder),
+        "evaluate --csv": ("evaluate", tmp_path / "res", "--reference", ref, "--csv", folder),
+        "cache info --json": ("cache", "info", "--json", folder),
+    }[command]
+    option = command.split()[-1] if command.split()[-1].startswith("--") else "OUT"
+    _refused(_cli(*args), f"{folder}: {option} names a folder")
+    assert not list(folder.iterdir())
+
 
 def _wa_copy(tmp_path) -> Path:
     folder = tmp_path / "wa"

@@ -207,14 +207,24 @@ def _same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
 
 
 def refuse_inputs_as_outputs(outputs: dict[str, object], inputs: dict[str, object]) -> None:
-    """Fail (exit code 2) before anything runs when an output (option name -> path, None or '-'
-    for none) names a file given as an input (what it is -> path or None): writing the output would
-    replace the user's file."""
-    for option, out in outputs.items():
-        if out is None or str(out) == "-":
-            continue
-        for what, given in inputs.items():
-            if given is not None and _same_file(str(out), str(given)):
+    """Fail (exit code 2) before anything runs when an output file (option name -> path, None or
+    '-' for none) is bad input: a folder (a file was asked for, and writing it would fail with
+    exit 5 after the work), the same file as another output of the command (the one written
+    last would replace the other), or a file given as an input (what it is -> path or None:
+    writing the output would replace the user's file). Every command that writes a file passes
+    all its output files here."""
+    given = [(option, out) for option, out in outputs.items() if out is not None and str(out) != "-"]
+    for option, out in given:
+        if os.path.isdir(str(out)):
+            fail(f"{out}: {option} names a folder; give the path of a file to write")
+    for i, (option, out) in enumerate(given):
+        for other, out2 in given[:i]:
+            if _same_file(str(out), str(out2)):
+                fail(f"{out}: {other} and {option} name the same file; one output would replace the other "
+                     f"(give two paths)")
+    for option, out in given:
+        for what, path in inputs.items():
+            if path is not None and _same_file(str(out), str(path)):
                 fail(f"{out}: {option} names the {what} given as input; writing there would replace it "
                      f"(give another path)")
 

@@ -5,7 +5,7 @@ from typing import Annotated, Optional
 import typer
 from rich.console import Console
 
-from .base import ShorevizGroup, app, console_for, write_json
+from .base import ShorevizGroup, app, console_for, refuse_inputs_as_outputs, write_json
 
 cache_app = typer.Typer(cls=ShorevizGroup, no_args_is_help=True, help="The parsed-chart cache: where it is, its size; clear it.")
 app.add_typer(cache_app, name="cache")
@@ -22,6 +22,7 @@ def info_cmd(
     """Where the parsed charts are kept, how many, their size, and whether the cache is used."""
     from ..sources import cache
 
+    refuse_inputs_as_outputs({"--json": json_out}, {})
     i = cache.info()
     if json_out:
         write_json(json_out, i.as_dict())

@@ -186,6 +186,7 @@ def check_shape_cmd(
 
     from ..drone.view import plan_shape
 
+    refuse_inputs_as_outputs({"--json": json_out}, {"photo": photo, "chart": chart, "camera file": camera})
     if photo is None:
         pitch = 0.0 if pitch is None else pitch
         roll = 0.0 if roll is None else roll
@@ -361,14 +362,17 @@ def evaluate(
     from rich.table import Table
 
     from ..drone.evaluate import evaluate as run_evaluation
+    from ..drone.evaluate import result_files
     from ..io import atomic_write_text
 
     if tolerance < 0:
         fail(f"--tolerance must be at least 0 (deg), not {tolerance}")
     csv_path = csv_out or str(results / "evaluation.csv")
+    found = result_files(results)
     refuse_inputs_as_outputs({"--csv": csv_path, "--json": json_out, "--recording": recording},
-                             {"reference CSV": references})
-    ev = run_evaluation(results, references, tuple(s.strip() for s in statuses.split(",") if s.strip()), tolerance)
+                             {"reference CSV": references, **{f"result file {f.relative_to(results)}": f for f, _ in found.values()}})
+    wanted = tuple(s.strip() for s in statuses.split(",") if s.strip())
+    ev = run_evaluation(results, references, wanted, tolerance, results={n: d for n, (_, d) in found.items()})
     if csv_path == "-":
         sys.stdout.write(ev.stats_csv())
     else:

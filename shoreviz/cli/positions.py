@@ -8,6 +8,9 @@ from rich.console import Console
 
 from .base import app, console_for, refuse_inputs_as_outputs, write_json
 
+#: the files ``--out`` gets
+OUT_FILES = ("positions.csv", "table2.csv", "table3.csv", "positions.json")
+
 
 def _photo_list(photos: list[Path]) -> list[Path]:
     from ..errors import InputError
@@ -61,7 +64,8 @@ def positions(
 
     lever = parse_lever_arm(lever_arm)
     files = _photo_list(photos)
-    refuse_inputs_as_outputs({"--recording": recording, "--reference-out": reference_out, "--json": json_out},
+    in_out = {} if out is None else {f"--out's {n}": out / n for n in OUT_FILES}
+    refuse_inputs_as_outputs({"--recording": recording, "--reference-out": reference_out, "--json": json_out, **in_out},
                              {"AT model": at, "trajectory": trajectory, **{f"photo {f.name}": f for f in files}})
     with contextlib.ExitStack() as held:
         if out is not None:  # one run at a time in --out (docs/long-runs.md)

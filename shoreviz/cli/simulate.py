@@ -13,6 +13,11 @@ from .base import app, fail, refuse_inputs_as_outputs, write_json
 from .drone import angle_table, run_recorded
 from .ship import SIZE_HELP, mirror_camera, parse_pair, result_table, run_locate, ship_state
 
+#: the files ``demo --out`` (and ``demo --ship --out``) keeps in its folder, the chart first
+DEMO_FILES = ("demo_harbour.geojson", "demo_photo.jpg", "demo_photo.json")
+SHIP_DEMO_FILES = ("demo_bay.geojson", "demo_panorama.jpg", "demo_panorama.mask.png", "demo_panorama.truth.json",
+                   "demo_panorama.json")
+
 
 @app.command()
 def simulate(
@@ -67,8 +72,12 @@ def demo(
     from ..drone.resolve import Overrides
     from ..synthetic import demo_case
 
+    rec_path = None if no_recording else (recording.with_name("demo_ship.rrd") if ship else recording)
+    names = SHIP_DEMO_FILES if ship else DEMO_FILES
+    refuse_inputs_as_outputs({"--recording": rec_path,
+                              **({} if out is None else {f"--out's {n}": out / n for n in names})}, {})
     if ship:
-        raise typer.Exit(run_ship_demo(out, seed, None if no_recording else recording.with_name("demo_ship.rrd")))
+        raise typer.Exit(run_ship_demo(out, seed, rec_path))
     console = Console()
     import tempfile
 
@@ -80,7 +89,6 @@ def demo(
         e = case.ins_error_deg
         console.print(f"INS errors yaw {e[0]:+.3f}, pitch {e[1]:+.3f}, roll {e[2]:+.3f} deg; shoreviz correct "
                       f"{case.photo_path.name} --chart {case.chart_path.name} --geoid-height {case.geoid_height_m}")
-        rec_path = None if no_recording else recording
         params = CorrectParams(geoid_height_m=case.geoid_height_m, keep_image=rec_path is not None)
         result = run_recorded(case.photo_path, case.chart_path, params, Overrides(), rec_path)
         angle_table(result, console, truth=case.truth.angles())
@@ -117,6 +125,9 @@ def simulate_panorama_cmd(
     """Render a synthetic panoramic mirror-camera image of a charted coast, with its truth."""
     from ..synthetic.panorama import PanoRenderParams, simulate_panorama, write_demo_chart
 
+    beside = [".truth.json", ".mask.png"] + ([".chart.geojson"] if chart is None else [])
+    refuse_inputs_as_outputs({"OUT": out, **{f"OUT's {b}": out.with_name(out.stem + b) for b in beside}},
+                             {"chart": chart})
     cam = mirror_camera(mirror_a, mirror_b, focal_px, size, None, False, False, None, inner_px)
     if chart is None:
         chart, origin = write_demo_chart(Path(out).with_name(Path(out).stem + ".chart.geojson"))

@@ -79,10 +79,16 @@ class Evaluation:
 
 def load_results(folder: str | os.PathLike) -> dict[str, dict]:
     """{photo file name: result} of every result JSON under ``folder``."""
+    return {name: data for name, (_, data) in result_files(folder).items()}
+
+
+def result_files(folder: str | os.PathLike) -> dict[str, tuple[Path, dict]]:
+    """{photo file name: (its result file, the result)} of every result JSON under ``folder``: the
+    files :func:`evaluate` reads (other JSON files under it are not results and are left out)."""
     p = Path(folder)
     if not p.is_dir():
         raise InputError(f"{p}: not a folder of results")
-    results: dict[str, dict] = {}
+    results: dict[str, tuple[Path, dict]] = {}
     for f in sorted(p.rglob("*.json")):
         try:
             data = json.loads(f.read_text())
@@ -93,7 +99,7 @@ def load_results(folder: str | os.PathLike) -> dict[str, dict]:
         name = Path(data["photo"]).name
         if name in results:
             raise InputError(f"{f}: a second result for {name} in {p}")
-        results[name] = data
+        results[name] = (f, data)
     if not results:
         raise InputError(f"{p}: no result files (JSON written by correct --json or batch)")
     return results
@@ -117,9 +123,11 @@ def _differences(angles: dict | None, ref) -> dict | None:
 
 
 def evaluate(results_dir: str | os.PathLike, references: str | os.PathLike, statuses=("ok",),
-             tolerance_deg: float = 0.1) -> Evaluation:
-    """Join a results folder with a reference CSV and compute Table 3 for the given statuses."""
-    results = load_results(results_dir)
+             tolerance_deg: float = 0.1, results: dict[str, dict] | None = None) -> Evaluation:
+    """Join a results folder with a reference CSV and compute Table 3 for the given statuses
+    (``results``: the folder's results, when the caller has read them with :func:`load_results`)."""
+    if results is None:
+        results = load_results(results_dir)
     refs = read_references(references)
     photos = []
     for name, ref in refs.items():
