@@ -559,6 +559,28 @@ def test_a_folder_given_as_an_output_file_is_refused(tmp_path, command):
     assert not list(folder.iterdir())
 
 
+def test_simulate_and_demo_bad_values(tmp_path):
+    """simulate at a position off the chart: before an AttributeError traceback ('NoneType' ... 'intersection');
+    a negative --seed: before numpy's ValueError traceback (simulate, demo, simulate-panorama); demo --out naming
+    a file: before FileExistsError. Now one line, exit 2. demo --out where no folder can be made: one line
+    naming it, exit 5, as the other commands' unwritable outputs."""
+    chart = need(MD)
+    _refused(_cli("simulate", tmp_path / "s2.jpg", "--chart", chart, "--lat", "47.27", "--lon", "-122.42"),
+             f"{chart}: no charted land or structure", "outside the chart, which covers lat 38.9250..39.0000")
+    for args in (("simulate", tmp_path / "s4.jpg", "--seed", "-1"), ("demo", "--seed", "-1", "--no-recording"),
+                 ("simulate-panorama", tmp_path / "p.jpg", "--seed", "-1")):
+        _refused(_cli(*args), "--seed must be a non-negative integer, not -1")
+    photo = _small_photo(tmp_path / "p1.jpg", 38.97, -76.48)
+    kept = photo.read_bytes()
+    for ship in ((), ("--ship",)):
+        _refused(_cli("demo", *ship, "--out", photo, "--no-recording"), f"{photo}: --out names a file, not a folder")
+        p = _cli("demo", *ship, "--out", photo / "sub", "--no-recording")
+        assert p.returncode == 5, p.stderr
+        assert _one_line(p.stderr).startswith(f"shoreviz: error: {photo / 'sub'}: cannot write demo_")
+    assert photo.read_bytes() == kept
+    assert not list(tmp_path.glob("s[24]*")) and not list(tmp_path.glob("p.*"))
+
+
 def _wa_copy(tmp_path) -> Path:
     folder = tmp_path / "wa"
     folder.mkdir()

@@ -19,6 +19,26 @@ SHIP_DEMO_FILES = ("demo_bay.geojson", "demo_panorama.jpg", "demo_panorama.mask.
                    "demo_panorama.json")
 
 
+def check_seed(seed: int) -> None:
+    """A random seed is a non-negative integer (numpy's generators refuse others with a traceback)."""
+    if seed < 0:
+        fail(f"--seed must be a non-negative integer, not {seed}")
+
+
+def make_folder(folder: Path, option: str, first: str) -> None:
+    """Create the output folder ``folder`` (``option``'s): exit 2 when a file is in its place, the
+    one-line OutputError (exit 5) naming the folder and ``first``, the file it was to get, when it
+    cannot be created."""
+    if folder.exists() and not folder.is_dir():
+        fail(f"{folder}: {option} names a file, not a folder; give a folder (new or existing) to keep the files in")
+    from ..io import output_error
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise output_error(e, folder / first) from e
+
+
 @app.command()
 def simulate(
     out: Annotated[Path, typer.Argument(help="JPEG to write (a <name>.truth.json is written beside it).")],
@@ -38,6 +58,7 @@ def simulate(
     """Render a synthetic DJI photo of a chart with known true angles."""
     if not height > 0:
         fail(f"--height must be above 0 (m above the shoreline), not {height}")
+    check_seed(seed)
     refuse_inputs_as_outputs({"OUT": out, "OUT's .truth.json": out.with_suffix(".truth.json")}, {"chart": chart})
     from ..synthetic import Pose, RenderParams, scene_for, simulate_photo
 
@@ -72,6 +93,7 @@ def demo(
     from ..drone.resolve import Overrides
     from ..synthetic import demo_case
 
+    check_seed(seed)
     rec_path = None if no_recording else (recording.with_name("demo_ship.rrd") if ship else recording)
     names = SHIP_DEMO_FILES if ship else DEMO_FILES
     refuse_inputs_as_outputs({"--recording": rec_path,
@@ -83,7 +105,7 @@ def demo(
 
     with tempfile.TemporaryDirectory(prefix="shoreviz-demo-") as tmp:
         folder = Path(tmp) if out is None else out
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder, "--out", names[0])
         console.print("rendering a 5472 x 3648 photo of a generated harbour ...")
         case = demo_case(folder, seed)
         e = case.ins_error_deg
@@ -125,6 +147,7 @@ def simulate_panorama_cmd(
     """Render a synthetic panoramic mirror-camera image of a charted coast, with its truth."""
     from ..synthetic.panorama import PanoRenderParams, simulate_panorama, write_demo_chart
 
+    check_seed(seed)
     beside = [".truth.json", ".mask.png"] + ([".chart.geojson"] if chart is None else [])
     refuse_inputs_as_outputs({"OUT": out, **{f"OUT's {b}": out.with_name(out.stem + b) for b in beside}},
                              {"chart": chart})
@@ -159,7 +182,7 @@ def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
         folder = Path(tmp.name)
     else:
         folder = out
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder, "--out", SHIP_DEMO_FILES[0])
     try:
         case = ship_demo_case(folder / "demo_bay.geojson", np.random.default_rng(seed))
         chart, truth, herr, perr = case.chart, case.truth, case.heading_error_deg, case.position_error_m

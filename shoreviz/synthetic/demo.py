@@ -49,7 +49,8 @@ def scene_for(chart: str | Path | None, lat_deg: float | None, lon_deg: float | 
               shore_height_m: float | None) -> tuple[Scene, float, float, float]:
     """The scene ``shoreviz simulate`` renders: the demo harbour, or an S-57 cell around (lat, lon).
 
-    Returns (scene, lat, lon, shore height); ValueError when a chart is given without a position.
+    Returns (scene, lat, lon, shore height); ValueError when a chart is given without a position,
+    ChartError when the chart has no land and no structure around it (off the chart, open water).
     """
     if chart is None:
         lat = DEMO_ORIGIN[0] if lat_deg is None else lat_deg
@@ -60,4 +61,14 @@ def scene_for(chart: str | Path | None, lat_deg: float | None, lon_deg: float | 
         raise ValueError("--lat and --lon are required with --chart")
     sh = 0.0 if shore_height_m is None else shore_height_m
     d = 0.02
-    return scene_from_chart(chart, (lon_deg - d, lat_deg - d, lon_deg + d, lat_deg + d), sh), lat_deg, lon_deg, sh
+    scene = scene_from_chart(chart, (lon_deg - d, lat_deg - d, lon_deg + d, lat_deg + d), sh)
+    if not scene.land and not scene.structures:  # nothing to render the shore of (the renderer needs some)
+        from ..errors import ChartError
+        from ..sources.chart import chart_bounds
+
+        x0, y0, x1, y1 = chart_bounds(chart)
+        where = ("outside the chart, which covers" if not (x0 <= lon_deg <= x1 and y0 <= lat_deg <= y1)
+                 else "over open water in the chart, which covers")
+        raise ChartError(f"{chart}: no charted land or structure within {d:g} deg of --lat {lat_deg:g} --lon "
+                         f"{lon_deg:g} ({where} lat {y0:.4f}..{y1:.4f}, lon {x0:.4f}..{x1:.4f})")
+    return scene, lat_deg, lon_deg, sh
