@@ -581,6 +581,31 @@ def test_simulate_and_demo_bad_values(tmp_path):
     assert not list(tmp_path.glob("s[24]*")) and not list(tmp_path.glob("p.*"))
 
 
+@pytest.mark.parametrize("option,value,words", [
+    ("--sigma-max", "1e6", "--sigma-max must be above 0 and at most 180 (deg), not 1e+06"),
+    ("--sigma-max", "181", "--sigma-max must be above 0 and at most 180 (deg), not 181"),
+    ("--keep-best", "100000", "--keep-best must be within 1..200, not 100000"),
+    ("--keep-best", "0", "--keep-best must be within 1..200, not 0"),
+    ("--radius-factor", "-1", "--radius-factor must be positive, not -1"),
+])
+def test_search_options_are_bounded_and_named(tmp_path, option, value, words):
+    """--sigma-max 1e6 asked for 79 GiB (a traceback), --keep-best 100000 was killed by the OOM killer; a range
+    error named the dataclass field (sigma_max_deg). Now the bound is refused before anything is read, one line
+    naming the option and its value, exit 2 (the chart does not exist: it would be the error otherwise)."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    _refused(_cli("correct", photo, "--chart", tmp_path / "none.geojson", "--shore-height", "0", "--no-recording",
+                  option, value), words)
+
+
+def test_search_bounds_are_the_documented_ones():
+    from shoreviz.matcher.params import SearchParams
+
+    SearchParams(sigma_max_deg=180.0, keep_best=200)  # the bounds themselves are taken
+    for kw in ({"sigma_max_deg": 180.01}, {"keep_best": 201}):
+        with pytest.raises(ValueError, match="at most 180|within 1..200"):
+            SearchParams(**kw)
+
+
 def _wa_copy(tmp_path) -> Path:
     folder = tmp_path / "wa"
     folder.mkdir()

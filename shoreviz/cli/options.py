@@ -65,6 +65,21 @@ AdaptEdges = Annotated[bool, typer.Option("--adapt-edges/--no-adapt-edges", help
 Undistort = Annotated[Optional[bool], typer.Option("--undistort/--no-undistort", help="Undistort the photo before edge detection (default for --method paper) or project the chart through the lens (default for robust).")]
 
 
+#: The correction options of the parameter dataclasses' fields, as their ValueErrors name them
+#: (``sigma_max_deg must be ...``): :func:`option_message` puts the option a user typed in their place.
+FIELD_OPTIONS = {"sigma_max_deg": "--sigma-max", "keep_best": "--keep-best", "radius_factor": "--radius-factor",
+                 "method": "--method", "sobel_aperture": "--sobel-aperture", "blur sigma": "--blur-sigma",
+                 "Canny thresholds": "--canny-low and --canny-high"}
+
+
+def option_message(message: str, options: dict[str, str] = FIELD_OPTIONS) -> str:
+    """A parameter dataclass's error message with the field it begins with named as its option."""
+    for field, option in options.items():
+        if message.startswith(field + " "):
+            return option + message[len(field):]
+    return message
+
+
 def parse_features(value: str | None) -> tuple[str, ...] | None:
     """``--features A,B`` as a tuple of names (None: the chart's default)."""
     if value is None:
@@ -118,7 +133,7 @@ def correct_inputs(*, shore_height: float | None, geoid_height: float | None, wa
     except InputError:
         raise
     except ValueError as e:
-        raise InputError(str(e)) from None
+        raise InputError(option_message(str(e))) from None
     params.resolved_shore_height_m()
     return params
 

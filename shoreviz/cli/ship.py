@@ -15,7 +15,7 @@ from rich.console import Console
 from ..errors import InputError
 from ..ship.params import LocateParams, PanoramaParams
 from .base import app, err_console, fail, refuse_inputs_as_outputs, write_json
-from .options import parse_features
+from .options import option_message, parse_features
 
 SIZE_HELP = "Image size W,H in pixels."
 PANORAMA = PanoramaParams()
@@ -252,7 +252,7 @@ def locate(
             edges=dataclasses.replace(LOCATE.edges, canny_low=canny_low, canny_high=canny_high),
             mask=str(mask) if mask else None, keep_image=not no_recording)
     except ValueError as e:
-        fail(str(e))
+        fail(option_message(str(e)))
     rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")
     refuse_inputs_as_outputs({"--json": json_out, "--recording": rec_path},
                              {"image": image, "chart": chart, "mask": mask})

@@ -119,18 +119,28 @@ class SearchParams:
     min_common_points: int = 100  # ... when at least this many
     min_common_fraction: float = 0.2  # ... and this share of the points near the photo remain
 
+    #: the largest sigma_max_deg: half a turn. A search range beyond it covers every angle twice
+    #: (a drone's INS is off by a few degrees, a ship's unknown heading is +-180), while the trust
+    #: scans grow with it: --sigma-max 1e6 asked for 79 GiB (180 runs in 0.2 GB, tests/test_faults.py)
+    MAX_SIGMA_DEG = 180.0
+    #: the largest keep_best: 50 times the drone's default (4; the ship keeps 25). Memory and time grow
+    #: with it, about 0.7 MB a candidate (1000 took 0.7 GB on a quarter-size photo; --keep-best 100000
+    #: was killed by the OOM killer); no photo needs more candidates kept than that
+    MAX_KEEP_BEST = 200
+
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {', '.join(METHODS)}, not {self.method!r}")
         object.__setattr__(self, "method", Method(self.method))
-        if not self.sigma_max_deg > 0:
-            raise ValueError("sigma_max_deg must be positive")
+        if not 0 < self.sigma_max_deg <= self.MAX_SIGMA_DEG:
+            raise ValueError(f"sigma_max_deg must be above 0 and at most {self.MAX_SIGMA_DEG:g} (deg), "
+                             f"not {self.sigma_max_deg:g}")
         if not self.radius_factor > 0:
-            raise ValueError("radius_factor must be positive")
+            raise ValueError(f"radius_factor must be positive, not {self.radius_factor:g}")
         if self.max_points < 1 or self.pool_points < self.max_points:
             raise ValueError("max_points must be >= 1 and pool_points >= max_points")
-        if self.keep_best < 1:
-            raise ValueError("keep_best must be >= 1")
+        if not 1 <= self.keep_best <= self.MAX_KEEP_BEST:
+            raise ValueError(f"keep_best must be within 1..{self.MAX_KEEP_BEST}, not {self.keep_best}")
         if self.out_of_frame is not None and self.out_of_frame not in OUT_OF_FRAME:
             raise ValueError(f"out_of_frame must be one of {OUT_OF_FRAME}")
 
