@@ -606,6 +606,23 @@ def test_search_bounds_are_the_documented_ones():
             SearchParams(**kw)
 
 
+def test_reference_yaw_and_photopoint_ranges(tmp_path):
+    """reference --yaw-ref 720 exited 0 with yaw 0; a --center-point 9000 km away (0,0,0) gave a roll of -50 deg.
+    Now: the yaw within -360..360 as correct's --yaw, a photopoint within 50 km of the camera, or one line naming
+    the option, exit 2. Just inside both is taken."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    near = "38.9705,-76.48,0"
+    _refused(_cli("reference", photo, "--center-point", near, "--yaw-ref", "720"),
+             "--yaw-ref 720: out of range (the yaw is in -360..360 deg)")
+    _refused(_cli("reference", photo, "--center-point", near, "--yaw-ref", "-360.5"), "--yaw-ref -360.5: out of range")
+    _refused(_cli("reference", photo, "--center-point", "0,0,0", "--yaw-ref", "10"),
+             "--center-point 0,0,0: 8151.5 km from the camera", "(50 km)")
+    _refused(_cli("reference", photo, "--center-point", near, "--axis-point", "38.5,-76.48,0"),
+             "--axis-point 38.5,-76.48,0: 52.2 km from the camera")
+    ok = _cli("reference", photo, "--center-point", "38.8,-76.48,0", "--yaw-ref", "359")  # 18.9 km, yaw 359
+    assert ok.returncode == 0, ok.stderr
+
+
 def _wa_copy(tmp_path) -> Path:
     folder = tmp_path / "wa"
     folder.mkdir()

@@ -77,13 +77,37 @@ def yaw_from_axis_point_deg(center_enu, axis_enu) -> float:
     return float(wrap_deg(math.degrees(math.atan2(e2[0], e2[1]))))
 
 
+#: The farthest a photopoint may lie from the camera (m). A photopoint is a surveyed mark seen in
+#: the photo: under a drone at 500 m (the highest DJI allows) with the optical axis 85 deg off the
+#: nadir, the image centre is 5.7 km away; 50 km is beyond any ground control a total station or
+#: GNSS rover measures for one photo, and below a slip of a degree in a coordinate (111 km) or a
+#: point of another site (--center-point 0,0,0 was taken, 9000 km off, and gave a roll of -50 deg).
+MAX_POINT_DISTANCE_M = 50_000.0
+#: --yaw-ref's range (deg), that of correct's --yaw (Overrides.ANGLE_LIMITS_DEG): beyond a full turn
+#: it is a slip (720 was taken as 0)
+YAW_LIMIT_DEG = 360.0
+
+
+def _check_distance(enu, point: Point, flag: str) -> None:
+    d = float(np.linalg.norm(enu))
+    if not d <= MAX_POINT_DISTANCE_M:
+        raise InputError(f"{flag} {','.join(f'{v:g}' for v in point)}: {d / 1000:.1f} km from the camera, farther "
+                         f"than a photopoint can be ({MAX_POINT_DISTANCE_M / 1000:g} km); check its coordinates")
+
+
 def reference_angles(camera: Point, center: Point, yaw_ref_deg: float | None = None, axis: Point | None = None,
                      frame: str = "geodetic", literal: bool = False) -> tuple[float, float, float, Point]:
     """(yaw, pitch, roll, centre point in the nadir frame) from the camera position and photopoints."""
     if (yaw_ref_deg is None) == (axis is None):
         raise InputError("give either --yaw-ref DEG or --axis-point LAT,LON,H (one of the two)")
+    if yaw_ref_deg is not None and not (math.isfinite(yaw_ref_deg) and abs(yaw_ref_deg) <= YAW_LIMIT_DEG):
+        raise InputError(f"--yaw-ref {yaw_ref_deg:g}: out of range (the yaw is in -{YAW_LIMIT_DEG:g}..{YAW_LIMIT_DEG:g}"
+                         f" deg)")
     local = LocalFrame(*camera, frame)
     c = local.enu_from_geodetic(*center)
+    _check_distance(c, center, "--center-point")
+    if axis is not None:
+        _check_distance(local.enu_from_geodetic(*axis), axis, "--axis-point")
     if c[2] >= 0:
         raise InputError(f"the centre point (height {center[2]:.2f} m) is not below the camera "
                          f"({camera[2]:.2f} m): check the heights (both ellipsoidal)")
