@@ -66,7 +66,9 @@ def test_table3_statistics_by_hand(example):
     for key, values in EXPECTED.items():
         assert got[key] == pytest.approx(values, abs=1e-6), key
     assert all(s.n == 3 for s in ev.stats)
-    assert ev.n_joined == 5 and ev.n_within == 3  # a, b, c within 0.1 deg; d is off, e has no correction
+    assert ev.n_joined == 5 and ev.n_selected == 3 and ev.n_within == 3  # of the ok ones a, b, c, all within
+    both = evaluate(*example, statuses=("ok", "degenerate", "failed"))  # d is off, e has no correction
+    assert both.n_joined == 5 and both.n_selected == 5 and both.n_within == 3
     assert ev.no_result == ("nothing.jpg",) and ev.n_unreferenced == 1
 
 
@@ -87,7 +89,7 @@ def test_cli_prints_the_table_and_writes_csv(example):
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     assert "yaw (corrected)" in p.stdout and "0.0569" in p.stdout and "nothing.jpg" in p.stdout
-    assert "3 of 5" in p.stdout
+    assert "corrected within 0.1 deg: 3 of 3 with status ok" in " ".join(p.stdout.split())
     rows = list(csv.DictReader(io.StringIO((results / "evaluation.csv").read_text())))
     yaw = next(r for r in rows if r["angle"] == "yaw_deg" and r["kind"] == "corrected")
     assert float(yaw["std_deg"]) == pytest.approx(0.056862, abs=1e-6) and yaw["n"] == "3"

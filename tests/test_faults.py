@@ -623,6 +623,33 @@ def test_reference_yaw_and_photopoint_ranges(tmp_path):
     assert ok.returncode == 0, ok.stderr
 
 
+def test_unknown_statuses_are_refused_and_the_summary_counts_the_given_ones(tmp_path):
+    """--statuses bogus ran (evaluate: statistics of no photo; export: an empty export), exit 0; now one line naming
+    the bad value and the statuses, exit 2. evaluate's "corrected within" line counted every status whatever
+    --statuses said (the table honoured it); now it counts the photos of those statuses and says which."""
+    res = tmp_path / "res"
+    res.mkdir()
+    angles = lambda y: {"yaw_deg": y, "pitch_deg": 0.0, "roll_deg": 0.0}  # noqa: E731
+    for name, status, corrected in (("a", "ok", angles(10.0)), ("d", "degenerate", angles(12.0)),
+                                    ("e", "failed", None)):
+        (res / f"{name}.json").write_text(json.dumps({"photo": f"{name}.jpg", "status": status,
+                                                      "initial": angles(11.0), "corrected": corrected}))
+    ref = tmp_path / "ref.csv"
+    ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,10,0,0\nd.jpg,10,0,0\ne.jpg,10,0,0\n")
+    valid = "the statuses are ok, degenerate, ambiguous, no_shoreline, horizon_only, failed"
+    _refused(_cli("evaluate", res, "--reference", ref, "--statuses", "ok,bogus"), "--statuses: unknown status 'bogus'",
+             valid)
+    _refused(_cli("export", res, "--format", "csv", "--out", tmp_path / "o", "--statuses", "bogus"),
+             "--statuses: unknown status 'bogus'", valid)
+    assert not (res / "evaluation.csv").exists() and not (tmp_path / "o").exists()
+    for statuses, line in (("ok", "corrected within 0.1 deg: 1 of 1 with status ok"),
+                           ("ok,degenerate", "corrected within 0.1 deg: 1 of 2 with status ok, degenerate"),
+                           ("degenerate,failed", "corrected within 0.1 deg: 0 of 2 with status degenerate, failed")):
+        p = _cli("evaluate", res, "--reference", ref, "--statuses", statuses, "--csv", "-")
+        assert p.returncode == 0, p.stderr
+        assert line in " ".join(p.stderr.split()), p.stderr
+
+
 def _wa_copy(tmp_path) -> Path:
     folder = tmp_path / "wa"
     folder.mkdir()

@@ -229,6 +229,22 @@ def refuse_inputs_as_outputs(outputs: dict[str, object], inputs: dict[str, objec
                      f"(give another path)")
 
 
+def parse_statuses(value: str, option: str = "--statuses") -> tuple[str, ...]:
+    """``--statuses a,b`` as a tuple of status names, each one of :class:`shoreviz.status.Status`;
+    exit code 2 naming the option, the bad name and the valid ones otherwise (a misspelt status
+    would select no photo and the command would report on none)."""
+    from ..status import Status  # (an enum, no numpy)
+
+    names = tuple(s.strip() for s in value.split(",") if s.strip())
+    valid = [s.value for s in Status]
+    if not names:
+        fail(f"{option} needs at least one status (one of {', '.join(valid)})")
+    for name in names:
+        if name not in valid:
+            fail(f"{option}: unknown status {name!r}; the statuses are {', '.join(valid)}")
+    return names
+
+
 def write_json(path: str, data: dict) -> None:
     """Write ``data`` as JSON to ``path`` atomically, or to stdout for ``-``."""
     import json  # on use: --help and option errors do without it

@@ -12,7 +12,7 @@ from rich.markup import escape
 from ..drone.params import BatchOptions, CorrectParams, Overrides
 from ..status import Status
 from . import options as o
-from .base import app, console_for, err_console, fail, refuse_inputs_as_outputs, write_json
+from .base import app, console_for, err_console, fail, parse_statuses, refuse_inputs_as_outputs, write_json
 
 if TYPE_CHECKING:  # the library is imported by each command, when it runs (`shoreviz --help` needs typer and rich only)
     from ..drone.report import CorrectionResult
@@ -367,11 +367,11 @@ def evaluate(
 
     if tolerance < 0:
         fail(f"--tolerance must be at least 0 (deg), not {tolerance}")
+    wanted = parse_statuses(statuses)
     csv_path = csv_out or str(results / "evaluation.csv")
     found = result_files(results)
     refuse_inputs_as_outputs({"--csv": csv_path, "--json": json_out, "--recording": recording},
                              {"reference CSV": references, **{f"result file {f.relative_to(results)}": f for f, _ in found.values()}})
-    wanted = tuple(s.strip() for s in statuses.split(",") if s.strip())
     ev = run_evaluation(results, references, wanted, tolerance, results={n: d for n, (_, d) in found.items()})
     if csv_path == "-":
         sys.stdout.write(ev.stats_csv())
@@ -396,7 +396,8 @@ def evaluate(
     by_status = Counter(p["status"] for p in ev.photos)
     con.print(f"{ev.n_joined} photos with a reference and a result ("
               + ", ".join(f"{k} {v}" for k, v in sorted(by_status.items())) + f"); corrected within "
-              f"{ev.tolerance_deg:g} deg: {ev.n_within} of {ev.n_joined}", highlight=False)
+              f"{ev.tolerance_deg:g} deg: {ev.n_within} of {ev.n_selected} with status {', '.join(ev.statuses)}",
+              highlight=False)
     if ev.no_result:
         con.print(f"[bold yellow]no result for[/] {', '.join(ev.no_result)}", highlight=False)
     if csv_path != "-":

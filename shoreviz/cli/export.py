@@ -6,7 +6,7 @@ from typing import Annotated, Optional
 import typer
 
 from ..errors import InputError
-from .base import app, console_for, err_console
+from .base import app, console_for, err_console, parse_statuses
 
 STATUSES_HELP = "Comma-separated statuses to export (default ok; e.g. ok,degenerate)."
 
@@ -66,9 +66,7 @@ def export_cmd(
 
     if fmt not in FORMATS:
         raise InputError(f"--format must be one of {', '.join(FORMATS)}, not {fmt!r}")
-    wanted = tuple(s.strip() for s in statuses.split(",") if s.strip())
-    if not wanted:
-        raise InputError("--statuses needs at least one status")
+    wanted = parse_statuses(statuses)
     grid = grid_crs(crs, geoid_height) if crs is not None else None
     records = _records(results, centres, camera, ground_height)
     if grid is None:

@@ -7,8 +7,10 @@ mean of d and its sample standard deviation (n - 1; none for a single photo), on
 source angles (the photo's metadata) and once for the corrected ones, over the same photos:
 those whose status is in ``statuses`` (default ``ok``, as the paper's Table 3 leaves out its
 photo 5, whose straight shoreline the shape check would have flagged). The paper's "80%
-corrected correctly" is :attr:`Evaluation.n_within` of :attr:`Evaluation.n_joined`: photos
-whose every corrected angle is within ``tolerance_deg`` of the reference.
+corrected correctly" is :attr:`Evaluation.n_within` of :attr:`Evaluation.n_selected`: photos
+of those statuses whose every corrected angle is within ``tolerance_deg`` of the reference (the
+same photos as the statistics, and those of the statuses without a correction: ``--statuses
+ok,failed`` counts the failures as not corrected).
 """
 
 from __future__ import annotations
@@ -56,15 +58,17 @@ class Evaluation:
     photos: tuple[dict, ...]  # per joined photo: name, status, source and corrected differences
     statuses: tuple[str, ...]  # the statuses counted in the statistics
     n_joined: int
-    n_within: int  # joined photos with every corrected angle within the tolerance
+    n_within: int  # joined photos of the counted statuses with every corrected angle within the tolerance
     tolerance_deg: float
     no_result: tuple[str, ...]  # references without a result
     n_unreferenced: int  # results without a reference
+    n_selected: int  # joined photos of the counted statuses (n_within is out of these)
 
     def as_dict(self) -> dict:
         """The JSON form: statistics and per-photo differences."""
         return {"stats": [s.as_dict() for s in self.stats], "photos": list(self.photos),
-                "statuses": list(self.statuses), "n_joined": self.n_joined, "n_within": self.n_within,
+                "statuses": list(self.statuses), "n_joined": self.n_joined, "n_selected": self.n_selected,
+                "n_within": self.n_within,
                 "tolerance_deg": self.tolerance_deg, "no_result": list(self.no_result),
                 "n_unreferenced": self.n_unreferenced}
 
@@ -137,9 +141,12 @@ def evaluate(results_dir: str | os.PathLike, references: str | os.PathLike, stat
         photos.append({"photo": name, "status": data["status"], "reference": dict(zip(ANGLES, ref)),
                        "source": _differences(data.get("initial"), ref),
                        "corrected": _differences(data.get("corrected"), ref)})
-    counted = [p for p in photos if p["status"] in statuses and p["source"] and p["corrected"]]
+    selected = [p for p in photos if p["status"] in statuses]
+    counted = [p for p in selected if p["source"] and p["corrected"]]
     stats = tuple(AngleStats(a, kind, len(counted), *difference_stats([p[kind][a] for p in counted]))
                   for a in ANGLES for kind in KINDS)
-    within = sum(1 for p in photos if p["corrected"] and all(abs(v) <= tolerance_deg for v in p["corrected"].values()))
+    within = sum(1 for p in selected
+                 if p["corrected"] and all(abs(v) <= tolerance_deg for v in p["corrected"].values()))
     return Evaluation(stats, tuple(photos), tuple(statuses), len(photos), within, tolerance_deg,
-                      tuple(n for n in refs if n not in results), sum(1 for n in results if n not in refs))
+                      tuple(n for n in refs if n not in results), sum(1 for n in results if n not in refs),
+                      len(selected))
