@@ -452,9 +452,18 @@ def test_an_output_that_names_an_input_is_refused(tmp_path):
     write_geojson(chart, demo_scene()[1])
     ref = tmp_path / "ref.csv"
     ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,1,2,3\n")
-    (tmp_path / "res").mkdir()
-    before = {f: f.read_bytes() for f in (photo, chart, ref)}
+    (tmp_path / "res" / "results").mkdir(parents=True)
+    result = tmp_path / "res" / "results" / "a.json"  # a result evaluate reads
+    result.write_text(json.dumps({"photo": "a.jpg", "status": "ok", "initial": None, "corrected": None}))
+    before = {f: f.read_bytes() for f in (photo, chart, ref, result)}
+    shape = ("check-shape", photo, "--chart", chart, "--shore-height", "0")
     cases = [
+        ((*shape, "--json", photo), "--json", "photo"),  # check-shape had no guard: the photo was replaced
+        ((*shape, "--json", chart), "--json", "chart"),
+        (("evaluate", tmp_path / "res", "--reference", ref, "--csv", result), "--csv",
+         "result file results/a.json"),  # evaluate's result files were not inputs of the guard
+        (("evaluate", tmp_path / "res", "--reference", ref, "--json", result), "--json",
+         "result file results/a.json"),
         (("correct", photo, "--chart", chart, "--shore-height", "0", "--no-recording", "--json", photo), "--json",
          "photo"),
         (("correct", photo, "--chart", chart, "--shore-height", "0", "--recording", chart), "--recording", "chart"),
@@ -495,6 +504,151 @@ def test_angles_beyond_a_turn_are_refused(tmp_path, option, value):
     inside = {"--roll": "179", "--pitch": "-179", "--yaw": "359"}[option]
     q = _cli(*base, option, inside)
     assert q.returncode == 2 and "out of range" not in q.stderr and "none.geojson" in q.stderr, q.stderr
+
+
+def test_two_outputs_naming_one_file_are_refused(tmp_path):
+    """One path for two outputs of one command: before, the one written last replaced the other (correct's
+    recording was lost under its JSON); now one line naming both options, exit 2, before anything runs."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    ref = tmp_path / "ref.csv"
+    ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,1,2,3\n")
+    (tmp_path / "res").mkdir()
+    (tmp_path / "res" / "a.json").write_text(json.dumps({"photo": "a.jpg", "status": "ok"}))
+    same = tmp_path / "same.out"
+    cases = [
+        (("correct", photo, "--chart", tmp_path / "none.geojson", "--shore-height", "0", "--json", same,
+          "--recording", same), "--json and --recording"),
+        (("evaluate", tmp_path / "res", "--reference", ref, "--csv", same, "--json", same), "--csv and --json"),
+        (("reference", photo, "--center-point", "38.9701,-76.48,0", "--yaw-ref", "10", "--json", same, "--csv",
+          same), "--json and --csv"),
+        (("demo", "--out", tmp_path / "d", "--recording", tmp_path / "d" / "demo_photo.json"),
+         "--recording and --out's demo_photo.json"),
+    ]
+    for args, options in cases:
+        _refused(_cli(*args), str(same) if "demo" not in args else "demo_photo.json", f"{options} name the same file")
+    assert not same.exists() and not (tmp_path / "d").exists()
+
+
+@pytest.mark.parametrize("command", ["correct --json", "correct --recording", "check-shape --json", "simulate",
+                                     "simulate-panorama", "reference --json", "evaluate --csv", "cache info --json"])
+def test_a_folder_given_as_an_output_file_is_refused(tmp_path, command):
+    """A folder where an output file goes: before, the command ran and then exited 5 ('cannot write ...: Is a
+    directory'); it is bad input: one line naming the folder and the option, exit 2, before anything runs."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    folder = tmp_path / "somedir"
+    folder.mkdir()
+    ref = tmp_path / "ref.csv"
+    ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,1,2,3\n")
+    (tmp_path / "res").mkdir()
+    (tmp_path / "res" / "a.json").write_text(json.dumps({"photo": "a.jpg", "status": "ok"}))
+    chart = need(MD)
+    args = {
+        "correct --json": ("correct", photo, "--chart", chart, "--shore-height", "0", "--no-recording", "--json",
+                           folder),
+        "correct --recording": ("correct", photo, "--chart", chart, "--shore-height", "0", "--recording", folder),
+        "check-shape --json": ("check-shape", photo, "--chart", chart, "--shore-height", "0", "--json", folder),
+        "simulate": ("simulate", folder, "--no-clutter"),
+        "simulate-panorama": ("simulate-panorama", folder, "--no-clutter"),
+        "reference --json": ("reference", photo, "--center-point", "38.9701,-76.48,0", "--yaw-ref", "10", "--json",
+                             folder),
+        "evaluate --csv": ("evaluate", tmp_path / "res", "--reference", ref, "--csv", folder),
+        "cache info --json": ("cache", "info", "--json", folder),
+    }[command]
+    option = command.split()[-1] if command.split()[-1].startswith("--") else "OUT"
+    _refused(_cli(*args), f"{folder}: {option} names a folder")
+    assert not list(folder.iterdir())
+
+
+def test_simulate_and_demo_bad_values(tmp_path):
+    """simulate at a position off the chart: before an AttributeError traceback ('NoneType' ... 'intersection');
+    a negative --seed: before numpy's ValueError traceback (simulate, demo, simulate-panorama); demo --out naming
+    a file: before FileExistsError. Now one line, exit 2. demo --out where no folder can be made: one line
+    naming it, exit 5, as the other commands' unwritable outputs."""
+    chart = need(MD)
+    _refused(_cli("simulate", tmp_path / "s2.jpg", "--chart", chart, "--lat", "47.27", "--lon", "-122.42"),
+             f"{chart}: no charted land or structure", "outside the chart, which covers lat 38.9250..39.0000")
+    for args in (("simulate", tmp_path / "s4.jpg", "--seed", "-1"), ("demo", "--seed", "-1", "--no-recording"),
+                 ("simulate-panorama", tmp_path / "p.jpg", "--seed", "-1")):
+        _refused(_cli(*args), "--seed must be a non-negative integer, not -1")
+    photo = _small_photo(tmp_path / "p1.jpg", 38.97, -76.48)
+    kept = photo.read_bytes()
+    for ship in ((), ("--ship",)):
+        _refused(_cli("demo", *ship, "--out", photo, "--no-recording"), f"{photo}: --out names a file, not a folder")
+        p = _cli("demo", *ship, "--out", photo / "sub", "--no-recording")
+        assert p.returncode == 5, p.stderr
+        assert _one_line(p.stderr).startswith(f"shoreviz: error: {photo / 'sub'}: cannot write demo_")
+    assert photo.read_bytes() == kept
+    assert not list(tmp_path.glob("s[24]*")) and not list(tmp_path.glob("p.*"))
+
+
+@pytest.mark.parametrize("option,value,words", [
+    ("--sigma-max", "1e6", "--sigma-max must be above 0 and at most 180 (deg), not 1e+06"),
+    ("--sigma-max", "181", "--sigma-max must be above 0 and at most 180 (deg), not 181"),
+    ("--keep-best", "100000", "--keep-best must be within 1..200, not 100000"),
+    ("--keep-best", "0", "--keep-best must be within 1..200, not 0"),
+    ("--radius-factor", "-1", "--radius-factor must be positive, not -1"),
+])
+def test_search_options_are_bounded_and_named(tmp_path, option, value, words):
+    """--sigma-max 1e6 asked for 79 GiB (a traceback), --keep-best 100000 was killed by the OOM killer; a range
+    error named the dataclass field (sigma_max_deg). Now the bound is refused before anything is read, one line
+    naming the option and its value, exit 2 (the chart does not exist: it would be the error otherwise)."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    _refused(_cli("correct", photo, "--chart", tmp_path / "none.geojson", "--shore-height", "0", "--no-recording",
+                  option, value), words)
+
+
+def test_search_bounds_are_the_documented_ones():
+    from shoreviz.matcher.params import SearchParams
+
+    SearchParams(sigma_max_deg=180.0, keep_best=200)  # the bounds themselves are taken
+    for kw in ({"sigma_max_deg": 180.01}, {"keep_best": 201}):
+        with pytest.raises(ValueError, match="at most 180|within 1..200"):
+            SearchParams(**kw)
+
+
+def test_reference_yaw_and_photopoint_ranges(tmp_path):
+    """reference --yaw-ref 720 exited 0 with yaw 0; a --center-point 9000 km away (0,0,0) gave a roll of -50 deg.
+    Now: the yaw within -360..360 as correct's --yaw, a photopoint within 50 km of the camera, or one line naming
+    the option, exit 2. Just inside both is taken."""
+    photo = _small_photo(tmp_path / "a.jpg", 38.97, -76.48)
+    near = "38.9705,-76.48,0"
+    _refused(_cli("reference", photo, "--center-point", near, "--yaw-ref", "720"),
+             "--yaw-ref 720: out of range (the yaw is in -360..360 deg)")
+    _refused(_cli("reference", photo, "--center-point", near, "--yaw-ref", "-360.5"), "--yaw-ref -360.5: out of range")
+    _refused(_cli("reference", photo, "--center-point", "0,0,0", "--yaw-ref", "10"),
+             "--center-point 0,0,0: 8151.5 km from the camera", "(50 km)")
+    _refused(_cli("reference", photo, "--center-point", near, "--axis-point", "38.5,-76.48,0"),
+             "--axis-point 38.5,-76.48,0: 52.2 km from the camera")
+    ok = _cli("reference", photo, "--center-point", "38.8,-76.48,0", "--yaw-ref", "359")  # 18.9 km, yaw 359
+    assert ok.returncode == 0, ok.stderr
+
+
+def test_unknown_statuses_are_refused_and_the_summary_counts_the_given_ones(tmp_path):
+    """--statuses bogus ran (evaluate: statistics of no photo; export: an empty export), exit 0; now one line naming
+    the bad value and the statuses, exit 2. evaluate's "corrected within" line counted every status whatever
+    --statuses said (the table honoured it); now it counts the photos of those statuses and says which."""
+    res = tmp_path / "res"
+    res.mkdir()
+    angles = lambda y: {"yaw_deg": y, "pitch_deg": 0.0, "roll_deg": 0.0}  # noqa: E731
+    for name, status, corrected in (("a", "ok", angles(10.0)), ("d", "degenerate", angles(12.0)),
+                                    ("e", "failed", None)):
+        (res / f"{name}.json").write_text(json.dumps({"photo": f"{name}.jpg", "status": status,
+                                                      "initial": angles(11.0), "corrected": corrected}))
+    ref = tmp_path / "ref.csv"
+    ref.write_text("photo,yaw_deg,pitch_deg,roll_deg\na.jpg,10,0,0\nd.jpg,10,0,0\ne.jpg,10,0,0\n")
+    valid = "the statuses are ok, degenerate, ambiguous, no_shoreline, horizon_only, failed"
+    _refused(_cli("evaluate", res, "--reference", ref, "--statuses", "ok,bogus"), "--statuses: unknown status 'bogus'",
+             valid)
+    _refused(_cli("export", res, "--format", "csv", "--out", tmp_path / "o", "--statuses", "bogus"),
+             "--statuses: unknown status 'bogus'", valid)
+    assert not (res / "evaluation.csv").exists() and not (tmp_path / "o").exists()
+    for statuses, line in (("ok", "corrected within 0.1 deg: 1 of 1 with status ok"),
+                           ("ok,degenerate", "corrected within 0.1 deg: 1 of 2 with status ok, degenerate"),
+                           ("degenerate,failed", "corrected within 0.1 deg: 0 of 2 with status degenerate, failed")):
+        p = _cli("evaluate", res, "--reference", ref, "--statuses", statuses, "--csv", "-")
+        assert p.returncode == 0, p.stderr
+        assert line in " ".join(p.stderr.split()), p.stderr
+
 
 def _wa_copy(tmp_path) -> Path:
     folder = tmp_path / "wa"

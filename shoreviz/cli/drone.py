@@ -12,7 +12,7 @@ from rich.markup import escape
 from ..drone.params import BatchOptions, CorrectParams, Overrides
 from ..status import Status
 from . import options as o
-from .base import app, console_for, err_console, fail, refuse_inputs_as_outputs, write_json
+from .base import app, console_for, err_console, fail, parse_statuses, refuse_inputs_as_outputs, write_json
 
 if TYPE_CHECKING:  # the library is imported by each command, when it runs (`shoreviz --help` needs typer and rich only)
     from ..drone.report import CorrectionResult
@@ -186,6 +186,7 @@ def check_shape_cmd(
 
     from ..drone.view import plan_shape
 
+    refuse_inputs_as_outputs({"--json": json_out}, {"photo": photo, "chart": chart, "camera file": camera})
     if photo is None:
         pitch = 0.0 if pitch is None else pitch
         roll = 0.0 if roll is None else roll
@@ -361,14 +362,17 @@ def evaluate(
     from rich.table import Table
 
     from ..drone.evaluate import evaluate as run_evaluation
+    from ..drone.evaluate import result_files
     from ..io import atomic_write_text
 
     if tolerance < 0:
         fail(f"--tolerance must be at least 0 (deg), not {tolerance}")
+    wanted = parse_statuses(statuses)
     csv_path = csv_out or str(results / "evaluation.csv")
+    found = result_files(results)
     refuse_inputs_as_outputs({"--csv": csv_path, "--json": json_out, "--recording": recording},
-                             {"reference CSV": references})
-    ev = run_evaluation(results, references, tuple(s.strip() for s in statuses.split(",") if s.strip()), tolerance)
+                             {"reference CSV": references, **{f"result file {f.relative_to(results)}": f for f, _ in found.values()}})
+    ev = run_evaluation(results, references, wanted, tolerance, results={n: d for n, (_, d) in found.items()})
     if csv_path == "-":
         sys.stdout.write(ev.stats_csv())
     else:
@@ -392,7 +396,8 @@ def evaluate(
     by_status = Counter(p["status"] for p in ev.photos)
     con.print(f"{ev.n_joined} photos with a reference and a result ("
               + ", ".join(f"{k} {v}" for k, v in sorted(by_status.items())) + f"); corrected within "
-              f"{ev.tolerance_deg:g} deg: {ev.n_within} of {ev.n_joined}", highlight=False)
+              f"{ev.tolerance_deg:g} deg: {ev.n_within} of {ev.n_selected} with status {', '.join(ev.statuses)}",
+              highlight=False)
     if ev.no_result:
         con.print(f"[bold yellow]no result for[/] {', '.join(ev.no_result)}", highlight=False)
     if csv_path != "-":

@@ -13,6 +13,31 @@ from .base import app, fail, refuse_inputs_as_outputs, write_json
 from .drone import angle_table, run_recorded
 from .ship import SIZE_HELP, mirror_camera, parse_pair, result_table, run_locate, ship_state
 
+#: the files ``demo --out`` (and ``demo --ship --out``) keeps in its folder, the chart first
+DEMO_FILES = ("demo_harbour.geojson", "demo_photo.jpg", "demo_photo.json")
+SHIP_DEMO_FILES = ("demo_bay.geojson", "demo_panorama.jpg", "demo_panorama.mask.png", "demo_panorama.truth.json",
+                   "demo_panorama.json")
+
+
+def check_seed(seed: int) -> None:
+    """A random seed is a non-negative integer (numpy's generators refuse others with a traceback)."""
+    if seed < 0:
+        fail(f"--seed must be a non-negative integer, not {seed}")
+
+
+def make_folder(folder: Path, option: str, first: str) -> None:
+    """Create the output folder ``folder`` (``option``'s): exit 2 when a file is in its place, the
+    one-line OutputError (exit 5) naming the folder and ``first``, the file it was to get, when it
+    cannot be created."""
+    if folder.exists() and not folder.is_dir():
+        fail(f"{folder}: {option} names a file, not a folder; give a folder (new or existing) to keep the files in")
+    from ..io import output_error
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise output_error(e, folder / first) from e
+
 
 @app.command()
 def simulate(
@@ -33,6 +58,7 @@ def simulate(
     """Render a synthetic DJI photo of a chart with known true angles."""
     if not height > 0:
         fail(f"--height must be above 0 (m above the shoreline), not {height}")
+    check_seed(seed)
     refuse_inputs_as_outputs({"OUT": out, "OUT's .truth.json": out.with_suffix(".truth.json")}, {"chart": chart})
     from ..synthetic import Pose, RenderParams, scene_for, simulate_photo
 
@@ -67,20 +93,24 @@ def demo(
     from ..drone.resolve import Overrides
     from ..synthetic import demo_case
 
+    check_seed(seed)
+    rec_path = None if no_recording else (recording.with_name("demo_ship.rrd") if ship else recording)
+    names = SHIP_DEMO_FILES if ship else DEMO_FILES
+    refuse_inputs_as_outputs({"--recording": rec_path,
+                              **({} if out is None else {f"--out's {n}": out / n for n in names})}, {})
     if ship:
-        raise typer.Exit(run_ship_demo(out, seed, None if no_recording else recording.with_name("demo_ship.rrd")))
+        raise typer.Exit(run_ship_demo(out, seed, rec_path))
     console = Console()
     import tempfile
 
     with tempfile.TemporaryDirectory(prefix="shoreviz-demo-") as tmp:
         folder = Path(tmp) if out is None else out
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder, "--out", names[0])
         console.print("rendering a 5472 x 3648 photo of a generated harbour ...")
         case = demo_case(folder, seed)
         e = case.ins_error_deg
         console.print(f"INS errors yaw {e[0]:+.3f}, pitch {e[1]:+.3f}, roll {e[2]:+.3f} deg; shoreviz correct "
                       f"{case.photo_path.name} --chart {case.chart_path.name} --geoid-height {case.geoid_height_m}")
-        rec_path = None if no_recording else recording
         params = CorrectParams(geoid_height_m=case.geoid_height_m, keep_image=rec_path is not None)
         result = run_recorded(case.photo_path, case.chart_path, params, Overrides(), rec_path)
         angle_table(result, console, truth=case.truth.angles())
@@ -117,6 +147,10 @@ def simulate_panorama_cmd(
     """Render a synthetic panoramic mirror-camera image of a charted coast, with its truth."""
     from ..synthetic.panorama import PanoRenderParams, simulate_panorama, write_demo_chart
 
+    check_seed(seed)
+    beside = [".truth.json", ".mask.png"] + ([".chart.geojson"] if chart is None else [])
+    refuse_inputs_as_outputs({"OUT": out, **{f"OUT's {b}": out.with_name(out.stem + b) for b in beside}},
+                             {"chart": chart})
     cam = mirror_camera(mirror_a, mirror_b, focal_px, size, None, False, False, None, inner_px)
     if chart is None:
         chart, origin = write_demo_chart(Path(out).with_name(Path(out).stem + ".chart.geojson"))
@@ -148,7 +182,7 @@ def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:
         folder = Path(tmp.name)
     else:
         folder = out
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder, "--out", SHIP_DEMO_FILES[0])
     try:
         case = ship_demo_case(folder / "demo_bay.geojson", np.random.default_rng(seed))
         chart, truth, herr, perr = case.chart, case.truth, case.heading_error_deg, case.position_error_m
