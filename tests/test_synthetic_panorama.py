@@ -4,11 +4,13 @@ projects the chart line (no anti-aliasing bias), and its files."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 import shapely
+from conftest import need
 
 from shoreviz.geo.frames import LocalFrame
 from shoreviz.ship.scene import PanoramaParams, chart_scene
@@ -108,3 +110,94 @@ def test_land_beyond_six_km_but_within_the_horizon_is_drawn(tmp_path):
     u, v = DEMO_CAMERA.project(d, truth.rotation()[None])
     level = float(img[int(round(float(v[0, 0]))), int(round(float(u[0, 0]))), 0])
     assert 150 < level < 200, level  # the noise-free land level (175), not the sky (225) or the water (60)
+
+
+# --------------------------------------------------------------------------- the command line's bad input
+def _run_here(capsys, monkeypatch, *args):
+    """``shoreviz ARGS`` in this process: (code, stdout, stderr)."""
+    import sys
+
+    from shoreviz.cli import main
+
+    monkeypatch.setattr(sys, "argv", ["shoreviz", *map(str, args)])
+    monkeypatch.setenv("COLUMNS", "200")
+    code = 0
+    try:
+        main()
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else 1
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def _one_line(code, err, *words):
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert len(lines) <= 2 and " ".join(lines).startswith("shoreviz: error:"), err  # one message (soft-wrapped)
+    for w in words:
+        assert w in " ".join(lines), err
+
+
+def test_simulate_panorama_refuses_to_write_over_its_chart(tmp_path, capsys, monkeypatch):
+    """OUT, OUT.truth.json, OUT.mask.png naming the chart: refused (exit 2), the chart untouched (OUT was once
+    written over the chart, exit 0)."""
+    from conftest import MD
+
+    src = need(MD).read_bytes()
+    for name, out in (("chart.jpg", "chart.jpg"), ("p.truth.json", "p.jpg"), ("p.mask.png", "p.jpg")):
+        chart = tmp_path / name
+        chart.write_bytes(src)
+        code, _, err = _run_here(capsys, monkeypatch, "simulate-panorama", tmp_path / out, "--chart", chart,
+                                 "--lat", "38.975", "--lon", "-76.47")
+        _one_line(code, err, "names the chart given as input")
+        assert chart.read_bytes() == src
+        chart.unlink()
+    assert not [p for p in tmp_path.iterdir()]
+
+
+def test_simulate_panorama_bad_values_are_one_line(tmp_path, capsys, monkeypatch):
+    """Each refused before anything is written (exit 2, one line naming the option or the problem)."""
+    from conftest import MD
+
+    chart = need(MD)
+    at = ["--chart", chart, "--lat", "38.975", "--lon", "-76.47"]
+    out = tmp_path / "p.jpg"
+    cases = [
+        (at + ["--seed", "-1"], "--seed"),
+        (at + ["--height", "-5"], "--height"),
+        (at + ["--height", "0"], "--height"),
+        (["--chart", chart, "--lat", "38.978", "--lon", "-76.492"], "on land"),
+        (["--chart", chart, "--lat", "47.28", "--lon", "-122.44"], "outside the chart"),
+        (at + ["--size", "20000,20000"], "--size"),
+        (at + ["--position-error", "nan,3"], "--position-error"),
+        (at + ["--inner-px", "-10"], "--inner-px"),
+        (["--size", "20000,20000"], "--size"),  # the demo bay: its chart not written either
+    ]
+    for args, word in cases:
+        code, _, err = _run_here(capsys, monkeypatch, "simulate-panorama", out, *args)
+        _one_line(code, err, word)
+        assert not list(tmp_path.iterdir()), (args, list(tmp_path.iterdir()))
+    for name in ("p.png", "p.txt"):  # JPEG bytes under another format's name: refused
+        code, _, err = _run_here(capsys, monkeypatch, "simulate-panorama", tmp_path / name, *at)
+        _one_line(code, err, ".jpg")
+    assert not list(tmp_path.iterdir())
+
+
+def test_simulate_panorama_demo_bay_files_and_truth(tmp_path, monkeypatch, capsys):
+    """Without --chart: OUT, its truth, mask and the demo bay's chart; the truth's paths absolute (the run is
+    made from another folder), its heights named for what they are."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    code, _, err = _run_here(capsys, monkeypatch, "simulate-panorama", "sub/p.jpg", "--height", "12",
+                             "--shore-height", "3", "--no-clutter")
+    assert code == 0, err
+    assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == ["p.chart.geojson", "p.jpg", "p.mask.png",
+                                                                    "p.truth.json"]
+    d = json.loads((tmp_path / "sub" / "p.truth.json").read_text())
+    for key in ("image", "mask", "chart"):
+        assert Path(d[key]).is_absolute() and Path(d[key]).is_file(), d[key]
+    assert Path(d["chart"]) == tmp_path / "sub" / "p.chart.geojson"
+    assert d["truth"]["ellipsoidal_height_m"] == pytest.approx(15.0)
+    assert d["truth"]["height_above_water_m"] == pytest.approx(12.0)
+    assert "height_m" not in d["truth"]

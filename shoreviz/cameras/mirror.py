@@ -55,7 +55,12 @@ import numpy as np
 
 from .base import in_image
 
-__all__ = ["MirrorCamera", "Unwrap", "UnwrapParams", "mirror_constants", "rim_radius_px"]
+MAX_SIDE_PX = 10_000
+"""The largest image side of a mirror camera (px). Panoramic cameras' sensors are up to about 8000 px a side; a
+larger value is a slip (--size 100000,100000 asked numpy for 30 GB and died in a traceback), and the image arrays of
+a 10000 x 10000 panorama (edges, gradients, masks) take a few GB already."""
+
+__all__ = ["MAX_SIDE_PX", "MirrorCamera", "Unwrap", "UnwrapParams", "mirror_constants", "rim_radius_px"]
 
 
 def mirror_constants(a_m: float, b_m: float, focal_px: float) -> tuple[float, float]:
@@ -101,6 +106,10 @@ class MirrorCamera:
             raise ValueError("focal length must be positive")
         if self.width_px < 2 or self.height_px < 2:
             raise ValueError("image size must be at least 2 x 2 pixels")
+        if max(self.width_px, self.height_px) > MAX_SIDE_PX:
+            raise ValueError(f"--size {self.width_px},{self.height_px}: at most {MAX_SIDE_PX} px a side")
+        if not self.inner_px >= 0:
+            raise ValueError(f"--inner-px must be 0 or more, not {self.inner_px:g}")
         if self.rim_px is not None and not self.rim_px > self.inner_px:
             raise ValueError("rim radius must exceed the inner radius")
 

@@ -219,6 +219,36 @@ def refuse_inputs_as_outputs(outputs: dict[str, object], inputs: dict[str, objec
                      f"(give another path)")
 
 
+def _output_place_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be written as a file (None when it can be tried): it is a folder, or a
+    part of its folder path is a file (writing would fail late, with an errno's wording)."""
+    if path.is_dir():
+        return "is a folder, not a file (give a file name)"
+    for parent in path.parents:
+        if parent.exists() or parent.is_symlink():
+            if not parent.is_dir():
+                return f"its folder {parent} is a file, not a folder"
+            return None
+    return None
+
+
+def check_outputs(outputs: dict[str, object], inputs: dict[str, object]) -> None:
+    """Fail (exit code 2, one line naming the option) before anything runs when an output (option
+    name -> path, None or '-' for none) names an input (:func:`refuse_inputs_as_outputs`), names
+    the same file as another output of the command (one would replace the other), is a folder, or
+    lies under a path that is a file."""
+    refuse_inputs_as_outputs(outputs, inputs)
+    given = [(option, str(out)) for option, out in outputs.items() if out is not None and str(out) != "-"]
+    for i, (option, out) in enumerate(given):
+        for other, out2 in given[:i]:
+            if _same_file(out, out2):
+                fail(f"{out}: {option} names the same file as {other}; one output would replace the other "
+                     f"(give another path)")
+        problem = _output_place_problem(Path(out))
+        if problem is not None:
+            fail(f"{out}: {option} {problem}")
+
+
 def write_json(path: str, data: dict) -> None:
     """Write ``data`` as JSON to ``path`` atomically, or to stdout for ``-``."""
     import json  # on use: --help and option errors do without it

@@ -7,6 +7,7 @@ written here and bound to those classes by tests/test_cli_defaults.py.
 """
 
 import dataclasses
+import math
 from pathlib import Path
 
 import typer
@@ -32,6 +33,8 @@ def parse_pair(value: str | None, flag: str, cast=float):
         raise InputError(f"{flag} must be two numbers 'A,B', not {value!r}") from None
     if len(parts) != 2:
         raise InputError(f"{flag} must be two numbers 'A,B', not {value!r}")
+    if not all(math.isfinite(x) for x in parts):  # nan, inf: no option means them; nan passes every range check
+        raise InputError(f"{flag} must be two finite numbers 'A,B', not {value!r}")
     return tuple(parts)
 
 

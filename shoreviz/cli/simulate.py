@@ -3,13 +3,14 @@
 The only commands that import :mod:`shoreviz.synthetic` (a test fixture, outside the library).
 """
 
+import math
 from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
 from rich.console import Console
 
-from .base import app, fail, refuse_inputs_as_outputs, write_json
+from .base import app, check_outputs, fail, refuse_inputs_as_outputs, write_json
 from .drone import angle_table, run_recorded
 from .ship import SIZE_HELP, mirror_camera, parse_pair, result_table, run_locate, ship_state
 
@@ -93,13 +94,22 @@ def demo(
     raise typer.Exit(result.exit_code)
 
 
+SIM_MAX_SIDE_PX = 4096
+"""simulate-panorama's largest image side (px): its ray tracer holds about 125 bytes per pixel at once (measured:
+0.42 GB at 1600 x 1600, 1.39 GB at 3200 x 3200), 2.2 GB at 4096; a 20000 x 20000 image was killed for memory."""
+
+PANO_SUFFIXES = (".jpg", ".jpeg")
+
+
 @app.command("simulate-panorama")
 def simulate_panorama_cmd(
-    out: Path = typer.Argument(..., help="JPEG to write (OUT.truth.json and OUT.mask.png beside it)."),
+    out: Path = typer.Argument(..., help="JPEG to write, named .jpg or .jpeg (OUT.truth.json, OUT.mask.png beside "
+                                         "it; without --chart also OUT.chart.geojson, the demo bay)."),
     chart: Path | None = typer.Option(None, "--chart", help="S-57 cell or OGR file to render (default: the demo bay)."),
     lat: float | None = typer.Option(None, "--lat"),
     lon: float | None = typer.Option(None, "--lon"),
-    height: float = typer.Option(15.0, "--height", help="Camera height above the water line (m)."),
+    height: float = typer.Option(15.0, "--height", help="Camera height above the water line (m), not ellipsoidal as "
+                                                     "locate's --height: that is this plus --shore-height."),
     heading: float = typer.Option(0.0, "--heading"),
     pitch: float = typer.Option(0.0, "--pitch"),
     roll: float = typer.Option(0.0, "--roll"),
@@ -109,26 +119,66 @@ def simulate_panorama_cmd(
     mirror_a: float = typer.Option(0.0281, "--mirror-a"),
     mirror_b: float = typer.Option(0.0234, "--mirror-b"),
     focal_px: float = typer.Option(2252.0, "--focal-px"),
-    size: str = typer.Option("1600,1600", "--size", help=SIZE_HELP),
+    size: str = typer.Option("1600,1600", "--size", help=SIZE_HELP + f" At most {SIM_MAX_SIDE_PX} a side."),
     inner_px: float = typer.Option(70.0, "--inner-px"),
     clutter: bool = typer.Option(True, "--clutter/--no-clutter", help="Other ships and sun glint."),
-    seed: int = typer.Option(0, "--seed"),
+    seed: int = typer.Option(0, "--seed", help="Random seed (0 or more)."),
 ):
     """Render a synthetic panoramic mirror-camera image of a charted coast, with its truth."""
-    from ..synthetic.panorama import PanoRenderParams, simulate_panorama, write_demo_chart
+    import tempfile
 
-    cam = mirror_camera(mirror_a, mirror_b, focal_px, size, None, False, False, None, inner_px)
-    if chart is None:
-        chart, origin = write_demo_chart(Path(out).with_name(Path(out).stem + ".chart.geojson"))
-        lat = origin[0] if lat is None else lat
-        lon = origin[1] if lon is None else lon
-    state = ship_state(lat, lon, shore_height + height, heading, pitch, roll)
+    from ..errors import InputError
+    from ..ship.scene import PanoramaParams, chart_scene
+    from ..synthetic.panorama import PanoRenderParams, simulate_panorama, write_all, write_demo_chart
+
+    if out.suffix.lower() not in PANO_SUFFIXES:
+        fail(f"{out}: OUT must be named .jpg or .jpeg (simulate-panorama writes a JPEG), not {out.suffix or 'no suffix'}")
+    if seed < 0:
+        fail(f"--seed must be 0 or more, not {seed}")
+    if not height > 0:
+        fail(f"--height must be above 0 (m above the water line), not {height:g}")
+    side = parse_pair(size, "--size", int)
+    if max(side) > SIM_MAX_SIDE_PX:
+        fail(f"--size {size}: simulate-panorama renders at most {SIM_MAX_SIDE_PX} px a side (its ray tracer needs "
+             f"about 125 bytes per pixel)")
     err = parse_pair(position_error, "--position-error")
-    sim = simulate_panorama(out, chart, state, shore_height, cam, heading_error, err,
-                            PanoRenderParams(clutter=clutter), seed=seed)
+    if not math.isfinite(heading_error):
+        fail(f"--heading-error must be a finite number, not {heading_error}")
+    side_files = {"OUT's .truth.json": out.with_name(out.stem + ".truth.json"),
+                  "OUT's .mask.png": out.with_name(out.stem + ".mask.png")}
+    demo_chart = out.with_name(out.stem + ".chart.geojson") if chart is None else None
+    if demo_chart is not None:
+        side_files["OUT's .chart.geojson"] = demo_chart
+    check_outputs({"OUT": out, **side_files}, {"chart": chart})
+    cam = mirror_camera(mirror_a, mirror_b, focal_px, size, None, False, False, None, inner_px)
+    with tempfile.TemporaryDirectory(prefix="shoreviz-simpano-") as tmp:
+        render_chart: Path
+        if chart is not None:
+            render_chart = chart
+        else:  # the demo bay, written beside OUT only when the panorama is
+            render_chart, origin = write_demo_chart(Path(tmp) / "demo.chart.geojson")
+            lat = origin[0] if lat is None else lat
+            lon = origin[1] if lon is None else lon
+        state = ship_state(lat, lon, shore_height + height, heading, pitch, roll)
+        # the scenes locate refuses (on land, off the chart, no coast in view), refused before rendering
+        scene = chart_scene(render_chart, state, cam, PanoramaParams(shore_height_m=shore_height))
+        if scene.n_visible == 0:
+            raise InputError(f"{render_chart if chart is not None else 'the demo bay'}: no charted coast in view from "
+                             f"({state.lat_deg:.6f}, {state.lon_deg:.6f}) within {scene.range_m / 1000:.1f} km")
+        sim = simulate_panorama(out, render_chart, state, shore_height, cam, heading_error, err,
+                                PanoRenderParams(clutter=clutter), seed=seed, chart_name=demo_chart)
+        if demo_chart is not None:
+            try:
+                write_all([(demo_chart, Path(render_chart).read_bytes())])
+            except BaseException:
+                for p in (out, *side_files.values()):
+                    p.unlink(missing_ok=True)
+                raise
     r = sim.reported
-    Console().print(f"wrote {out}, {Path(out).stem}.truth.json{', ' + str(sim.mask) if sim.mask else ''}; reported "
-                    f"heading {r.heading_deg:.3f}, lat {r.lat_deg:.7f}, lon {r.lon_deg:.7f}", highlight=False)
+    truth_file, mask_file = side_files["OUT's .truth.json"], side_files["OUT's .mask.png"]
+    Console().print(f"wrote {out}, {truth_file}{', ' + str(mask_file) if sim.mask else ''}"
+                    f"{', ' + str(demo_chart) if demo_chart else ''}; reported heading {r.heading_deg:.3f}, "
+                    f"lat {r.lat_deg:.7f}, lon {r.lon_deg:.7f}", highlight=False)
 
 
 def run_ship_demo(out: Path | None, seed: int, recording: Path | None) -> int:

@@ -22,8 +22,10 @@ rim (written as the mask), the black outside of the mirror rim, sensor noise and
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
@@ -85,10 +87,17 @@ class SimulatedPanorama:
     camera: MirrorCamera
     seed: int
 
+    def _state(self, st: ShipState) -> dict:
+        # the camera height both ways: ShipState's height_m is ellipsoidal (locate's and panorama's --height),
+        # simulate-panorama's --height is above the water line; a bare "height_m" read as either
+        d = st.as_dict()
+        h = d.pop("height_m")
+        return {**d, "ellipsoidal_height_m": h, "height_above_water_m": h - self.shore_height_m}
+
     def as_dict(self) -> dict:
-        """The ``OUT.truth.json`` content."""
-        return {"image": self.image, "mask": self.mask, "chart": self.chart, "truth": self.truth.as_dict(),
-                "reported": self.reported.as_dict(), "shore_height_m": self.shore_height_m,
+        """The ``OUT.truth.json`` content (paths absolute, as the simulation was given them resolved)."""
+        return {"image": self.image, "mask": self.mask, "chart": self.chart, "truth": self._state(self.truth),
+                "reported": self._state(self.reported), "shore_height_m": self.shore_height_m,
                 "camera": asdict(self.camera), "seed": self.seed}
 
 
@@ -306,30 +315,55 @@ def _mount(img: np.ndarray, camera: MirrorCamera, rng) -> np.ndarray:
 def simulate_panorama(out: str | Path, chart: str | Path, truth: ShipState, shore_height_m: float,
                       camera: MirrorCamera = DEMO_CAMERA, heading_error_deg: float = 0.0,
                       position_error_m: tuple[float, float] = (0.0, 0.0),
-                      params: PanoRenderParams = PanoRenderParams(), seed: int = 0) -> SimulatedPanorama:
+                      params: PanoRenderParams = PanoRenderParams(), seed: int = 0,
+                      chart_name: str | Path | None = None) -> SimulatedPanorama:
     """Render and write ``OUT`` (JPEG), ``OUT.mask.png`` (the mount) and ``OUT.truth.json``.
 
     ``reported`` = the truth with the heading error and the (east, north) position error
-    added: what a gyro compass and a GNSS would have given.
+    added: what a gyro compass and a GNSS would have given. The truth file's paths are
+    absolute; its chart is ``chart_name`` when given (where the caller puts the chart read
+    from ``chart``), else ``chart``. The files are written after the rendering, and the ones
+    written are removed when a later one cannot be (no partial set left behind).
     """
+    from ..errors import InputError
+
+    if seed < 0:
+        raise InputError(f"--seed must be 0 or more, not {seed}")
+    if not all(math.isfinite(x) for x in (heading_error_deg, *position_error_m)):
+        raise InputError("the heading and position errors must be finite numbers")
     out = Path(out)
     img, mask = render_panorama_image(chart, truth, camera, shore_height_m, params, seed)
     ok, buf = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, params.jpeg_quality])
     if not ok:
         raise RuntimeError("JPEG encoding failed")
-    atomic_write_bytes(out, buf.tobytes())
-    mask_path = None
-    if mask.any():
-        mask_path = out.with_name(out.stem + ".mask.png")
-        atomic_write_bytes(mask_path, cv2.imencode(".png", mask.astype(np.uint8) * 255)[1].tobytes())
+    mask_path = out.with_name(out.stem + ".mask.png") if mask.any() else None
     frame = LocalFrame(truth.lat_deg, truth.lon_deg, truth.height_m)
     lat, lon, _ = frame.geodetic_from_enu(np.array([[position_error_m[0], position_error_m[1], 0.0]]))
     reported = replace(truth, lat_deg=float(lat[0]), lon_deg=float(lon[0]),
                        heading_deg=float((truth.heading_deg + heading_error_deg) % 360.0))
-    sim = SimulatedPanorama(str(out), str(mask_path) if mask_path else None, str(chart), truth, reported,
+    sim = SimulatedPanorama(os.path.abspath(out), os.path.abspath(mask_path) if mask_path else None,
+                            os.path.abspath(chart_name if chart_name is not None else chart), truth, reported,
                             shore_height_m, camera, seed)
-    atomic_write_text(out.with_name(out.stem + ".truth.json"), json.dumps(sim.as_dict(), indent=2) + "\n")
+    files: list[tuple[Path, bytes]] = [(out, buf.tobytes())]
+    if mask_path is not None:
+        files.append((mask_path, cv2.imencode(".png", mask.astype(np.uint8) * 255)[1].tobytes()))
+    files.append((out.with_name(out.stem + ".truth.json"), (json.dumps(sim.as_dict(), indent=2) + "\n").encode()))
+    write_all(files)
     return sim
+
+
+def write_all(files: list[tuple[Path, bytes]]) -> None:
+    """Write each (path, data) atomically; when one fails, remove those this call wrote and raise."""
+    done: list[Path] = []
+    try:
+        for path, data in files:
+            atomic_write_bytes(path, data)
+            done.append(path)
+    except BaseException:
+        for path in done:
+            with contextlib.suppress(OSError):
+                path.unlink()
+        raise
 
 
 def pick_ship_views(chart: str | Path, n: int, seed: int = 0, distance_m=(150.0, 3000.0),
