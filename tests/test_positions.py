@@ -244,6 +244,22 @@ def test_reference_csv_is_read_by_evaluate(tmp_path):
         assert np.allclose(refs[r["name"]], r["at_ang"], atol=1e-9)
 
 
+def test_reference_csv_leaves_out_the_photos_rotated_by_a_half_turn(tmp_path):
+    """A photo whose AT yaw is 180 deg from its gimbal's (pixels rotated, Brighton's DJI_0024/26/27/28) is left out
+    of the angle statistics and of the reference CSV: evaluate would count the half turn as an error."""
+    rows = _flight(n_strip=3)
+    turned = rows[2]["name"]
+    gnss, _ = _inputs(rows)  # the gimbal's angles as flown, the AT's yaw a half turn off
+    _, model = _inputs([dict(r, at_ang=(r["at_ang"][0] + 180.0, *r["at_ang"][1:])) if r["name"] == turned else r
+                        for r in rows])
+    res = compare_positions(None, model, gnss=gnss)
+    assert res.angles_excluded == (turned,)
+    p = tmp_path / "refs.csv"
+    p.write_text(res.reference_csv())
+    refs = read_references(p)
+    assert turned not in refs and len(refs) == len(rows) - 1
+
+
 def test_trajectory_files(tmp_path):
     mrk = tmp_path / "Timestamp.MRK"
     tail = "\t   -6,N\t   17,E\t -171,V\t47.6,Lat\t-122.3,Lon\t49.5,Ellh\t0.01, 0.01, 0.03\t16,Q\n"
@@ -369,9 +385,46 @@ def test_cli_bad_inputs(tmp_path, capsys, monkeypatch):
     rec.write_text(json.dumps([{"shots": {"a.jpg": {"rotation": [0, 0, 0], "translation": [0, 0, 0]}}}]))
     bad([rec], "no georeference")
     bad([tmp_path / "nope"], "no such AT model")
+    lines = model.read_text().splitlines()
+    nan_x = tmp_path / "nan.csv"
+    nan_x.write_text("\n".join([lines[0], "DJI_0001.JPG,nan," + lines[1].split(",", 2)[2], *lines[2:]]) + "\n")
+    bad([nan_x, "--at-crs", "EPSG:4979"], str(nan_x), "line 2", "finite")
+    far = tmp_path / "far.csv"  # a CRS's area: a UTM easting 1e9 m
+    far.write_text("photo,x,y,z\nDJI_0001.JPG,1e9,5e6,100\nDJI_0002.JPG,5e5,5e6,100\n")
+    bad([far, "--at-crs", "EPSG:32615"], str(far), "line 2")
     bad([model, "--at-crs", "EPSG:4979", "--lever-arm", "1,2"], "--lever-arm")
     # the installed entry point, once, as a user runs it
     _one_line_error(*run("positions", folder, "--at", model)[::2], "no georeference")
+
+
+def test_cli_outputs_in_out_never_replace_an_input(tmp_path, capsys, monkeypatch):
+    """Every file --out DIR gets is checked against every input and every other output (an AT CSV named
+    DIR/positions.csv was replaced by the table of that name, exit 0): refused, exit 2, the input kept."""
+    rows = _flight(n_strip=3)
+    folder, traj = _photos(tmp_path, rows)
+    out = tmp_path / "out"
+    out.mkdir()
+    model = out / "positions.csv"
+    _model_csv(model, rows)
+    kept = model.read_bytes()
+    base = ["positions", folder, "--at-crs", "EPSG:4979", "--out", out, "-q"]
+    code, _, err = run_here(capsys, monkeypatch, *base, "--at", model)
+    _one_line_error(code, err, "positions.csv", "AT model")
+    assert model.read_bytes() == kept
+    moved = tmp_path / "eo.csv"
+    model.rename(moved)
+    traj_in_out = out / "table2.csv"
+    traj_in_out.write_bytes(traj.read_bytes())
+    code, _, err = run_here(capsys, monkeypatch, *base, "--at", moved, "--trajectory", traj_in_out)
+    _one_line_error(code, err, "table2.csv", "trajectory")
+    assert traj_in_out.read_bytes() == traj.read_bytes()
+    for extra, words in ((["--json", out / "positions.json"], ("--json", "same file")),
+                         (["--reference-out", out / "table3.csv"], ("--reference-out", "same file")),
+                         (["--json", tmp_path], ("--json", "folder")),
+                         (["--json", traj / "x.json"], ("--json", "is a file"))):
+        code, _, err = run_here(capsys, monkeypatch, *base, "--at", moved, *extra)
+        _one_line_error(code, err, *words)
+    assert sorted(p.name for p in out.iterdir()) == ["table2.csv"]
 
 
 # --------------------------------------------------------------------------- the real flight

@@ -6,7 +6,10 @@ from typing import Annotated, Optional
 import typer
 from rich.console import Console
 
-from .base import app, console_for, refuse_inputs_as_outputs, write_json
+from .base import app, check_outputs, console_for, write_json
+
+OUT_FILES = ("positions.csv", "table2.csv", "table3.csv", "positions.json")
+"""The files ``--out DIR`` gets."""
 
 
 def _photo_list(photos: list[Path]) -> list[Path]:
@@ -61,8 +64,11 @@ def positions(
 
     lever = parse_lever_arm(lever_arm)
     files = _photo_list(photos)
-    refuse_inputs_as_outputs({"--recording": recording, "--reference-out": reference_out, "--json": json_out},
-                             {"AT model": at, "trajectory": trajectory, **{f"photo {f.name}": f for f in files}})
+    # every file the run writes against every input (an AT CSV named DIR/positions.csv under --out DIR was
+    # replaced by the output of that name) and against each other
+    in_out = {} if out is None else {f"--out's {name}": out / name for name in OUT_FILES}
+    check_outputs({**in_out, "--recording": recording, "--reference-out": reference_out, "--json": json_out},
+                  {"AT model": at, "trajectory": trajectory, **{f"photo {f.name}": f for f in files}})
     with contextlib.ExitStack() as held:
         if out is not None:  # one run at a time in --out (docs/long-runs.md)
             held.enter_context(run_lock(out, "shoreviz positions"))
@@ -82,10 +88,10 @@ def _positions(files, at, fmt, at_crs, crs, lever, trajectory, out, recording, r
     if out is not None:
         import json
 
-        atomic_write_text(out / "positions.csv", result.positions_csv())
-        atomic_write_text(out / "table2.csv", result.table2_csv())
-        atomic_write_text(out / "table3.csv", result.table3_csv())
-        atomic_write_text(out / "positions.json", json.dumps(result.as_dict(), indent=2, allow_nan=False) + "\n")
+        texts = (result.positions_csv(), result.table2_csv(), result.table3_csv(),
+                 json.dumps(result.as_dict(), indent=2, allow_nan=False) + "\n")
+        for name, text in zip(OUT_FILES, texts, strict=True):
+            atomic_write_text(out / name, text)
     if reference_out is not None:
         atomic_write_text(reference_out, result.reference_csv())
     if json_out:

@@ -445,12 +445,17 @@ class PositionsResult:
         return buf.getvalue()
 
     def reference_csv(self) -> str:
-        """The AT angles as a reference CSV (``photo, yaw_deg, pitch_deg, roll_deg``) for ``evaluate``."""
+        """The AT angles as a reference CSV (``photo, yaw_deg, pitch_deg, roll_deg``) for ``evaluate``.
+
+        The photos of ``angles_excluded`` (the AT's yaw more than 90 deg from the gimbal's: pixels rotated by
+        180 deg, which the angle statistics leave out) are left out here too: their AT angles are not the
+        camera's, and evaluate would count a half turn as the correction's error."""
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(list(REFERENCE_COLUMNS))
+        excluded = set(self.angles_excluded)
         for p in self.photos:
-            if p.at_deg is not None:
+            if p.at_deg is not None and p.photo not in excluded:
                 w.writerow([p.photo, *(repr(v) for v in p.at_deg)])
         return buf.getvalue()
 

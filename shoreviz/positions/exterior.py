@@ -445,14 +445,20 @@ def read_exterior_csv(path: str | os.PathLike, crs: str | CRS | None) -> Exterio
             angles = None if kind is None else [float(row[cols[c]]) for c in names]
         except (TypeError, ValueError, AttributeError):
             raise InputError(f"{p}, line {reader.line_num}: x, y, z and the angles must be numbers") from None
-        if kind == "opk" and angles is not None:
-            ors.append(_from_world(photo, xyz, opk_to_cam_from_world(*angles), world))
-        else:
-            o = _from_world(photo, xyz, None, world)
-            if kind == "ypr" and angles is not None:
-                r = cam_from_ecef_from_paper_angles(angles[0], angles[1], angles[2], o.ecef_m)
-                o = ExteriorOrientation(o.photo, o.ecef_m, _rot_tuple(r))
-            ors.append(o)
+        if not (np.all(np.isfinite(xyz)) and all(math.isfinite(a) for a in angles or ())):
+            # nan, inf: float() reads them; nan then failed in the CRS conversion, naming neither file nor line
+            raise InputError(f"{p}, line {reader.line_num}: x, y, z and the angles must be finite numbers")
+        try:
+            if kind == "opk" and angles is not None:
+                o = _from_world(photo, xyz, opk_to_cam_from_world(*angles), world)
+            else:
+                o = _from_world(photo, xyz, None, world)
+        except InputError as e:  # outside the CRS's area: which file and line
+            raise InputError(f"{p}, line {reader.line_num}: {e}") from None
+        if kind == "ypr" and angles is not None:
+            r = cam_from_ecef_from_paper_angles(angles[0], angles[1], angles[2], o.ecef_m)
+            o = ExteriorOrientation(o.photo, o.ecef_m, _rot_tuple(r))
+        ors.append(o)
     if not ors:
         raise InputError(f"{p}: the CSV has no rows")
     return ExteriorModel(str(p), "csv", world.to_string(), tuple(sorted(ors, key=lambda o: o.photo)))
