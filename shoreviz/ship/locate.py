@@ -6,7 +6,8 @@ with the project's generic matcher (:func:`shoreviz.matcher.search.search`,
 (:class:`shoreviz.cameras.mirror.MirrorCamera`) and the ship's pose model
 (:class:`shoreviz.ship.state.ShipPose`):
 
-1. heading over +-``sigma_max_deg`` (10 deg), coarse to fine, then refined;
+1. heading from candidates at +-``sigma_max_deg`` (10 deg), coarse to fine (each finer level moves the kept
+   basins by up to its sigma: the answer may lie up to about 2 x ``sigma_max_deg`` off), then refined;
 2. with ``solve="heading,position"``: heading, east and north together, the position
    within +-``sigma_max_deg * metres_per_deg`` (100 m), then refined;
 3. an answer off the floor of the verdict's cost moved to the floor's centre (:func:`polish`).
@@ -483,9 +484,9 @@ def scene_flags(separation_px: float, edge_contrast: float, params: LocateParams
 
 def _scene_rules(status: Status, warnings: list, setup: LocateSetup, points_enu: np.ndarray, edge_map: EdgeMap,
                  answer, pose: ShipPose, params: LocateParams) -> tuple[Status, float, float]:
-    """The ship's scene rules after the verdict: an ``ok`` answer becomes ``degenerate`` when the
-    coast in view lies near the sea horizon (``near_horizon``) or when its edges stand too little
-    above the image's texture and noise (``weak_edges``). Returns the status, the horizon
+    """The ship's scene rules after the verdict: an answer whose coast in view lies near the sea horizon
+    gets the warning ``near_horizon``, one whose edges stand too little above the image's texture and noise
+    ``weak_edges``, whatever its status; an ``ok`` one becomes ``degenerate``. Returns the status, the horizon
     separation (px) and the line's edge contrast (:func:`~shoreviz.matcher.edges.line_contrast`)."""
     camera = setup.camera
     separation = _horizon_separation_px(setup.scene, camera)
@@ -493,16 +494,18 @@ def _scene_rules(status: Status, warnings: list, setup: LocateSetup, points_enu:
     if status.answered:
         u, v = pixels_at(camera, pose, np.asarray(points_enu, dtype=np.float32), np.asarray(answer, dtype=float))
         contrast = line_contrast(edge_map, u, v, params.edges)
-    failed = scene_flags(separation, contrast, params) if status == Status.OK else ()
-    if "near_horizon" in failed:
+    # the warnings whatever the status (a drone photo given as a panorama came out `degenerate` at 2.2 times,
+    # without weak_edges); only an `ok` answer is demoted
+    failed = scene_flags(separation, contrast, params) if status.answered else ()
+    if failed and status == Status.OK:
         status = Status.DEGENERATE
+    if "near_horizon" in failed:
         warnings.append(Warning_("near_horizon", (
             f"the charted coast in view lies a median {separation:.1f} px outside the sea horizon (< "
             f"{params.min_horizon_separation_px:g} px; median distance "
             f"{float(np.median(np.hypot(points_enu[:, 0], points_enu[:, 1]))) / 1000:.1f} km): its water line "
             "merges with the horizon and the skyline, and the match cannot place it reliably")))
     if "weak_edges" in failed:
-        status = Status.DEGENERATE
         warnings.append(Warning_("weak_edges", (
             f"the chart line's edges stand a median {contrast:.1f} times above the image's median gradient "
             f"(< {params.min_edge_contrast:g}): texture and noise decide which parts of the water line are found, "

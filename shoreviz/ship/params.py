@@ -15,7 +15,7 @@ from ..errors import InputError
 from ..geo.heights import shore_height_m
 from ..matcher.params import CheckParams, EdgeParams, ObservabilityParams, RefineParams, SearchParams, TrustParams
 
-__all__ = ["MIN_POINTS", "SHIP_TOLERANCE_DEG", "SOLVE_CHOICES", "LocateParams", "PanoramaParams"]
+__all__ = ["MAX_SIGMA_DEG", "MIN_POINTS", "SHIP_TOLERANCE_DEG", "SOLVE_CHOICES", "LocateParams", "PanoramaParams"]
 
 SOLVE_CHOICES = ("heading", "heading,position")
 
@@ -49,6 +49,10 @@ class PanoramaParams:
         """Ellipsoidal height of the shoreline (the water line), from exactly one of the two options."""
         return shore_height_m(self.shore_height_m, self.geoid_height_m, self.water_level_m)
 
+
+MAX_SIGMA_DEG = 180.0
+"""The largest heading search range of locate (``search.sigma_max_deg``): the first level's candidates at
++-sigma_max already cover every heading at 180; beyond, the search only adds levels (--sigma-max 1e6 ran 15+ min)."""
 
 MIN_POINTS = 20
 SHIP_TOLERANCE_DEG = 0.15  # TrustParams.tolerance_deg of locate (search deg = heading deg; position: x 10 m)
@@ -113,6 +117,10 @@ class LocateParams:
     keep_image: bool = False
 
     def __post_init__(self):
+        sigma = self.search.sigma_max_deg
+        if not 0.0 < sigma <= MAX_SIGMA_DEG:
+            raise InputError(f"--sigma-max must be above 0 and at most {MAX_SIGMA_DEG:g} deg (the first level's "
+                             f"headings then span every bearing), not {sigma:g}")
         if self.solve not in SOLVE_CHOICES:
             raise InputError(f"--solve must be one of {', '.join(SOLVE_CHOICES)}, not {self.solve!r}")
         if not self.metres_per_deg > 0:
