@@ -129,6 +129,91 @@ def test_cli_errors_one_line(bay, tmp_path):
     assert d["status"] == "ok" and abs((d["corrected"]["heading_deg"] - truth.heading_deg + 180) % 360 - 180) < 0.1
 
 
+def _run_here(capsys, monkeypatch, *args):
+    """``shoreviz ARGS`` in this process: (code, stdout, stderr)."""
+    from shoreviz.cli import main
+
+    monkeypatch.setattr(sys, "argv", ["shoreviz", *map(str, args)])
+    monkeypatch.setenv("COLUMNS", "200")
+    code = 0
+    try:
+        main()
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else 1
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def _one_line(code, err, *words):
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert len(lines) <= 2 and " ".join(lines).startswith("shoreviz: error:"), err  # one message (soft-wrapped)
+    for w in words:
+        assert w in " ".join(lines), err
+
+
+def test_cli_bad_values_name_the_option_or_file(bay, tmp_path, capsys, monkeypatch):
+    """Each refused before the search (exit 2, one line naming the option or the file): --sigma-max beyond a
+    half turn (1e6 searched for 15+ min) or not above 0, a missing image ("not a readable image"), a JPEG mask
+    cut short (decoded silently), an output that is a folder (exit 5, "Is a directory") or under a file
+    ("File exists"), --inner-px below 0 (accepted)."""
+    folder, chart, truth, sim = bay
+    rep = sim.reported
+    base = ["--chart", chart, "--shore-height", "0", "--mirror-a", "0.0281", "--mirror-b", "0.0234", "--focal-px",
+            "2252", "--no-recording", "-q", "--lat", rep.lat_deg, "--lon", rep.lon_deg, "--height", "16",
+            "--heading", rep.heading_deg]
+    cut = tmp_path / "cut.jpg"
+    ok, jpg = cv2.imencode(".jpg", np.full((DEMO_CAMERA.height_px, DEMO_CAMERA.width_px), 200, np.uint8))
+    cut.write_bytes(jpg.tobytes()[: len(jpg) // 2])
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for extra, words in ((["--sigma-max", "1e6"], ("--sigma-max", "180", "1e+06")),
+                         (["--sigma-max", "0"], ("--sigma-max",)),
+                         (["--sigma-max", "-3"], ("--sigma-max",)),
+                         (["--mask", cut], (str(cut), "truncated")),
+                         (["--json", tmp_path], ("--json", "folder")),
+                         (["--json", afile / "x.json"], ("--json", "is a file")),
+                         (["--inner-px", "-10"], ("--inner-px",))):
+        code, _, err = _run_here(capsys, monkeypatch, "locate", sim.image, *base, *extra)
+        _one_line(code, err, *words)
+    code, _, err = _run_here(capsys, monkeypatch, "locate", tmp_path / "nope.jpg", *base)
+    _one_line(code, err, "nope.jpg", "no such")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "cut.jpg"]
+
+
+def test_a_drone_photo_as_a_panorama_carries_weak_edges_whatever_its_status(tmp_path, capsys, monkeypatch):
+    """A drone photo (not a mirror panorama) at a real chart: the chart line's edges stand ~2 times above the
+    image's median gradient (the rule's 18); the answer came out `degenerate` (by its valley) without the
+    weak_edges warning, which only an `ok` answer got."""
+    from conftest import MD, PHOTOS
+
+    photo, chart = need(PHOTOS / "DJI_0030.JPG"), need(MD)
+    out = tmp_path / "r.json"
+    code, _, err = _run_here(capsys, monkeypatch, "locate", photo, "--chart", chart, "--lat", "38.975", "--lon",
+                             "-76.47", "--height", "15", "--shore-height", "0", "--mirror-a", "0.0281", "--mirror-b",
+                             "0.0234", "--focal-px", "2252", "--no-recording", "--heading", "32", "-q", "--json", out)
+    d = json.loads(out.read_text())
+    assert d["status"] != "ok" and d["edge_contrast"] < LocateParams().min_edge_contrast, d["status"]
+    assert "weak_edges" in {w["code"] for w in d["warnings"]}, d["warnings"]
+
+
+def test_panorama_cli_refuses_colliding_outputs_and_huge_sizes(bay, tmp_path, capsys, monkeypatch):
+    """panorama --out X.png --json X.mercator.png: the JSON would replace the side image; --size 100000,100000:
+    a numpy memory traceback. Both exit 2, one line, nothing written."""
+    folder, chart, truth, sim = bay
+    base = ["panorama", "--chart", chart, "--lat", truth.lat_deg, "--lon", truth.lon_deg, "--height", "16",
+            "--heading", "30", "--shore-height", "0", "--mirror-a", "0.0281", "--mirror-b", "0.0234",
+            "--focal-px", "2252"]
+    x = tmp_path / "X.png"
+    code, _, err = _run_here(capsys, monkeypatch, *base, "--size", "1600,1600", "--out", x, "--json",
+                             tmp_path / "X.mercator.png")
+    _one_line(code, err, "--json", "same file")
+    code, _, err = _run_here(capsys, monkeypatch, *base, "--size", "100000,100000", "--out", x)
+    _one_line(code, err, "--size", "10000")
+    assert not list(tmp_path.iterdir())
+
+
 def test_polish_puts_the_answer_on_the_floor_of_the_verdicts_cost(bay):
     """An answer on the floor of the verdict's cost stays (the refinement's, on this bay); one 1.5 px off it
     (where the refinement can leave one) comes back onto the floor, and the valley walked from there is
@@ -220,7 +305,7 @@ def test_the_same_bay_at_low_contrast_is_flagged_for_weak_edges(bay, tmp_path):
     assert r2.edge_contrast < 0.5 * r.edge_contrast
     assert r2.edge_contrast < LocateParams().min_edge_contrast
     assert r2.status != "ok"
-    if r2.corrected is not None and r2.trust is not None and r2.trust.status == "ok":
+    if r2.corrected is not None:  # whatever the verdict's status
         assert "weak_edges" in {w.code for w in r2.warnings}
     d = json.loads(json.dumps(r2.as_dict()))
     assert d["edge_contrast"] == pytest.approx(r2.edge_contrast)

@@ -15,7 +15,7 @@ from rich.console import Console
 
 from ..errors import InputError
 from ..ship.params import LocateParams, PanoramaParams
-from .base import app, err_console, fail, refuse_inputs_as_outputs, write_json
+from .base import app, check_outputs, err_console, fail, write_json
 from .options import parse_features
 
 SIZE_HELP = "Image size W,H in pixels."
@@ -118,8 +118,8 @@ def panorama(
     from ..ship.scene import chart_scene, read_mask
     from ..ship.scene import panorama as make
 
-    refuse_inputs_as_outputs({"--out": out, "--out (its .mercator.png)": out and out.with_name(out.stem + ".mercator.png"),
-                              "--json": json_out, "--recording": recording}, {"chart": chart, "mask": mask})
+    check_outputs({"--out": out, "--out (its .mercator.png)": out and out.with_name(out.stem + ".mercator.png"),
+                   "--json": json_out, "--recording": recording}, {"chart": chart, "mask": mask})
     cam = mirror_camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px)
     state = ship_state(lat, lon, height, heading, pitch, roll)
     params = _pano_params(PANORAMA, shore_height, geoid_height, water_level, features, refraction, marks)
@@ -226,7 +226,8 @@ def locate(
     inner_px: float = typer.Option(0.0, "--inner-px"),
     mask: Path | None = typer.Option(None, "--mask", help="Ship-structure mask PNG (non-zero = ship)."),
     solve: str = typer.Option(LOCATE.solve, "--solve", help="heading, or heading,position (+-100 m)."),
-    sigma_max: float = typer.Option(LOCATE.search.sigma_max_deg, "--sigma-max", help="Heading search range (deg); position +- 10 m per deg."),
+    sigma_max: float = typer.Option(LOCATE.search.sigma_max_deg, "--sigma-max", help="Heading search range (deg, at most 180): the first level's headings lie within +- this, the answer "
+         "within about twice it; position +- 10 m per deg."),
     features: str | None = typer.Option(None, "--features"),
     refraction: float = typer.Option(LOCATE.panorama.refraction_k, "--refraction-k"),
     canny_low: float = typer.Option(LOCATE.edges.canny_low, "--canny-low"),
@@ -239,7 +240,10 @@ def locate(
     """A ship's heading (and position) from one panoramic image matched to the chart; every iteration recorded."""
     import cv2
 
-    probe = cv2.imread(str(image), cv2.IMREAD_UNCHANGED) if image.is_file() else None
+    from ..ship.scene import check_image_file
+
+    check_image_file(image)  # missing, a folder, a JPEG cut short: say so
+    probe = cv2.imread(str(image), cv2.IMREAD_UNCHANGED)
     if probe is None:
         raise InputError(f"{image}: not a readable image")
     cam = mirror_camera(mirror_a, mirror_b, focal_px, size, centre, mirror_image, camera_below, rim_px, inner_px,
@@ -247,18 +251,21 @@ def locate(
     del probe
     state = ship_state(lat, lon, height, heading, pitch, roll)
     try:
+        search = dataclasses.replace(LOCATE.search, sigma_max_deg=sigma_max)
+    except ValueError as e:  # the matcher's own check (a positive range)
+        fail(f"--sigma-max {sigma_max:g}: {e}")
+    try:
         # the options change these fields of the defaults, the rest stays
         params = dataclasses.replace(
             LOCATE, panorama=_pano_params(LOCATE.panorama, shore_height, geoid_height, water_level, features,
                                           refraction, LOCATE.panorama.marks),
-            solve=solve.replace(" ", ""), search=dataclasses.replace(LOCATE.search, sigma_max_deg=sigma_max),
+            solve=solve.replace(" ", ""), search=search,
             edges=dataclasses.replace(LOCATE.edges, canny_low=canny_low, canny_high=canny_high),
             mask=str(mask) if mask else None, keep_image=not no_recording)
     except ValueError as e:
         fail(str(e))
     rec_path = None if no_recording else (recording or Path("recordings") / f"{image.stem}.rrd")
-    refuse_inputs_as_outputs({"--json": json_out, "--recording": rec_path},
-                             {"image": image, "chart": chart, "mask": mask})
+    check_outputs({"--json": json_out, "--recording": rec_path}, {"image": image, "chart": chart, "mask": mask})
     from ..io import remove_orphans_beside
 
     remove_orphans_beside(rec_path, json_out)

@@ -370,8 +370,30 @@ def chart_scene(chart: str | Path, state: ShipState, camera: MirrorCamera,
 
 
 # --------------------------------------------------------------------------- the panorama
+def check_image_file(path: str | Path, what: str = "image") -> None:
+    """PhotoError naming ``path`` when it does not exist, is not a file, or is a JPEG cut short (OpenCV decodes a
+    truncated JPEG into grey rows below the cut, and says nothing)."""
+    from ..sources.metadata import SOI, SOS, jpeg_segments
+
+    p = Path(path)
+    if not p.exists():
+        raise PhotoError(f"{p}: no such {what} file")
+    if not p.is_file():
+        raise PhotoError(f"{p}: the {what} is not a file")
+    try:
+        data = p.read_bytes()
+    except OSError as e:
+        raise PhotoError(f"{p}: cannot read the {what} ({e.strerror or e})") from None
+    if data.startswith(SOI):
+        segments = list(jpeg_segments(data, str(p)))
+        sos_end = next((e for m, _, e in segments if m == SOS), None)
+        if sos_end is None or data.find(b"\xff\xd9", sos_end) < 0:
+            raise PhotoError(f"{p}: truncated JPEG (no end-of-image marker): not a complete {what}")
+
+
 def read_mask(path: str | Path, camera: MirrorCamera) -> np.ndarray:
     """A ship-structure mask PNG (non-zero = ship) as (H, W) bool, checked against the camera's size."""
+    check_image_file(path, "mask")
     img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     if img is None:
         raise PhotoError(f"{path}: not a readable mask image")
