@@ -562,8 +562,7 @@ def test_a_folder_given_as_an_output_file_is_refused(tmp_path, command):
 def test_simulate_and_demo_bad_values(tmp_path):
     """simulate at a position off the chart: before an AttributeError traceback ('NoneType' ... 'intersection');
     a negative --seed: before numpy's ValueError traceback (simulate, demo, simulate-panorama); demo --out naming
-    a file: before FileExistsError. Now one line, exit 2. demo --out where no folder can be made: one line
-    naming it, exit 5, as the other commands' unwritable outputs."""
+    a file: before FileExistsError. Now one line, exit 2; also for an --out under a file."""
     chart = need(MD)
     _refused(_cli("simulate", tmp_path / "s2.jpg", "--chart", chart, "--lat", "47.27", "--lon", "-122.42"),
              f"{chart}: no charted land or structure", "outside the chart, which covers lat 38.9250..39.0000")
@@ -574,9 +573,8 @@ def test_simulate_and_demo_bad_values(tmp_path):
     kept = photo.read_bytes()
     for ship in ((), ("--ship",)):
         _refused(_cli("demo", *ship, "--out", photo, "--no-recording"), f"{photo}: --out names a file, not a folder")
-        p = _cli("demo", *ship, "--out", photo / "sub", "--no-recording")
-        assert p.returncode == 5, p.stderr
-        assert _one_line(p.stderr).startswith(f"shoreviz: error: {photo / 'sub'}: cannot write demo_")
+        # a folder under a file: a slip in the path, said before anything runs (as for every output under a file)
+        _refused(_cli("demo", *ship, "--out", photo / "sub", "--no-recording"), f"lies under {photo}, which is a file")
     assert photo.read_bytes() == kept
     assert not list(tmp_path.glob("s[24]*")) and not list(tmp_path.glob("p.*"))
 

@@ -206,10 +206,18 @@ def _same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
         return os.path.abspath(a) == os.path.abspath(b)
 
 
+def _file_in_the_way(path: Path) -> Path | None:
+    """The nearest existing parent of ``path`` when it is not a folder (None otherwise)."""
+    for parent in path.parents:
+        if parent.exists() or parent.is_symlink():
+            return None if parent.is_dir() else parent
+    return None
+
+
 def refuse_inputs_as_outputs(outputs: dict[str, object], inputs: dict[str, object]) -> None:
     """Fail (exit code 2) before anything runs when an output file (option name -> path, None or
-    '-' for none) is bad input: a folder (a file was asked for, and writing it would fail with
-    exit 5 after the work), the same file as another output of the command (the one written
+    '-' for none) is bad input: a folder, or a path under a file (a file was asked for, and writing
+    it would fail with exit 5 after the work), the same file as another output of the command (the one written
     last would replace the other), or a file given as an input (what it is -> path or None:
     writing the output would replace the user's file). Every command that writes a file passes
     all its output files here."""
@@ -217,6 +225,9 @@ def refuse_inputs_as_outputs(outputs: dict[str, object], inputs: dict[str, objec
     for option, out in given:
         if os.path.isdir(str(out)):
             fail(f"{out}: {option} names a folder; give the path of a file to write")
+        under = _file_in_the_way(Path(str(out)))
+        if under is not None:  # writing would fail late, in an errno's words ("File exists", "Not a directory")
+            fail(f"{out}: {option} lies under {under}, which is a file, not a folder")
     for i, (option, out) in enumerate(given):
         for other, out2 in given[:i]:
             if _same_file(str(out), str(out2)):
