@@ -57,3 +57,31 @@ def undecodable_copy(photo: Path, out: Path) -> Path:
         data[i + 10 + 3 * c + 2] = 3
     out.write_bytes(bytes(data))
     return out
+
+
+def run_here(capsys, monkeypatch, *args):
+    """``shoreviz ARGS`` through the console-script entry point in this process (faster than a
+    subprocess): (code, stdout, stderr)."""
+    import sys
+
+    from shoreviz.cli import main
+
+    monkeypatch.setattr(sys, "argv", ["shoreviz", *map(str, args)])
+    monkeypatch.setenv("COLUMNS", "200")
+    code = 0
+    try:
+        main()
+    except SystemExit as e:
+        code = e.code if isinstance(e.code, int) else 1
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def one_line_error(code, err, *words):
+    """Exit code 2 and one message (soft-wrapped at most once), no traceback, naming ``words``."""
+    assert code == 2, err
+    assert "Traceback" not in err
+    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
+    assert len(lines) <= 2 and " ".join(lines).startswith("shoreviz: error:"), err
+    for w in words:
+        assert w in " ".join(lines), err

@@ -11,7 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from conftest import WA, need
+from conftest import WA, need, one_line_error, run_here
 
 from shoreviz.errors import InputError, PhotoError
 from shoreviz.geo.frames import LocalFrame
@@ -129,30 +129,6 @@ def test_cli_errors_one_line(bay, tmp_path):
     assert d["status"] == "ok" and abs((d["corrected"]["heading_deg"] - truth.heading_deg + 180) % 360 - 180) < 0.1
 
 
-def _run_here(capsys, monkeypatch, *args):
-    """``shoreviz ARGS`` in this process: (code, stdout, stderr)."""
-    from shoreviz.cli import main
-
-    monkeypatch.setattr(sys, "argv", ["shoreviz", *map(str, args)])
-    monkeypatch.setenv("COLUMNS", "200")
-    code = 0
-    try:
-        main()
-    except SystemExit as e:
-        code = e.code if isinstance(e.code, int) else 1
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def _one_line(code, err, *words):
-    assert code == 2, err
-    assert "Traceback" not in err
-    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
-    assert len(lines) <= 2 and " ".join(lines).startswith("shoreviz: error:"), err  # one message (soft-wrapped)
-    for w in words:
-        assert w in " ".join(lines), err
-
-
 def test_cli_bad_values_name_the_option_or_file(bay, tmp_path, capsys, monkeypatch):
     """Each refused before the search (exit 2, one line naming the option or the file): --sigma-max beyond a
     half turn (1e6 searched for 15+ min) or not above 0, a missing image ("not a readable image"), a JPEG mask
@@ -175,10 +151,10 @@ def test_cli_bad_values_name_the_option_or_file(bay, tmp_path, capsys, monkeypat
                          (["--json", tmp_path], ("--json", "folder")),
                          (["--json", afile / "x.json"], ("--json", "is a file")),
                          (["--inner-px", "-10"], ("--inner-px",))):
-        code, _, err = _run_here(capsys, monkeypatch, "locate", sim.image, *base, *extra)
-        _one_line(code, err, *words)
-    code, _, err = _run_here(capsys, monkeypatch, "locate", tmp_path / "nope.jpg", *base)
-    _one_line(code, err, "nope.jpg", "no such")
+        code, _, err = run_here(capsys, monkeypatch, "locate", sim.image, *base, *extra)
+        one_line_error(code, err, *words)
+    code, _, err = run_here(capsys, monkeypatch, "locate", tmp_path / "nope.jpg", *base)
+    one_line_error(code, err, "nope.jpg", "no such")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile", "cut.jpg"]
 
 
@@ -190,7 +166,7 @@ def test_a_drone_photo_as_a_panorama_carries_weak_edges_whatever_its_status(tmp_
 
     photo, chart = need(PHOTOS / "DJI_0030.JPG"), need(MD)
     out = tmp_path / "r.json"
-    code, _, err = _run_here(capsys, monkeypatch, "locate", photo, "--chart", chart, "--lat", "38.975", "--lon",
+    code, _, err = run_here(capsys, monkeypatch, "locate", photo, "--chart", chart, "--lat", "38.975", "--lon",
                              "-76.47", "--height", "15", "--shore-height", "0", "--mirror-a", "0.0281", "--mirror-b",
                              "0.0234", "--focal-px", "2252", "--no-recording", "--heading", "32", "-q", "--json", out)
     d = json.loads(out.read_text())
@@ -206,11 +182,11 @@ def test_panorama_cli_refuses_colliding_outputs_and_huge_sizes(bay, tmp_path, ca
             "--heading", "30", "--shore-height", "0", "--mirror-a", "0.0281", "--mirror-b", "0.0234",
             "--focal-px", "2252"]
     x = tmp_path / "X.png"
-    code, _, err = _run_here(capsys, monkeypatch, *base, "--size", "1600,1600", "--out", x, "--json",
+    code, _, err = run_here(capsys, monkeypatch, *base, "--size", "1600,1600", "--out", x, "--json",
                              tmp_path / "X.mercator.png")
-    _one_line(code, err, "--json", "same file")
-    code, _, err = _run_here(capsys, monkeypatch, *base, "--size", "100000,100000", "--out", x)
-    _one_line(code, err, "--size", "10000")
+    one_line_error(code, err, "--json", "same file")
+    code, _, err = run_here(capsys, monkeypatch, *base, "--size", "100000,100000", "--out", x)
+    one_line_error(code, err, "--size", "10000")
     assert not list(tmp_path.iterdir())
 
 

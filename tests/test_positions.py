@@ -12,7 +12,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-from conftest import PHOTOS, need
+from conftest import PHOTOS, need, one_line_error, run_here
 from pyproj import CRS, Transformer
 
 from shoreviz.errors import InputError
@@ -281,30 +281,6 @@ def run(*args):
     return p.returncode, p.stdout, p.stderr
 
 
-def run_here(capsys, monkeypatch, *args):
-    """The console-script entry point in this process (faster than a subprocess): (code, stdout, stderr)."""
-    from shoreviz.cli import main
-
-    monkeypatch.setattr(sys, "argv", ["shoreviz", *map(str, args)])
-    monkeypatch.setenv("COLUMNS", "200")
-    code = 0
-    try:
-        main()
-    except SystemExit as e:
-        code = e.code if isinstance(e.code, int) else 1
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def _one_line_error(code, err, *words):
-    assert code == 2, err
-    assert "Traceback" not in err
-    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
-    assert len(lines) <= 2 and " ".join(lines).startswith("shoreviz: error:"), err  # one message (soft-wrapped)
-    for w in words:
-        assert w in " ".join(lines), err
-
-
 def _photos(tmp_path, rows):
     from shoreviz.synthetic.xmp import insert_xmp
 
@@ -369,7 +345,7 @@ def test_cli_bad_inputs(tmp_path, capsys, monkeypatch):
 
     def bad(args, *words):
         code, _, err = run_here(capsys, monkeypatch, "positions", folder, "--at", *args)
-        _one_line_error(code, err, *words)
+        one_line_error(code, err, *words)
 
     bad([model], "no georeference", "--at-crs")
     bad([model, "--at-crs", "EPSG:4979", "--crs", "EPSG:999999"], "unknown coordinate reference system")
@@ -394,7 +370,7 @@ def test_cli_bad_inputs(tmp_path, capsys, monkeypatch):
     bad([far, "--at-crs", "EPSG:32615"], str(far), "line 2")
     bad([model, "--at-crs", "EPSG:4979", "--lever-arm", "1,2"], "--lever-arm")
     # the installed entry point, once, as a user runs it
-    _one_line_error(*run("positions", folder, "--at", model)[::2], "no georeference")
+    one_line_error(*run("positions", folder, "--at", model)[::2], "no georeference")
 
 
 def test_cli_outputs_in_out_never_replace_an_input(tmp_path, capsys, monkeypatch):
@@ -409,21 +385,21 @@ def test_cli_outputs_in_out_never_replace_an_input(tmp_path, capsys, monkeypatch
     kept = model.read_bytes()
     base = ["positions", folder, "--at-crs", "EPSG:4979", "--out", out, "-q"]
     code, _, err = run_here(capsys, monkeypatch, *base, "--at", model)
-    _one_line_error(code, err, "positions.csv", "AT model")
+    one_line_error(code, err, "positions.csv", "AT model")
     assert model.read_bytes() == kept
     moved = tmp_path / "eo.csv"
     model.rename(moved)
     traj_in_out = out / "table2.csv"
     traj_in_out.write_bytes(traj.read_bytes())
     code, _, err = run_here(capsys, monkeypatch, *base, "--at", moved, "--trajectory", traj_in_out)
-    _one_line_error(code, err, "table2.csv", "trajectory")
+    one_line_error(code, err, "table2.csv", "trajectory")
     assert traj_in_out.read_bytes() == traj.read_bytes()
     for extra, words in ((["--json", out / "positions.json"], ("--json", "same file")),
                          (["--reference-out", out / "table3.csv"], ("--reference-out", "same file")),
                          (["--json", tmp_path], ("--json", "folder")),
                          (["--json", traj / "x.json"], ("--json", "is a file"))):
         code, _, err = run_here(capsys, monkeypatch, *base, "--at", moved, *extra)
-        _one_line_error(code, err, *words)
+        one_line_error(code, err, *words)
     assert sorted(p.name for p in out.iterdir()) == ["table2.csv"]
 
 

@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 import shapely
-from conftest import need
+from conftest import need, one_line_error, run_here
 
 from shoreviz.geo.frames import LocalFrame
 from shoreviz.ship.scene import PanoramaParams, chart_scene
@@ -113,30 +113,6 @@ def test_land_beyond_six_km_but_within_the_horizon_is_drawn(tmp_path):
 
 
 # --------------------------------------------------------------------------- the command line's bad input
-def _run_here(capsys, monkeypatch, *args):
-    """``shoreviz ARGS`` in this process: (code, stdout, stderr)."""
-    import sys
-
-    from shoreviz.cli import main
-
-    monkeypatch.setattr(sys, "argv", ["shoreviz", *map(str, args)])
-    monkeypatch.setenv("COLUMNS", "200")
-    code = 0
-    try:
-        main()
-    except SystemExit as e:
-        code = e.code if isinstance(e.code, int) else 1
-    out = capsys.readouterr()
-    return code, out.out, out.err
-
-
-def _one_line(code, err, *words):
-    assert code == 2, err
-    assert "Traceback" not in err
-    lines = [ln for ln in err.strip().splitlines() if ln.strip()]
-    assert len(lines) <= 2 and " ".join(lines).startswith("shoreviz: error:"), err  # one message (soft-wrapped)
-    for w in words:
-        assert w in " ".join(lines), err
 
 
 def test_simulate_panorama_refuses_to_write_over_its_chart(tmp_path, capsys, monkeypatch):
@@ -148,9 +124,9 @@ def test_simulate_panorama_refuses_to_write_over_its_chart(tmp_path, capsys, mon
     for name, out in (("chart.jpg", "chart.jpg"), ("p.truth.json", "p.jpg"), ("p.mask.png", "p.jpg")):
         chart = tmp_path / name
         chart.write_bytes(src)
-        code, _, err = _run_here(capsys, monkeypatch, "simulate-panorama", tmp_path / out, "--chart", chart,
+        code, _, err = run_here(capsys, monkeypatch, "simulate-panorama", tmp_path / out, "--chart", chart,
                                  "--lat", "38.975", "--lon", "-76.47")
-        _one_line(code, err, "names the chart given as input")
+        one_line_error(code, err, "names the chart given as input")
         assert chart.read_bytes() == src
         chart.unlink()
     assert not [p for p in tmp_path.iterdir()]
@@ -175,12 +151,12 @@ def test_simulate_panorama_bad_values_are_one_line(tmp_path, capsys, monkeypatch
         (["--size", "20000,20000"], "--size"),  # the demo bay: its chart not written either
     ]
     for args, word in cases:
-        code, _, err = _run_here(capsys, monkeypatch, "simulate-panorama", out, *args)
-        _one_line(code, err, word)
+        code, _, err = run_here(capsys, monkeypatch, "simulate-panorama", out, *args)
+        one_line_error(code, err, word)
         assert not list(tmp_path.iterdir()), (args, list(tmp_path.iterdir()))
     for name in ("p.png", "p.txt"):  # JPEG bytes under another format's name: refused
-        code, _, err = _run_here(capsys, monkeypatch, "simulate-panorama", tmp_path / name, *at)
-        _one_line(code, err, ".jpg")
+        code, _, err = run_here(capsys, monkeypatch, "simulate-panorama", tmp_path / name, *at)
+        one_line_error(code, err, ".jpg")
     assert not list(tmp_path.iterdir())
 
 
@@ -189,7 +165,7 @@ def test_simulate_panorama_demo_bay_files_and_truth(tmp_path, monkeypatch, capsy
     made from another folder), its heights named for what they are."""
     monkeypatch.chdir(tmp_path)
     (tmp_path / "sub").mkdir()
-    code, _, err = _run_here(capsys, monkeypatch, "simulate-panorama", "sub/p.jpg", "--height", "12",
+    code, _, err = run_here(capsys, monkeypatch, "simulate-panorama", "sub/p.jpg", "--height", "12",
                              "--shore-height", "3", "--no-clutter")
     assert code == 0, err
     assert sorted(p.name for p in (tmp_path / "sub").iterdir()) == ["p.chart.geojson", "p.jpg", "p.mask.png",
