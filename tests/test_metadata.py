@@ -246,7 +246,7 @@ def test_jpeg_without_xmp_gives_size_only(tmp_path: Path) -> None:
     assert read_xmp_packet(jpeg) is None
     md = read_metadata(_write(tmp_path, jpeg))
     assert (md.width_px, md.height_px) == (24, 10)
-    assert md == PhotoMetadata(path=md.path, width_px=24, height_px=10)
+    assert md == PhotoMetadata(path=md.path, width_px=24, height_px=10, file_size_bytes=len(jpeg))  # and the file size
     assert dict(md.tags) == {}
 
 
