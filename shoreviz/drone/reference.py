@@ -35,6 +35,7 @@ from ..geo.frames import LocalFrame, nadir_from_enu, reference_pitch_roll_deg, w
 from ..io import atomic_write_bytes
 from ..sources.metadata import read_metadata
 from ..sources.references import CSV_COLUMNS, read_references
+from .params import Overrides
 
 Point = tuple[float, float, float]  # latitude (deg), longitude (deg), ellipsoidal height (m)
 
@@ -83,9 +84,8 @@ def yaw_from_axis_point_deg(center_enu, axis_enu) -> float:
 #: GNSS rover measures for one photo, and below a slip of a degree in a coordinate (111 km) or a
 #: point of another site (--center-point 0,0,0 was taken, 9000 km off, and gave a roll of -50 deg).
 MAX_POINT_DISTANCE_M = 50_000.0
-#: --yaw-ref's range (deg), that of correct's --yaw (Overrides.ANGLE_LIMITS_DEG): beyond a full turn
-#: it is a slip (720 was taken as 0)
-YAW_LIMIT_DEG = 360.0
+#: --yaw-ref's range (deg), that of correct's --yaw: beyond a full turn it is a slip (720 was taken as 0)
+YAW_LIMIT_DEG = Overrides.ANGLE_LIMITS_DEG["yaw"]
 
 
 def _check_distance(enu, point: Point, flag: str) -> None:
