@@ -184,3 +184,21 @@ def test_the_parameter_modules_import_no_numpy():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert p.stdout.split() == []
+
+
+def _commands(group, prefix=""):
+    for name, cmd in group.commands.items():
+        if hasattr(cmd, "commands"):  # a group (typer's own click: no isinstance against click's)
+            yield from _commands(cmd, prefix + name + " ")
+        else:
+            yield prefix + name, cmd
+
+
+def test_every_option_of_every_command_says_what_it_is():
+    """`--help` explains each option: none is listed bare (locate's --pitch, --roll, --centre,
+    --mirror-image ... were, while panorama's same options had their text)."""
+    options = [(name, p) for name, cmd in _commands(get_command(app)) for p in cmd.params
+               if p.param_type_name == "option"]
+    assert len(options) > 200  # every command's, the cache group's subcommands too
+    bare = [f"{name} {p.opts[0]}" for name, p in options if not (p.help or "").strip()]
+    assert not bare, bare

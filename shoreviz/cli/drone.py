@@ -142,8 +142,8 @@ def run_recorded(photo: Path, chart: Path, params: "CorrectParams", overrides: "
 def view(
     path: Path = typer.Argument(..., help="Recording (.rrd) written by correct or demo."),
     web: bool = typer.Option(False, "--web", help="Serve the web viewer on localhost and print its address."),
-    web_port: int = typer.Option(9090, "--web-port"),
-    grpc_port: int = typer.Option(9876, "--grpc-port"),
+    web_port: int = typer.Option(9090, "--web-port", help="Port of the web viewer (with --web)."),
+    grpc_port: int = typer.Option(9876, "--grpc-port", help="Port the recording is served on (with --web)."),
 ) -> None:
     """Open a recording in the Rerun viewer."""
     if not path.is_file():
