@@ -527,6 +527,10 @@ def test_two_outputs_naming_one_file_are_refused(tmp_path):
     for args, options in cases:
         _refused(_cli(*args), str(same) if "demo" not in args else "demo_photo.json", f"{options} name the same file")
     assert not same.exists() and not (tmp_path / "d").exists()
+    # '-' for both: the CSV and the JSON were interleaved on standard output, exit 0
+    _refused(_cli("evaluate", tmp_path / "res", "--reference", ref, "--csv", "-", "--json", "-"),
+             "--csv and --json both name '-' (standard output)")
+    assert not (tmp_path / "res" / "evaluation.csv").exists()
 
 
 @pytest.mark.parametrize("command", ["correct --json", "correct --recording", "check-shape --json", "simulate",

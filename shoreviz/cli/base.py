@@ -218,9 +218,12 @@ def refuse_inputs_as_outputs(outputs: dict[str, object], inputs: dict[str, objec
     """Fail (exit code 2) before anything runs when an output file (option name -> path, None or
     '-' for none) is bad input: a folder, or a path under a file (a file was asked for, and writing
     it would fail with exit 5 after the work), the same file as another output of the command (the one written
-    last would replace the other), or a file given as an input (what it is -> path or None:
+    last would replace the other; '-', standard output, for two of them), or a file given as an input (what it is -> path or None:
     writing the output would replace the user's file). Every command that writes a file passes
     all its output files here."""
+    to_stdout = [option for option, out in outputs.items() if out is not None and str(out) == "-"]
+    if len(to_stdout) > 1:  # two documents interleaved on one stream: neither could be read back
+        fail(f"{' and '.join(to_stdout)} both name '-' (standard output); give at most one of them '-'")
     given = [(option, out) for option, out in outputs.items() if out is not None and str(out) != "-"]
     for option, out in given:
         if os.path.isdir(str(out)):
