@@ -249,19 +249,50 @@ def test_better_basin_moves_an_answer_off_a_dip_on_a_valleys_flank(tmp_path):
     """bench_locate --n 6 --seed 101, US5WA22M scene 1 (its truth, heading error and render seed): the
     search's answer sits in a dip 0.05 deg wide 0.75 deg from the truth, on the flank of the valley whose
     floor lies 27 px^2 lower; the runner-up scan skips that floor (no barrier between: the same valley),
-    so without the check the verdict says `ok` 0.75 deg off. With it the answer is the floor, right."""
+    so without the check the verdict says `ok` 0.75 deg off. With it the answer is the floor, right.
+    The search lost that floor to the chart points its candidates hid behind the mask (each at the neutral
+    cost): with the search's content support (the default since) it finds the floor itself, so the guarded
+    case is the search without it."""
     chart = need(WA)
     truth = ShipState(47.313709565045286, -122.44142582163752, 15.238716459933435, 228.3035397297106)
     sim = simulate_panorama(tmp_path / "p.jpg", chart, truth, 0.0, DEMO_CAMERA, 3.693315446785695, (0.0, 0.0),
                             seed=144635538)
     p = LocateParams(panorama=PARAMS, mask=sim.mask)
+    old = dataclasses.replace(p, search=dataclasses.replace(p.search, content_support=False))
     errs = {}
-    for on in (True, False):
-        r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, dataclasses.replace(p, check_better_basin=on))
-        errs[on] = ((r.corrected.heading_deg - truth.heading_deg + 180) % 360 - 180, r.status,
-                    "better_basin" in {w.code for w in r.warnings})
-    assert abs(errs[True][0]) < 0.1 and errs[True][1] == "ok" and errs[True][2], errs
-    assert abs(errs[False][0]) > 0.5 and not errs[False][2], errs  # the case it guards (without: a wrong answer)
+    for name, q in (("check", old), ("none", dataclasses.replace(old, check_better_basin=False)),
+                    ("support", dataclasses.replace(p, check_better_basin=False))):
+        r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, q)
+        errs[name] = ((r.corrected.heading_deg - truth.heading_deg + 180) % 360 - 180, r.status,
+                      "better_basin" in {w.code for w in r.warnings})
+    assert abs(errs["check"][0]) < 0.1 and errs["check"][1] == "ok" and errs["check"][2], errs
+    assert abs(errs["none"][0]) > 0.5 and not errs["none"][2], errs  # the case it guards (without: a wrong answer)
+    assert abs(errs["support"][0]) < 0.1 and errs["support"][1] == "ok", errs  # the search alone, content support on
+
+
+def test_a_position_search_keeps_the_basin_whose_chart_points_the_mask_hides(tmp_path):
+    """The reviewer's scene (simulate-panorama --chart US5WA22M --lat 47.285 --lon -122.44 --height 14
+    --heading 45 --heading-error 1.5 --position-error 10,-10 --seed 14), --solve heading,position. At the
+    position stage's first level (81 px radius) a candidate near the truth put 6-7 of its 686 chart points on
+    the mask's struts, each at the neutral cost of 4807 px^2, while the other points of any candidate cost
+    about 1 px^2: it ranked 108th of 125 and the 8 kept were those hiding none, 100 m and 2 deg off. The
+    answer came out 2.67 deg and 56 m off, `degenerate` with a std of 0.20 deg and 8-11 m (the verdict's
+    cost 618 px^2 there, 337 at the truth). Each level now scores its candidates on the points that all of
+    them put on image content (SearchParams.content_support): the answer is near the truth, and its std
+    covers its error."""
+    chart = need(WA)
+    truth = ShipState(47.285, -122.44, 14.0, 45.0)
+    sim = simulate_panorama(tmp_path / "p.jpg", chart, truth, 0.0, DEMO_CAMERA, 1.5, (10.0, -10.0), seed=14)
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported,
+               LocateParams(panorama=PARAMS, mask=sim.mask, solve="heading,position"))
+    assert r.status.answered and r.exit_code == 0
+    frame = LocalFrame(sim.reported.lat_deg, sim.reported.lon_deg, sim.reported.height_m)
+    want = frame.enu_from_geodetic(truth.lat_deg, truth.lon_deg, truth.height_m).reshape(3)
+    err = np.array([(r.corrected.heading_deg - truth.heading_deg + 180) % 360 - 180,
+                    r.offset_m[0] - want[0], r.offset_m[1] - want[1]])
+    std = np.array([r.observability.std_dict()[k] for k in ("heading_deg", "east_m", "north_m")])
+    assert abs(err[0]) < 0.5 and np.hypot(err[1], err[2]) < 25.0, (err, std)  # 2.67 deg and 56 m before
+    assert np.all(np.abs(err) <= 2.0 * std), (err, std)  # the std says how wide (before: 13 std off in heading)
 
 
 def test_the_same_bay_at_low_contrast_is_flagged_for_weak_edges(bay, tmp_path):

@@ -118,6 +118,12 @@ class SearchParams:
     common_support: bool = True  # robust only: score the candidates of a level on the points all of them see
     min_common_points: int = 100  # ... when at least this many
     min_common_fraction: float = 0.2  # ... and this share of the points near the photo remain
+    # robust only: score a level's candidates on the chart points that every one of them puts on image content
+    # (off it for any: left out of all, when min_common_fraction of them remain). A point
+    # on a pixel without content (the ship's own structure, masked) costs the neutral out-of-frame value, the
+    # expected cost of a random pose: at the coarse radii tens to hundreds of times a point near the fit's, so
+    # the level ranks its candidates by how many points they hide (the ship: docs/background/ship.md)
+    content_support: bool = False
 
     #: the largest sigma_max_deg: half a turn. A search range beyond it covers every angle twice
     #: (a drone's INS is off by a few degrees, a ship's unknown heading is +-180), while the trust

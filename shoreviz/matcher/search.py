@@ -274,6 +274,8 @@ def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, ou
     parent (step sigma), else exact projection for that parent's candidates.
     """
     scale = np.asarray(pose.scale)
+    if params.method == "robust" and params.content_support and len(points32):
+        return _score_on_content(points32, parents, cand, owner, sigma, camera, dist, radius, out_cost, params, pose)
     if params.method != "robust" or not params.local_model or not len(points32):
         return score_params(points32, cand * scale, camera, dist, radius, out_cost, pose)
     parents = np.asarray(parents, dtype=np.float64)
@@ -304,6 +306,62 @@ def _score_level(points32, parents, cand, owner, sigma, camera, dist, radius, ou
     if exact.any():
         s[exact] = score_params(points32, cand[exact] * scale, camera, dist, radius, out_cost, pose)
     return s
+
+
+def _score_on_content(points32, parents, cand, owner, sigma, camera, dist, radius, out_cost, params: SearchParams,
+                      pose: PoseModel = ATTITUDE) -> np.ndarray:
+    """:func:`_score_level` with ``content_support``: S of every candidate over the points that all of
+    them put on image content (``min_common_fraction`` of them at least; else over every point, the
+    out-of-frame value for those off it). A point that some candidates hide behind a
+    mask (or push off the photo) and others do not makes their sums incomparable: the neutral value it
+    costs there is the expected cost of a random pose, far above a point near the fit at coarse radii."""
+    u, v = _level_pixels(points32, parents, cand, owner, sigma, camera, params, pose)
+    d = read_nearest(dist, u, v)  # -1 off the photo, on pixels without content, at NaN (a point the model drops)
+    off = d < 0
+    l2 = np.float32(radius) ** 2
+    out_cost = float(out_cost)
+    on_all = ~off.any(axis=0)
+    n_on = int(np.count_nonzero(on_all))
+    if off.any() and n_on and n_on >= params.min_common_fraction * off.shape[1]:
+        d = d[:, on_all]
+        off = np.zeros(d.shape, dtype=bool)
+    n_out = off.sum(axis=-1, dtype=np.int64)
+    np.maximum(d, 0, out=d)
+    d *= d
+    np.minimum(d, l2, out=d)
+    np.copyto(d, 0, where=off)
+    return d.sum(axis=-1, dtype=np.float64) + n_out * out_cost
+
+
+def _level_pixels(points32, parents, cand, owner, sigma, camera, params: SearchParams,
+                  pose: PoseModel = ATTITUDE) -> tuple[np.ndarray, np.ndarray]:
+    """The pixels (K, N) of a level's candidates as :func:`_score_level` computes them: from the local
+    pixel model about the best parent, or about each parent, where exact to ``local_tol_px``, else by
+    projection."""
+    scale = np.asarray(pose.scale)
+    cand = np.asarray(cand, dtype=np.float64)
+    if not params.local_model:
+        return pixels(camera, pose, points32, cand * scale)
+    parents = np.asarray(parents, dtype=np.float64)
+    reach = float(np.abs(cand - parents[0]).max())
+    if len(parents) > 1 and reach > sigma:
+        models, good = fit_local_models(points32, parents[:1], reach, camera, params.local_tol_px, pose)
+        if good[0]:
+            a = local_design(cand - parents[0])
+            return a @ models[0, 0], a @ models[1, 0]
+    models, good = fit_local_models(points32, parents, sigma, camera, params.local_tol_px, pose)
+    u = np.empty((len(cand), len(points32)), dtype=np.float32)
+    v = np.empty_like(u)
+    for j in range(len(parents)):
+        mine = np.flatnonzero(owner == j)
+        if not len(mine):
+            continue
+        if good[j]:
+            a = local_design(cand[mine] - parents[j])
+            u[mine], v[mine] = a @ models[0, j], a @ models[1, j]
+        else:
+            u[mine], v[mine] = pixels(camera, pose, points32, cand[mine] * scale)
+    return u, v
 
 
 def _level_candidates(parents: np.ndarray, offsets: np.ndarray, sigma: float,

@@ -842,7 +842,8 @@ def _descend(points_enu, camera: Camera, edge_map: EdgeMap, seed, sigma_deg: flo
     if sigma_deg < camera.r_nom_deg:
         return np.asarray(seed, dtype=float)
     p = SearchParams(method=Method.ROBUST, sigma_max_deg=float(sigma_deg), radius_factor=search_params.radius_factor,
-                     keep_best=2, common_support=search_params.common_support)
+                     keep_best=2, common_support=search_params.common_support,
+                     content_support=search_params.content_support)
     last = None
     for it in search(points_enu, camera, edge_map, tuple(map(float, space.to_params(seed))), p,
                      uncertainty_px=uncertainty_px, pose=space.pose):

@@ -70,8 +70,12 @@ class LocateParams:
     # keep_best 25: a coast seen as an arc round the horizon hardly constrains the heading at the
     # coarse radii (it slides along itself); carrying many basins to the fine levels, where the
     # coast's ends and piers decide, costs little in one dimension (measured: bench_locate)
+    # content_support on: the ship's mask (struts, deck) hides chart points at some candidates and not others; each
+    # hidden point cost the neutral value (4807 px^2 at the first level's 81 px, against about 1 px^2 for a point
+    # near the fit), so the coarse levels ranked candidates by the points they hid and dropped the truth's basin
+    # (simulate-panorama --seed 14 US5WA22M, heading,position: 56 m and 2.7 deg off; docs/background/ship.md)
     search: SearchParams = field(default_factory=lambda: SearchParams(sigma_max_deg=10.0, common_support=False,
-                                                                      keep_best=25))
+                                                                      keep_best=25, content_support=True))
     position_keep_best: int = 8  # candidates kept per level of the heading + position search
     position_heading_scale: float = 0.2  # heading range of the position stage: +- sigma_max * this (2 deg)
     edges: EdgeParams = field(default_factory=lambda: EdgeParams(canny_low=60.0, canny_high=120.0))
