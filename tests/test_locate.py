@@ -293,6 +293,29 @@ def test_a_position_search_keeps_the_basin_whose_chart_points_the_mask_hides(tmp
     std = np.array([r.observability.std_dict()[k] for k in ("heading_deg", "east_m", "north_m")])
     assert abs(err[0]) < 0.5 and np.hypot(err[1], err[2]) < 25.0, (err, std)  # 2.67 deg and 56 m before
     assert np.all(np.abs(err) <= 2.0 * std), (err, std)  # the std says how wide (before: 13 std off in heading)
+    # each stage's reach about its own start: before, the heading read "at the edge of the search range
+    # (+-3.97 deg)", the position stage's reach about the report, though it had started from the heading stage's
+    assert "search_limit" not in {w.code for w in r.warnings}
+
+
+def test_search_limit_of_a_position_solve_is_each_stages(tmp_path):
+    """With --solve heading,position each stage's correction is checked against its own reach about its own
+    start: the heading stage's about the report, the position stage's (heading +- sigma_max * 0.2) about the
+    heading stage's answer. The demo bay with the heading 4.2 deg off: --sigma-max 3 leaves the heading stage
+    room (+-5.6 deg) and the position stage's heading +-1.1 deg about it, so neither is at its edge; before,
+    the whole correction was checked against the position stage's reach and read `search_limit`."""
+    chart, origin = write_demo_chart(tmp_path / "bay.geojson")
+    truth = ShipState(origin[0], origin[1], 16.0, 57.3)
+    sim = simulate_panorama(tmp_path / "pano.jpg", chart, truth, 0.0, DEMO_CAMERA, heading_error_deg=4.2,
+                            position_error_m=(0.0, 0.0), seed=3)
+    base = LocateParams(panorama=PARAMS, mask=sim.mask, solve="heading,position")
+    p = dataclasses.replace(base, search=dataclasses.replace(base.search, sigma_max_deg=3.0))
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, p)
+    assert r.status.answered and abs(r.correction["heading_deg"] + 4.2) < 0.3, r.correction
+    assert "search_limit" not in {w.code for w in r.warnings}, [w.message for w in r.warnings]
+    q = dataclasses.replace(base, search=dataclasses.replace(base.search, sigma_max_deg=1.0))
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, q)  # the heading stage's reach, 1.9 deg, is short
+    assert any(w.code == "search_limit" and w.message.startswith("heading stage:") for w in r.warnings), r.warnings
 
 
 def test_the_same_bay_at_low_contrast_is_flagged_for_weak_edges(bay, tmp_path):

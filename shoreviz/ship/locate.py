@@ -430,16 +430,16 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
     stage = (pts, unc_px, camera, edge_map, setup, params, iterations, warnings, timings, observers)
     pose = ShipPose(False, initial.pitch_deg, initial.roll_deg, params.metres_per_deg)
     its, answer, ref = _run_stage("heading", pose, (initial.heading_deg,), *stage)
+    heading_stage = (its, answer)
     start: tuple[float, ...] = (initial.heading_deg,)
     if params.solve_position:
         pose = ShipPose(True, initial.pitch_deg, initial.roll_deg, params.metres_per_deg,
                         params.position_heading_scale)
-        start = (initial.heading_deg, 0.0, 0.0)
-        its, answer, ref = _run_stage("position", pose, (answer[0], 0.0, 0.0), *stage)
+        start = (answer[0], 0.0, 0.0)
+        its, answer, ref = _run_stage("position", pose, start, *stage)
     sp = params.search if not params.solve_position else dataclasses.replace(params.search,
                                                                              keep_best=params.position_keep_best)
-    status, more = check_search(edge_map, its, start, answer, pose, sp.sigma_max_deg, camera.r_nom_deg,
-                                params.checks, (params.edges.canny_low, params.edges.canny_high))
+    status, more = _check_stages(edge_map, heading_stage, its, start, answer, pose, initial, camera, params)
     warnings.extend(more)
     obs = trust = None
     if status == Status.OK:
@@ -468,6 +468,27 @@ def locate(image: str | Path, chart: str | Path, camera: MirrorCamera, initial: 
                           obs, ref, offset, trust, separation, contrast)
     _notify(observers, "on_result", result)
     return result
+
+
+def _check_stages(edge_map: EdgeMap, heading_stage: tuple[list[Iteration], tuple[float, ...]], its: list[Iteration],
+                  start: tuple[float, ...], answer, pose: ShipPose, initial: ShipState, camera: MirrorCamera,
+                  params: LocateParams) -> tuple[Status, list[Warning_]]:
+    """:func:`~shoreviz.matcher.trust.check_search` of the last stage; with the position, each stage's
+    ``search_limit`` against its own reach about its own start: the heading stage's about the report, the
+    position stage's (+- sigma_max * position_heading_scale in heading) about the heading stage's answer.
+    Checked against the report with the position stage's reach, a heading the heading stage had moved by
+    4 deg read "at the edge of the search range (+-3.97 deg)" though neither stage had reached its edge."""
+    canny = (params.edges.canny_low, params.edges.canny_high)
+    status, more = check_search(edge_map, its, start, answer, pose, params.search.sigma_max_deg, camera.r_nom_deg,
+                                params.checks, canny)
+    if not params.solve_position:
+        return status, more
+    more = [Warning_(w.code, f"position stage (from the heading stage's {start[0]:.2f} deg and the reported "
+                             f"position): {w.message}") if w.code == "search_limit" else w for w in more]
+    _, first = check_search(edge_map, heading_stage[0], (initial.heading_deg,), heading_stage[1],
+                            ShipPose(False, initial.pitch_deg, initial.roll_deg, params.metres_per_deg),
+                            params.search.sigma_max_deg, camera.r_nom_deg, params.checks, canny)
+    return status, [Warning_(w.code, f"heading stage: {w.message}") for w in first if w.code == "search_limit"] + more
 
 
 def scene_flags(separation_px: float, edge_contrast: float, params: LocateParams) -> tuple[str, ...]:
