@@ -279,7 +279,8 @@ def test_a_position_search_keeps_the_basin_whose_chart_points_the_mask_hides(tmp
     answer came out 2.67 deg and 56 m off, `degenerate` with a std of 0.20 deg and 8-11 m (the verdict's
     cost 618 px^2 there, 337 at the truth). Each level now scores its candidates on the points that all of
     them put on image content (SearchParams.content_support): the answer is near the truth, and its std
-    covers its error."""
+    covers its error. Without the content support, the position stage's start basin (locate.start_basin)
+    brings the answer back as well."""
     chart = need(WA)
     truth = ShipState(47.285, -122.44, 14.0, 45.0)
     sim = simulate_panorama(tmp_path / "p.jpg", chart, truth, 0.0, DEMO_CAMERA, 1.5, (10.0, -10.0), seed=14)
@@ -296,6 +297,17 @@ def test_a_position_search_keeps_the_basin_whose_chart_points_the_mask_hides(tmp
     # each stage's reach about its own start: before, the heading read "at the edge of the search range
     # (+-3.97 deg)", the position stage's reach about the report, though it had started from the heading stage's
     assert "search_limit" not in {w.code for w in r.warnings}
+    # the position stage's start basin (locate.start_basin): without the content support the search loses the
+    # truth's basin again, and the verdict's cost at the stage's start (359 px^2 against the answer's 618) brings
+    # the answer back to it
+    p = LocateParams(panorama=PARAMS, mask=sim.mask, solve="heading,position")
+    p = dataclasses.replace(p, search=dataclasses.replace(p.search, content_support=False))
+    r = locate(sim.image, chart, DEMO_CAMERA, sim.reported, p)
+    err = np.array([(r.corrected.heading_deg - truth.heading_deg + 180) % 360 - 180,
+                    r.offset_m[0] - want[0], r.offset_m[1] - want[1]])
+    std = np.array([r.observability.std_dict()[k] for k in ("heading_deg", "east_m", "north_m")])
+    assert "better_basin" in {w.code for w in r.warnings}
+    assert abs(err[0]) < 0.5 and np.hypot(err[1], err[2]) < 25.0 and np.all(np.abs(err) <= 2.0 * std), (err, std)
 
 
 def test_search_limit_of_a_position_solve_is_each_stages(tmp_path):

@@ -12,7 +12,8 @@ with the project's generic matcher (:func:`shoreviz.matcher.search.search`,
    within +-``sigma_max_deg * metres_per_deg`` (100 m), then refined;
 3. an answer off the floor of the verdict's cost moved to the floor's centre (:func:`polish`).
 4. for the heading, the verdict's cost over the search range: a heading clearly lower (by more than
-   the verdict's valley rise) that the search lost is refined and taken (:func:`better_basin`).
+   the verdict's valley rise) that the search lost is refined and taken (:func:`better_basin`); with the
+   position, the same rule at the position stage's start (:func:`start_basin`).
 
 The verdict is the matcher's, the same as ``correct``'s (:mod:`shoreviz.matcher.trust`, docs
 background/trust.md): :func:`~shoreviz.matcher.trust.check_search` (``failed`` without edges or
@@ -69,7 +70,7 @@ from .scene import ChartScene, chart_scene, earth_radius_m, read_mask, structure
 from .state import ShipPose, ShipState
 
 __all__ = ["LocateParams", "LocateResult", "LocateSetup", "better_basin", "locate", "polish", "scene_flags",
-           "verdict_cost"]
+           "start_basin", "verdict_cost"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,10 +257,11 @@ def _run_stage(stage: str, pose: ShipPose, start: tuple[float, ...], pts, unc_px
         t1 = time.perf_counter()
         answer = polish(pts.enu_m, camera, edge_map, answer, its[-1], params.trust, pose)
         timings[f"polish_{stage}"] = time.perf_counter() - t1
-    if params.check_better_basin and len(answer) == 1:
+    if params.check_better_basin:
         t1 = time.perf_counter()
-        answer, ref = better_basin(stage, pose, start, tuple(map(float, answer)), ref, pts.enu_m, unc_px, camera,
-                                   edge_map, its[-1], params, warnings)
+        check = better_basin if len(answer) == 1 else start_basin
+        answer, ref = check(stage, pose, start, tuple(map(float, answer)), ref, pts.enu_m, unc_px, camera,
+                            edge_map, its[-1], params, warnings)
         timings[f"better_basin_{stage}"] = time.perf_counter() - t1
     return its, tuple(map(float, answer)), ref
 
@@ -327,6 +329,51 @@ def better_basin(stage: str, pose: ShipPose, start: tuple[float, ...], answer: t
     warnings.append(Warning_("better_basin", (
         f"{stage}: the verdict's cost is lower {wrap_deg(found[0] - answer[0]):+.2f} deg from the search's answer "
         f"({s_answer - s_found:.1f} px^2 lower, > the valley rise {rise:.1f}); the answer is that heading")))
+    return found, ref2
+
+
+def start_basin(stage: str, pose: ShipPose, start: tuple[float, ...], answer: tuple[float, ...],
+                ref: Refinement | None, points_enu: np.ndarray, unc_px, camera: MirrorCamera, edge_map: EdgeMap,
+                last: Iteration, params: LocateParams, warnings: list) -> tuple[tuple[float, ...], Refinement | None]:
+    """The answer of a search over several parameters (the heading and the position), or the basin of its
+    start where the search lost it: :func:`better_basin`'s rule at the one pose a scan of three parameters
+    can afford, the stage's start (the heading stage's answer at the reported position).
+
+    The coarse levels rank the candidates at radii of tens of pixels and keep a few
+    (``position_keep_best``); the start's basin can be dropped there (the reviewer's seed 14 before the
+    search's content support: the answer 2.7 deg and 56 m off, its verdict's cost 618 px^2, the start's
+    359, the truth's 337; the verdict's runner-up seeds, the levels' best candidates and 1-D scans from the
+    answer, never came near it). Where the verdict's cost (:func:`verdict_cost`) at the start is lower than
+    the answer's by more than the valley rise, the start is refined and polished as the answer was, and
+    taken when it stays that much lower (warning ``better_basin``); the verdict then decides about it."""
+    trust = params.trust
+    cost = verdict_cost(points_enu, camera, edge_map, answer, last, trust, pose)
+    if cost is None:
+        return answer, ref
+    scale = np.asarray(pose.scale, dtype=float)
+    x = np.asarray(answer, dtype=float) / scale
+    rise = _rise(cost, x, trust)
+    s_answer = float(cost(x[None])[0])
+    if not float(cost((np.asarray(start, dtype=float) / scale)[None])[0]) < s_answer - rise:
+        return answer, ref
+    found: tuple[float, ...] = tuple(map(float, start))
+    ref2 = refine(points_enu, camera, edge_map, found, params.refine, uncertainty_px=unc_px,
+                  pose=pose) if params.refine.enabled else None
+    if ref2 is not None and np.abs((np.asarray(ref2.solution) - np.asarray(found)) / scale).max() \
+            <= params.refine.max_shift_deg:
+        found = tuple(map(float, ref2.solution))
+    else:
+        ref2 = None
+    if params.polish:
+        found = polish(points_enu, camera, edge_map, found, last, trust, pose)
+    s_found = float(cost((np.asarray(found, dtype=float) / scale)[None])[0])
+    if not s_found < s_answer - rise:
+        return answer, ref
+    moved = ", ".join(f"{n} {b - a:+.2f} {u}" for n, u, a, b in zip(pose.names, pose.units, answer, found))
+    warnings.append(Warning_("better_basin", (
+        f"{stage}: the verdict's cost is lower at the stage's start than at the search's answer "
+        f"({s_answer - s_found:.1f} px^2 lower after refining it, > the valley rise {rise:.1f}); the answer is the "
+        f"start's basin ({moved})")))
     return found, ref2
 
 
