@@ -271,6 +271,12 @@ class TrustParams:
     # answer whose own std is near the tolerance cannot be promised within it. inf: off (the ship's, not
     # calibrated); the drone's 0.75 (shoreviz.drone.params.DRONE_TRUST; docs/background/trust.md, "New seeds")
     max_std_tolerances: float = math.inf
+    # a one-parameter pose (the ship's heading): the chart line split by bearing from the camera into halves of
+    # equal information (halves()); each half's lowest cost within +- split_range_deg of the answer, read every
+    # split_step_deg, must lie within the tolerance of it, else "halves_disagree" -> ambiguous. 0: off. The range
+    # is the one that held the wrong answers of an independent renderer (0.45 deg: docs/background/trust.md)
+    split_range_deg: float = 1.0
+    split_step_deg: float = 0.01
 
     def __post_init__(self):
         if not self.tolerance_deg > 0:

@@ -152,7 +152,7 @@ class Trust:
 
     status: Status  # ok, degenerate or ambiguous
     n_matched: int  # cost points within the radius at the answer
-    reasons: tuple[str, ...]  # "runner_up", "low_match" (-> ambiguous), "wide_valley", "wide_std" (-> degenerate)
+    reasons: tuple[str, ...]  # "runner_up", "low_match", "halves_disagree" (-> ambiguous), "wide_valley", "wide_std" (-> degenerate)
     tolerance_deg: float
     radius_px: float
     n_points: int
@@ -164,6 +164,8 @@ class Trust:
     linearised_std: np.ndarray
     pose: PoseModel = ATTITUDE
     timings_s: dict = field(default_factory=dict)  # valley, runner_up_seeds, runner_up_descents
+    # a one-parameter pose: each half's lowest cost, as its offset from the answer (parameters' units; halves())
+    halves: tuple[float, ...] | None = None
 
     @property
     def std_deg(self) -> np.ndarray:
@@ -195,6 +197,7 @@ class Trust:
             "ambiguity": self.ambiguity.as_dict(),
             "std_deg": _std_dict(self.std, sp), "linearised_std_deg": _std_dict(self.linearised_std, sp),
             "timings_s": {k: round(v, 4) for k, v in self.timings_s.items()},
+            "halves": None if self.halves is None else [float(h) for h in self.halves],
         }
 
 
@@ -947,6 +950,44 @@ def ambiguity(cost: Cost, answer, iterations, eigenvectors: np.ndarray, edge_map
 
 
 # --------------------------------------------------------------------------- decision
+def halves(cost: Cost, ans: np.ndarray, params: TrustParams) -> np.ndarray | None:
+    """The lowest cost of each half of the chart line about a one-parameter answer (search units): its
+    offset from the answer, per half; None for more parameters, or with ``split_range_deg`` 0.
+
+    A coast seen as arcs round a panorama's horizon slides along itself when the heading turns: the
+    heading rests on the few places where the line crosses the bearing (a coast's ends, piers, bays),
+    and where one of them is drawn or found off its chart position (a slope behind the water line, a
+    low spit, a row of marina piers) the whole answer follows it, in a valley as narrow as a right one.
+    The two halves of the line, split by bearing from the camera so that each holds half of the line's
+    information about the parameter (each point's: the variance of its truncated cost over the range),
+    then put their own lowest cost in different places. The offsets are read every ``split_step_deg``
+    over +- ``split_range_deg``."""
+    if len(ans) != 1 or not params.split_range_deg > 0:
+        return None
+    t = np.arange(-params.split_range_deg, params.split_range_deg + 1e-9, params.split_step_deg)
+    l2 = cost.radius_px ** 2
+    c = np.empty((len(t), cost.n), dtype=np.float32)
+    for i, ti in enumerate(t):  # each point's truncated cost along the range (NaN: off the image -> the radius)
+        d = np.nan_to_num(cost.distances(ans + ti), nan=cost.radius_px)
+        c[i] = np.minimum(d * d, l2)
+    info = c.var(axis=0, dtype=np.float64)
+    if not info.sum() > 0:
+        return None
+    east, north = cost.points[:, 0], cost.points[:, 1]
+    order = np.argsort(np.arctan2(east, north))
+    b = np.arctan2(east, north)[order]
+    gaps = np.diff(np.r_[b, b[0] + 2.0 * math.pi])
+    order = np.roll(order, -((int(np.argmax(gaps)) + 1) % len(order)))  # the halves start at the widest gap
+    cum = np.cumsum(info[order]) / info.sum()
+    out = []
+    for first in (True, False):
+        part = order[cum <= 0.5] if first else order[cum > 0.5]
+        if not len(part):
+            return None
+        out.append(float(t[int(np.argmin(c[:, part].sum(axis=1, dtype=np.float64)))]))
+    return np.asarray(out)
+
+
 def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_map: EdgeMap, answer,
                  iterations, observability, search_params: SearchParams,
                  params: TrustParams = TrustParams(), pose: PoseModel = ATTITUDE) -> Trust | None:
@@ -998,11 +1039,15 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     diff = None
     if amb.runner_up is not None:
         diff = space.to_params(space.diff(space.to_search(amb.runner_up), ans))
+    t0 = time.perf_counter()
+    split = halves(cost, ans, params)
+    timings["halves"] = time.perf_counter() - t0
+    split_p = None if split is None else tuple(float(h) * float(space.scale[0]) for h in split)
     status, reasons, std = decide([vl.halfwidth_deg for vl in walked], [vl.direction for vl in walked],
                                   amb.runner_up_ratio, diff, match_share, lin, params, tuple(space.scale),
-                                  [vl.metric for vl in walked])
+                                  [vl.metric for vl in walked], split_p)
     return Trust(status, n_matched, reasons, params.tolerance_deg, radius, cost.n, match_share, params.match_radius_px,
-                 walked, amb, std, lin, pose, timings)
+                 walked, amb, std, lin, pose, timings, split_p)
 
 
 def match_share(points_enu: np.ndarray, camera: Camera, answer, distance_px: np.ndarray, radius_px: float,
@@ -1040,7 +1085,8 @@ def _match_share(pts: np.ndarray, camera: Camera, pose: PoseModel, answer, dista
 
 def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, match_share: float,
            linearised_std, params: TrustParams = TrustParams(),
-           scale: tuple[float, ...] | None = None, metrics=None) -> tuple[Status, tuple[str, ...], np.ndarray]:
+           scale: tuple[float, ...] | None = None, metrics=None,
+           halves_offsets=None) -> tuple[Status, tuple[str, ...], np.ndarray]:
     """The status, its reasons and the honest std from the measurements (a pure function, so
     that the calibrations can re-decide stored measurements).
 
@@ -1056,7 +1102,12 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
       of the wrong thing as a whole), with a wide valley too;
     * ``wide_std``: a parameter's honest std > ``max_std_tolerances`` tolerances (search units)
       -> degenerate, where the answer would be ok otherwise: its own std leaves too little of
-      the tolerance.
+      the tolerance;
+    * ``halves_disagree``: a one-parameter pose whose chart line's halves (:func:`halves`;
+      ``halves_offsets``, each half's lowest cost minus the answer, in the parameter's units; None:
+      not measured) put their lowest cost further than the tolerance from the answer -> ambiguous:
+      the answer rests on a part of the line that the rest contradicts. The std is then at least
+      the largest offset.
 
     The std is at least halfwidth / ``rise_sigmas`` along each scanned direction (the
     linearised std is a floor) and, with a runner-up, |difference| / sqrt 2 per parameter.
@@ -1070,6 +1121,11 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
                      runner_up_diff if "runner_up" in reasons else None, params.rise_sigmas)
     if match_share < params.min_match_share:
         reasons.append("low_match")  # most of the chart line finds no edge: a partial fit, maybe of the wrong thing
+    if halves_offsets is not None and len(lin) == 1:
+        worst = max(abs(float(h)) for h in halves_offsets)
+        if worst / sc[0] > params.tolerance_deg:
+            reasons.append("halves_disagree")
+        std = np.maximum(std, worst) if "halves_disagree" in reasons else std
     ms = [1.0] * len(halfwidths_deg) if metrics is None else [float(m) for m in metrics]
     if max((hw * m for hw, m in zip(halfwidths_deg, ms)), default=0.0) > params.tolerance_deg:
         reasons.append("wide_valley")
@@ -1084,6 +1140,8 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
                 along = along or cos >= 0.7
     if "runner_up" in reasons and not along:
         status = Status.AMBIGUOUS
+    elif "halves_disagree" in reasons:
+        status = Status.AMBIGUOUS  # the halves' own answers are that far apart: the whole may be wrong
     elif "low_match" in reasons:
         # also with a wide valley: "one combination undetermined" presumes the rest is, and a partial fit
         # (most of the chart line without an edge) may be of the wrong thing as a whole
@@ -1147,6 +1205,13 @@ def trust_warnings(trust: Trust, answer, observability) -> list[tuple[str, str]]
             f"away, found by {r.source}) match {100 * r.best_share:.0f}% and {100 * r.runner_up_share:.0f}% of "
             f"the chart points at {trust.radius_px:.1f} px (ratio {r.runner_up_ratio:.2f} >= the margin): "
             "the image does not say which is right (a parallel edge, a row of piers)")))
+    if "halves_disagree" in trust.reasons and trust.halves is not None:
+        name, unit = space.pose.names[0], space.pose.units[0]
+        out.append(("halves_disagree", (
+            f"the two halves of the chart line (split by bearing, half the {name} information each) have their "
+            f"lowest cost {trust.halves[0]:+.3f} and {trust.halves[1]:+.3f} {unit} from the answer (beyond the "
+            f"tolerance {trust.tolerance_deg:g}): the answer rests on a part of the line that the rest contradicts "
+            "(land behind the water line unlike the chart's, a low spit, a row of piers)")))
     wide = [vl for vl in trust.valleys if vl.halfwidth_tolerance_deg > trust.tolerance_deg]
     if wide:
         vl = wide[0]
