@@ -249,6 +249,12 @@ def _match(photo: str | Path, setup: Setup, params: CorrectParams, observers: Se
     # the one verdict (shoreviz/matcher/trust.py, as locate's): the trust status, the honest std, the warnings
     status, obs, warnings = apply_trust(status, obs, trust, corrected, warnings, params.trust,
                                         params.observability.min_eigen_ratio)
+    if status == Status.OK and setup.shape.straight and setup.shape.length_m > 0:
+        status = Status.DEGENERATE  # a straight shoreline: the slide along it is held by its bends alone
+        warnings.append(Warning_("weakly_observable", (
+            "the shoreline in view is straight (straight_shoreline): the chart line slides along it, and only its "
+            "small bends hold the answer there, which a beach, a wet/dry line or haze beside the water line can "
+            "shift; the valley is narrow, but the answer may lie degrees along the slide (std not covering it)")))
     warnings = [_in_ats(w, trust, corrected) for w in warnings]
     if trust is not None and (status == Status.DEGENERATE or (status == Status.AMBIGUOUS
                                                               and "wide_valley" in trust.reasons)):
