@@ -1039,9 +1039,11 @@ def assess_trust(points_enu: np.ndarray, uncertainty_px, camera: Camera, edge_ma
     diff = None
     if amb.runner_up is not None:
         diff = space.to_params(space.diff(space.to_search(amb.runner_up), ans))
-    t0 = time.perf_counter()
-    split = halves(cost, ans, params)
-    timings["halves"] = time.perf_counter() - t0
+    split = None
+    if space.n == 1:
+        t0 = time.perf_counter()
+        split = halves(cost, ans, params)
+        timings["halves"] = time.perf_counter() - t0
     split_p = None if split is None else tuple(float(h) * float(space.scale[0]) for h in split)
     status, reasons, std = decide([vl.halfwidth_deg for vl in walked], [vl.direction for vl in walked],
                                   amb.runner_up_ratio, diff, match_share, lin, params, tuple(space.scale),
