@@ -960,8 +960,10 @@ def halves(cost: Cost, ans: np.ndarray, params: TrustParams) -> np.ndarray | Non
     low spit, a row of marina piers) the whole answer follows it, in a valley as narrow as a right one.
     The two halves of the line, split by bearing from the camera so that each holds half of the line's
     information about the parameter (each point's: the variance of its truncated cost over the range),
-    then put their own lowest cost in different places. The offsets are read every ``split_step_deg``
-    over +- ``split_range_deg``."""
+    then put their own lowest cost in different places. Each half's offset is that of the nearest
+    heading on its floor (within its own valley rise, :func:`valley_rise`, of its lowest cost): 0 where
+    the answer lies on it, so that a half whose floor is flat (noise) does not disagree. Read every
+    ``split_step_deg`` over +- ``split_range_deg``."""
     if len(ans) != 1 or not params.split_range_deg > 0:
         return None
     t = np.arange(-params.split_range_deg, params.split_range_deg + 1e-9, params.split_step_deg)
@@ -979,12 +981,19 @@ def halves(cost: Cost, ans: np.ndarray, params: TrustParams) -> np.ndarray | Non
     gaps = np.diff(np.r_[b, b[0] + 2.0 * math.pi])
     order = np.roll(order, -((int(np.argmax(gaps)) + 1) % len(order)))  # the halves start at the widest gap
     cum = np.cumsum(info[order]) / info.sum()
+    at = int(np.argmin(np.abs(t)))  # the answer's reading
+    d_at = np.nan_to_num(cost.distances(ans), nan=np.inf)
     out = []
     for first in (True, False):
         part = order[cum <= 0.5] if first else order[cum > 0.5]
         if not len(part):
             return None
-        out.append(float(t[int(np.argmin(c[:, part].sum(axis=1, dtype=np.float64)))]))
+        s_half = c[:, part].sum(axis=1, dtype=np.float64)
+        # the half's floor: within its own valley rise of its lowest (its matched points and share at the answer)
+        rise = valley_rise(int(np.count_nonzero(d_at[part] < cost.radius_px)),
+                           float(np.mean(d_at[part] <= params.match_radius_px)), params)
+        floor = np.flatnonzero(s_half <= s_half.min() + rise)
+        out.append(0.0 if s_half[at] <= s_half.min() + rise else float(t[floor[np.argmin(np.abs(t[floor]))]]))
     return np.asarray(out)
 
 
@@ -1106,8 +1115,9 @@ def decide(halfwidths_deg, directions, runner_up_ratio: float, runner_up_diff, m
       -> degenerate, where the answer would be ok otherwise: its own std leaves too little of
       the tolerance;
     * ``halves_disagree``: a one-parameter pose whose chart line's halves (:func:`halves`;
-      ``halves_offsets``, each half's lowest cost minus the answer, in the parameter's units; None:
-      not measured) put their lowest cost further than the tolerance from the answer -> ambiguous:
+      ``halves_offsets``, each half's nearest heading on its own floor minus the answer, in the
+      parameter's units; None: not measured) leave the answer further than the tolerance off a
+      half's floor -> ambiguous:
       the answer rests on a part of the line that the rest contradicts. The std is then at least
       the largest offset.
 
@@ -1211,7 +1221,7 @@ def trust_warnings(trust: Trust, answer, observability) -> list[tuple[str, str]]
         name, unit = space.pose.names[0], space.pose.units[0]
         out.append(("halves_disagree", (
             f"the two halves of the chart line (split by bearing, half the {name} information each) have their "
-            f"lowest cost {trust.halves[0]:+.3f} and {trust.halves[1]:+.3f} {unit} from the answer (beyond the "
+            f"cost's floors {trust.halves[0]:+.3f} and {trust.halves[1]:+.3f} {unit} from the answer (beyond the "
             f"tolerance {trust.tolerance_deg:g}): the answer rests on a part of the line that the rest contradicts "
             "(land behind the water line unlike the chart's, a low spit, a row of piers)")))
     wide = [vl for vl in trust.valleys if vl.halfwidth_tolerance_deg > trust.tolerance_deg]
