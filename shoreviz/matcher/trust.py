@@ -152,7 +152,8 @@ class Trust:
 
     status: Status  # ok, degenerate or ambiguous
     n_matched: int  # cost points within the radius at the answer
-    reasons: tuple[str, ...]  # "runner_up", "low_match", "halves_disagree" (-> ambiguous), "wide_valley", "wide_std" (-> degenerate)
+    # "runner_up", "low_match", "halves_disagree" (-> ambiguous), "wide_valley", "wide_std" (-> degenerate)
+    reasons: tuple[str, ...]
     tolerance_deg: float
     radius_px: float
     n_points: int
