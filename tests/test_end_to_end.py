@@ -68,9 +68,14 @@ def test_enough_scenes(simulated):
 
 def test_recovered_within_005_deg(simulated):
     rows = []
+    n_straight = 0
     for sp, chart in simulated:
         r = correct(sp.path, chart, CorrectParams(shore_height_m=sp.shore_height_m))
-        assert r.status == "ok", (sp.path, r.warnings)
+        # a view whose shoreline the shape check finds straight is never ok (degenerate: docs/background/trust.md);
+        # its answer is held to the same accuracy below
+        straight = any(w.code == "straight_shoreline" for w in r.warnings)
+        assert r.status == ("degenerate" if straight else "ok"), (sp.path, r.warnings)
+        n_straight += straight
         e = _errors(r, sp.truth)
         initial = np.array(r.setup.initial_deg)
         assert np.allclose(initial, sp.reported.angles(), atol=1e-3)  # read back from the XMP
@@ -80,6 +85,7 @@ def test_recovered_within_005_deg(simulated):
     rmse = np.sqrt(np.mean(rows[good] ** 2, axis=0))
     print("max abs errors (yaw, pitch, roll):", rows.max(axis=0), "rate", good.mean(), "RMSE of the good", rmse)
     assert good.mean() >= 0.95, rows
+    assert n_straight < len(rows) / 2  # the views are picked for a curved coast in view
     # past the paper: the refined answer is not quantised to the last grid step (0.0117 deg)
     assert np.all(rmse <= 0.01), rmse
 
