@@ -110,6 +110,7 @@ def trust_row(t, sigma_max_deg: float, answer: list[float]) -> dict:
             "runner_up_px": t.ambiguity.displacement_px, "runner_up_source": t.ambiguity.source,
             "linearised_std": t.linearised_std.tolist(), "std": t.std.tolist(), "n_matched": t.n_matched,
             "scale": list(t.pose.scale), "sigma_max_deg": sigma_max_deg, "reasons": list(t.reasons),
+            "halves": None if t.halves is None else list(t.halves),
             "valleys": [{"t": v.offsets_deg.tolist(), "s": v.cost.tolist(), "rise": v.rise,
                          "direction": list(v.direction)} for v in t.valleys], "timings_s": t.timings_s}
 
@@ -132,11 +133,12 @@ def redecide(rows: list[dict], params, min_edge_contrast: float = LocateParams()
             hws = [halfwidth(v["t"], v["s"], rise, t["sigma_max_deg"])[0] for v in t["valleys"]]
             diff = t.get("runner_up_diff")
             status, _, _ = decide(hws, [v["direction"] for v in t["valleys"]], t["runner_up_ratio"], diff,
-                                  t["match_share"], t["linearised_std"], params, tuple(t["scale"]))
+                                  t["match_share"], t["linearised_std"], params, tuple(t["scale"]), None,
+                                  t.get("halves"))  # (rows before session 16: no halves)
             sep, contrast = r.get("horizon_separation_px"), r.get("edge_contrast")
-            if status == "ok" and scene_flags(math.nan if sep is None else sep,
-                                              math.nan if contrast is None else contrast, scene):
-                status = "degenerate"  # locate's scene rules
+            if status in ("ok", "degenerate") and scene_flags(math.nan if sep is None else sep,
+                                                              math.nan if contrast is None else contrast, scene):
+                status = "ambiguous"  # locate's scene rules
             r["status"] = str(status)
         out.append(r)
     return out

@@ -349,6 +349,9 @@ def test_the_same_bay_at_low_contrast_is_flagged_for_weak_edges(bay, tmp_path):
     assert r2.status != "ok"
     if r2.corrected is not None:  # whatever the verdict's status
         assert "weak_edges" in {w.code for w in r2.warnings}
+        # ambiguous (exit 4), not degenerate (exit 0): the valley and std of a cost pinned by the wrong edges
+        # say nothing of the error
+        assert r2.status == "ambiguous" and r2.exit_code == 4, (r2.status, [w.code for w in r2.warnings])
     d = json.loads(json.dumps(r2.as_dict()))
     assert d["edge_contrast"] == pytest.approx(r2.edge_contrast)
     with pytest.raises(InputError, match="edge contrast"):

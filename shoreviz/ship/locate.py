@@ -539,7 +539,7 @@ def _check_stages(edge_map: EdgeMap, heading_stage: tuple[list[Iteration], tuple
 
 
 def scene_flags(separation_px: float, edge_contrast: float, params: LocateParams) -> tuple[str, ...]:
-    """The ship's scene rules an answer fails (each makes an ``ok`` one ``degenerate``): ``near_horizon``
+    """The ship's scene rules an answer fails (each makes an answer ``ambiguous``): ``near_horizon``
     (the coast a median under ``min_horizon_separation_px`` outside the sea horizon) and ``weak_edges``
     (the line's edges under ``min_edge_contrast``). NaN (not measured) fails neither."""
     out = []
@@ -554,8 +554,9 @@ def _scene_rules(status: Status, warnings: list, setup: LocateSetup, points_enu:
                  answer, pose: ShipPose, params: LocateParams) -> tuple[Status, float, float]:
     """The ship's scene rules after the verdict: an answer whose coast in view lies near the sea horizon
     gets the warning ``near_horizon``, one whose edges stand too little above the image's texture and noise
-    ``weak_edges``, whatever its status; an ``ok`` one becomes ``degenerate``. Returns the status, the horizon
-    separation (px) and the line's edge contrast (:func:`~shoreviz.matcher.edges.line_contrast`)."""
+    ``weak_edges``, whatever its status; an ``ok`` or ``degenerate`` one becomes ``ambiguous``. Returns the
+    status, the horizon separation (px) and the line's edge contrast
+    (:func:`~shoreviz.matcher.edges.line_contrast`)."""
     camera = setup.camera
     separation = _horizon_separation_px(setup.scene, camera)
     contrast = math.nan
@@ -565,8 +566,10 @@ def _scene_rules(status: Status, warnings: list, setup: LocateSetup, points_enu:
     # the warnings whatever the status (a drone photo given as a panorama came out `degenerate` at 2.2 times,
     # without weak_edges); only an `ok` answer is demoted
     failed = scene_flags(separation, contrast, params) if status.answered else ()
-    if failed and status == Status.OK:
-        status = Status.DEGENERATE
+    if failed and status in (Status.OK, Status.DEGENERATE):
+        # ambiguous, not degenerate: the cost is pinned by the wrong edges there, so its valley and std say
+        # nothing of the error (simulated: degenerate 1.90 deg off with a std of 0.196, exit 0)
+        status = Status.AMBIGUOUS
     if "near_horizon" in failed:
         warnings.append(Warning_("near_horizon", (
             f"the charted coast in view lies a median {separation:.1f} px outside the sea horizon (< "
