@@ -314,16 +314,8 @@ def better_basin(stage: str, pose: ShipPose, start: tuple[float, ...], answer: t
     j = int(np.argmin(s))
     if not s[j] < s_answer - rise:
         return answer, ref
-    found: tuple[float, ...] = (float(x[j]),)
-    ref2 = refine(points_enu, camera, edge_map, found, params.refine, uncertainty_px=unc_px,
-                  pose=pose) if params.refine.enabled else None
-    if ref2 is not None and abs(ref2.solution[0] - found[0]) <= params.refine.max_shift_deg:
-        found = (float(ref2.solution[0]),)
-    else:
-        ref2 = None
-    if params.polish:
-        found = polish(points_enu, camera, edge_map, found, last, trust, pose)
-    s_found = float(cost(np.array([[found[0] / scale]]))[0])
+    found, ref2, s_found = _refined_basin((float(x[j]),), points_enu, unc_px, camera, edge_map, last, params,
+                                          pose, cost)
     if not s_found < s_answer - rise:
         return answer, ref
     warnings.append(Warning_("better_basin", (
@@ -356,17 +348,8 @@ def start_basin(stage: str, pose: ShipPose, start: tuple[float, ...], answer: tu
     s_answer = float(cost(x[None])[0])
     if not float(cost((np.asarray(start, dtype=float) / scale)[None])[0]) < s_answer - rise:
         return answer, ref
-    found: tuple[float, ...] = tuple(map(float, start))
-    ref2 = refine(points_enu, camera, edge_map, found, params.refine, uncertainty_px=unc_px,
-                  pose=pose) if params.refine.enabled else None
-    if ref2 is not None and np.abs((np.asarray(ref2.solution) - np.asarray(found)) / scale).max() \
-            <= params.refine.max_shift_deg:
-        found = tuple(map(float, ref2.solution))
-    else:
-        ref2 = None
-    if params.polish:
-        found = polish(points_enu, camera, edge_map, found, last, trust, pose)
-    s_found = float(cost((np.asarray(found, dtype=float) / scale)[None])[0])
+    found, ref2, s_found = _refined_basin(tuple(map(float, start)), points_enu, unc_px, camera, edge_map, last,
+                                          params, pose, cost)
     if not s_found < s_answer - rise:
         return answer, ref
     moved = ", ".join(f"{n} {b - a:+.2f} {u}" for n, u, a, b in zip(pose.names, pose.units, answer, found))
@@ -375,6 +358,25 @@ def start_basin(stage: str, pose: ShipPose, start: tuple[float, ...], answer: tu
         f"({s_answer - s_found:.1f} px^2 lower after refining it, > the valley rise {rise:.1f}); the answer is the "
         f"start's basin ({moved})")))
     return found, ref2
+
+
+def _refined_basin(found: tuple[float, ...], points_enu: np.ndarray, unc_px, camera: MirrorCamera, edge_map: EdgeMap,
+                   last: Iteration, params: LocateParams, pose: ShipPose,
+                   cost: Cost) -> tuple[tuple[float, ...], Refinement | None, float]:
+    """Another basin's pose refined (where the refinement stays within ``max_shift_deg`` search units) and
+    polished as the answer was (:func:`better_basin`, :func:`start_basin`); with its refinement and its
+    verdict's cost."""
+    scale = np.asarray(pose.scale, dtype=float)
+    ref = refine(points_enu, camera, edge_map, found, params.refine, uncertainty_px=unc_px,
+                 pose=pose) if params.refine.enabled else None
+    if ref is not None and np.abs((np.asarray(ref.solution) - np.asarray(found)) / scale).max() \
+            <= params.refine.max_shift_deg:
+        found = tuple(map(float, ref.solution))
+    else:
+        ref = None
+    if params.polish:
+        found = polish(points_enu, camera, edge_map, found, last, params.trust, pose)
+    return found, ref, float(cost((np.asarray(found, dtype=float) / scale)[None])[0])
 
 
 def polish(points_enu: np.ndarray, camera: MirrorCamera, edge_map: EdgeMap, answer, last: Iteration,
